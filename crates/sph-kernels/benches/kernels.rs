@@ -1,5 +1,6 @@
 //! Evaluation cost of each kernel's value and gradient over a batch of separations.
-use criterion::{Criterion, black_box, criterion_group, criterion_main};
+use criterion::{Criterion, criterion_group, criterion_main};
+use std::hint::black_box;
 use glam::Vec3;
 use sph_kernels::{
     CubicSpline, Kernel, KernelLaplacian, Poly6, Spiky, ViscosityKernel, WendlandC2,

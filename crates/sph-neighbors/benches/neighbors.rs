@@ -1,1 +1,62 @@
-fn main() {}
+//! Build + query cost of the neighbour search at 10k and 100k particles with about 33 neighbours
+//! each (a lattice of spacing h/2, slightly jittered), grid against the all-pairs reference.
+//! The all-pairs search is measured at 10k only: at 100k one search takes minutes.
+use criterion::{BenchmarkId, Criterion, Throughput, criterion_group, criterion_main};
+use glam::Vec3;
+use sph_neighbors::{BruteForce, NeighborLists, NeighborSearch, UniformGrid, morton_order};
+
+fn block(n: usize, spacing: f32) -> Vec<Vec3> {
+    let side = (n as f32).cbrt().ceil() as usize;
+    let mut positions = Vec::with_capacity(n);
+    'outer: for k in 0..side {
+        for j in 0..side {
+            for i in 0..side {
+                if positions.len() == n {
+                    break 'outer;
+                }
+                let jitter = ((i * 7 + j * 13 + k * 29) % 17) as f32 / 17.0 - 0.5;
+                positions.push(
+                    Vec3::new(i as f32, j as f32, k as f32) * spacing
+                        + Vec3::splat(jitter * 0.05 * spacing),
+                );
+            }
+        }
+    }
+    positions
+}
+
+fn neighbors(c: &mut Criterion) {
+    let h = 1.0;
+    let spacing = h / 2.0;
+    let mut group = c.benchmark_group("neighbor_search");
+    group.sample_size(10);
+    for n in [10_000usize, 100_000] {
+        let positions = block(n, spacing);
+        group.throughput(Throughput::Elements(n as u64));
+        let mut lists = NeighborLists::new();
+        let mut grid = UniformGrid::new();
+        group.bench_with_input(BenchmarkId::new("grid", n), &positions, |b, p| {
+            b.iter(|| grid.search(p, h, &mut lists))
+        });
+        group.bench_with_input(BenchmarkId::new("grid_1_thread", n), &positions, |b, p| {
+            let pool = rayon::ThreadPoolBuilder::new()
+                .num_threads(1)
+                .build()
+                .expect("thread pool");
+            b.iter(|| pool.install(|| grid.search(p, h, &mut lists)))
+        });
+        if n <= 10_000 {
+            group.bench_with_input(BenchmarkId::new("all_pairs", n), &positions, |b, p| {
+                b.iter(|| BruteForce.search(p, h, &mut lists))
+            });
+        }
+        group.bench_with_input(BenchmarkId::new("morton_order", n), &positions, |b, p| {
+            let mut order = Vec::new();
+            b.iter(|| morton_order(p, h, &mut order))
+        });
+    }
+    group.finish();
+}
+
+criterion_group!(benches, neighbors);
+criterion_main!(benches);

@@ -1,1 +1,76 @@
-//! placeholder
+//! Fixed-radius neighbour search for particle methods, with results as compact neighbour lists.
+//!
+//! **What it is.** Given particle positions and a radius `h`, find for every particle `i` all
+//! particles `j ≠ i` with `|x_i − x_j| < h` (strictly; the squared distance is computed in `f32` as
+//! `(x_i − x_j)·(x_i − x_j)` by every implementation, so all of them return the same sets). Two
+//! implementations share the [`NeighborSearch`] trait:
+//!
+//! - [`BruteForce`]: the seed paper's O(n²) all-pairs loop, kept as the reference oracle and as the
+//!   paper's performance baseline.
+//! - [`UniformGrid`]: a grid of cells of edge `h`, built by a counting sort into flat cell-ordered
+//!   arrays, queried over the 27 surrounding cells in parallel with rayon. No allocation per search
+//!   once its buffers have grown, no `HashMap` anywhere.
+//!
+//! Both fill a [`NeighborLists`]: CSR-style `offsets` + `indices`, which a solver reads in every pass
+//! of a time step without querying again. [`morton_order`] gives a Z-order permutation of particles
+//! for cache locality.
+//!
+//! **Sparse or unbounded clouds.** The grid covers the bounding box of the particles. When that
+//! box would need more than `2n + 4096` cells (a few particles far apart), cells are not stored
+//! densely: the cell coordinates are hashed into a table of `2n` (rounded up to a power of two)
+//! buckets, and a query keeps only particles whose own cell is the one it is visiting, so hash
+//! collisions cost time, never correctness. Memory is O(n) either way.
+//!
+//! **Non-finite positions** (NaN, ±∞) belong to no cell: such particles have no neighbours and are
+//! nobody's neighbour. Detecting them is the solver's job.
+//!
+//! **What it is not.** It knows nothing of kernels, fluids, scenes or files.
+//!
+//! # Example
+//! ```
+//! use glam::Vec3;
+//! use sph_neighbors::{NeighborLists, NeighborSearch, UniformGrid};
+//!
+//! let positions = vec![Vec3::ZERO, Vec3::new(0.5, 0.0, 0.0), Vec3::new(3.0, 0.0, 0.0)];
+//! let mut grid = UniformGrid::new();
+//! let mut lists = NeighborLists::new();
+//! grid.search(&positions, 1.0, &mut lists);
+//! assert_eq!(lists.neighbors(0), &[1]);
+//! assert_eq!(lists.neighbors(1), &[0]);
+//! assert!(lists.neighbors(2).is_empty());
+//! ```
+
+mod brute_force;
+mod grid;
+mod lists;
+mod morton;
+
+pub use brute_force::BruteForce;
+pub use grid::UniformGrid;
+pub use lists::NeighborLists;
+pub use morton::{morton_code, morton_order};
+
+use glam::Vec3;
+
+/// A fixed-radius neighbour search.
+pub trait NeighborSearch: Send {
+    /// A short name for reports (`"all-pairs"`, `"grid"`).
+    fn name(&self) -> &'static str;
+
+    /// Fills `lists` with, for each particle `i`, every `j ≠ i` with `|x_i − x_j| < radius`,
+    /// in increasing order of `j`.
+    ///
+    /// A radius that is not positive and finite yields empty lists.
+    fn search(&mut self, positions: &[Vec3], radius: f32, lists: &mut NeighborLists);
+}
+
+/// True when `j` is a neighbour of `i` at squared radius `radius2`: the one definition that every
+/// implementation uses, so that their results are identical.
+#[inline(always)]
+pub fn within(x_i: Vec3, x_j: Vec3, radius2: f32) -> bool {
+    (x_i - x_j).length_squared() < radius2
+}
+
+fn valid_radius(radius: f32) -> bool {
+    radius.is_finite() && radius > 0.0
+}

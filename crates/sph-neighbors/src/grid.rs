@@ -1,0 +1,277 @@
+//! Uniform-grid neighbour search: counting sort into cells, parallel 27-cell queries.
+
+use crate::{NeighborLists, NeighborSearch, valid_radius, within};
+use glam::Vec3;
+use rayon::prelude::*;
+
+/// Cells are enlarged by this relative margin over the search radius, so that rounding in the
+/// cell coordinates can never put two particles closer than the radius two cells apart.
+const CELL_MARGIN: f64 = 1e-5;
+/// Particles per parallel work item of the query.
+const CHUNK: usize = 512;
+/// Sentinel cell coordinate of a particle with a non-finite position.
+const NO_CELL: [u32; 3] = [u32::MAX; 3];
+
+/// How cells map to buckets of the counting sort.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+enum Layout {
+    /// One bucket per cell of the bounding box: `x + dims.x · (y + dims.y · z)`.
+    Dense,
+    /// Cells hashed into `mask + 1` buckets (a power of two).
+    Hashed { mask: u32 },
+}
+
+/// A uniform grid of cell edge ≈ the search radius, rebuilt on every search.
+///
+/// The build is a counting sort of particle indices by cell into one flat array
+/// (`sorted`, sliced by `bucket_start`); the query visits the 3 × 3 × 3 cells around each
+/// particle, in parallel over chunks of particles, and writes each chunk's lists into a reused
+/// buffer before they are concatenated into the [`NeighborLists`]. All buffers keep their capacity,
+/// so after the first few searches of a simulation nothing is allocated.
+///
+/// Dense cells cover the bounding box of the particles when that takes at most `2n + 4096` cells;
+/// otherwise cell coordinates are hashed (Teschner et al. 2003) into `2n` buckets (see the crate
+/// documentation).
+#[derive(Debug, Default)]
+pub struct UniformGrid {
+    cell_of: Vec<[u32; 3]>,
+    bucket_of: Vec<u32>,
+    bucket_start: Vec<u32>,
+    sorted: Vec<u32>,
+    chunk_lists: Vec<Vec<u32>>,
+    last_layout_hashed: bool,
+}
+
+impl UniformGrid {
+    /// An empty grid; buffers grow on the first search.
+    pub fn new() -> Self {
+        Self::default()
+    }
+
+    /// True when the last search hashed its cells (a sparse cloud) instead of storing them densely.
+    pub fn last_search_was_hashed(&self) -> bool {
+        self.last_layout_hashed
+    }
+
+    /// Bytes held by the grid's buffers (capacity).
+    pub fn heap_bytes(&self) -> usize {
+        self.cell_of.capacity() * 12
+            + (self.bucket_of.capacity() + self.bucket_start.capacity() + self.sorted.capacity())
+                * 4
+            + self
+                .chunk_lists
+                .iter()
+                .map(|l| l.capacity() * 4)
+                .sum::<usize>()
+    }
+}
+
+#[inline]
+fn hash_cell(c: [u32; 3]) -> u32 {
+    // Teschner et al. 2003, "Optimized Spatial Hashing for Collision Detection of Deformable Objects".
+    c[0].wrapping_mul(73_856_093) ^ c[1].wrapping_mul(19_349_663) ^ c[2].wrapping_mul(83_492_791)
+}
+
+/// Raw pointer that may be shared between the threads that write disjoint ranges through it.
+#[derive(Clone, Copy)]
+struct SharedPtr(*mut u32);
+// SAFETY: used only to write disjoint index ranges from different threads (see `search`).
+unsafe impl Send for SharedPtr {}
+unsafe impl Sync for SharedPtr {}
+
+impl NeighborSearch for UniformGrid {
+    fn name(&self) -> &'static str {
+        "grid"
+    }
+
+    fn search(&mut self, positions: &[Vec3], radius: f32, lists: &mut NeighborLists) {
+        let n = positions.len();
+        lists.reset_empty(n);
+        if !valid_radius(radius) || n == 0 {
+            return;
+        }
+        let radius2 = radius * radius;
+
+        // 1. Bounding box of the finite positions, and each particle's cell.
+        let (min, max) = positions
+            .par_iter()
+            .filter(|p| p.is_finite())
+            .fold(
+                || (Vec3::splat(f32::INFINITY), Vec3::splat(f32::NEG_INFINITY)),
+                |(lo, hi), &p| (lo.min(p), hi.max(p)),
+            )
+            .reduce(
+                || (Vec3::splat(f32::INFINITY), Vec3::splat(f32::NEG_INFINITY)),
+                |(a, b), (c, d)| (a.min(c), b.max(d)),
+            );
+        if !min.is_finite() {
+            return; // no finite particle at all
+        }
+        let inv_cell = 1.0 / (radius as f64 * (1.0 + CELL_MARGIN));
+        let to_cell = |v: f32, lo: f32| -> u32 {
+            // f64 keeps the coordinate exact enough far from the origin; saturating casts keep
+            // enormous extents in range (distance checks still decide).
+            ((v as f64 - lo as f64) * inv_cell)
+                .floor()
+                .min(u32::MAX as f64 - 2.0) as u32
+        };
+        let dims = [
+            to_cell(max.x, min.x) as u64 + 1,
+            to_cell(max.y, min.y) as u64 + 1,
+            to_cell(max.z, min.z) as u64 + 1,
+        ];
+        self.cell_of.resize(n, NO_CELL);
+        self.cell_of
+            .par_iter_mut()
+            .zip(positions.par_iter())
+            .for_each(|(cell, p)| {
+                *cell = if p.is_finite() {
+                    [
+                        to_cell(p.x, min.x),
+                        to_cell(p.y, min.y),
+                        to_cell(p.z, min.z),
+                    ]
+                } else {
+                    NO_CELL
+                };
+            });
+
+        // 2. Choose the layout and give each particle its bucket.
+        let total_cells = dims[0].saturating_mul(dims[1]).saturating_mul(dims[2]);
+        let layout = if total_cells <= 2 * n as u64 + 4096 {
+            Layout::Dense
+        } else {
+            let buckets = (2 * n).next_power_of_two().max(1024) as u32;
+            Layout::Hashed { mask: buckets - 1 }
+        };
+        self.last_layout_hashed = matches!(layout, Layout::Hashed { .. });
+        let bucket_count = match layout {
+            Layout::Dense => total_cells as usize,
+            Layout::Hashed { mask } => mask as usize + 1,
+        };
+        let bucket_of_cell = move |c: [u32; 3]| -> u32 {
+            match layout {
+                Layout::Dense => {
+                    (c[0] as u64 + dims[0] * (c[1] as u64 + dims[1] * c[2] as u64)) as u32
+                }
+                Layout::Hashed { mask } => hash_cell(c) & mask,
+            }
+        };
+        // Non-finite particles go to an extra bucket past the end, which no query visits.
+        self.bucket_of.resize(n, 0);
+        self.bucket_of
+            .par_iter_mut()
+            .zip(self.cell_of.par_iter())
+            .for_each(|(b, &c)| {
+                *b = if c == NO_CELL {
+                    bucket_count as u32
+                } else {
+                    bucket_of_cell(c)
+                };
+            });
+
+        // 3. Counting sort (sequential, stable: O(n + cells), deterministic).
+        self.bucket_start.clear();
+        self.bucket_start.resize(bucket_count + 2, 0);
+        for &b in &self.bucket_of {
+            self.bucket_start[b as usize + 1] += 1;
+        }
+        for k in 1..self.bucket_start.len() {
+            self.bucket_start[k] += self.bucket_start[k - 1];
+        }
+        self.sorted.resize(n, 0);
+        {
+            // `bucket_start[b]` is used as the write cursor of bucket b, then restored.
+            let cursor = &mut self.bucket_start;
+            for (i, &b) in self.bucket_of.iter().enumerate() {
+                let slot = &mut cursor[b as usize];
+                self.sorted[*slot as usize] = i as u32;
+                *slot += 1;
+            }
+            for k in (1..cursor.len()).rev() {
+                cursor[k] = cursor[k - 1];
+            }
+            cursor[0] = 0;
+        }
+
+        // 4. Query the 27 surrounding cells of every particle, chunk by chunk in parallel.
+        let chunks = n.div_ceil(CHUNK);
+        if self.chunk_lists.len() < chunks {
+            self.chunk_lists.resize_with(chunks, Vec::new);
+        }
+        let cell_of = &self.cell_of;
+        let bucket_start = &self.bucket_start;
+        let sorted = &self.sorted;
+        let hashed = self.last_layout_hashed;
+        self.chunk_lists[..chunks]
+            .par_iter_mut()
+            .zip(lists.offsets[1..].par_chunks_mut(CHUNK))
+            .enumerate()
+            .for_each(|(chunk, (buffer, counts))| {
+                buffer.clear();
+                for (k, count) in counts.iter_mut().enumerate() {
+                    let i = chunk * CHUNK + k;
+                    let before = buffer.len();
+                    let c = cell_of[i];
+                    if c != NO_CELL {
+                        let x_i = positions[i];
+                        for dz in -1i64..=1 {
+                            let z = c[2] as i64 + dz;
+                            if z < 0 || z as u64 >= dims[2] {
+                                continue;
+                            }
+                            for dy in -1i64..=1 {
+                                let y = c[1] as i64 + dy;
+                                if y < 0 || y as u64 >= dims[1] {
+                                    continue;
+                                }
+                                for dx in -1i64..=1 {
+                                    let x = c[0] as i64 + dx;
+                                    if x < 0 || x as u64 >= dims[0] {
+                                        continue;
+                                    }
+                                    let cell = [x as u32, y as u32, z as u32];
+                                    let b = bucket_of_cell(cell) as usize;
+                                    let range =
+                                        bucket_start[b] as usize..bucket_start[b + 1] as usize;
+                                    for &j in &sorted[range] {
+                                        let j_usize = j as usize;
+                                        if hashed && cell_of[j_usize] != cell {
+                                            continue; // a hash collision, or a duplicate bucket
+                                        }
+                                        if j_usize != i && within(x_i, positions[j_usize], radius2)
+                                        {
+                                            buffer.push(j);
+                                        }
+                                    }
+                                }
+                            }
+                        }
+                    }
+                    *count = (buffer.len() - before) as u32;
+                }
+            });
+
+        // 5. Prefix-sum the counts into offsets, then copy every chunk's lists into place.
+        for i in 0..n {
+            lists.offsets[i + 1] += lists.offsets[i];
+        }
+        let total = lists.offsets[n] as usize;
+        lists.indices.resize(total, 0);
+        let target = SharedPtr(lists.indices.as_mut_ptr());
+        let offsets = &lists.offsets;
+        self.chunk_lists[..chunks]
+            .par_iter()
+            .enumerate()
+            .for_each(|(chunk, buffer)| {
+                let start = offsets[chunk * CHUNK] as usize;
+                let t = target;
+                // SAFETY: chunk `chunk` owns indices[offsets[chunk·CHUNK] .. offsets[end of chunk]],
+                // whose length is exactly `buffer.len()` (the sum of its particles' counts); the
+                // ranges of different chunks are disjoint and lie inside `indices` (len = total).
+                unsafe {
+                    std::ptr::copy_nonoverlapping(buffer.as_ptr(), t.0.add(start), buffer.len());
+                }
+            });
+    }
+}
