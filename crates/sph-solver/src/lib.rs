@@ -1,1 +1,60 @@
-//! placeholder
+//! The SPH fluid solver: particle state, pressure solvers behind one trait, integrators and a box
+//! container, driven step by step through [`Simulation`].
+//!
+//! **What it is.** A library that advances a particle fluid in time. State is a structure of
+//! arrays ([`Particles`]); every pass is a rayon-parallel loop over the neighbour lists built once
+//! per step; the pressure solver is chosen by [`Method`] and implemented in one file per method
+//! under `methods/` behind [`PressureSolver`]. Per-step statistics ([`StepStats`]: simulated time,
+//! max speed, CFL number, density error, energy, momentum) are the same for every method.
+//!
+//! Methods available: WCSPH (Müller et al. 2003) with a linear or Tait equation of state and
+//! forward Euler, symplectic Euler or leap-frog integration.
+//!
+//! **What it is not.** It does no I/O, never prints, and knows no file or scene format: scenes are
+//! turned into a [`SolverConfig`] and initial particles by `sph-scenes`; frames are written by
+//! `sph-io`.
+//!
+//! **Costs follow the scene.** No viscosity pass runs when `viscosity` is zero (the force loop is
+//! compiled without it), and a zero gravity adds nothing.
+//!
+//! # Example
+//! ```
+//! use glam::Vec3;
+//! use sph_solver::{BoxContainer, Simulation, SolverConfig};
+//!
+//! // A small block of the seed paper's fluid falling in a box.
+//! let mut config = SolverConfig::paper();
+//! config.container = Some(BoxContainer { min: Vec3::ZERO, max: Vec3::splat(3.0), restitution: 0.3, friction: 0.0 });
+//! let s = (config.particle_mass / config.rest_density).cbrt(); // spacing at rest density
+//! let mut positions = Vec::new();
+//! for i in 0..5 { for j in 0..5 { for k in 0..5 {
+//!     positions.push(Vec3::new(1.0, 1.0, 1.0) + Vec3::new(i as f32, j as f32, k as f32) * s);
+//! }}}
+//! let velocities = vec![Vec3::ZERO; positions.len()];
+//! let mut sim = Simulation::new(config, positions, velocities).unwrap();
+//! for _ in 0..10 {
+//!     let stats = sim.step().expect("stable at the paper's 8 ms step");
+//!     assert!(stats.max_speed.is_finite());
+//! }
+//! assert!((sim.time() - 0.08).abs() < 1e-9);
+//! ```
+
+mod config;
+mod container;
+mod eos;
+mod error;
+pub mod integrator;
+pub mod methods;
+mod particles;
+pub mod passes;
+mod simulation;
+mod stats;
+
+pub use config::{Integrator, Method, NeighborAlgorithm, SolverConfig};
+pub use container::{BoxContainer, Contacts};
+pub use eos::EquationOfState;
+pub use error::{BlowUp, BlowUpCause, ConfigError};
+pub use methods::{PressureSolver, SolveReport, StepContext};
+pub use particles::Particles;
+pub use simulation::{Simulation, Snapshot, StageTimings, validate_config};
+pub use stats::StepStats;

@@ -1,0 +1,59 @@
+//! Pressure solvers, one file each, behind the [`PressureSolver`] trait.
+//!
+//! A method receives the particles with fresh neighbour lists for their current positions and
+//! advances them by one time step: it computes densities and pressures its own way, calls the
+//! shared passes in [`crate::passes`] for what all methods have in common, and integrates with
+//! [`crate::integrator::IntegratorState`]. The [`crate::Simulation`] around it does the
+//! neighbour search, the blow-up checks and the statistics, identically for every method.
+//!
+//! To add a method: copy `wcsph.rs` (the simplest), give the type a new [`crate::Method`]
+//! variant, and construct it in [`new_solver`].
+
+mod wcsph;
+
+pub use wcsph::Wcsph;
+
+use crate::{Method, Particles, SolverConfig};
+use sph_kernels::MuellerKernels;
+use sph_neighbors::NeighborLists;
+
+/// Everything a method may read or change during one step.
+pub struct StepContext<'a> {
+    /// The particles, to be advanced from time `t` to `t + dt`.
+    pub particles: &'a mut Particles,
+    /// Neighbour lists for the particles' positions at time `t`.
+    pub neighbors: &'a NeighborLists,
+    /// The configuration.
+    pub config: &'a SolverConfig,
+    /// Kernels for the configured support radius.
+    pub kernels: &'a MuellerKernels,
+    /// The step's Δt.
+    pub dt: f32,
+}
+
+/// What a method reports about its step.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct SolveReport {
+    /// Pressure iterations used (1 for a non-iterative method).
+    pub iterations: u32,
+}
+
+/// A pressure solver: one way of advancing an SPH fluid by one time step.
+pub trait PressureSolver: Send {
+    /// The method's name as in [`Method::name`].
+    fn name(&self) -> &'static str;
+
+    /// Advances the fluid by `ctx.dt`, leaving densities, pressures and accelerations of the
+    /// step in `ctx.particles`.
+    fn step(&mut self, ctx: StepContext<'_>) -> SolveReport;
+
+    /// Reorders any per-particle state the method keeps, as [`Particles::permute`] does.
+    fn permute(&mut self, order: &[u32]);
+}
+
+/// The solver for `config.method`.
+pub fn new_solver(config: &SolverConfig) -> Box<dyn PressureSolver> {
+    match config.method {
+        Method::Wcsph => Box::new(Wcsph::default()),
+    }
+}

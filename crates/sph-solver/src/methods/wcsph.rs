@@ -1,0 +1,84 @@
+//! Weakly compressible SPH: Müller, Charypar & Gross 2003, "Particle-Based Fluid Simulation for
+//! Interactive Applications" (SCA '03), as the seed paper implements it, with its equations put
+//! right (see [`crate::passes::wcsph_accelerations`]).
+//!
+//! One step: density by poly6 summation → pressure from the equation of state (linear `k(ρ − ρ0)`
+//! or Tait) → pressure + viscosity + gravity accelerations → integration (forward Euler,
+//! symplectic Euler or leap-frog) → wall response. Nothing iterates; the time step must resolve
+//! sound waves (`Δt ≲ 0.4 h / c`), which is the method's cost.
+
+use super::{PressureSolver, SolveReport, StepContext};
+use crate::integrator::IntegratorState;
+use crate::passes::{self, ForceInputs, MIN_PARTICLES_PER_TASK};
+use rayon::prelude::*;
+
+/// The WCSPH method; it keeps `p/ρ²` per particle and the integrator's state.
+#[derive(Debug, Default)]
+pub struct Wcsph {
+    pressure_terms: Vec<f32>,
+    integrator: IntegratorState,
+}
+
+impl PressureSolver for Wcsph {
+    fn name(&self) -> &'static str {
+        "wcsph"
+    }
+
+    fn step(&mut self, ctx: StepContext<'_>) -> SolveReport {
+        let StepContext {
+            particles,
+            neighbors,
+            config,
+            kernels,
+            dt,
+        } = ctx;
+        let n = particles.len();
+
+        passes::compute_densities(
+            &particles.positions,
+            neighbors,
+            &kernels.density,
+            config.particle_mass,
+            &mut particles.densities,
+        );
+
+        self.pressure_terms.resize(n, 0.0);
+        let eos = config.eos;
+        let rest = config.rest_density;
+        let clamp = config.clamp_negative_pressure;
+        particles
+            .pressures
+            .par_iter_mut()
+            .zip(self.pressure_terms.par_iter_mut())
+            .zip(particles.densities.par_iter())
+            .with_min_len(MIN_PARTICLES_PER_TASK)
+            .for_each(|((p, term), &rho)| {
+                *p = eos.pressure(rho, rest, clamp);
+                *term = *p / (rho * rho);
+            });
+
+        passes::wcsph_accelerations(
+            &ForceInputs {
+                positions: &particles.positions,
+                velocities: &particles.velocities,
+                densities: &particles.densities,
+                pressure_terms: &self.pressure_terms,
+                neighbors,
+                kernels,
+                mass: config.particle_mass,
+                viscosity: config.viscosity,
+                gravity: config.gravity,
+            },
+            &mut particles.accelerations,
+        );
+
+        self.integrator
+            .advance(config.integrator, particles, dt, config.container.as_ref());
+        SolveReport { iterations: 1 }
+    }
+
+    fn permute(&mut self, order: &[u32]) {
+        // pressure_terms is recomputed every step; only the integrator remembers anything.
+        self.integrator.permute(order);
+    }
+}

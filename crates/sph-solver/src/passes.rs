@@ -1,0 +1,196 @@
+//! The passes every method shares: density summation, forces, reductions.
+//!
+//! Each pass is a rayon-parallel loop over particles that reads the neighbour lists built once
+//! per step and writes only its own particle's entry, so results do not depend on the number of
+//! threads or on scheduling.
+
+use glam::{DVec3, Vec3};
+use rayon::prelude::*;
+use sph_kernels::{Kernel, KernelLaplacian, MuellerKernels, Poly6};
+use sph_neighbors::NeighborLists;
+
+/// Smallest number of particles a parallel task handles (below it, splitting costs more).
+pub(crate) const MIN_PARTICLES_PER_TASK: usize = 256;
+/// Particles per chunk of a deterministic reduction.
+const REDUCTION_CHUNK: usize = 4096;
+
+/// `ρ_i = Σ_j m W_poly6(|x_i − x_j|)`, self-contribution included (Müller et al. 2003, eq. 3;
+/// the seed's eq. 4).
+pub fn compute_densities(
+    positions: &[Vec3],
+    neighbors: &NeighborLists,
+    kernel: &Poly6,
+    mass: f32,
+    densities: &mut [f32],
+) {
+    let self_weight = kernel.value_r2(0.0);
+    densities
+        .par_iter_mut()
+        .enumerate()
+        .with_min_len(MIN_PARTICLES_PER_TASK)
+        .for_each(|(i, density)| {
+            let x_i = positions[i];
+            let mut sum = self_weight;
+            for &j in neighbors.neighbors(i) {
+                sum += kernel.value_r2((x_i - positions[j as usize]).length_squared());
+            }
+            *density = mass * sum;
+        });
+}
+
+/// Inputs of the WCSPH force pass.
+pub struct ForceInputs<'a> {
+    /// Positions.
+    pub positions: &'a [Vec3],
+    /// Velocities (used by viscosity).
+    pub velocities: &'a [Vec3],
+    /// Densities.
+    pub densities: &'a [f32],
+    /// `p_i / ρ_i²` per particle.
+    pub pressure_terms: &'a [f32],
+    /// Neighbour lists of this step.
+    pub neighbors: &'a NeighborLists,
+    /// The kernels.
+    pub kernels: &'a MuellerKernels,
+    /// Particle mass.
+    pub mass: f32,
+    /// Dynamic viscosity μ.
+    pub viscosity: f32,
+    /// Gravity.
+    pub gravity: Vec3,
+}
+
+/// Pressure, viscosity and gravity accelerations of every particle.
+///
+/// Pressure, the symmetric form of Monaghan 1992 (the seed's eq. 5 divided by `m_i`):
+/// `a_i^p = −Σ_j m (p_i/ρ_i² + p_j/ρ_j²) ∇W_spiky(x_ij)`.
+///
+/// Viscosity, Müller et al. 2003 eq. 14 divided by `ρ_i` (their eq. 8 gives `a = f/ρ`):
+/// `a_i^v = (μ/ρ_i) Σ_j m (v_j − v_i)/ρ_j ∇²W_visc(r_ij)`.
+///
+/// Both pair terms are antisymmetric in `i, j`, so total momentum is conserved. The seed's eq. 6
+/// has a leading minus sign: with `∇²W_visc ≥ 0` that would *accelerate* relative motion and
+/// create energy; the sign here makes every pair's relative velocity decay. The seed's eq. 3
+/// (`a = f/ρ`) applies to force densities like eq. 14, not to the force of its eq. 5 (`a = F/m`).
+pub fn wcsph_accelerations(inputs: &ForceInputs<'_>, accelerations: &mut [Vec3]) {
+    if inputs.viscosity != 0.0 {
+        accelerations_impl::<true>(inputs, accelerations);
+    } else {
+        accelerations_impl::<false>(inputs, accelerations);
+    }
+}
+
+fn accelerations_impl<const VISCOSITY: bool>(inputs: &ForceInputs<'_>, accelerations: &mut [Vec3]) {
+    let ForceInputs {
+        positions,
+        velocities,
+        densities,
+        pressure_terms,
+        neighbors,
+        kernels,
+        mass,
+        viscosity,
+        gravity,
+    } = *inputs;
+    let spiky = kernels.pressure;
+    let visc = kernels.viscosity;
+    let h = spiky.support();
+    accelerations
+        .par_iter_mut()
+        .enumerate()
+        .with_min_len(MIN_PARTICLES_PER_TASK)
+        .for_each(|(i, acceleration)| {
+            let x_i = positions[i];
+            let v_i = velocities[i];
+            let term_i = pressure_terms[i];
+            let mut pressure = Vec3::ZERO;
+            let mut friction = Vec3::ZERO;
+            for &j in neighbors.neighbors(i) {
+                let j = j as usize;
+                let x_ij = x_i - positions[j];
+                let r = x_ij.length();
+                if r <= 0.0 || r >= h {
+                    continue; // coincident particles exert no pressure force (direction undefined)
+                }
+                pressure += x_ij * ((term_i + pressure_terms[j]) * (spiky.derivative(r) / r));
+                if VISCOSITY {
+                    friction += (velocities[j] - v_i) * (visc.laplacian(r) / densities[j]);
+                }
+            }
+            let mut a = gravity - pressure * mass;
+            if VISCOSITY {
+                a += friction * (viscosity * mass / densities[i]);
+            }
+            *acceleration = a;
+        });
+}
+
+/// Sums `f(i)` over all particles in fixed chunks whose partial sums are added in order, so the
+/// result is bit-identical for any thread count.
+pub fn deterministic_sum<T, F>(n: usize, f: F) -> T
+where
+    T: Send + Copy + std::ops::Add<Output = T> + Default,
+    F: Fn(usize) -> T + Sync,
+{
+    let chunks: Vec<T> = (0..n.div_ceil(REDUCTION_CHUNK))
+        .into_par_iter()
+        .map(|c| {
+            let start = c * REDUCTION_CHUNK;
+            let end = (start + REDUCTION_CHUNK).min(n);
+            (start..end).fold(T::default(), |acc, i| acc + f(i))
+        })
+        .collect();
+    chunks.into_iter().fold(T::default(), |acc, x| acc + x)
+}
+
+/// Kinetic energy, potential energy and momentum of particles of equal `mass`.
+pub fn energy_and_momentum(
+    positions: &[Vec3],
+    velocities: &[Vec3],
+    mass: f32,
+    gravity: Vec3,
+) -> (f64, f64, DVec3) {
+    #[derive(Clone, Copy, Default)]
+    struct Sums {
+        speed2: f64,
+        height: f64,
+        momentum: DVec3,
+    }
+    impl std::ops::Add for Sums {
+        type Output = Sums;
+        fn add(self, o: Sums) -> Sums {
+            Sums {
+                speed2: self.speed2 + o.speed2,
+                height: self.height + o.height,
+                momentum: self.momentum + o.momentum,
+            }
+        }
+    }
+    let g = gravity.as_dvec3();
+    let sums = deterministic_sum(positions.len(), |i| {
+        let v = velocities[i].as_dvec3();
+        Sums {
+            speed2: v.length_squared(),
+            height: -g.dot(positions[i].as_dvec3()),
+            momentum: v,
+        }
+    });
+    let m = mass as f64;
+    (0.5 * m * sums.speed2, m * sums.height, m * sums.momentum)
+}
+
+/// Mean and max relative compression `max(ρ − ρ0, 0)/ρ0`.
+pub fn density_errors(densities: &[f32], rest_density: f32) -> (f32, f32) {
+    if densities.is_empty() {
+        return (0.0, 0.0);
+    }
+    let inv = 1.0 / rest_density;
+    let sum: f64 = deterministic_sum(densities.len(), |i| {
+        ((densities[i] - rest_density).max(0.0) * inv) as f64
+    });
+    let max = densities
+        .par_iter()
+        .map(|&d| (d - rest_density).max(0.0) * inv)
+        .reduce(|| 0.0, f32::max);
+    ((sum / densities.len() as f64) as f32, max)
+}

@@ -1,0 +1,447 @@
+//! The [`Simulation`]: a fluid, a method, and the loop that steps them.
+
+use crate::methods::{PressureSolver, StepContext, new_solver};
+use crate::{
+    BlowUp, BlowUpCause, ConfigError, NeighborAlgorithm, Particles, SolverConfig, StepStats, passes,
+};
+use glam::Vec3;
+use rayon::prelude::*;
+use sph_kernels::MuellerKernels;
+use sph_neighbors::{BruteForce, NeighborLists, NeighborSearch, UniformGrid, morton_order};
+use std::time::{Duration, Instant};
+
+/// Wall time spent in each stage of the step loop, summed over all steps so far.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct StageTimings {
+    /// Z-order reordering of particles.
+    pub reorder: Duration,
+    /// Neighbour search.
+    pub neighbor_search: Duration,
+    /// The method's step (densities, pressures, forces, integration).
+    pub solver: Duration,
+    /// Blow-up checks and statistics.
+    pub diagnostics: Duration,
+}
+
+/// Particle state in original order (`ids` 0..n), for output.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct Snapshot {
+    /// Simulated time (s).
+    pub time: f64,
+    /// Positions.
+    pub positions: Vec<Vec3>,
+    /// Velocities.
+    pub velocities: Vec<Vec3>,
+    /// Densities.
+    pub densities: Vec<f32>,
+    /// Pressures.
+    pub pressures: Vec<f32>,
+}
+
+/// A running SPH simulation that a caller drives step by step.
+///
+/// Build it from a [`SolverConfig`] and the initial particles, call [`Simulation::step`], and read
+/// the state ([`Simulation::particles`], [`Simulation::snapshot`]) and the statistics
+/// ([`StepStats`]) between steps. It does no I/O. Parallel passes run on the current rayon pool:
+/// wrap calls in `ThreadPool::install` to choose the thread count. Results are bit-identical for
+/// the same inputs, on any number of threads.
+pub struct Simulation {
+    config: SolverConfig,
+    kernels: MuellerKernels,
+    particles: Particles,
+    search: Box<dyn NeighborSearch>,
+    neighbors: NeighborLists,
+    solver: Box<dyn PressureSolver>,
+    steps: u64,
+    time: f64,
+    speed_limit: f32,
+    last: StepStats,
+    timings: StageTimings,
+    order: Vec<u32>,
+}
+
+impl std::fmt::Debug for Simulation {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("Simulation")
+            .field("method", &self.solver.name())
+            .field("particles", &self.particles.len())
+            .field("steps", &self.steps)
+            .field("time", &self.time)
+            .finish()
+    }
+}
+
+fn positive(field: &'static str, value: f32) -> Result<(), ConfigError> {
+    if value.is_finite() && value > 0.0 {
+        Ok(())
+    } else {
+        Err(ConfigError::NotPositive {
+            field,
+            value: value as f64,
+        })
+    }
+}
+
+fn unit_interval(field: &'static str, value: f32) -> Result<(), ConfigError> {
+    if (0.0..=1.0).contains(&value) {
+        Ok(())
+    } else {
+        Err(ConfigError::OutOfRange {
+            field,
+            value: value as f64,
+            min: 0.0,
+            max: 1.0,
+        })
+    }
+}
+
+/// Checks every parameter of `config` the solver depends on.
+pub fn validate_config(config: &SolverConfig) -> Result<(), ConfigError> {
+    positive("support_radius", config.support_radius)?;
+    positive("particle_mass", config.particle_mass)?;
+    positive("rest_density", config.rest_density)?;
+    positive("time_step", config.time_step)?;
+    positive("stiffness", config.eos.stiffness())?;
+    if let crate::EquationOfState::Tait { exponent, .. } = config.eos {
+        positive("exponent", exponent)?;
+    }
+    if !(config.viscosity.is_finite() && config.viscosity >= 0.0) {
+        return Err(ConfigError::OutOfRange {
+            field: "viscosity",
+            value: config.viscosity as f64,
+            min: 0.0,
+            max: f64::INFINITY,
+        });
+    }
+    if !config.gravity.is_finite() {
+        return Err(ConfigError::NotFinite {
+            field: "gravity",
+            value: config.gravity.to_string(),
+        });
+    }
+    if let Some(limit) = config.speed_limit {
+        positive("speed_limit", limit)?;
+    }
+    if let Some(c) = &config.container {
+        if !(c.min.is_finite() && c.max.is_finite() && c.min.cmplt(c.max).all()) {
+            return Err(ConfigError::InvalidContainer {
+                min: c.min,
+                max: c.max,
+            });
+        }
+        unit_interval("restitution", c.restitution)?;
+        unit_interval("friction", c.friction)?;
+    }
+    Ok(())
+}
+
+impl Simulation {
+    /// A simulation of the particles at `positions` with `velocities`, at time zero.
+    ///
+    /// Validates the configuration and the initial state, then computes the initial neighbour
+    /// lists and densities so that [`Simulation::last_stats`] describes the starting state.
+    pub fn new(
+        config: SolverConfig,
+        positions: Vec<Vec3>,
+        velocities: Vec<Vec3>,
+    ) -> Result<Self, ConfigError> {
+        validate_config(&config)?;
+        if positions.is_empty() {
+            return Err(ConfigError::NoParticles);
+        }
+        if positions.len() != velocities.len() {
+            return Err(ConfigError::LengthMismatch {
+                positions: positions.len(),
+                velocities: velocities.len(),
+            });
+        }
+        for (index, (p, v)) in positions.iter().zip(&velocities).enumerate() {
+            if !p.is_finite() {
+                return Err(ConfigError::NonFiniteParticle {
+                    index,
+                    quantity: "position",
+                    value: *p,
+                });
+            }
+            if !v.is_finite() {
+                return Err(ConfigError::NonFiniteParticle {
+                    index,
+                    quantity: "velocity",
+                    value: *v,
+                });
+            }
+            if let Some(c) = config.container.as_ref().filter(|c| !c.contains(*p)) {
+                return Err(ConfigError::OutsideContainer {
+                    index,
+                    position: *p,
+                    min: c.min,
+                    max: c.max,
+                });
+            }
+        }
+        let initial_speed = velocities.iter().map(|v| v.length()).fold(0.0f32, f32::max);
+        let search: Box<dyn NeighborSearch> = match config.neighbor_search {
+            NeighborAlgorithm::Grid => Box::new(UniformGrid::new()),
+            NeighborAlgorithm::AllPairs => Box::new(BruteForce),
+        };
+        let speed_limit = config
+            .speed_limit
+            .unwrap_or_else(|| derived_speed_limit(&config, initial_speed));
+        let mut simulation = Self {
+            kernels: MuellerKernels::new(config.support_radius),
+            solver: new_solver(&config),
+            particles: Particles::new(positions, velocities),
+            search,
+            neighbors: NeighborLists::new(),
+            steps: 0,
+            time: 0.0,
+            speed_limit,
+            last: StepStats::default(),
+            timings: StageTimings::default(),
+            order: Vec::new(),
+            config,
+        };
+        simulation.search.search(
+            &simulation.particles.positions,
+            simulation.config.support_radius,
+            &mut simulation.neighbors,
+        );
+        passes::compute_densities(
+            &simulation.particles.positions,
+            &simulation.neighbors,
+            &simulation.kernels.density,
+            simulation.config.particle_mass,
+            &mut simulation.particles.densities,
+        );
+        simulation.last = simulation.statistics(0);
+        Ok(simulation)
+    }
+
+    /// Advances one time step.
+    ///
+    /// On a blow-up (a non-finite value, a speed over [`Simulation::speed_limit`], or a particle
+    /// outside the container) the step is still taken and counted, and the error names the step,
+    /// the time and the cause; the caller decides whether to stop (the CLI does).
+    pub fn step(&mut self) -> Result<StepStats, BlowUp> {
+        let dt = self.config.time_step;
+        let reorder_every = self.config.reorder_every as u64;
+        if reorder_every > 0 && self.steps.is_multiple_of(reorder_every) {
+            let start = Instant::now();
+            morton_order(
+                &self.particles.positions,
+                self.config.support_radius,
+                &mut self.order,
+            );
+            self.particles.permute(&self.order);
+            self.solver.permute(&self.order);
+            self.timings.reorder += start.elapsed();
+        }
+
+        let start = Instant::now();
+        self.search.search(
+            &self.particles.positions,
+            self.config.support_radius,
+            &mut self.neighbors,
+        );
+        let searched = Instant::now();
+        self.timings.neighbor_search += searched - start;
+
+        let report = self.solver.step(StepContext {
+            particles: &mut self.particles,
+            neighbors: &self.neighbors,
+            config: &self.config,
+            kernels: &self.kernels,
+            dt,
+        });
+        let solved = Instant::now();
+        self.timings.solver += solved - searched;
+
+        self.steps += 1;
+        self.time += dt as f64;
+        let check = self.check_blow_up();
+        let mut stats = self.statistics(report.iterations);
+        stats.dt = dt;
+        self.last = stats;
+        self.timings.diagnostics += solved.elapsed();
+        match check {
+            Some(cause) => Err(BlowUp {
+                step: self.steps,
+                time: self.time,
+                cause,
+            }),
+            None => Ok(stats),
+        }
+    }
+
+    fn statistics(&self, iterations: u32) -> StepStats {
+        let p = &self.particles;
+        let max_speed = p
+            .velocities
+            .par_iter()
+            .map(|v| v.length_squared())
+            .reduce(|| 0.0, f32::max)
+            .sqrt();
+        let (kinetic_energy, potential_energy, momentum) = passes::energy_and_momentum(
+            &p.positions,
+            &p.velocities,
+            self.config.particle_mass,
+            self.config.gravity,
+        );
+        let (density_error_mean, density_error_max) =
+            passes::density_errors(&p.densities, self.config.rest_density);
+        StepStats {
+            step: self.steps,
+            time: self.time,
+            dt: self.config.time_step,
+            max_speed,
+            cfl: self.config.time_step * max_speed / self.config.support_radius,
+            density_error_mean,
+            density_error_max,
+            kinetic_energy,
+            potential_energy,
+            momentum,
+            mean_neighbors: self.neighbors.mean_count() as f32,
+            solver_iterations: iterations,
+        }
+    }
+
+    /// The first particle (lowest storage index) found in an unphysical state, if any.
+    fn check_blow_up(&self) -> Option<BlowUpCause> {
+        let p = &self.particles;
+        let limit2 = self.speed_limit * self.speed_limit;
+        let container = self.config.container;
+        let found = (0..p.len())
+            .into_par_iter()
+            .with_min_len(1024)
+            .find_first(|&i| {
+                let (x, v) = (p.positions[i], p.velocities[i]);
+                !x.is_finite()
+                    || !v.is_finite()
+                    || !p.densities[i].is_finite()
+                    || !p.pressures[i].is_finite()
+                    || v.length_squared() > limit2
+                    || container.is_some_and(|c| !c.contains(x))
+            })?;
+        let (x, v, id) = (p.positions[found], p.velocities[found], p.ids[found]);
+        Some(if !x.is_finite() {
+            BlowUpCause::NonFinite {
+                particle: id,
+                quantity: "position",
+            }
+        } else if !v.is_finite() {
+            BlowUpCause::NonFinite {
+                particle: id,
+                quantity: "velocity",
+            }
+        } else if !p.densities[found].is_finite() {
+            BlowUpCause::NonFinite {
+                particle: id,
+                quantity: "density",
+            }
+        } else if !p.pressures[found].is_finite() {
+            BlowUpCause::NonFinite {
+                particle: id,
+                quantity: "pressure",
+            }
+        } else if v.length_squared() > limit2 {
+            BlowUpCause::SpeedLimit {
+                particle: id,
+                speed: v.length(),
+                limit: self.speed_limit,
+            }
+        } else {
+            BlowUpCause::Escaped {
+                particle: id,
+                position: x,
+            }
+        })
+    }
+
+    /// The configuration.
+    pub fn config(&self) -> &SolverConfig {
+        &self.config
+    }
+
+    /// The particles in storage order (which reordering may change; see [`Particles::ids`]).
+    pub fn particles(&self) -> &Particles {
+        &self.particles
+    }
+
+    /// The particle state in original order, for output.
+    pub fn snapshot(&self) -> Snapshot {
+        let p = &self.particles;
+        let n = p.len();
+        let mut s = Snapshot {
+            time: self.time,
+            positions: vec![Vec3::ZERO; n],
+            velocities: vec![Vec3::ZERO; n],
+            densities: vec![0.0; n],
+            pressures: vec![0.0; n],
+        };
+        for (k, &id) in p.ids.iter().enumerate() {
+            let id = id as usize;
+            s.positions[id] = p.positions[k];
+            s.velocities[id] = p.velocities[k];
+            s.densities[id] = p.densities[k];
+            s.pressures[id] = p.pressures[k];
+        }
+        s
+    }
+
+    /// The neighbour lists of the last step (or of the initial state before any step).
+    pub fn neighbors(&self) -> &NeighborLists {
+        &self.neighbors
+    }
+
+    /// The name of the pressure solver.
+    pub fn method_name(&self) -> &'static str {
+        self.solver.name()
+    }
+
+    /// The name of the neighbour search.
+    pub fn neighbor_search_name(&self) -> &'static str {
+        self.search.name()
+    }
+
+    /// Steps taken.
+    pub fn steps(&self) -> u64 {
+        self.steps
+    }
+
+    /// Simulated time (s).
+    pub fn time(&self) -> f64 {
+        self.time
+    }
+
+    /// Statistics of the last step; before the first step, of the initial state.
+    pub fn last_stats(&self) -> &StepStats {
+        &self.last
+    }
+
+    /// The speed beyond which a step is reported as a blow-up: the configured one, or ten times
+    /// the largest of the sound speed, the free-fall speed over the container's height, and the
+    /// fastest initial particle.
+    pub fn speed_limit(&self) -> f32 {
+        self.speed_limit
+    }
+
+    /// Cumulative wall time per stage.
+    pub fn timings(&self) -> &StageTimings {
+        &self.timings
+    }
+
+    /// Approximate heap bytes held by the particle state, neighbour lists and search buffers.
+    pub fn heap_bytes(&self) -> usize {
+        self.particles.heap_bytes() + self.neighbors.heap_bytes()
+    }
+}
+
+fn derived_speed_limit(config: &SolverConfig, initial_speed: f32) -> f32 {
+    let sound = config.eos.sound_speed(config.rest_density);
+    let fall_height = config
+        .container
+        .map(|c| (c.max - c.min).max_element())
+        .unwrap_or(10.0 * config.support_radius);
+    let free_fall = (2.0 * config.gravity.length() * fall_height).sqrt();
+    10.0 * sound.max(free_fall).max(initial_speed)
+}
