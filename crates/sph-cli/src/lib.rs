@@ -1,1 +1,251 @@
-//! placeholder
+//! The `sph` command line: run, check and list SPH scenes.
+//!
+//! **What it is.** The one place where scenes ([`sph_scenes`]), the solver ([`sph_solver`]) and
+//! output ([`sph_io`]) meet. `sph run SCENE` simulates a scene and writes a VTK or CSV series,
+//! `sph check SCENE` validates a scene and says what it would simulate, `sph scenes` lists the
+//! scenes compiled into the binary. A SCENE is a path to a `.ron` file or the name of a bundled
+//! scene (`dam_break`, `paper/case1_block`).
+//!
+//! **What it is not.** A library for others: embed [`sph_solver::Simulation`] instead. Errors are
+//! reported with `anyhow` as one paragraph, and the process exits non-zero (1 for bad input,
+//! 3 for a simulation that blew up, 2 for bad command-line usage).
+//!
+//! # Example
+//! ```no_run
+//! // Equivalent to `sph check dam_break`:
+//! sph_cli::run_from(["sph", "check", "dam_break"]).unwrap();
+//! ```
+
+mod bundled;
+mod run;
+
+pub use bundled::{BUNDLED, BundledScene};
+pub use run::{RunOptions, RunSummary};
+
+use anyhow::{Context, Result, bail};
+use clap::{Parser, Subcommand, ValueEnum};
+use std::path::PathBuf;
+use std::process::ExitCode;
+
+/// Command-line interface of `sph`.
+#[derive(Debug, Parser)]
+#[command(
+    name = "sph",
+    version,
+    about = "Smoothed Particle Hydrodynamics fluid solver"
+)]
+pub struct Cli {
+    /// What to do.
+    #[command(subcommand)]
+    pub command: Command,
+}
+
+/// Output format of `sph run`.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, ValueEnum)]
+pub enum OutputFormat {
+    /// VTK XML: one `.vtu` per frame and a `series.pvd` (ParaView, meshio).
+    Vtk,
+    /// One CSV file per frame (`x,y,z,vx,vy,vz,density,pressure`).
+    Csv,
+    /// No output files (benchmarking).
+    None,
+}
+
+/// The subcommands.
+#[derive(Debug, Subcommand)]
+pub enum Command {
+    /// Simulate a scene and write its frames.
+    Run(RunArgs),
+    /// Validate a scene and print what it would simulate.
+    Check {
+        /// Scene file (.ron) or bundled scene name.
+        scene: String,
+        /// Override the particle spacing (m), keeping the support-to-spacing ratio.
+        #[arg(long)]
+        spacing: Option<f32>,
+    },
+    /// List the bundled scenes.
+    Scenes,
+}
+
+/// Arguments of `sph run`.
+#[derive(Debug, clap::Args)]
+pub struct RunArgs {
+    /// Scene file (.ron) or bundled scene name (see `sph scenes`).
+    pub scene: String,
+    /// Output directory [default: out/<scene name>].
+    #[arg(long)]
+    pub out: Option<PathBuf>,
+    /// Output format.
+    #[arg(long, value_enum, default_value_t = OutputFormat::Vtk)]
+    pub format: OutputFormat,
+    /// Number of steps to run (instead of the scene's duration).
+    #[arg(long, conflicts_with = "duration")]
+    pub steps: Option<u64>,
+    /// Simulated seconds to run (instead of the scene's duration).
+    #[arg(long)]
+    pub duration: Option<f64>,
+    /// Write a frame every K steps (overrides the scene's output cadence).
+    #[arg(long)]
+    pub every: Option<u32>,
+    /// Worker threads [default: all cores].
+    #[arg(long)]
+    pub threads: Option<usize>,
+    /// Particle spacing (m): refines or coarsens the scene keeping the support-to-spacing ratio.
+    #[arg(long)]
+    pub spacing: Option<f32>,
+    /// Time step (s), overriding the scene's.
+    #[arg(long)]
+    pub dt: Option<f32>,
+    /// Write the run summary as JSON to this file.
+    #[arg(long)]
+    pub summary: Option<PathBuf>,
+    /// Print the wall time of each stage of the step at the end.
+    #[arg(long)]
+    pub profile: bool,
+    /// No progress bar and no summary on stdout.
+    #[arg(long, short)]
+    pub quiet: bool,
+}
+
+/// Runs `sph` with the process's arguments and turns errors into a message and an exit code.
+pub fn main() -> ExitCode {
+    match run_from(std::env::args_os()) {
+        Ok(code) => code,
+        Err(error) => {
+            eprintln!("error: {error:#}");
+            ExitCode::from(1)
+        }
+    }
+}
+
+/// Runs `sph` with the given arguments (the first is the program name).
+pub fn run_from<I, T>(args: I) -> Result<ExitCode>
+where
+    I: IntoIterator<Item = T>,
+    T: Into<std::ffi::OsString> + Clone,
+{
+    let cli = match Cli::try_parse_from(args) {
+        Ok(cli) => cli,
+        Err(e) => {
+            let code = if e.use_stderr() { 2 } else { 0 };
+            let _ = e.print();
+            return Ok(ExitCode::from(code));
+        }
+    };
+    match cli.command {
+        Command::Run(args) => run::run(&args),
+        Command::Check { scene, spacing } => check(&scene, spacing).map(|()| ExitCode::SUCCESS),
+        Command::Scenes => {
+            println!("{:<30} {:<40} description", "name", "file");
+            for s in BUNDLED {
+                let description = sph_scenes::parse(s.source, None)
+                    .map(|l| l.scene.description.clone())
+                    .unwrap_or_default();
+                println!("{:<30} {:<40} {description}", s.name, s.path);
+            }
+            Ok(ExitCode::SUCCESS)
+        }
+    }
+}
+
+/// Loads a scene from a file, or from the bundled scenes when no such file exists.
+pub fn load_scene(scene: &str) -> Result<sph_scenes::LoadedScene> {
+    let path = PathBuf::from(scene);
+    if path.exists() {
+        return Ok(sph_scenes::load(&path)?);
+    }
+    if let Some(bundled) = bundled::find(scene) {
+        return Ok(sph_scenes::parse(
+            bundled.source,
+            Some(std::path::Path::new(bundled.path)),
+        )?);
+    }
+    if scene.ends_with(".ron") || scene.contains(std::path::MAIN_SEPARATOR) {
+        bail!("scene file {scene} does not exist (and is not a bundled scene: see `sph scenes`)");
+    }
+    bail!("no scene file or bundled scene named `{scene}` (see `sph scenes`)")
+}
+
+fn check(scene: &str, spacing: Option<f32>) -> Result<()> {
+    let loaded = load_scene(scene)?;
+    let overrides = sph_scenes::Overrides { spacing };
+    let setup = loaded.build(&overrides)?;
+    let config = setup.config.clone();
+    let n = setup.positions.len();
+    let simulation = sph_solver::Simulation::new(config.clone(), setup.positions, setup.velocities)
+        .with_context(|| format!("scene `{}` cannot be simulated", setup.name))?;
+    let stats = simulation.last_stats();
+    let sound = config.eos.sound_speed(config.rest_density);
+    let steps = (setup.duration / config.time_step as f64).ceil() as u64;
+    let ratio = config.support_radius / setup.spacing;
+    println!(
+        "scene            {} ({})",
+        setup.name,
+        loaded
+            .file()
+            .map(|p| p.display().to_string())
+            .unwrap_or_default()
+    );
+    println!("particles        {n}");
+    println!(
+        "spacing          {} m, support h = {} m ({ratio:.2} spacings)",
+        setup.spacing, config.support_radius
+    );
+    println!(
+        "neighbours       {:.1} mean, {} max at t = 0 (a full lattice gives {:.0})",
+        stats.mean_neighbors,
+        simulation.neighbors().max_count(),
+        lattice_neighbours(ratio)
+    );
+    println!(
+        "density at t = 0 max compression {:.3} %",
+        stats.density_error_max * 100.0
+    );
+    println!(
+        "method           {} with {}",
+        config.method.name(),
+        config.integrator.name()
+    );
+    println!(
+        "time step        {} s, {steps} steps for {} s",
+        config.time_step, setup.duration
+    );
+    println!(
+        "CFL estimate     acoustic Δt·c/h = {:.3} (c = {sound:.2} m/s; WCSPH wants ≲ 0.4), flow Δt·v/h = {:.3} (v = max(initial, √(2gH)) = {:.2} m/s)",
+        config.time_step * sound / config.support_radius,
+        config.time_step * flow_speed(&config, stats.max_speed) / config.support_radius,
+        flow_speed(&config, stats.max_speed)
+    );
+    println!(
+        "output           a frame every {} steps",
+        setup.output_every
+    );
+    println!(
+        "speed limit      {:.3e} m/s (a faster particle stops the run as blown up)",
+        simulation.speed_limit()
+    );
+    Ok(())
+}
+
+/// Number of lattice points strictly within `ratio` spacings of a lattice point (itself excluded).
+fn lattice_neighbours(ratio: f32) -> f32 {
+    let n = ratio.ceil() as i32;
+    let mut count = 0;
+    for i in -n..=n {
+        for j in -n..=n {
+            for k in -n..=n {
+                let r2 = (i * i + j * j + k * k) as f32;
+                if r2 > 0.0 && r2 < ratio * ratio {
+                    count += 1;
+                }
+            }
+        }
+    }
+    count as f32
+}
+
+fn flow_speed(config: &sph_solver::SolverConfig, initial: f32) -> f32 {
+    let height = config.container.map(|c| c.max.y - c.min.y).unwrap_or(0.0);
+    initial.max((2.0 * config.gravity.length() * height).sqrt())
+}

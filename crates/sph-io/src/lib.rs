@@ -440,6 +440,17 @@ where
     }
 }
 
+/// Writes `bytes` to `path` atomically (temporary file, sync, rename): readers see the old file or
+/// the whole new one, never a part. For small side files such as run summaries.
+pub fn write_bytes_atomic(path: impl AsRef<Path>, bytes: &[u8]) -> Result<(), IoError> {
+    write_atomic(path.as_ref(), |out, tmp| {
+        out.write_all(bytes).map_err(|source| IoError::Write {
+            path: tmp.to_path_buf(),
+            source,
+        })
+    })
+}
+
 /// Writes one frame as a VTK XML unstructured grid (`.vtu`), atomically.
 ///
 /// Each particle is a `Vertex` cell; point data arrays are `velocity` (3 components), `density`

@@ -1,10 +1,10 @@
 //! Evaluation cost of each kernel's value and gradient over a batch of separations.
 use criterion::{Criterion, criterion_group, criterion_main};
-use std::hint::black_box;
 use glam::Vec3;
 use sph_kernels::{
     CubicSpline, Kernel, KernelLaplacian, Poly6, Spiky, ViscosityKernel, WendlandC2,
 };
+use std::hint::black_box;
 
 fn separations() -> Vec<Vec3> {
     // A deterministic spread of separations inside and just outside the support of h = 1.

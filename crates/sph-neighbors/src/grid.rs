@@ -1,7 +1,7 @@
 //! Uniform-grid neighbour search: counting sort into cells, parallel 27-cell queries.
 
-use crate::{NeighborLists, NeighborSearch, valid_radius, within};
-use glam::Vec3;
+use crate::{NeighborLists, NeighborSearch, valid_radius, within_a};
+use glam::{Vec3, Vec3A};
 use rayon::prelude::*;
 
 /// Cells are enlarged by this relative margin over the search radius, so that rounding in the
@@ -38,6 +38,8 @@ pub struct UniformGrid {
     bucket_of: Vec<u32>,
     bucket_start: Vec<u32>,
     sorted: Vec<u32>,
+    /// Positions in `sorted` order, so that a query scans candidates contiguously.
+    sorted_positions: Vec<Vec3A>,
     chunk_lists: Vec<Vec<u32>>,
     last_layout_hashed: bool,
 }
@@ -194,6 +196,12 @@ impl NeighborSearch for UniformGrid {
             cursor[0] = 0;
         }
 
+        self.sorted_positions.resize(n, Vec3A::ZERO);
+        self.sorted_positions
+            .par_iter_mut()
+            .zip(self.sorted.par_iter())
+            .for_each(|(p, &i)| *p = Vec3A::from(positions[i as usize]));
+
         // 4. Query the 27 surrounding cells of every particle, chunk by chunk in parallel.
         let chunks = n.div_ceil(CHUNK);
         if self.chunk_lists.len() < chunks {
@@ -202,7 +210,7 @@ impl NeighborSearch for UniformGrid {
         let cell_of = &self.cell_of;
         let bucket_start = &self.bucket_start;
         let sorted = &self.sorted;
-        let hashed = self.last_layout_hashed;
+        let sorted_positions = &self.sorted_positions;
         self.chunk_lists[..chunks]
             .par_iter_mut()
             .zip(lists.offsets[1..].par_chunks_mut(CHUNK))
@@ -214,7 +222,41 @@ impl NeighborSearch for UniformGrid {
                     let before = buffer.len();
                     let c = cell_of[i];
                     if c != NO_CELL {
-                        let x_i = positions[i];
+                        let x_i = Vec3A::from(positions[i]);
+                        let mut scan = |range: std::ops::Range<usize>, cell: Option<[u32; 3]>| {
+                            let candidates = sorted[range.clone()]
+                                .iter()
+                                .zip(&sorted_positions[range.clone()]);
+                            if let Some(cell) = cell {
+                                for (&j, &x_j) in candidates {
+                                    // Skip hash collisions and buckets visited twice.
+                                    if cell_of[j as usize] == cell
+                                        && j as usize != i
+                                        && within_a(x_i, x_j, radius2)
+                                    {
+                                        buffer.push(j);
+                                    }
+                                }
+                                return;
+                            }
+                            // Branch-free compaction: every candidate is written, and the length
+                            // advances only for a neighbour (about one candidate in six), which
+                            // avoids a mispredicted branch per candidate.
+                            buffer.reserve(range.len());
+                            let spare = buffer.spare_capacity_mut();
+                            let mut found = 0;
+                            for (&j, &x_j) in candidates {
+                                spare[found].write(j);
+                                found +=
+                                    usize::from((j as usize != i) & within_a(x_i, x_j, radius2));
+                            }
+                            let len = buffer.len() + found;
+                            // SAFETY: the first `found` spare slots were initialised just above,
+                            // and `found ≤ range.len() ≤` the reserved spare capacity.
+                            unsafe { buffer.set_len(len) };
+                        };
+                        let x_lo = c[0].saturating_sub(1);
+                        let x_hi = (c[0] as u64 + 1).min(dims[0] - 1) as u32;
                         for dz in -1i64..=1 {
                             let z = c[2] as i64 + dz;
                             if z < 0 || z as u64 >= dims[2] {
@@ -225,23 +267,27 @@ impl NeighborSearch for UniformGrid {
                                 if y < 0 || y as u64 >= dims[1] {
                                     continue;
                                 }
-                                for dx in -1i64..=1 {
-                                    let x = c[0] as i64 + dx;
-                                    if x < 0 || x as u64 >= dims[0] {
-                                        continue;
+                                let (y, z) = (y as u32, z as u32);
+                                match layout {
+                                    Layout::Dense => {
+                                        // Cells x−1, x, x+1 of a row are consecutive buckets:
+                                        // one contiguous range of sorted particles.
+                                        let first = bucket_of_cell([x_lo, y, z]) as usize;
+                                        let last = bucket_of_cell([x_hi, y, z]) as usize;
+                                        scan(
+                                            bucket_start[first] as usize
+                                                ..bucket_start[last + 1] as usize,
+                                            None,
+                                        );
                                     }
-                                    let cell = [x as u32, y as u32, z as u32];
-                                    let b = bucket_of_cell(cell) as usize;
-                                    let range =
-                                        bucket_start[b] as usize..bucket_start[b + 1] as usize;
-                                    for &j in &sorted[range] {
-                                        let j_usize = j as usize;
-                                        if hashed && cell_of[j_usize] != cell {
-                                            continue; // a hash collision, or a duplicate bucket
-                                        }
-                                        if j_usize != i && within(x_i, positions[j_usize], radius2)
-                                        {
-                                            buffer.push(j);
+                                    Layout::Hashed { .. } => {
+                                        for x in x_lo..=x_hi {
+                                            let b = bucket_of_cell([x, y, z]) as usize;
+                                            scan(
+                                                bucket_start[b] as usize
+                                                    ..bucket_start[b + 1] as usize,
+                                                Some([x, y, z]),
+                                            );
                                         }
                                     }
                                 }

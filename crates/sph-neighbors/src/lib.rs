@@ -28,7 +28,7 @@
 //!
 //! # Example
 //! ```
-//! use glam::Vec3;
+//! use glam::{Vec3, Vec3A};
 //! use sph_neighbors::{NeighborLists, NeighborSearch, UniformGrid};
 //!
 //! let positions = vec![Vec3::ZERO, Vec3::new(0.5, 0.0, 0.0), Vec3::new(3.0, 0.0, 0.0)];
@@ -50,7 +50,7 @@ pub use grid::UniformGrid;
 pub use lists::NeighborLists;
 pub use morton::{morton_code, morton_order};
 
-use glam::Vec3;
+use glam::{Vec3, Vec3A};
 
 /// A fixed-radius neighbour search.
 pub trait NeighborSearch: Send {
@@ -66,8 +66,15 @@ pub trait NeighborSearch: Send {
 
 /// True when `j` is a neighbour of `i` at squared radius `radius2`: the one definition that every
 /// implementation uses, so that their results are identical.
+///
+/// The arithmetic is done on [`Vec3A`] (SIMD lanes), which the grid's scan uses too.
 #[inline(always)]
 pub fn within(x_i: Vec3, x_j: Vec3, radius2: f32) -> bool {
+    within_a(Vec3A::from(x_i), Vec3A::from(x_j), radius2)
+}
+
+#[inline(always)]
+pub(crate) fn within_a(x_i: Vec3A, x_j: Vec3A, radius2: f32) -> bool {
     (x_i - x_j).length_squared() < radius2
 }
 

@@ -1,0 +1,188 @@
+//! The scene file format: serde types mirroring the RON text one to one.
+//!
+//! Every struct rejects unknown fields; optional fields have the defaults documented on them.
+
+use serde::Deserialize;
+
+/// A 3-vector written `(x, y, z)`.
+pub type Vector = [f32; 3];
+
+/// A whole scene: what to simulate and how.
+#[derive(Clone, Debug, Deserialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct Scene {
+    /// Short name, used for output file names and reports.
+    pub name: String,
+    /// Free text shown by `sph check`.
+    #[serde(default)]
+    pub description: String,
+    /// The box the fluid lives in (walls on all six sides); `None` leaves the fluid unbounded.
+    #[serde(default)]
+    pub domain: Option<Domain>,
+    /// Blocks of fluid particles (at least one).
+    pub fluid: Vec<FluidBlock>,
+    /// How particles sample the fluid.
+    pub particles: ParticleSampling,
+    /// Material parameters.
+    pub material: Material,
+    /// Smoothing kernel.
+    pub kernel: KernelSettings,
+    /// Gravitational acceleration (m/s²); default `(0, -9.81, 0)` (y is up).
+    #[serde(default = "default_gravity")]
+    pub gravity: Vector,
+    /// Pressure solver; default `Wcsph`.
+    #[serde(default)]
+    pub method: MethodName,
+    /// Time integrator; default `SymplecticEuler`.
+    #[serde(default)]
+    pub integrator: IntegratorName,
+    /// Time stepping.
+    pub time: TimeSettings,
+    /// Output cadence.
+    #[serde(default)]
+    pub output: OutputSettings,
+}
+
+fn default_gravity() -> Vector {
+    [0.0, -9.81, 0.0]
+}
+
+/// The container box and how its walls respond.
+#[derive(Clone, Debug, Deserialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct Domain {
+    /// Lower corner (m).
+    pub min: Vector,
+    /// Upper corner (m).
+    pub max: Vector,
+    /// Fraction of the normal speed kept when a particle hits a wall, in [0, 1]; default 0.
+    #[serde(default)]
+    pub restitution: f32,
+    /// Fraction of the tangential speed lost on contact, in [0, 1]; default 0.
+    #[serde(default)]
+    pub friction: f32,
+}
+
+/// An axis-aligned block of fluid, given by its lower corner and either its upper corner or its
+/// particle counts per axis.
+#[derive(Clone, Debug, Deserialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct FluidBlock {
+    /// Lower corner of the block's volume (m). Particles sit at cell centres,
+    /// `min + (i + ½) · spacing`, so the block's particles fill exactly `[min, max]`.
+    pub min: Vector,
+    /// Upper corner (m); the count per axis is `round((max − min) / spacing)`.
+    #[serde(default)]
+    pub max: Option<Vector>,
+    /// Particles per axis (instead of `max`).
+    #[serde(default)]
+    pub counts: Option<[u32; 3]>,
+    /// Initial velocity of every particle of the block (m/s); default zero.
+    #[serde(default)]
+    pub velocity: Vector,
+}
+
+/// Particle sampling of the fluid.
+#[derive(Clone, Debug, Deserialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct ParticleSampling {
+    /// Distance between neighbouring particles (m).
+    pub spacing: f32,
+    /// Mass of one particle (kg); default `rest_density · spacing³`, which puts the interior of
+    /// every block exactly at rest density.
+    #[serde(default)]
+    pub mass: Option<f32>,
+}
+
+/// Fluid material.
+#[derive(Clone, Debug, Deserialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct Material {
+    /// Rest density ρ0 (kg/m³).
+    pub rest_density: f32,
+    /// Dynamic viscosity μ of Müller et al. 2003 (Pa·s); default 0 (no viscosity pass).
+    #[serde(default)]
+    pub viscosity: Option<f32>,
+    /// Kinematic viscosity ν = μ/ρ0 (m²/s), instead of `viscosity`.
+    #[serde(default)]
+    pub kinematic_viscosity: Option<f32>,
+    /// Equation of state (for WCSPH).
+    pub eos: Eos,
+    /// Cut negative pressures to zero (no tension at free surfaces); default true.
+    #[serde(default = "default_true")]
+    pub clamp_negative_pressure: bool,
+}
+
+fn default_true() -> bool {
+    true
+}
+
+/// Equation of state.
+#[derive(Clone, Copy, Debug, Deserialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub enum Eos {
+    /// `p = k (ρ − ρ0)` (Müller et al. 2003; the seed paper).
+    Linear {
+        /// `k` (Pa per kg/m³).
+        stiffness: f32,
+    },
+    /// `p = B ((ρ/ρ0)^γ − 1)` (Becker & Teschner 2007).
+    Tait {
+        /// `B` (Pa).
+        stiffness: f32,
+        /// `γ`; default 7.
+        #[serde(default = "default_exponent")]
+        exponent: f32,
+    },
+}
+
+fn default_exponent() -> f32 {
+    7.0
+}
+
+/// Kernel settings.
+#[derive(Clone, Debug, Deserialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct KernelSettings {
+    /// Support radius h (m): particles closer than h interact.
+    pub support: f32,
+}
+
+/// Pressure solver names as written in scene files.
+#[derive(Clone, Copy, Debug, Deserialize, PartialEq, Eq, Default)]
+pub enum MethodName {
+    /// Weakly compressible SPH (Müller et al. 2003).
+    #[default]
+    Wcsph,
+}
+
+/// Integrator names as written in scene files.
+#[derive(Clone, Copy, Debug, Deserialize, PartialEq, Eq, Default)]
+pub enum IntegratorName {
+    /// Explicit Euler (the seed paper's).
+    ForwardEuler,
+    /// Semi-implicit Euler.
+    #[default]
+    SymplecticEuler,
+    /// Leap-frog.
+    LeapFrog,
+}
+
+/// Time stepping.
+#[derive(Clone, Debug, Deserialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct TimeSettings {
+    /// Time step Δt (s).
+    pub dt: f32,
+    /// Simulated duration (s).
+    pub duration: f64,
+}
+
+/// Output cadence.
+#[derive(Clone, Debug, Deserialize, PartialEq, Default)]
+#[serde(deny_unknown_fields)]
+pub struct OutputSettings {
+    /// Write a frame every this many steps; default: the number of steps closest to 1/60 s.
+    #[serde(default)]
+    pub every: Option<u32>,
+}

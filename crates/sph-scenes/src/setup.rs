@@ -1,0 +1,488 @@
+//! Validation of a parsed scene and its conversion into a solver configuration and particles.
+
+use crate::format::{Eos, FluidBlock, IntegratorName, MethodName, Scene, Vector};
+use crate::locate::{Segment, locate};
+use crate::{Location, SceneError};
+use glam::Vec3;
+use sph_solver::{
+    BoxContainer, EquationOfState, Integrator, Method, NeighborAlgorithm, SolverConfig,
+};
+use std::path::{Path, PathBuf};
+
+/// The most particles a scene may ask for (about 10 GB of state at the solver's ~200 bytes per
+/// particle); larger requests are refused before anything is allocated.
+pub const MAX_PARTICLES: u64 = 50_000_000;
+/// Largest accepted support radius in particle spacings (≈ 900 neighbours at 6).
+pub const MAX_SUPPORT_OVER_SPACING: f32 = 6.0;
+
+/// Changes applied on top of a scene file (the CLI's flags).
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct Overrides {
+    /// A new particle spacing; the support radius scales with it (constant neighbour count) and
+    /// a given particle mass scales with its cube (constant density).
+    pub spacing: Option<f32>,
+}
+
+/// A scene ready to simulate: the solver's configuration and the initial particles.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Setup {
+    /// Scene name.
+    pub name: String,
+    /// Solver configuration.
+    pub config: SolverConfig,
+    /// Initial positions.
+    pub positions: Vec<Vec3>,
+    /// Initial velocities.
+    pub velocities: Vec<Vec3>,
+    /// Particle spacing actually used (m).
+    pub spacing: f32,
+    /// Simulated duration (s).
+    pub duration: f64,
+    /// Steps between output frames.
+    pub output_every: u32,
+}
+
+/// A parsed scene together with its source text, so that errors can point into it.
+#[derive(Clone, Debug)]
+pub struct LoadedScene {
+    /// The scene as parsed.
+    pub scene: Scene,
+    source: String,
+    file: Option<PathBuf>,
+}
+
+/// Reads and parses a scene file (see [`LoadedScene::build`] for the semantic checks).
+pub fn load(path: impl AsRef<Path>) -> Result<LoadedScene, SceneError> {
+    let path = path.as_ref();
+    let source = std::fs::read_to_string(path).map_err(|source| SceneError::Read {
+        path: path.to_path_buf(),
+        source,
+    })?;
+    parse(&source, Some(path))
+}
+
+/// Parses scene text; `file` is only used in error messages.
+pub fn parse(source: &str, file: Option<&Path>) -> Result<LoadedScene, SceneError> {
+    let options =
+        ron::Options::default().with_default_extension(ron::extensions::Extensions::IMPLICIT_SOME);
+    let scene: Scene = options.from_str(source).map_err(|e| SceneError::Syntax {
+        location: Location {
+            file: file.map(Path::to_path_buf),
+            position: Some(crate::Position {
+                line: e.span.start.line,
+                column: e.span.start.col,
+            }),
+        },
+        message: e.code.to_string(),
+    })?;
+    Ok(LoadedScene {
+        scene,
+        source: source.to_owned(),
+        file: file.map(Path::to_path_buf),
+    })
+}
+
+/// A field path such as `fluid[1].max`, kept as segments for [`locate`].
+struct FieldPath(Vec<Segment<'static>>);
+
+impl FieldPath {
+    fn of(segments: &[Segment<'static>]) -> Self {
+        Self(segments.to_vec())
+    }
+    fn text(&self) -> String {
+        let mut s = String::new();
+        for seg in &self.0 {
+            match seg {
+                Segment::Field(f) => {
+                    if !s.is_empty() {
+                        s.push('.');
+                    }
+                    s.push_str(f);
+                }
+                Segment::Index(i) => s.push_str(&format!("[{i}]")),
+            }
+        }
+        s
+    }
+}
+
+fn vec3(v: Vector) -> Vec3 {
+    Vec3::from_array(v)
+}
+
+impl LoadedScene {
+    /// The file the scene came from.
+    pub fn file(&self) -> Option<&Path> {
+        self.file.as_deref()
+    }
+
+    fn invalid(&self, path: &[Segment<'static>], message: impl Into<String>) -> SceneError {
+        let path = FieldPath::of(path);
+        SceneError::Invalid {
+            location: Location {
+                file: self.file.clone(),
+                position: locate(&self.source, &path.0),
+            },
+            field: path.text(),
+            message: message.into(),
+        }
+    }
+
+    fn positive(&self, path: &[Segment<'static>], value: f64) -> Result<(), SceneError> {
+        if value.is_finite() && value > 0.0 {
+            Ok(())
+        } else {
+            Err(self.invalid(path, format!("must be positive and finite, got {value}")))
+        }
+    }
+
+    fn finite_vector(&self, path: &[Segment<'static>], v: Vector) -> Result<(), SceneError> {
+        if v.iter().all(|c| c.is_finite()) {
+            Ok(())
+        } else {
+            Err(self.invalid(path, format!("must be finite, got {v:?}")))
+        }
+    }
+
+    fn unit_interval(&self, path: &[Segment<'static>], value: f32) -> Result<(), SceneError> {
+        if (0.0..=1.0).contains(&value) {
+            Ok(())
+        } else {
+            Err(self.invalid(path, format!("must lie in [0, 1], got {value}")))
+        }
+    }
+
+    /// The particle spacing after overrides.
+    pub fn spacing(&self, overrides: &Overrides) -> f32 {
+        overrides.spacing.unwrap_or(self.scene.particles.spacing)
+    }
+
+    /// Particle counts per axis of every block, after validating the block geometry.
+    fn block_counts(&self, spacing: f32) -> Result<Vec<[u64; 3]>, SceneError> {
+        use Segment::*;
+        let original = self.scene.particles.spacing;
+        let mut all = Vec::new();
+        for (b, block) in self.scene.fluid.iter().enumerate() {
+            self.finite_vector(&[Field("fluid"), Index(b), Field("min")], block.min)?;
+            self.finite_vector(
+                &[Field("fluid"), Index(b), Field("velocity")],
+                block.velocity,
+            )?;
+            let extent = match (block.max, block.counts) {
+                (Some(_), Some(_)) => {
+                    return Err(self.invalid(
+                        &[Field("fluid"), Index(b), Field("counts")],
+                        "cannot be given together with `max`: give one of them",
+                    ));
+                }
+                (None, None) => {
+                    return Err(self.invalid(
+                        &[Field("fluid"), Index(b)],
+                        "needs either `max` or `counts`",
+                    ));
+                }
+                (Some(max), None) => {
+                    self.finite_vector(&[Field("fluid"), Index(b), Field("max")], max)?;
+                    let extent = vec3(max) - vec3(block.min);
+                    if !extent.cmpgt(Vec3::ZERO).all() {
+                        return Err(self.invalid(
+                            &[Field("fluid"), Index(b), Field("max")],
+                            format!("{max:?} must exceed `min` {:?} on every axis", block.min),
+                        ));
+                    }
+                    extent
+                }
+                (None, Some(counts)) => {
+                    if counts.contains(&0) {
+                        return Err(self.invalid(
+                            &[Field("fluid"), Index(b), Field("counts")],
+                            format!("must be at least 1 on every axis, got {counts:?}"),
+                        ));
+                    }
+                    // The block's volume is fixed by the file's spacing; a new spacing resamples it.
+                    Vec3::new(counts[0] as f32, counts[1] as f32, counts[2] as f32) * original
+                }
+            };
+            let counts =
+                [0, 1, 2].map(|a| (extent[a] as f64 / spacing as f64).round().max(0.0) as u64);
+            if counts.contains(&0) {
+                return Err(self.invalid(
+                    &[Field("fluid"), Index(b)],
+                    format!("is thinner than one particle spacing ({spacing}) along some axis: extent {extent}"),
+                ));
+            }
+            all.push(counts);
+        }
+        Ok(all)
+    }
+
+    /// How many particles the scene creates with these overrides (without creating them).
+    pub fn particle_count(&self, overrides: &Overrides) -> Result<u64, SceneError> {
+        let spacing = self.spacing(overrides);
+        self.positive(
+            &[Segment::Field("particles"), Segment::Field("spacing")],
+            spacing as f64,
+        )?;
+        Ok(self
+            .block_counts(spacing)?
+            .iter()
+            .map(|c| c[0].saturating_mul(c[1]).saturating_mul(c[2]))
+            .fold(0u64, u64::saturating_add))
+    }
+
+    /// Validates every field and builds the solver configuration and initial particles.
+    pub fn build(&self, overrides: &Overrides) -> Result<Setup, SceneError> {
+        use Segment::*;
+        let s = &self.scene;
+        let spacing = self.spacing(overrides);
+        let scale = spacing / s.particles.spacing;
+        self.positive(
+            &[Field("particles"), Field("spacing")],
+            s.particles.spacing as f64,
+        )?;
+        if let Some(new) = overrides.spacing
+            && !(new.is_finite() && new > 0.0)
+        {
+            return Err(SceneError::Invalid {
+                location: Location {
+                    file: self.file.clone(),
+                    position: None,
+                },
+                field: "--spacing".into(),
+                message: format!("must be positive and finite, got {new}"),
+            });
+        }
+        self.positive(
+            &[Field("material"), Field("rest_density")],
+            s.material.rest_density as f64,
+        )?;
+        self.positive(
+            &[Field("kernel"), Field("support")],
+            s.kernel.support as f64,
+        )?;
+        self.positive(&[Field("time"), Field("dt")], s.time.dt as f64)?;
+        self.positive(&[Field("time"), Field("duration")], s.time.duration)?;
+        self.finite_vector(&[Field("gravity")], s.gravity)?;
+        if let Some(mass) = s.particles.mass {
+            self.positive(&[Field("particles"), Field("mass")], mass as f64)?;
+        }
+        let ratio = s.kernel.support / s.particles.spacing;
+        if ratio <= 1.0 {
+            return Err(self.invalid(
+                &[Field("kernel"), Field("support")],
+                format!("{} is not larger than the particle spacing {}: particles at rest would have no neighbours", s.kernel.support, s.particles.spacing),
+            ));
+        }
+        if ratio > MAX_SUPPORT_OVER_SPACING {
+            return Err(self.invalid(
+                &[Field("kernel"), Field("support")],
+                format!(
+                    "{} is {ratio:.1} particle spacings: about {:.0} neighbours per particle; at most {MAX_SUPPORT_OVER_SPACING} spacings are accepted",
+                    s.kernel.support,
+                    4.0 / 3.0 * std::f32::consts::PI * ratio.powi(3)
+                ),
+            ));
+        }
+        let viscosity = match (s.material.viscosity, s.material.kinematic_viscosity) {
+            (Some(_), Some(_)) => {
+                return Err(self.invalid(
+                    &[Field("material"), Field("kinematic_viscosity")],
+                    "cannot be given together with `viscosity`: give one of them",
+                ));
+            }
+            (Some(mu), None) => {
+                if !(mu.is_finite() && mu >= 0.0) {
+                    return Err(self.invalid(
+                        &[Field("material"), Field("viscosity")],
+                        format!("must be zero or positive, got {mu}"),
+                    ));
+                }
+                mu
+            }
+            (None, Some(nu)) => {
+                if !(nu.is_finite() && nu >= 0.0) {
+                    return Err(self.invalid(
+                        &[Field("material"), Field("kinematic_viscosity")],
+                        format!("must be zero or positive, got {nu}"),
+                    ));
+                }
+                nu * s.material.rest_density
+            }
+            (None, None) => 0.0,
+        };
+        let eos = match s.material.eos {
+            Eos::Linear { stiffness } => {
+                self.positive(
+                    &[Field("material"), Field("eos"), Field("stiffness")],
+                    stiffness as f64,
+                )?;
+                EquationOfState::Linear { stiffness }
+            }
+            Eos::Tait {
+                stiffness,
+                exponent,
+            } => {
+                self.positive(
+                    &[Field("material"), Field("eos"), Field("stiffness")],
+                    stiffness as f64,
+                )?;
+                self.positive(
+                    &[Field("material"), Field("eos"), Field("exponent")],
+                    exponent as f64,
+                )?;
+                EquationOfState::Tait {
+                    stiffness,
+                    exponent,
+                }
+            }
+        };
+        let container = match &s.domain {
+            None => None,
+            Some(d) => {
+                self.finite_vector(&[Field("domain"), Field("min")], d.min)?;
+                self.finite_vector(&[Field("domain"), Field("max")], d.max)?;
+                if !vec3(d.min).cmplt(vec3(d.max)).all() {
+                    return Err(self.invalid(
+                        &[Field("domain"), Field("max")],
+                        format!("{:?} must exceed `min` {:?} on every axis", d.max, d.min),
+                    ));
+                }
+                self.unit_interval(&[Field("domain"), Field("restitution")], d.restitution)?;
+                self.unit_interval(&[Field("domain"), Field("friction")], d.friction)?;
+                Some(BoxContainer {
+                    min: vec3(d.min),
+                    max: vec3(d.max),
+                    restitution: d.restitution,
+                    friction: d.friction,
+                })
+            }
+        };
+        if s.fluid.is_empty() {
+            return Err(self.invalid(
+                &[Field("fluid")],
+                "is empty: a scene needs at least one block of fluid",
+            ));
+        }
+        if let Some(every) = s.output.every
+            && every == 0
+        {
+            return Err(self.invalid(&[Field("output"), Field("every")], "must be at least 1"));
+        }
+
+        let counts = self.block_counts(spacing)?;
+        let total = counts
+            .iter()
+            .map(|c| c[0].saturating_mul(c[1]).saturating_mul(c[2]))
+            .fold(0u64, u64::saturating_add);
+        if total > MAX_PARTICLES {
+            return Err(self.invalid(
+                &[Field("particles"), Field("spacing")],
+                format!("{spacing} gives {total} particles (about {:.1} GB); at most {MAX_PARTICLES} are accepted", total as f64 * 200.0 / 1e9),
+            ));
+        }
+        let volumes: Vec<(Vec3, Vec3)> = self
+            .scene
+            .fluid
+            .iter()
+            .zip(&counts)
+            .map(|(b, c)| {
+                (
+                    vec3(b.min),
+                    vec3(b.min) + Vec3::new(c[0] as f32, c[1] as f32, c[2] as f32) * spacing,
+                )
+            })
+            .collect();
+        let slack = 1e-3 * spacing;
+        for (b, (lo, hi)) in volumes.iter().enumerate() {
+            if let Some(c) = &container
+                && !(lo.cmpge(c.min - slack).all() && hi.cmple(c.max + slack).all())
+            {
+                return Err(self.invalid(
+                    &[Field("fluid"), Index(b)],
+                    format!(
+                        "spans {lo} to {hi}, which is not inside the domain {} to {}",
+                        c.min, c.max
+                    ),
+                ));
+            }
+            for (other, (lo2, hi2)) in volumes.iter().enumerate().take(b) {
+                let overlap = hi.min(*hi2) - lo.max(*lo2);
+                if overlap.cmpgt(Vec3::splat(slack)).all() {
+                    return Err(self.invalid(
+                        &[Field("fluid"), Index(b)],
+                        format!("overlaps block {other}: overlapping particles would start at twice the rest density"),
+                    ));
+                }
+            }
+        }
+
+        let mut positions = Vec::with_capacity(total as usize);
+        let mut velocities = Vec::with_capacity(total as usize);
+        for (block, c) in self.scene.fluid.iter().zip(&counts) {
+            sample_block(block, *c, spacing, container.as_ref(), &mut positions);
+            velocities.resize(positions.len(), vec3(block.velocity));
+        }
+
+        let rest_mass = s.material.rest_density * spacing.powi(3);
+        let particle_mass = s.particles.mass.map_or(rest_mass, |m| m * scale.powi(3));
+        let dt = s.time.dt;
+        let output_every = s
+            .output
+            .every
+            .unwrap_or_else(|| ((1.0 / 60.0) / dt as f64).round().max(1.0) as u32);
+        let config = SolverConfig {
+            support_radius: s.kernel.support * scale,
+            particle_mass,
+            rest_density: s.material.rest_density,
+            viscosity,
+            eos,
+            clamp_negative_pressure: s.material.clamp_negative_pressure,
+            gravity: vec3(s.gravity),
+            integrator: match s.integrator {
+                IntegratorName::ForwardEuler => Integrator::ForwardEuler,
+                IntegratorName::SymplecticEuler => Integrator::SymplecticEuler,
+                IntegratorName::LeapFrog => Integrator::LeapFrog,
+            },
+            time_step: dt,
+            container,
+            method: match s.method {
+                MethodName::Wcsph => Method::Wcsph,
+            },
+            neighbor_search: NeighborAlgorithm::Grid,
+            reorder_every: 25,
+            speed_limit: None,
+        };
+        Ok(Setup {
+            name: s.name.clone(),
+            config,
+            positions,
+            velocities,
+            spacing,
+            duration: s.time.duration,
+            output_every,
+        })
+    }
+}
+
+/// Cell-centred samples of a block; samples are clamped into the container so that rounding
+/// at a wall never starts a particle outside it.
+fn sample_block(
+    block: &FluidBlock,
+    counts: [u64; 3],
+    spacing: f32,
+    container: Option<&BoxContainer>,
+    out: &mut Vec<Vec3>,
+) {
+    let min = vec3(block.min);
+    for k in 0..counts[2] {
+        for j in 0..counts[1] {
+            for i in 0..counts[0] {
+                let mut p = min + (Vec3::new(i as f32, j as f32, k as f32) + 0.5) * spacing;
+                if let Some(c) = container {
+                    p = p.clamp(c.min, c.max);
+                }
+                out.push(p);
+            }
+        }
+    }
+}
