@@ -1,1 +1,58 @@
-fn main() {}
+//! Project tasks that are not part of the shipped crates, run as `cargo xtask <task>`
+//! (the alias in `.cargo/config.toml` builds this package in release mode).
+//!
+//! One module per task: add a variant to [`Task`] and a module with an `Args` struct and a
+//! `run` function.
+
+mod bench_sweep;
+mod chart;
+mod machine;
+
+use clap::{Parser, Subcommand};
+use std::path::PathBuf;
+
+/// Project tasks for the sph workspace.
+#[derive(Parser, Debug)]
+#[command(name = "cargo xtask", bin_name = "cargo xtask", version, about)]
+struct Cli {
+    #[command(subcommand)]
+    task: Task,
+}
+
+#[derive(Subcommand, Debug)]
+enum Task {
+    /// Steps per second (the seed paper's FPS) against particle count, for every paper case and
+    /// the dam break, comparing the paper's all-pairs search on one thread with the grid on one
+    /// and on all threads; writes a CSV, charts and a summary.
+    BenchSweep(bench_sweep::Args),
+}
+
+fn main() -> anyhow::Result<()> {
+    match Cli::parse().task {
+        Task::BenchSweep(args) => bench_sweep::run(args),
+    }
+}
+
+/// The workspace root (xtask lives one level below it).
+pub fn workspace_root() -> PathBuf {
+    let manifest = PathBuf::from(env!("CARGO_MANIFEST_DIR"));
+    manifest
+        .parent()
+        .map(PathBuf::from)
+        .unwrap_or(manifest)
+}
+
+/// The command line as a person would type it, for captions and reports.
+pub fn command_line() -> String {
+    let args: Vec<String> = std::env::args().skip(1).collect();
+    let mut line = String::from("cargo xtask");
+    for a in args {
+        line.push(' ');
+        if a.is_empty() || a.contains(char::is_whitespace) {
+            line.push_str(&format!("'{a}'"));
+        } else {
+            line.push_str(&a);
+        }
+    }
+    line
+}

@@ -257,7 +257,8 @@ impl Simulation {
         self.timings.solver += solved - searched;
 
         self.steps += 1;
-        self.time += dt as f64;
+        // The f32 step as its shortest decimal, so 125 steps of 0.008 make 1.0 s, not 1.0000005.
+        self.time += f32_as_decimal_f64(dt);
         let check = self.check_blow_up();
         let mut stats = self.statistics(report.iterations);
         stats.dt = dt;
@@ -418,9 +419,9 @@ impl Simulation {
         &self.last
     }
 
-    /// The speed beyond which a step is reported as a blow-up: the configured one, or ten times
-    /// the largest of the sound speed, the free-fall speed over the container's height, and the
-    /// fastest initial particle.
+    /// The speed beyond which a step is reported as a blow-up: the configured one, or else the
+    /// larger of 1.5 × the equation of state's sound speed and 4 × the larger of the free-fall
+    /// speed over the container's largest extent and the fastest initial particle.
     pub fn speed_limit(&self) -> f32 {
         self.speed_limit
     }
@@ -437,11 +438,19 @@ impl Simulation {
 }
 
 fn derived_speed_limit(config: &SolverConfig, initial_speed: f32) -> f32 {
+    // A weakly compressible fluid moving faster than sound has left the regime its equation of
+    // state models (Mach ≪ 1 is the design point); 1.5 c is a clear sign of a blow-up. Flows driven
+    // by gravity or initial motion get at least 4× their natural speed.
     let sound = config.eos.sound_speed(config.rest_density);
     let fall_height = config
         .container
         .map(|c| (c.max - c.min).max_element())
         .unwrap_or(10.0 * config.support_radius);
     let free_fall = (2.0 * config.gravity.length() * fall_height).sqrt();
-    10.0 * sound.max(free_fall).max(initial_speed)
+    (1.5 * sound).max(4.0 * free_fall.max(initial_speed))
+}
+
+/// `0.008f32` as `0.008f64` (not 0.00800000037997961): the decimal the user wrote.
+fn f32_as_decimal_f64(x: f32) -> f64 {
+    x.to_string().parse().unwrap_or(x as f64)
 }

@@ -1,0 +1,179 @@
+//! The `sph` binary end to end: runs write a readable series and a summary with the promised
+//! keys; bad input and blow-ups exit non-zero with a clear message and no panic.
+
+use std::path::Path;
+use std::process::{Command, Output};
+
+fn sph(args: &[&str]) -> Output {
+    Command::new(env!("CARGO_BIN_EXE_sph"))
+        .args(args)
+        .current_dir(env!("CARGO_MANIFEST_DIR"))
+        .output()
+        .expect("sph runs")
+}
+
+fn text(bytes: &[u8]) -> String {
+    String::from_utf8_lossy(bytes).into_owned()
+}
+
+#[test]
+fn run_writes_a_pvd_series_and_a_json_summary() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("case1");
+    let summary = dir.path().join("summary.json");
+    let o = sph(&[
+        "run",
+        "paper/case1_block",
+        "--steps",
+        "20",
+        "--every",
+        "5",
+        "--threads",
+        "2",
+        "--out",
+        out.to_str().unwrap(),
+        "--summary",
+        summary.to_str().unwrap(),
+    ]);
+    assert!(o.status.success(), "stderr: {}", text(&o.stderr));
+    let frames = sph_io::read_series(out.join("series.pvd")).expect("series loads");
+    assert_eq!(frames.len(), 5, "frames at steps 0, 5, 10, 15, 20");
+    for (k, frame) in frames.iter().enumerate() {
+        assert_eq!(frame.positions.len(), 1000);
+        assert!((frame.time - k as f64 * 5.0 * 0.008).abs() < 1e-6, "frame {k} at t = {}", frame.time);
+        assert!(frame.densities.iter().all(|d| d.is_finite() && *d > 0.0));
+    }
+    // The block falls: frame 4 is lower than frame 0.
+    let mean_y = |f: &sph_io::OwnedFrame| f.positions.iter().map(|p| p.y).sum::<f32>() / 1000.0;
+    assert!(mean_y(&frames[4]) < mean_y(&frames[0]));
+    let json: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(&summary).unwrap()).unwrap();
+    for key in [
+        "particles",
+        "steps",
+        "simulated_time_s",
+        "wall_time_s",
+        "steps_per_s",
+        "particle_steps_per_s",
+        "density_error_mean",
+        "density_error_max",
+        "method",
+        "threads",
+    ] {
+        assert!(json.get(key).is_some(), "summary lacks `{key}`: {json}");
+    }
+    assert_eq!(json["particles"], 1000);
+    assert_eq!(json["steps"], 20);
+    assert_eq!(json["method"], "wcsph");
+    assert_eq!(json["threads"], 2);
+    assert_eq!(json["status"], "completed");
+    assert!(json["particle_steps_per_s"].as_f64().unwrap() > 0.0);
+    assert!(text(&o.stdout).contains("particle-steps/s"));
+}
+
+#[test]
+fn csv_output_and_spacing_override() {
+    let dir = tempfile::tempdir().unwrap();
+    let o = sph(&[
+        "run",
+        "dam_break",
+        "--format",
+        "csv",
+        "--spacing",
+        "0.1",
+        "--steps",
+        "4",
+        "--every",
+        "2",
+        "--out",
+        dir.path().to_str().unwrap(),
+        "--quiet",
+    ]);
+    assert!(o.status.success(), "stderr: {}", text(&o.stderr));
+    let frame = sph_io::read_csv(dir.path().join("frame_000002.csv")).unwrap();
+    assert_eq!(frame.positions.len(), 1000, "a 1 m cube at 0.1 m spacing");
+    assert!(!dir.path().join("frame_000003.csv").exists());
+}
+
+#[test]
+fn check_and_scenes_describe_what_will_run() {
+    let o = sph(&["check", "dam_break"]);
+    assert!(o.status.success(), "{}", text(&o.stderr));
+    let s = text(&o.stdout);
+    assert!(s.contains("particles        8000"), "{s}");
+    assert!(s.contains("neighbours"));
+    assert!(s.contains("CFL"));
+    let o = sph(&["scenes"]);
+    let s = text(&o.stdout);
+    for name in ["dam_break", "paper/case1_block", "paper/case2_front_collision", "paper/case3_side_collision"] {
+        assert!(s.contains(name), "`sph scenes` lists {name}: {s}");
+    }
+}
+
+#[test]
+fn invalid_scene_exits_non_zero_naming_field_and_position() {
+    let dir = tempfile::tempdir().unwrap();
+    let source = std::fs::read_to_string(Path::new(env!("CARGO_MANIFEST_DIR")).join("../../scenes/dam_break.ron")).unwrap();
+    let bad = dir.path().join("bad.ron");
+    std::fs::write(&bad, source.replace("support: 0.1", "support: -0.1")).unwrap();
+    let o = sph(&["run", bad.to_str().unwrap(), "--format", "none"]);
+    assert_eq!(o.status.code(), Some(1));
+    let err = text(&o.stderr);
+    assert!(err.contains("kernel.support"), "{err}");
+    assert!(err.contains("bad.ron:"), "names the file and position: {err}");
+    assert!(!err.contains("panicked"), "{err}");
+
+    std::fs::write(&bad, source.replace("restitution: 0.0,", "restitution: 0.0, bounciness: 2,")).unwrap();
+    let o = sph(&["check", bad.to_str().unwrap()]);
+    assert_eq!(o.status.code(), Some(1));
+    let err = text(&o.stderr);
+    assert!(err.contains("bounciness"), "{err}");
+
+    let o = sph(&["run", "no/such/scene.ron"]);
+    assert_eq!(o.status.code(), Some(1));
+    assert!(text(&o.stderr).contains("does not exist"));
+
+    let o = sph(&["run", "dam_break", "--dt=-1"]);
+    assert_eq!(o.status.code(), Some(1));
+    assert!(text(&o.stderr).contains("--dt"));
+
+    let o = sph(&["run", "--bogus-flag"]);
+    assert_eq!(o.status.code(), Some(2), "usage errors exit 2");
+}
+
+#[test]
+fn a_blow_up_exits_3_and_keeps_the_frames_written_before_it() {
+    let dir = tempfile::tempdir().unwrap();
+    let summary = dir.path().join("s.json");
+    // Case 1 at 50 ms: six times the paper's step, far past the acoustic limit 0.4 h / c ≈ 9 ms
+    // (measured: a particle passes the speed limit on step 18).
+    let o = sph(&[
+        "run",
+        "paper/case1_block",
+        "--dt",
+        "0.05",
+        "--every",
+        "1",
+        "--out",
+        dir.path().join("series").to_str().unwrap(),
+        "--summary",
+        summary.to_str().unwrap(),
+        "--quiet",
+    ]);
+    assert_eq!(o.status.code(), Some(3), "stderr: {}", text(&o.stderr));
+    let err = text(&o.stderr);
+    assert!(err.contains("blew up at step"), "{err}");
+    assert!(!err.contains("panicked"));
+    let frames = sph_io::read_series(dir.path().join("series/series.pvd")).expect("the series is intact");
+    assert!(!frames.is_empty());
+    for f in &frames {
+        assert!(f.positions.iter().all(|p| p.is_finite()), "frames before the blow-up are sound");
+    }
+    let json: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(&summary).unwrap()).unwrap();
+    assert_eq!(json["status"], "blew_up");
+    let leftovers: Vec<_> = std::fs::read_dir(dir.path().join("series"))
+        .unwrap()
+        .filter_map(|e| e.ok())
+        .filter(|e| e.file_name().to_string_lossy().ends_with(".tmp"))
+        .collect();
+    assert!(leftovers.is_empty());
+}

@@ -1,0 +1,43 @@
+//! Helpers shared by the workspace tests: load bundled scenes and run them.
+#![allow(dead_code)]
+
+use glam::Vec3;
+use sph::scenes::{LoadedScene, Overrides, Setup};
+use sph::solver::{BlowUp, Simulation, StepStats};
+use std::path::PathBuf;
+
+/// Path of a file under the repository root.
+pub fn repo_path(relative: &str) -> PathBuf {
+    PathBuf::from(env!("CARGO_MANIFEST_DIR")).join(relative)
+}
+
+/// Loads `scenes/<name>.ron`.
+pub fn scene(name: &str) -> LoadedScene {
+    sph::scenes::load(repo_path(&format!("scenes/{name}.ron"))).expect("bundled scene parses")
+}
+
+/// Builds `scenes/<name>.ron` with default overrides.
+pub fn setup(name: &str) -> Setup {
+    scene(name).build(&Overrides::default()).expect("bundled scene is valid")
+}
+
+/// A simulation of a setup.
+pub fn simulation(setup: Setup) -> Simulation {
+    Simulation::new(setup.config, setup.positions, setup.velocities).expect("valid initial state")
+}
+
+/// Runs `steps` steps, returning every step's statistics, or the blow-up.
+pub fn run(sim: &mut Simulation, steps: usize) -> Result<Vec<StepStats>, BlowUp> {
+    (0..steps).map(|_| sim.step()).collect()
+}
+
+/// Mean position of all particles.
+pub fn centroid(sim: &Simulation) -> Vec3 {
+    let p = &sim.particles().positions;
+    p.iter().fold(Vec3::ZERO, |a, &x| a + x) / p.len() as f32
+}
+
+/// Runs `f` on a rayon pool of `threads` threads.
+pub fn with_threads<T: Send>(threads: usize, f: impl FnOnce() -> T + Send) -> T {
+    rayon::ThreadPoolBuilder::new().num_threads(threads).build().expect("thread pool").install(f)
+}

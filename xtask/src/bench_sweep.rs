@@ -1,0 +1,1062 @@
+//! `cargo xtask bench-sweep`: the seed paper's Figure 1 (FPS against particle count), on this
+//! machine, for the paper's algorithm and for ours.
+//!
+//! Each case (the paper's three and the dam break) is refined to a ladder of particle counts with
+//! [`Overrides::spacing`]: the fluid keeps its volume, the support radius scales with the spacing
+//! (same neighbour count) and the particle mass with its cube (same density). At every count the
+//! step loop is timed one step at a time after a warm-up, and the median gives the steps per
+//! second (the paper's FPS: simulation only, no output). Three configurations are compared in one
+//! run: the paper's all-pairs search on one thread, the grid on one thread, and the grid on all
+//! threads. A configuration climbs the ladder until the next point is predicted not to fit its
+//! share of the time budget, or `--max-particles`.
+//!
+//! Writes `results.csv`, `fps_vs_particles.{svg,png}` and `summary.json` to the output folder
+//! and prints a table.
+
+use crate::chart::{self, ChartSeries, PaperPoint};
+use crate::machine::{Machine, today_utc};
+use anyhow::{Context, Result, bail};
+use indicatif::{ProgressBar, ProgressStyle};
+use sph_scenes::{LoadedScene, Overrides};
+use sph_solver::{NeighborAlgorithm, Simulation};
+use std::fmt::Write as _;
+use std::io::IsTerminal;
+use std::path::{Path, PathBuf};
+use std::time::{Duration, Instant};
+
+/// The paper's threshold for real time.
+pub const REAL_TIME_FPS: f64 = 30.0;
+/// The smallest rung of the ladder; every next one doubles.
+const FIRST_TARGET: u64 = 250;
+
+/// Flags of `cargo xtask bench-sweep`.
+#[derive(clap::Args, Debug, Clone)]
+pub struct Args {
+    /// A short sweep for CI smoke tests (a few small points, every configuration, short
+    /// budgets; well under a minute on 2 cores).
+    #[arg(long)]
+    pub quick: bool,
+    /// Largest particle count to try [default: 4096000, or 8000 with --quick].
+    #[arg(long, value_name = "N")]
+    pub max_particles: Option<u64>,
+    /// Total wall-clock budget of the sweep in seconds [default: 300, or 20 with --quick].
+    #[arg(long, value_name = "S")]
+    pub budget_seconds: Option<f64>,
+    /// Scenes to sweep, comma separated.
+    #[arg(
+        long,
+        value_enum,
+        value_delimiter = ',',
+        default_value = "case1,case2,case3,dam_break"
+    )]
+    pub cases: Vec<CaseName>,
+    /// Configurations to compare, comma separated.
+    #[arg(
+        long,
+        value_enum,
+        value_delimiter = ',',
+        default_value = "all-pairs,grid-1,grid-all"
+    )]
+    pub configs: Vec<ConfigName>,
+    /// Thread count of the "grid on all threads" configuration [default: all cores].
+    #[arg(long, value_name = "N")]
+    pub threads: Option<usize>,
+    /// Output folder [default: target/bench-sweep under the workspace root].
+    #[arg(long, value_name = "DIR")]
+    pub out: Option<PathBuf>,
+}
+
+/// A bundled scene of the sweep.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum)]
+pub enum CaseName {
+    /// Paper case 1: a 1000-particle block falls in a box.
+    #[value(name = "case1")]
+    Case1,
+    /// Paper case 2: two 500-particle blocks collide head on.
+    #[value(name = "case2")]
+    Case2,
+    /// Paper case 3: two 500-particle blocks collide off-axis.
+    #[value(name = "case3")]
+    Case3,
+    /// The SI dam break (8000 particles).
+    #[value(name = "dam_break")]
+    DamBreak,
+}
+
+impl CaseName {
+    /// Key used in the CSV and JSON.
+    pub fn key(self) -> &'static str {
+        match self {
+            CaseName::Case1 => "case1",
+            CaseName::Case2 => "case2",
+            CaseName::Case3 => "case3",
+            CaseName::DamBreak => "dam_break",
+        }
+    }
+    /// Human name for charts and tables.
+    pub fn label(self) -> &'static str {
+        match self {
+            CaseName::Case1 => "case 1 (block)",
+            CaseName::Case2 => "case 2 (front collision)",
+            CaseName::Case3 => "case 3 (side collision)",
+            CaseName::DamBreak => "dam break",
+        }
+    }
+    /// Scene file, relative to the workspace root.
+    fn file(self) -> &'static str {
+        match self {
+            CaseName::Case1 => "scenes/paper/case1_block.ron",
+            CaseName::Case2 => "scenes/paper/case2_front_collision.ron",
+            CaseName::Case3 => "scenes/paper/case3_side_collision.ron",
+            CaseName::DamBreak => "scenes/dam_break.ron",
+        }
+    }
+    /// The paper's minimum FPS at 1000 particles (§4), where it reports one.
+    pub fn paper_fps(self) -> Option<f64> {
+        match self {
+            CaseName::Case1 => Some(14.2),
+            CaseName::Case2 => Some(23.9),
+            CaseName::Case3 => Some(23.8),
+            CaseName::DamBreak => None,
+        }
+    }
+    /// Position in the chart's palette.
+    pub fn index(self) -> usize {
+        self as usize
+    }
+}
+
+/// A configuration of the solver to time.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum)]
+pub enum ConfigName {
+    /// The seed paper's algorithm: all-pairs neighbour search, one thread.
+    AllPairs,
+    /// The uniform grid on one thread.
+    #[value(name = "grid-1")]
+    Grid1,
+    /// The uniform grid on all threads (`--threads`).
+    GridAll,
+}
+
+/// A configuration with its thread count.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct Config {
+    /// Which one.
+    pub name: ConfigName,
+    /// Threads of its rayon pool.
+    pub threads: usize,
+}
+
+impl Config {
+    fn new(name: ConfigName, all_threads: usize) -> Self {
+        let threads = match name {
+            ConfigName::AllPairs | ConfigName::Grid1 => 1,
+            ConfigName::GridAll => all_threads,
+        };
+        Self { name, threads }
+    }
+    /// Key used in the CSV and JSON (`all_pairs_1t`, `grid_1t`, `grid_2t`).
+    pub fn key(&self) -> String {
+        match self.name {
+            ConfigName::AllPairs => format!("all_pairs_{}t", self.threads),
+            ConfigName::Grid1 | ConfigName::GridAll => format!("grid_{}t", self.threads),
+        }
+    }
+    /// Human name for charts and tables.
+    pub fn label(&self) -> String {
+        let threads = if self.threads == 1 {
+            "1 thread".to_owned()
+        } else {
+            format!("{} threads", self.threads)
+        };
+        match self.name {
+            ConfigName::AllPairs => format!("all-pairs, {threads} (paper's algorithm)"),
+            ConfigName::Grid1 | ConfigName::GridAll => format!("grid, {threads}"),
+        }
+    }
+    fn algorithm(&self) -> NeighborAlgorithm {
+        match self.name {
+            ConfigName::AllPairs => NeighborAlgorithm::AllPairs,
+            ConfigName::Grid1 | ConfigName::GridAll => NeighborAlgorithm::Grid,
+        }
+    }
+    /// Expected growth of a step's cost with the particle count (its exponent), before two
+    /// points have been measured.
+    fn nominal_exponent(&self) -> f64 {
+        match self.name {
+            ConfigName::AllPairs => 2.0,
+            ConfigName::Grid1 | ConfigName::GridAll => 1.0,
+        }
+    }
+    /// Range the fitted exponent is clamped to when predicting the next point.
+    fn exponent_range(&self) -> (f64, f64) {
+        match self.name {
+            ConfigName::AllPairs => (1.0, 2.0),
+            ConfigName::Grid1 | ConfigName::GridAll => (1.0, 1.5),
+        }
+    }
+}
+
+/// Knobs that `--quick` changes.
+#[derive(Clone, Copy, Debug)]
+struct Plan {
+    max_particles: u64,
+    budget: Duration,
+    warmup_steps: usize,
+    min_steps: usize,
+    max_steps: usize,
+    /// Most restarts from the initial state after blow-ups within one point.
+    max_restarts: usize,
+}
+
+impl Plan {
+    fn from_args(args: &Args) -> Result<Self> {
+        let (max_particles, budget, warmup_steps, min_steps, max_steps) = if args.quick {
+            (8_000, 20.0, 1, 5, 12)
+        } else {
+            (4_096_000, 300.0, 2, 5, 200)
+        };
+        let max_particles = args.max_particles.unwrap_or(max_particles);
+        let budget = args.budget_seconds.unwrap_or(budget);
+        if !(budget.is_finite() && budget > 0.0) {
+            bail!("--budget-seconds must be positive, got {budget}");
+        }
+        if max_particles < FIRST_TARGET {
+            bail!("--max-particles must be at least {FIRST_TARGET}, got {max_particles}");
+        }
+        Ok(Self {
+            max_particles,
+            budget: Duration::from_secs_f64(budget),
+            warmup_steps,
+            min_steps,
+            max_steps,
+            max_restarts: 4,
+        })
+    }
+
+    /// The ladder of target counts: 250, 500, 1000, ... up to `max_particles`.
+    fn targets(&self) -> Vec<u64> {
+        let mut targets = Vec::new();
+        let mut n = FIRST_TARGET;
+        while n <= self.max_particles {
+            targets.push(n);
+            n *= 2;
+        }
+        targets
+    }
+}
+
+/// One measured point of a sweep.
+#[derive(Clone, Debug)]
+pub struct Point {
+    /// Scene.
+    pub case: CaseName,
+    /// Configuration.
+    pub config: Config,
+    /// Name the solver reports for its neighbour search.
+    pub neighbor_search: &'static str,
+    /// The count aimed at.
+    pub target: u64,
+    /// The count the spacing actually gave.
+    pub particles: u64,
+    /// Particle spacing used.
+    pub spacing: f32,
+    /// Kernel support radius used.
+    pub support: f32,
+    /// Mean neighbour count over the timed steps.
+    pub mean_neighbors: f64,
+    /// Median wall time of one timed step (s).
+    pub median_step_s: f64,
+    /// Fastest timed step (s).
+    pub min_step_s: f64,
+    /// Steps timed.
+    pub timed_steps: usize,
+    /// Steps run before timing.
+    pub warmup_steps: usize,
+    /// Building the scene and `Simulation::new` (initial neighbour search and densities), in s.
+    pub setup_s: f64,
+    /// Mean time per timed step in each stage (s): neighbour search, method, diagnostics,
+    /// reordering.
+    pub stages: [f64; 4],
+    /// The first blow-up, if any (the run was restarted from its initial state).
+    pub blow_up: Option<String>,
+    /// Restarts after blow-ups.
+    pub restarts: usize,
+}
+
+impl Point {
+    /// Steps per second from the median step.
+    pub fn steps_per_s(&self) -> f64 {
+        1.0 / self.median_step_s
+    }
+    /// Particle updates per second.
+    pub fn particle_steps_per_s(&self) -> f64 {
+        self.particles as f64 / self.median_step_s
+    }
+}
+
+/// The measured ladder of one case and configuration.
+#[derive(Clone, Debug)]
+pub struct Series {
+    /// Scene.
+    pub case: CaseName,
+    /// Configuration.
+    pub config: Config,
+    /// Points in increasing particle count.
+    pub points: Vec<Point>,
+    /// Why the ladder stopped.
+    pub stopped: String,
+}
+
+/// A case's loaded scene and its file values.
+struct CaseScene {
+    name: CaseName,
+    scene: LoadedScene,
+    base_spacing: f32,
+    base_count: u64,
+}
+
+impl CaseScene {
+    fn load(root: &Path, name: CaseName) -> Result<Self> {
+        let path = root.join(name.file());
+        let scene = sph_scenes::load(&path).with_context(|| format!("loading {}", path.display()))?;
+        let base_spacing = scene.spacing(&Overrides::default());
+        let base_count = scene.particle_count(&Overrides::default())?;
+        Ok(Self {
+            name,
+            scene,
+            base_spacing,
+            base_count,
+        })
+    }
+
+    /// The spacing whose particle count is closest to `target` (counts grow as (s0/s)³,
+    /// rounded per block axis), and that count.
+    fn spacing_for(&self, target: u64) -> Result<(f32, u64)> {
+        let guess = self.base_spacing * (self.base_count as f32 / target as f32).cbrt();
+        let mut best: Option<(f32, u64)> = None;
+        for k in -6..=6 {
+            let spacing = guess * (1.0 + 0.01 * k as f32);
+            let count = self.scene.particle_count(&Overrides {
+                spacing: Some(spacing),
+            })?;
+            let err = (count as f64 / target as f64).ln().abs();
+            if best.is_none_or(|(_, c)| err < (c as f64 / target as f64).ln().abs()) {
+                best = Some((spacing, count));
+            }
+        }
+        Ok(best.expect("at least one spacing tried"))
+    }
+}
+
+/// Times one point: warm-up, then steps one at a time until the point's budget or the step cap.
+fn measure(
+    case: &CaseScene,
+    config: Config,
+    pool: &rayon::ThreadPool,
+    target: u64,
+    spacing: f32,
+    plan: &Plan,
+    point_budget: Duration,
+) -> Result<Point> {
+    let started = Instant::now();
+    let mut setup = case.scene.build(&Overrides {
+        spacing: Some(spacing),
+    })?;
+    setup.config.neighbor_search = config.algorithm();
+    let particles = setup.positions.len() as u64;
+    let support = setup.config.support_radius;
+    let new_sim = || {
+        Simulation::new(
+            setup.config.clone(),
+            setup.positions.clone(),
+            setup.velocities.clone(),
+        )
+    };
+    pool.install(|| -> Result<Point> {
+        let mut sim = new_sim()?;
+        let setup_s = started.elapsed().as_secs_f64();
+        let neighbor_search = sim.neighbor_search_name();
+        let mut blow_up: Option<String> = None;
+        let mut restarts = 0;
+        let mut warmup_steps = 0;
+        while warmup_steps < plan.warmup_steps {
+            warmup_steps += 1;
+            if let Err(e) = sim.step() {
+                blow_up.get_or_insert_with(|| format!("warm-up: {e}"));
+                restarts += 1;
+                sim = new_sim()?;
+                break;
+            }
+        }
+        let mut times = Vec::with_capacity(plan.max_steps);
+        let mut neighbors = 0.0;
+        let mut stages = [0.0; 4];
+        let timing_start = Instant::now();
+        let mut before = *sim.timings();
+        loop {
+            let t = Instant::now();
+            let result = sim.step();
+            times.push(t.elapsed().as_secs_f64());
+            let after = *sim.timings();
+            let spent = [
+                after.neighbor_search - before.neighbor_search,
+                after.solver - before.solver,
+                after.diagnostics - before.diagnostics,
+                after.reorder - before.reorder,
+            ];
+            for (acc, d) in stages.iter_mut().zip(spent) {
+                *acc += d.as_secs_f64();
+            }
+            neighbors += f64::from(sim.last_stats().mean_neighbors);
+            let done = times.len() >= plan.max_steps
+                || (times.len() >= plan.min_steps && timing_start.elapsed() >= point_budget);
+            if let Err(e) = result {
+                blow_up.get_or_insert_with(|| e.to_string());
+                if done || restarts >= plan.max_restarts {
+                    break;
+                }
+                restarts += 1;
+                sim = new_sim()?;
+            } else if done {
+                break;
+            }
+            before = *sim.timings();
+        }
+        let n = times.len() as f64;
+        let median_step_s = median(&mut times);
+        Ok(Point {
+            case: case.name,
+            config,
+            neighbor_search,
+            target,
+            particles,
+            spacing,
+            support,
+            mean_neighbors: neighbors / n,
+            median_step_s,
+            min_step_s: times.iter().copied().fold(f64::INFINITY, f64::min),
+            timed_steps: times.len(),
+            warmup_steps,
+            setup_s,
+            stages: stages.map(|s| s / n),
+            blow_up,
+            restarts,
+        })
+    })
+}
+
+fn median(values: &mut [f64]) -> f64 {
+    values.sort_by(f64::total_cmp);
+    let n = values.len();
+    if n % 2 == 1 {
+        values[n / 2]
+    } else {
+        0.5 * (values[n / 2 - 1] + values[n / 2])
+    }
+}
+
+/// Predicted wall time of the next point from the last one (or two) of a series.
+fn predict_next(series: &[Point], config: &Config, next_particles: u64, plan: &Plan) -> f64 {
+    let last = series.last().expect("a measured point");
+    let (lo, hi) = config.exponent_range();
+    let exponent = match series {
+        [.., a, b] if b.particles > a.particles => {
+            let fit = (b.median_step_s / a.median_step_s).ln()
+                / (b.particles as f64 / a.particles as f64).ln();
+            if fit.is_finite() {
+                fit.clamp(lo, hi)
+            } else {
+                config.nominal_exponent()
+            }
+        }
+        _ => config.nominal_exponent(),
+    };
+    let growth = (next_particles as f64 / last.particles as f64).powf(exponent);
+    let steps = (plan.warmup_steps + plan.min_steps) as f64;
+    growth * (last.setup_s + steps * last.median_step_s)
+}
+
+/// Runs the sweep and writes every output file.
+pub fn run(args: Args) -> Result<()> {
+    let plan = Plan::from_args(&args)?;
+    let root = crate::workspace_root();
+    let out = args
+        .out
+        .clone()
+        .unwrap_or_else(|| root.join("target").join("bench-sweep"));
+    std::fs::create_dir_all(&out).with_context(|| format!("creating {}", out.display()))?;
+    let machine = Machine::probe();
+    let all_threads = args.threads.unwrap_or(machine.cores).max(1);
+    let command = crate::command_line();
+    let date = today_utc();
+
+    let mut cases = Vec::new();
+    for &name in dedup(&args.cases).iter() {
+        cases.push(CaseScene::load(&root, name)?);
+    }
+    let configs: Vec<Config> = dedup(&args.configs)
+        .into_iter()
+        .map(|c| Config::new(c, all_threads))
+        .collect();
+    if cases.is_empty() || configs.is_empty() {
+        bail!("nothing to sweep: give at least one case and one configuration");
+    }
+    let targets = plan.targets();
+
+    // Configuration-major order: the all-pairs series, which stop early, leave their unused
+    // share to the grid series after them.
+    let mut jobs = Vec::new();
+    for config in &configs {
+        for case in &cases {
+            jobs.push((case, *config));
+        }
+    }
+    let progress = if std::io::stderr().is_terminal() {
+        let bar = ProgressBar::new((jobs.len() * targets.len()) as u64);
+        bar.set_style(
+            ProgressStyle::with_template(
+                "{elapsed_precise} [{bar:30}] {pos}/{len} points  {msg}",
+            )
+            .expect("valid template")
+            .progress_chars("=> "),
+        );
+        bar
+    } else {
+        ProgressBar::hidden()
+    };
+    let log = |line: String| {
+        if progress.is_hidden() {
+            eprintln!("{line}");
+        } else {
+            progress.println(line);
+        }
+    };
+    log(format!(
+        "bench-sweep: {} cases x {} configurations, targets {}..{} particles, budget {:.0} s, on {}",
+        cases.len(),
+        configs.len(),
+        targets.first().copied().unwrap_or(0),
+        targets.last().copied().unwrap_or(0),
+        plan.budget.as_secs_f64(),
+        machine.describe()
+    ));
+
+    let mut pools = std::collections::BTreeMap::new();
+    for config in &configs {
+        if let std::collections::btree_map::Entry::Vacant(e) = pools.entry(config.threads) {
+            e.insert(
+                rayon::ThreadPoolBuilder::new()
+                    .num_threads(config.threads)
+                    .build()
+                    .context("building a rayon pool")?,
+            );
+        }
+    }
+
+    let sweep_start = Instant::now();
+    let mut all: Vec<Series> = Vec::new();
+    for (j, (case, config)) in jobs.iter().enumerate() {
+        let pool = &pools[&config.threads];
+        let remaining = plan.budget.saturating_sub(sweep_start.elapsed());
+        let share = remaining / (jobs.len() - j) as u32;
+        let series_start = Instant::now();
+        let point_budget = share / targets.len() as u32;
+        let mut points: Vec<Point> = Vec::new();
+        let mut stopped = format!("reached --max-particles {}", plan.max_particles);
+        let mut done_points = 0;
+        for &target in &targets {
+            let (spacing, count) = case.spacing_for(target)?;
+            if points.last().is_some_and(|p| p.particles >= count) {
+                done_points += 1;
+                progress.inc(1);
+                continue;
+            }
+            // Per-axis rounding may overshoot a target a little; never by much.
+            if count as f64 > plan.max_particles as f64 * 1.25 {
+                break;
+            }
+            let left = share.saturating_sub(series_start.elapsed()).as_secs_f64();
+            if !points.is_empty() {
+                let predicted = predict_next(&points, config, count, &plan);
+                if predicted > left {
+                    stopped = format!(
+                        "time budget: {count} particles predicted to take {predicted:.1} s, {left:.1} s left of this series' {:.1} s",
+                        share.as_secs_f64()
+                    );
+                    break;
+                }
+            } else if left <= 0.0 {
+                stopped = "time budget: no time left for this series".to_owned();
+                break;
+            }
+            progress.set_message(format!(
+                "{} {} {count} particles",
+                case.name.key(),
+                config.key()
+            ));
+            let point = measure(case, *config, pool, target, spacing, &plan, point_budget)
+                .with_context(|| {
+                    format!(
+                        "{} with {} at {count} particles",
+                        case.name.key(),
+                        config.key()
+                    )
+                })?;
+            log(format!(
+                "{:<10} {:<13} {:>9} particles {:>7.1} neighbours {:>10.3} ms/step {:>9.1} FPS {:>4} steps{}",
+                case.name.key(),
+                config.key(),
+                point.particles,
+                point.mean_neighbors,
+                point.median_step_s * 1e3,
+                point.steps_per_s(),
+                point.timed_steps,
+                point
+                    .blow_up
+                    .as_ref()
+                    .map(|b| format!("  BLEW UP ({} restarts): {b}", point.restarts))
+                    .unwrap_or_default()
+            ));
+            points.push(point);
+            done_points += 1;
+            progress.inc(1);
+        }
+        progress.inc((targets.len() - done_points) as u64);
+        all.push(Series {
+            case: case.name,
+            config: *config,
+            points,
+            stopped,
+        });
+    }
+    progress.finish_and_clear();
+    let wall = sweep_start.elapsed().as_secs_f64();
+
+    // Series in case-major order for the outputs.
+    all.sort_by_key(|s| {
+        (
+            s.case.index(),
+            configs.iter().position(|c| *c == s.config).unwrap_or(0),
+        )
+    });
+
+    let csv = out.join("results.csv");
+    std::fs::write(&csv, results_csv(&all)).with_context(|| format!("writing {}", csv.display()))?;
+
+    let caption = format!(
+        "{}; {}; {date}",
+        machine.describe(),
+        command
+    );
+    let chart_series: Vec<ChartSeries> = all
+        .iter()
+        .filter(|s| !s.points.is_empty())
+        .map(|s| ChartSeries {
+            case_index: s.case.index(),
+            config: s.config.name,
+            label: format!("{}, {}", s.case.label(), s.config.label()),
+            points: s
+                .points
+                .iter()
+                .map(|p| (p.particles as f64, p.steps_per_s(), p.blow_up.is_some()))
+                .collect(),
+        })
+        .collect();
+    let mut paper: Vec<PaperPoint> = cases
+        .iter()
+        .filter_map(|c| {
+            c.name.paper_fps().map(|fps| PaperPoint {
+                case_index: Some(c.name.index()),
+                particles: 1000.0,
+                fps,
+            })
+        })
+        .collect();
+    paper.push(PaperPoint {
+        case_index: None,
+        particles: 700.0,
+        fps: REAL_TIME_FPS,
+    });
+    let title = "SPH solver speed: simulation steps per second against particle count";
+    let svg = out.join("fps_vs_particles.svg");
+    let png = out.join("fps_vs_particles.png");
+    chart::draw(&svg, &png, title, &caption, &chart_series, &paper)?;
+
+    let summary = summary_json(&all, &machine, &command, &date, &plan, wall);
+    let json = out.join("summary.json");
+    std::fs::write(&json, serde_json::to_string_pretty(&summary)? + "\n")
+        .with_context(|| format!("writing {}", json.display()))?;
+
+    print!("{}", table(&all));
+    println!();
+    print!("{}", headline(&all));
+    println!(
+        "\nsweep took {wall:.1} s (budget {:.0} s); wrote {}, {}, {}, {}",
+        plan.budget.as_secs_f64(),
+        csv.display(),
+        svg.display(),
+        png.display(),
+        json.display()
+    );
+    Ok(())
+}
+
+fn dedup<T: PartialEq + Copy>(items: &[T]) -> Vec<T> {
+    let mut out = Vec::new();
+    for &item in items {
+        if !out.contains(&item) {
+            out.push(item);
+        }
+    }
+    out
+}
+
+fn csv_field(s: &str) -> String {
+    if s.contains([',', '"', '\n']) {
+        format!("\"{}\"", s.replace('"', "\"\""))
+    } else {
+        s.to_owned()
+    }
+}
+
+/// The CSV of every point.
+fn results_csv(all: &[Series]) -> String {
+    let mut s = String::from(
+        "case,config,neighbor_search,threads,target_particles,particles,spacing,support_radius,\
+         mean_neighbors,median_step_ms,min_step_ms,steps_per_s,particle_steps_per_s,timed_steps,\
+         warmup_steps,setup_s,search_ms,solver_ms,diagnostics_ms,reorder_ms,blow_up,restarts\n",
+    );
+    for p in all.iter().flat_map(|s| &s.points) {
+        let _ = writeln!(
+            s,
+            "{},{},{},{},{},{},{},{},{:.2},{:.6},{:.6},{:.4},{:.1},{},{},{:.4},{:.6},{:.6},{:.6},{:.6},{},{}",
+            p.case.key(),
+            p.config.key(),
+            p.neighbor_search,
+            p.config.threads,
+            p.target,
+            p.particles,
+            p.spacing,
+            p.support,
+            p.mean_neighbors,
+            p.median_step_s * 1e3,
+            p.min_step_s * 1e3,
+            p.steps_per_s(),
+            p.particle_steps_per_s(),
+            p.timed_steps,
+            p.warmup_steps,
+            p.setup_s,
+            p.stages[0] * 1e3,
+            p.stages[1] * 1e3,
+            p.stages[2] * 1e3,
+            p.stages[3] * 1e3,
+            csv_field(p.blow_up.as_deref().unwrap_or("")),
+            p.restarts,
+        );
+    }
+    s
+}
+
+/// The largest particle count at `fps` or more, from a series' points.
+#[derive(Clone, Debug, PartialEq)]
+pub enum RealTimeLimit {
+    /// No point reached it.
+    None,
+    /// Interpolated in log-log between the last point at or above and the next one below.
+    Interpolated {
+        particles: f64,
+        between: [(u64, f64); 2],
+    },
+    /// Every point from the last one at or above is at or above: a lower bound.
+    LargestMeasured { particles: u64, fps: f64 },
+}
+
+impl RealTimeLimit {
+    fn of(points: &[Point], fps: f64) -> Self {
+        let Some(i) = points.iter().rposition(|p| p.steps_per_s() >= fps) else {
+            return Self::None;
+        };
+        let a = &points[i];
+        match points.get(i + 1) {
+            None => Self::LargestMeasured {
+                particles: a.particles,
+                fps: a.steps_per_s(),
+            },
+            Some(b) => {
+                let (xa, xb) = ((a.particles as f64).ln(), (b.particles as f64).ln());
+                let (ya, yb) = (a.steps_per_s().ln(), b.steps_per_s().ln());
+                let x = if ya > yb {
+                    xa + (fps.ln() - ya) * (xb - xa) / (yb - ya)
+                } else {
+                    xa
+                };
+                Self::Interpolated {
+                    particles: x.exp(),
+                    between: [
+                        (a.particles, a.steps_per_s()),
+                        (b.particles, b.steps_per_s()),
+                    ],
+                }
+            }
+        }
+    }
+    fn particles(&self) -> Option<u64> {
+        match self {
+            Self::None => None,
+            Self::Interpolated { particles, .. } => Some(*particles as u64),
+            Self::LargestMeasured { particles, .. } => Some(*particles),
+        }
+    }
+    fn describe(&self) -> String {
+        match self {
+            Self::None => "none: no point reached 30 FPS".to_owned(),
+            Self::Interpolated { particles, .. } => format!("~{:.0} (interpolated)", particles),
+            Self::LargestMeasured { particles, .. } => {
+                format!(">= {particles} (largest measured; the ladder stopped above 30 FPS)")
+            }
+        }
+    }
+    fn json(&self) -> serde_json::Value {
+        use serde_json::json;
+        match self {
+            Self::None => json!({ "particles": null, "method": "none" }),
+            Self::Interpolated { particles, between } => json!({
+                "particles": *particles as u64,
+                "method": "interpolated",
+                "between": between
+                    .iter()
+                    .map(|(n, f)| json!({ "particles": n, "steps_per_s": round3(*f) }))
+                    .collect::<Vec<_>>(),
+            }),
+            Self::LargestMeasured { particles, fps } => json!({
+                "particles": particles,
+                "method": "largest_measured",
+                "steps_per_s": round3(*fps),
+            }),
+        }
+    }
+}
+
+fn round3(x: f64) -> f64 {
+    (x * 1000.0).round() / 1000.0
+}
+
+fn summary_json(
+    all: &[Series],
+    machine: &Machine,
+    command: &str,
+    date: &str,
+    plan: &Plan,
+    wall: f64,
+) -> serde_json::Value {
+    use serde_json::{Map, Value, json};
+    let mut cases = Map::new();
+    for s in all {
+        let entry = cases
+            .entry(s.case.key())
+            .or_insert_with(|| Value::Object(Map::new()));
+        let limit = RealTimeLimit::of(&s.points, REAL_TIME_FPS);
+        let mut v = limit.json();
+        let obj = v.as_object_mut().expect("an object");
+        obj.insert("threads".into(), json!(s.config.threads));
+        obj.insert(
+            "neighbor_search".into(),
+            json!(s.points.first().map(|p| p.neighbor_search)),
+        );
+        obj.insert(
+            "largest_measured_particles".into(),
+            json!(s.points.last().map(|p| p.particles)),
+        );
+        obj.insert(
+            "blow_ups".into(),
+            json!(s.points.iter().filter(|p| p.blow_up.is_some()).count()),
+        );
+        obj.insert("ladder_stopped".into(), json!(s.stopped));
+        entry
+            .as_object_mut()
+            .expect("an object")
+            .insert(s.config.key(), v);
+    }
+    json!({
+        "command": command,
+        "date": date,
+        "machine": { "cores": machine.cores, "cpu": machine.cpu },
+        "budget_seconds": plan.budget.as_secs_f64(),
+        "wall_seconds": round3(wall),
+        "max_particles": plan.max_particles,
+        "real_time_fps": REAL_TIME_FPS,
+        "largest_particles_at_real_time": Value::Object(cases),
+    })
+}
+
+/// The printed table of every point.
+fn table(all: &[Series]) -> String {
+    let mut s = String::new();
+    let _ = writeln!(
+        s,
+        "{:<10} {:<13} {:>9} {:>10} {:>12} {:>11} {:>14} {:>6}  {:>7} {:>7}  note",
+        "case",
+        "config",
+        "particles",
+        "neighbours",
+        "ms/step",
+        "FPS",
+        "particle-st/s",
+        "steps",
+        "search%",
+        "solver%"
+    );
+    for p in all.iter().flat_map(|s| &s.points) {
+        let stage_total: f64 = p.stages.iter().sum();
+        let pct = |x: f64| {
+            if stage_total > 0.0 {
+                100.0 * x / stage_total
+            } else {
+                0.0
+            }
+        };
+        let _ = writeln!(
+            s,
+            "{:<10} {:<13} {:>9} {:>10.1} {:>12.3} {:>11.2} {:>14.3e} {:>6}  {:>7.1} {:>7.1}  {}",
+            p.case.key(),
+            p.config.key(),
+            p.particles,
+            p.mean_neighbors,
+            p.median_step_s * 1e3,
+            p.steps_per_s(),
+            p.particle_steps_per_s(),
+            p.timed_steps,
+            pct(p.stages[0]),
+            pct(p.stages[1]),
+            p.blow_up
+                .as_ref()
+                .map(|b| format!("blew up: {b}"))
+                .unwrap_or_default()
+        );
+    }
+    s
+}
+
+/// The largest count at 30 FPS per case and configuration, and the gain over the paper's
+/// algorithm.
+fn headline(all: &[Series]) -> String {
+    let mut s = format!("largest particle count at >= {REAL_TIME_FPS} FPS:\n");
+    for series in all {
+        let limit = RealTimeLimit::of(&series.points, REAL_TIME_FPS);
+        let _ = writeln!(
+            s,
+            "  {:<10} {:<13} {}   (ladder: {})",
+            series.case.key(),
+            series.config.key(),
+            limit.describe(),
+            series.stopped
+        );
+    }
+    let limit = |case: CaseName, name: ConfigName| {
+        all.iter()
+            .find(|s| s.case == case && s.config.name == name)
+            .and_then(|s| RealTimeLimit::of(&s.points, REAL_TIME_FPS).particles())
+    };
+    for case in dedup(&all.iter().map(|s| s.case).collect::<Vec<_>>()) {
+        if let (Some(paper), Some(ours)) = (
+            limit(case, ConfigName::AllPairs),
+            limit(case, ConfigName::GridAll),
+        ) && paper > 0
+        {
+            let _ = writeln!(
+                s,
+                "  {:<10} grid on all threads vs all-pairs on one: {ours} vs {paper} particles ({:.0}x)",
+                case.key(),
+                ours as f64 / paper as f64
+            );
+        }
+    }
+    s
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn point(particles: u64, fps: f64) -> Point {
+        Point {
+            case: CaseName::Case1,
+            config: Config::new(ConfigName::Grid1, 1),
+            neighbor_search: "grid",
+            target: particles,
+            particles,
+            spacing: 0.1,
+            support: 0.4,
+            mean_neighbors: 100.0,
+            median_step_s: 1.0 / fps,
+            min_step_s: 1.0 / fps,
+            timed_steps: 5,
+            warmup_steps: 1,
+            setup_s: 0.0,
+            stages: [0.0; 4],
+            blow_up: None,
+            restarts: 0,
+        }
+    }
+
+    #[test]
+    fn real_time_limit_interpolates_in_log_log() {
+        // fps = 1e6 / n: 30 FPS at n = 33333.
+        let points = [point(10_000, 100.0), point(100_000, 10.0)];
+        match RealTimeLimit::of(&points, 30.0) {
+            RealTimeLimit::Interpolated { particles, .. } => {
+                assert!((particles - 1e6 / 30.0).abs() < 1.0, "{particles}")
+            }
+            other => panic!("{other:?}"),
+        }
+        assert_eq!(
+            RealTimeLimit::of(&points[..1], 30.0),
+            RealTimeLimit::LargestMeasured {
+                particles: 10_000,
+                fps: 100.0
+            }
+        );
+        assert_eq!(RealTimeLimit::of(&points[1..], 30.0), RealTimeLimit::None);
+    }
+
+    #[test]
+    fn ladder_doubles_up_to_the_cap() {
+        let plan = Plan::from_args(&Args {
+            quick: true,
+            max_particles: Some(4000),
+            budget_seconds: None,
+            cases: vec![],
+            configs: vec![],
+            threads: None,
+            out: None,
+        })
+        .unwrap();
+        assert_eq!(plan.targets(), [250, 500, 1000, 2000, 4000]);
+    }
+
+    #[test]
+    fn spacing_hits_the_targets_and_keeps_the_neighbour_ratio() {
+        let case = CaseScene::load(&crate::workspace_root(), CaseName::Case1).unwrap();
+        for target in [250, 1000, 8000, 64_000] {
+            let (spacing, count) = case.spacing_for(target).unwrap();
+            let ratio = count as f64 / target as f64;
+            assert!((0.8..1.25).contains(&ratio), "{target}: {count}");
+            let setup = case
+                .scene
+                .build(&Overrides {
+                    spacing: Some(spacing),
+                })
+                .unwrap();
+            assert_eq!(setup.positions.len() as u64, count);
+            let h_over_s = setup.config.support_radius / spacing;
+            assert!((h_over_s - 1.0 / 0.2554).abs() < 1e-3, "{h_over_s}");
+        }
+    }
+
+    #[test]
+    fn csv_quotes_fields_with_commas() {
+        assert_eq!(csv_field("a, b"), "\"a, b\"");
+        assert_eq!(csv_field("plain"), "plain");
+    }
+}

@@ -1,0 +1,75 @@
+//! What machine a measurement ran on, for captions and reports.
+
+use std::time::{SystemTime, UNIX_EPOCH};
+
+/// The machine's description.
+#[derive(Clone, Debug)]
+pub struct Machine {
+    /// Hardware threads available to this process.
+    pub cores: usize,
+    /// CPU model from `/proc/cpuinfo`, when readable.
+    pub cpu: Option<String>,
+}
+
+impl Machine {
+    /// Probes the current machine.
+    pub fn probe() -> Self {
+        let cores = std::thread::available_parallelism().map_or(1, |n| n.get());
+        let cpu = std::fs::read_to_string("/proc/cpuinfo").ok().and_then(|text| {
+            text.lines()
+                .find(|l| l.starts_with("model name"))
+                .and_then(|l| l.split_once(':'))
+                .map(|(_, v)| v.trim().to_owned())
+                .filter(|v| !v.is_empty())
+        });
+        Self { cores, cpu }
+    }
+
+    /// One line: "2 cores, AMD EPYC".
+    pub fn describe(&self) -> String {
+        let cores = if self.cores == 1 {
+            "1 core".to_owned()
+        } else {
+            format!("{} cores", self.cores)
+        };
+        match &self.cpu {
+            Some(cpu) => format!("{cores}, {cpu}"),
+            None => cores,
+        }
+    }
+}
+
+/// Today's date in UTC as `YYYY-MM-DD`.
+pub fn today_utc() -> String {
+    let secs = SystemTime::now()
+        .duration_since(UNIX_EPOCH)
+        .map_or(0, |d| d.as_secs());
+    let (y, m, d) = civil_from_days((secs / 86_400) as i64);
+    format!("{y:04}-{m:02}-{d:02}")
+}
+
+/// Gregorian date of a day count since 1970-01-01 (Howard Hinnant's algorithm).
+fn civil_from_days(z: i64) -> (i64, u32, u32) {
+    let z = z + 719_468;
+    let era = z.div_euclid(146_097);
+    let doe = z.rem_euclid(146_097);
+    let yoe = (doe - doe / 1460 + doe / 36_524 - doe / 146_096) / 365;
+    let doy = doe - (365 * yoe + yoe / 4 - yoe / 100);
+    let mp = (5 * doy + 2) / 153;
+    let d = (doy - (153 * mp + 2) / 5 + 1) as u32;
+    let m = if mp < 10 { mp + 3 } else { mp - 9 } as u32;
+    let y = yoe + era * 400 + i64::from(m <= 2);
+    (y, m, d)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::civil_from_days;
+
+    #[test]
+    fn known_dates() {
+        assert_eq!(civil_from_days(0), (1970, 1, 1));
+        assert_eq!(civil_from_days(19_782), (2024, 2, 29));
+        assert_eq!(civil_from_days(20_000), (2024, 10, 4));
+    }
+}
