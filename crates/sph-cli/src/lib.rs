@@ -73,7 +73,7 @@ pub enum Command {
 pub struct RunArgs {
     /// Scene file (.ron) or bundled scene name (see `sph scenes`).
     pub scene: String,
-    /// Output directory [default: out/<scene name>].
+    /// Output directory [default: out/SCENE_NAME].
     #[arg(long)]
     pub out: Option<PathBuf>,
     /// Output format.
