@@ -1,0 +1,92 @@
+//! Cost of one time step of the dam break and of each of its passes, at 8k and 64k particles
+//! (`cargo bench --bench step`). Throughput is reported in particles, so criterion's
+//! "elements/s" is particle-steps per second for the `full_step` rows.
+use criterion::{BenchmarkId, Criterion, Throughput, criterion_group, criterion_main};
+use glam::Vec3;
+use sph::kernels::MuellerKernels;
+use sph::neighbors::{NeighborLists, NeighborSearch, UniformGrid};
+use sph::scenes::Overrides;
+use sph::solver::Simulation;
+use sph::solver::passes::{ForceInputs, compute_densities, wcsph_accelerations};
+
+fn dam_break(spacing: f32) -> sph::scenes::Setup {
+    sph::scenes::load(concat!(env!("CARGO_MANIFEST_DIR"), "/scenes/dam_break.ron"))
+        .and_then(|s| {
+            s.build(&Overrides {
+                spacing: Some(spacing),
+            })
+        })
+        .expect("bundled scene")
+}
+
+fn step(c: &mut Criterion) {
+    let mut group = c.benchmark_group("dam_break");
+    group.sample_size(10);
+    for spacing in [0.05f32, 0.025] {
+        let setup = dam_break(spacing);
+        let n = setup.positions.len();
+        group.throughput(Throughput::Elements(n as u64));
+        let config = setup.config.clone();
+        let mut sim = Simulation::new(
+            setup.config.clone(),
+            setup.positions.clone(),
+            setup.velocities.clone(),
+        )
+        .unwrap();
+        // Let the column start to move, so neighbourhoods are not a perfect lattice.
+        for _ in 0..50 {
+            sim.step().unwrap();
+        }
+        group.bench_function(BenchmarkId::new("full_step", n), |b| {
+            b.iter(|| sim.step().unwrap())
+        });
+
+        let positions: Vec<Vec3> = sim.particles().positions.clone();
+        let velocities = sim.particles().velocities.clone();
+        let mut grid = UniformGrid::new();
+        let mut lists = NeighborLists::new();
+        group.bench_function(BenchmarkId::new("neighbor_search", n), |b| {
+            b.iter(|| grid.search(&positions, config.support_radius, &mut lists))
+        });
+        let kernels = MuellerKernels::new(config.support_radius);
+        let mut densities = vec![0.0; n];
+        group.bench_function(BenchmarkId::new("density", n), |b| {
+            b.iter(|| {
+                compute_densities(
+                    &positions,
+                    &lists,
+                    &kernels.density,
+                    config.particle_mass,
+                    &mut densities,
+                )
+            })
+        });
+        let terms: Vec<f32> = densities
+            .iter()
+            .map(|&rho| config.eos.pressure(rho, config.rest_density, true) / (rho * rho))
+            .collect();
+        let mut accelerations = vec![Vec3::ZERO; n];
+        group.bench_function(BenchmarkId::new("forces", n), |b| {
+            b.iter(|| {
+                wcsph_accelerations(
+                    &ForceInputs {
+                        positions: &positions,
+                        velocities: &velocities,
+                        densities: &densities,
+                        pressure_terms: &terms,
+                        neighbors: &lists,
+                        kernels: &kernels,
+                        mass: config.particle_mass,
+                        viscosity: config.viscosity,
+                        gravity: config.gravity,
+                    },
+                    &mut accelerations,
+                )
+            })
+        });
+    }
+    group.finish();
+}
+
+criterion_group!(benches, step);
+criterion_main!(benches);
