@@ -25,9 +25,13 @@ fn main() {
         setup.config.time_step = dt;
     }
     let dt = setup.config.time_step;
-    let mut sim = Simulation::new(setup.config, setup.positions, setup.velocities).expect("valid scene");
+    let mut sim =
+        Simulation::new(setup.config, setup.positions, setup.velocities).expect("valid scene");
     let e0 = sim.last_stats().kinetic_energy + sim.last_stats().potential_energy;
-    println!("{:>8} {:>12} {:>12} {:>12} {:>9}", "t", "kinetic", "potential", "total-E0", "v_max");
+    println!(
+        "{:>8} {:>12} {:>12} {:>12} {:>9}",
+        "t", "kinetic", "potential", "total-E0", "v_max"
+    );
     let every = ((0.25 / dt as f64).round() as u64).max(1);
     while sim.time() < setup.duration - 1e-9 {
         match sim.step() {

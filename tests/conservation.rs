@@ -19,22 +19,45 @@ fn free_collision(integrator: Integrator, dt: f32) -> sph::solver::Simulation {
     // by symmetry and its conservation is a real test.
     let n = setup.velocities.len();
     for (i, v) in setup.velocities.iter_mut().enumerate() {
-        *v = if i < n / 2 { Vec3::new(5.0, 0.5, 0.0) } else { Vec3::new(-3.0, 0.0, -0.5) };
+        *v = if i < n / 2 {
+            Vec3::new(5.0, 0.5, 0.0)
+        } else {
+            Vec3::new(-3.0, 0.0, -0.5)
+        };
     }
     simulation(setup)
 }
 
 #[test]
 fn total_momentum_is_conserved_to_round_off_without_walls_or_gravity() {
-    for integrator in [Integrator::ForwardEuler, Integrator::SymplecticEuler, Integrator::LeapFrog] {
+    for integrator in [
+        Integrator::ForwardEuler,
+        Integrator::SymplecticEuler,
+        Integrator::LeapFrog,
+    ] {
         let mut sim = free_collision(integrator, 0.004);
         let p0 = sim.last_stats().momentum;
-        let scale: f64 = sim.particles().velocities.iter().map(|v| v.length() as f64).sum::<f64>() * sim.config().particle_mass as f64;
+        let scale: f64 = sim
+            .particles()
+            .velocities
+            .iter()
+            .map(|v| v.length() as f64)
+            .sum::<f64>()
+            * sim.config().particle_mass as f64;
         let stats = run(&mut sim, 250).expect("stable");
-        let worst = stats.iter().map(|s| (s.momentum - p0).length()).fold(0.0, f64::max);
-        eprintln!("{integrator:?}: momentum {p0} -> {}, worst drift {worst:.3e} of {scale:.3e}", stats.last().unwrap().momentum);
+        let worst = stats
+            .iter()
+            .map(|s| (s.momentum - p0).length())
+            .fold(0.0, f64::max);
+        eprintln!(
+            "{integrator:?}: momentum {p0} -> {}, worst drift {worst:.3e} of {scale:.3e}",
+            stats.last().unwrap().momentum
+        );
         // f32 particle state: each step rounds every velocity update at ~1e-7 relative.
-        assert!(worst < 1e-5 * scale, "{integrator:?}: momentum drifted by {worst} (scale {scale})");
+        assert!(
+            worst < 1e-5 * scale,
+            "{integrator:?}: momentum drifted by {worst} (scale {scale})"
+        );
         assert!(p0.length() > 100.0 * worst);
     }
 }
@@ -47,6 +70,12 @@ fn kinetic_energy_never_grows_in_a_free_collision_with_viscosity() {
     let peak = stats.iter().map(|s| s.kinetic_energy).fold(0.0, f64::max);
     let last = stats.last().unwrap().kinetic_energy;
     eprintln!("kinetic energy {ke0:.2} -> {last:.2}, peak {peak:.2}");
-    assert!(peak <= ke0 * (1.0 + 1e-3), "kinetic energy grew from {ke0} to {peak}");
-    assert!(last < 0.9 * ke0, "the collision dissipates: {ke0} -> {last}");
+    assert!(
+        peak <= ke0 * (1.0 + 1e-3),
+        "kinetic energy grew from {ke0} to {peak}"
+    );
+    assert!(
+        last < 0.9 * ke0,
+        "the collision dissipates: {ke0} -> {last}"
+    );
 }

@@ -12,7 +12,9 @@ use sph::solver::passes::{ForceInputs, compute_densities, wcsph_accelerations};
 fn random_block() -> (Vec<Vec3>, Vec<Vec3>) {
     let mut state = 12345u64;
     let mut rnd = move || {
-        state = state.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+        state = state
+            .wrapping_mul(6364136223846793005)
+            .wrapping_add(1442695040888963407);
         ((state >> 33) as f32 / (1u64 << 31) as f32) - 0.5
     };
     let mut positions = Vec::new();
@@ -20,7 +22,8 @@ fn random_block() -> (Vec<Vec3>, Vec<Vec3>) {
     for k in 0..12 {
         for j in 0..12 {
             for i in 0..12 {
-                let p = Vec3::new(i as f32, j as f32, k as f32) * 0.05 + Vec3::new(rnd(), rnd(), rnd()) * 0.01;
+                let p = Vec3::new(i as f32, j as f32, k as f32) * 0.05
+                    + Vec3::new(rnd(), rnd(), rnd()) * 0.01;
                 positions.push(p);
                 velocities.push(Vec3::new(rnd(), rnd(), rnd()));
             }
@@ -55,7 +58,11 @@ fn viscous_power(viscosity: f32) -> f64 {
         },
         &mut accelerations,
     );
-    velocities.iter().zip(&accelerations).map(|(v, a)| (mass * v.dot(*a)) as f64).sum()
+    velocities
+        .iter()
+        .zip(&accelerations)
+        .map(|(v, a)| (mass * v.dot(*a)) as f64)
+        .sum()
 }
 
 #[test]

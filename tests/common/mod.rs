@@ -18,7 +18,9 @@ pub fn scene(name: &str) -> LoadedScene {
 
 /// Builds `scenes/<name>.ron` with default overrides.
 pub fn setup(name: &str) -> Setup {
-    scene(name).build(&Overrides::default()).expect("bundled scene is valid")
+    scene(name)
+        .build(&Overrides::default())
+        .expect("bundled scene is valid")
 }
 
 /// A simulation of a setup.
@@ -39,5 +41,9 @@ pub fn centroid(sim: &Simulation) -> Vec3 {
 
 /// Runs `f` on a rayon pool of `threads` threads.
 pub fn with_threads<T: Send>(threads: usize, f: impl FnOnce() -> T + Send) -> T {
-    rayon::ThreadPoolBuilder::new().num_threads(threads).build().expect("thread pool").install(f)
+    rayon::ThreadPoolBuilder::new()
+        .num_threads(threads)
+        .build()
+        .expect("thread pool")
+        .install(f)
 }

@@ -17,9 +17,11 @@
 //! ```
 
 mod bundled;
+mod render; // `sph render` and `sph run --preview`
 mod run;
 
 pub use bundled::{BUNDLED, BundledScene};
+pub use render::{ColorBy, RenderArgs, View}; // `sph render`
 pub use run::{RunOptions, RunSummary};
 
 use anyhow::{Context, Result, bail};
@@ -51,6 +53,30 @@ pub enum OutputFormat {
     None,
 }
 
+/// Pressure solvers selectable with `--method`.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, ValueEnum)]
+pub enum MethodArg {
+    /// Weakly compressible SPH (Müller et al. 2003).
+    Wcsph,
+    /// Predictive-corrective incompressible SPH (Solenthaler & Pajarola 2009).
+    Pcisph,
+    /// Divergence-free SPH (Bender & Koschier 2015/2017).
+    Dfsph,
+    /// Position based fluids (Macklin & Müller 2013).
+    Pbf,
+}
+
+impl From<MethodArg> for sph_solver::Method {
+    fn from(m: MethodArg) -> Self {
+        match m {
+            MethodArg::Wcsph => sph_solver::Method::Wcsph,
+            MethodArg::Pcisph => sph_solver::Method::Pcisph,
+            MethodArg::Dfsph => sph_solver::Method::Dfsph,
+            MethodArg::Pbf => sph_solver::Method::Pbf,
+        }
+    }
+}
+
 /// The subcommands.
 #[derive(Debug, Subcommand)]
 pub enum Command {
@@ -66,6 +92,8 @@ pub enum Command {
     },
     /// List the bundled scenes.
     Scenes,
+    /// Draw the frames of a series to PNG images (and an animated GIF).
+    Render(RenderArgs),
 }
 
 /// Arguments of `sph run`.
@@ -94,9 +122,12 @@ pub struct RunArgs {
     /// Particle spacing (m): refines or coarsens the scene keeping the support-to-spacing ratio.
     #[arg(long)]
     pub spacing: Option<f32>,
-    /// Time step (s), overriding the scene's.
+    /// Time step (s), overriding the scene's (and making it fixed).
     #[arg(long)]
     pub dt: Option<f32>,
+    /// Pressure solver, overriding the scene's.
+    #[arg(long, value_enum)]
+    pub method: Option<MethodArg>,
     /// Write the run summary as JSON to this file.
     #[arg(long)]
     pub summary: Option<PathBuf>,
@@ -106,6 +137,9 @@ pub struct RunArgs {
     /// No progress bar and no summary on stdout.
     #[arg(long, short)]
     pub quiet: bool,
+    /// At the end, draw the last state to preview.png in the output directory.
+    #[arg(long)]
+    pub preview: bool,
 }
 
 /// Runs `sph` with the process's arguments and turns errors into a message and an exit code.
@@ -135,6 +169,7 @@ where
     };
     match cli.command {
         Command::Run(args) => run::run(&args),
+        Command::Render(args) => render::render(&args),
         Command::Check { scene, spacing } => check(&scene, spacing).map(|()| ExitCode::SUCCESS),
         Command::Scenes => {
             println!("{:<30} {:<40} description", "name", "file");

@@ -120,6 +120,10 @@ fn run_in_pool(args: &RunArgs, threads: usize) -> Result<ExitCode> {
             anyhow::bail!("--dt must be positive and finite, got {dt}");
         }
         setup.config.time_step = dt;
+        setup.config.time_stepping = sph_solver::TimeStepping::Fixed;
+    }
+    if let Some(method) = args.method {
+        setup.config.method = method.into();
     }
     let every = match args.every {
         Some(0) => anyhow::bail!("--every must be at least 1"),
@@ -140,6 +144,7 @@ fn run_in_pool(args: &RunArgs, threads: usize) -> Result<ExitCode> {
         (None, None) => (setup.duration / dt).round() as u64,
     };
     let name = setup.name.clone();
+    let spacing = setup.spacing; // for `--preview`
     let n = setup.positions.len();
     let mut simulation = Simulation::new(setup.config.clone(), setup.positions, setup.velocities)
         .with_context(|| format!("scene `{name}` cannot be simulated"))?;
@@ -274,6 +279,36 @@ fn run_in_pool(args: &RunArgs, threads: usize) -> Result<ExitCode> {
     if args.profile {
         print_profile(&summary);
     }
+    // --- `--preview`: draw the last state (see render.rs) ---
+    let preview = if args.preview {
+        let path = out_dir.join("preview.png");
+        let snapshot = simulation.snapshot();
+        let container = simulation
+            .config()
+            .container
+            .as_ref()
+            .map(|c| (c.min, c.max));
+        let written = crate::render::write_preview(
+            &Frame {
+                time: snapshot.time,
+                positions: &snapshot.positions,
+                velocities: &snapshot.velocities,
+                densities: &snapshot.densities,
+                pressures: &snapshot.pressures,
+            },
+            container,
+            Some(spacing),
+            &path,
+        )
+        .with_context(|| format!("cannot write the preview {}", path.display()));
+        if written.is_ok() && !args.quiet {
+            println!("preview              {}", path.display());
+        }
+        Some(written)
+    } else {
+        None
+    };
+    // --- end of `--preview` ---
     match blow_up {
         Some(e) => {
             eprintln!(
@@ -285,9 +320,15 @@ fn run_in_pool(args: &RunArgs, threads: usize) -> Result<ExitCode> {
                     .map(|d| format!(" in {d}"))
                     .unwrap_or_default()
             );
+            if let Some(Err(e)) = preview {
+                eprintln!("error: {e:#}");
+            }
             Ok(ExitCode::from(3))
         }
-        None => Ok(ExitCode::SUCCESS),
+        None => {
+            preview.transpose()?;
+            Ok(ExitCode::SUCCESS)
+        }
     }
 }
 

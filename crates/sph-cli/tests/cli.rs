@@ -40,13 +40,18 @@ fn run_writes_a_pvd_series_and_a_json_summary() {
     assert_eq!(frames.len(), 5, "frames at steps 0, 5, 10, 15, 20");
     for (k, frame) in frames.iter().enumerate() {
         assert_eq!(frame.positions.len(), 1000);
-        assert!((frame.time - k as f64 * 5.0 * 0.008).abs() < 1e-6, "frame {k} at t = {}", frame.time);
+        assert!(
+            (frame.time - k as f64 * 5.0 * 0.008).abs() < 1e-6,
+            "frame {k} at t = {}",
+            frame.time
+        );
         assert!(frame.densities.iter().all(|d| d.is_finite() && *d > 0.0));
     }
     // The block falls: frame 4 is lower than frame 0.
     let mean_y = |f: &sph_io::OwnedFrame| f.positions.iter().map(|p| p.y).sum::<f32>() / 1000.0;
     assert!(mean_y(&frames[4]) < mean_y(&frames[0]));
-    let json: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(&summary).unwrap()).unwrap();
+    let json: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(&summary).unwrap()).unwrap();
     for key in [
         "particles",
         "steps",
@@ -104,7 +109,12 @@ fn check_and_scenes_describe_what_will_run() {
     assert!(s.contains("CFL"));
     let o = sph(&["scenes"]);
     let s = text(&o.stdout);
-    for name in ["dam_break", "paper/case1_block", "paper/case2_front_collision", "paper/case3_side_collision"] {
+    for name in [
+        "dam_break",
+        "paper/case1_block",
+        "paper/case2_front_collision",
+        "paper/case3_side_collision",
+    ] {
         assert!(s.contains(name), "`sph scenes` lists {name}: {s}");
     }
 }
@@ -112,17 +122,27 @@ fn check_and_scenes_describe_what_will_run() {
 #[test]
 fn invalid_scene_exits_non_zero_naming_field_and_position() {
     let dir = tempfile::tempdir().unwrap();
-    let source = std::fs::read_to_string(Path::new(env!("CARGO_MANIFEST_DIR")).join("../../scenes/dam_break.ron")).unwrap();
+    let source = std::fs::read_to_string(
+        Path::new(env!("CARGO_MANIFEST_DIR")).join("../../scenes/dam_break.ron"),
+    )
+    .unwrap();
     let bad = dir.path().join("bad.ron");
     std::fs::write(&bad, source.replace("support: 0.1", "support: -0.1")).unwrap();
     let o = sph(&["run", bad.to_str().unwrap(), "--format", "none"]);
     assert_eq!(o.status.code(), Some(1));
     let err = text(&o.stderr);
     assert!(err.contains("kernel.support"), "{err}");
-    assert!(err.contains("bad.ron:"), "names the file and position: {err}");
+    assert!(
+        err.contains("bad.ron:"),
+        "names the file and position: {err}"
+    );
     assert!(!err.contains("panicked"), "{err}");
 
-    std::fs::write(&bad, source.replace("restitution: 0.0,", "restitution: 0.0, bounciness: 2,")).unwrap();
+    std::fs::write(
+        &bad,
+        source.replace("restitution: 0.0,", "restitution: 0.0, bounciness: 2,"),
+    )
+    .unwrap();
     let o = sph(&["check", bad.to_str().unwrap()]);
     assert_eq!(o.status.code(), Some(1));
     let err = text(&o.stderr);
@@ -163,12 +183,17 @@ fn a_blow_up_exits_3_and_keeps_the_frames_written_before_it() {
     let err = text(&o.stderr);
     assert!(err.contains("blew up at step"), "{err}");
     assert!(!err.contains("panicked"));
-    let frames = sph_io::read_series(dir.path().join("series/series.pvd")).expect("the series is intact");
+    let frames =
+        sph_io::read_series(dir.path().join("series/series.pvd")).expect("the series is intact");
     assert!(!frames.is_empty());
     for f in &frames {
-        assert!(f.positions.iter().all(|p| p.is_finite()), "frames before the blow-up are sound");
+        assert!(
+            f.positions.iter().all(|p| p.is_finite()),
+            "frames before the blow-up are sound"
+        );
     }
-    let json: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(&summary).unwrap()).unwrap();
+    let json: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(&summary).unwrap()).unwrap();
     assert_eq!(json["status"], "blew_up");
     let leftovers: Vec<_> = std::fs::read_dir(dir.path().join("series"))
         .unwrap()

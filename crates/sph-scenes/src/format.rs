@@ -33,6 +33,9 @@ pub struct Scene {
     /// Pressure solver; default `Wcsph`.
     #[serde(default)]
     pub method: MethodName,
+    /// Settings of the iterative pressure solvers (PCISPH, DFSPH, PBF); defaults for all.
+    #[serde(default)]
+    pub solver: SolverSettings,
     /// Time integrator; default `SymplecticEuler`.
     #[serde(default)]
     pub integrator: IntegratorName,
@@ -61,6 +64,21 @@ pub struct Domain {
     /// Fraction of the tangential speed lost on contact, in [0, 1]; default 0.
     #[serde(default)]
     pub friction: f32,
+    /// How the walls act: `DensityMap` (default: walls add density and pressure force as if
+    /// filled with fluid at rest, so fluid next to them is neither under-dense nor piled up) or
+    /// `Projection` (the seed paper's: particles are only put back inside).
+    #[serde(default)]
+    pub walls: WallsName,
+}
+
+/// Wall models as written in scene files.
+#[derive(Clone, Copy, Debug, Deserialize, PartialEq, Eq, Default)]
+pub enum WallsName {
+    /// Walls with a density map (see `sph_solver::WallBoundary`).
+    #[default]
+    DensityMap,
+    /// Projection only.
+    Projection,
 }
 
 /// An axis-aligned block of fluid, given by its lower corner and either its upper corner or its
@@ -154,6 +172,42 @@ pub enum MethodName {
     /// Weakly compressible SPH (Müller et al. 2003).
     #[default]
     Wcsph,
+    /// Predictive-corrective incompressible SPH (Solenthaler & Pajarola 2009).
+    Pcisph,
+    /// Divergence-free SPH (Bender & Koschier 2015/2017).
+    Dfsph,
+    /// Position based fluids (Macklin & Müller 2013).
+    Pbf,
+}
+
+/// Iterative solver settings; every field is optional.
+#[derive(Clone, Copy, Debug, Deserialize, PartialEq, Default)]
+#[serde(deny_unknown_fields)]
+pub struct SolverSettings {
+    /// PCISPH/DFSPH: stop when the mean relative compression is below this; default 0.001 (0.1 %).
+    #[serde(default)]
+    pub tolerance: Option<f32>,
+    /// DFSPH: divergence solve tolerance (relative density change per step); default 0.01.
+    #[serde(default)]
+    pub divergence_tolerance: Option<f32>,
+    /// Fewest iterations per solve; default 2.
+    #[serde(default)]
+    pub min_iterations: Option<u32>,
+    /// Most iterations per solve; default 100.
+    #[serde(default)]
+    pub max_iterations: Option<u32>,
+    /// PBF: constraint iterations per step; default 4.
+    #[serde(default)]
+    pub pbf_iterations: Option<u32>,
+    /// PBF: relaxation ε relative to a full neighbourhood; default 0.01.
+    #[serde(default)]
+    pub pbf_relaxation: Option<f32>,
+    /// PBF: artificial pressure k; default 0.1.
+    #[serde(default)]
+    pub pbf_artificial_pressure: Option<f32>,
+    /// PBF: XSPH viscosity c; default 0.01.
+    #[serde(default)]
+    pub xsph_viscosity: Option<f32>,
 }
 
 /// Integrator names as written in scene files.
@@ -172,10 +226,17 @@ pub enum IntegratorName {
 #[derive(Clone, Debug, Deserialize, PartialEq)]
 #[serde(deny_unknown_fields)]
 pub struct TimeSettings {
-    /// Time step Δt (s).
+    /// Time step Δt (s); with `cfl`, the largest step.
     pub dt: f32,
     /// Simulated duration (s).
     pub duration: f64,
+    /// Courant number: when given, the step adapts, `Δt = cfl · h / (v_max + c)` (c is the sound
+    /// speed for WCSPH, 0 for the other methods), between `min_dt` and `dt`.
+    #[serde(default)]
+    pub cfl: Option<f32>,
+    /// Smallest adaptive step (s); default `dt / 1000`.
+    #[serde(default)]
+    pub min_dt: Option<f32>,
 }
 
 /// Output cadence.

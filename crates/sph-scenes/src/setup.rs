@@ -1,11 +1,12 @@
 //! Validation of a parsed scene and its conversion into a solver configuration and particles.
 
-use crate::format::{Eos, FluidBlock, IntegratorName, MethodName, Scene, Vector};
+use crate::format::{Eos, FluidBlock, IntegratorName, MethodName, Scene, Vector, WallsName};
 use crate::locate::{Segment, locate};
 use crate::{Location, SceneError};
 use glam::Vec3;
 use sph_solver::{
-    BoxContainer, EquationOfState, Integrator, Method, NeighborAlgorithm, SolverConfig,
+    BoxContainer, EquationOfState, Integrator, Method, NeighborAlgorithm, PressureSolverSettings,
+    SolverConfig, TimeStepping, WallModel,
 };
 use std::path::{Path, PathBuf};
 
@@ -426,6 +427,70 @@ impl LoadedScene {
         let rest_mass = s.material.rest_density * spacing.powi(3);
         let particle_mass = s.particles.mass.map_or(rest_mass, |m| m * scale.powi(3));
         let dt = s.time.dt;
+        let time_stepping = match s.time.cfl {
+            None => TimeStepping::Fixed,
+            Some(cfl) => {
+                self.positive(&[Field("time"), Field("cfl")], cfl as f64)?;
+                let min = s.time.min_dt.unwrap_or(dt / 1000.0);
+                self.positive(&[Field("time"), Field("min_dt")], min as f64)?;
+                if min > dt {
+                    return Err(self.invalid(
+                        &[Field("time"), Field("min_dt")],
+                        format!("{min} exceeds the largest step `dt` {dt}"),
+                    ));
+                }
+                TimeStepping::Adaptive { cfl, min, max: dt }
+            }
+        };
+        let defaults = PressureSolverSettings::default();
+        let given = &s.solver;
+        let solver = PressureSolverSettings {
+            tolerance: given.tolerance.unwrap_or(defaults.tolerance),
+            divergence_tolerance: given
+                .divergence_tolerance
+                .unwrap_or(defaults.divergence_tolerance),
+            min_iterations: given.min_iterations.unwrap_or(defaults.min_iterations),
+            max_iterations: given.max_iterations.unwrap_or(defaults.max_iterations),
+            pbf_iterations: given.pbf_iterations.unwrap_or(defaults.pbf_iterations),
+            pbf_relaxation: given.pbf_relaxation.unwrap_or(defaults.pbf_relaxation),
+            pbf_artificial_pressure: given
+                .pbf_artificial_pressure
+                .unwrap_or(defaults.pbf_artificial_pressure),
+            xsph_viscosity: given.xsph_viscosity.unwrap_or(defaults.xsph_viscosity),
+        };
+        for (field, value) in [
+            ("tolerance", solver.tolerance),
+            ("divergence_tolerance", solver.divergence_tolerance),
+        ] {
+            self.positive(&[Field("solver"), Field(field)], value as f64)?;
+        }
+        if solver.max_iterations == 0 || solver.min_iterations > solver.max_iterations {
+            return Err(self.invalid(
+                &[Field("solver"), Field("max_iterations")],
+                format!(
+                    "must be at least 1 and at least `min_iterations` ({})",
+                    solver.min_iterations
+                ),
+            ));
+        }
+        if solver.pbf_iterations == 0 {
+            return Err(self.invalid(
+                &[Field("solver"), Field("pbf_iterations")],
+                "must be at least 1",
+            ));
+        }
+        for (field, value) in [
+            ("pbf_relaxation", solver.pbf_relaxation),
+            ("pbf_artificial_pressure", solver.pbf_artificial_pressure),
+            ("xsph_viscosity", solver.xsph_viscosity),
+        ] {
+            if !(value.is_finite() && value >= 0.0) {
+                return Err(self.invalid(
+                    &[Field("solver"), Field(field)],
+                    format!("must be zero or positive, got {value}"),
+                ));
+            }
+        }
         let output_every = s
             .output
             .every
@@ -447,6 +512,15 @@ impl LoadedScene {
             container,
             method: match s.method {
                 MethodName::Wcsph => Method::Wcsph,
+                MethodName::Pcisph => Method::Pcisph,
+                MethodName::Dfsph => Method::Dfsph,
+                MethodName::Pbf => Method::Pbf,
+            },
+            time_stepping,
+            solver,
+            wall_model: match s.domain.as_ref().map(|d| d.walls) {
+                Some(WallsName::DensityMap) => WallModel::DensityMap,
+                _ => WallModel::Projection,
             },
             neighbor_search: NeighborAlgorithm::Grid,
             reorder_every: 25,

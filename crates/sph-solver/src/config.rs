@@ -35,15 +35,100 @@ pub enum Method {
     /// Weakly compressible SPH, Müller et al. 2003 (an equation of state gives pressure).
     #[default]
     Wcsph,
+    /// Predictive-corrective incompressible SPH, Solenthaler & Pajarola 2009.
+    Pcisph,
+    /// Divergence-free SPH, Bender & Koschier 2015/2017.
+    Dfsph,
+    /// Position based fluids, Macklin & Müller 2013.
+    Pbf,
 }
 
 impl Method {
+    /// Every method, in the order of the literature.
+    pub const ALL: [Method; 4] = [Method::Wcsph, Method::Pcisph, Method::Dfsph, Method::Pbf];
+
     /// The name used in scene files, the CLI and reports.
     pub fn name(self) -> &'static str {
         match self {
             Method::Wcsph => "wcsph",
+            Method::Pcisph => "pcisph",
+            Method::Dfsph => "dfsph",
+            Method::Pbf => "pbf",
         }
     }
+
+    /// The method with this name (`"wcsph"`, `"pcisph"`, `"dfsph"`, `"pbf"`).
+    pub fn from_name(name: &str) -> Option<Method> {
+        Method::ALL.into_iter().find(|m| m.name() == name)
+    }
+}
+
+/// Parameters of the iterative pressure solvers (ignored by WCSPH).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct PressureSolverSettings {
+    /// PCISPH and DFSPH stop iterating when the mean relative compression is below this
+    /// (0.001 = 0.1 %).
+    pub tolerance: f32,
+    /// DFSPH's divergence solve stops when the mean relative density change rate times Δt is
+    /// below this.
+    pub divergence_tolerance: f32,
+    /// Fewest iterations per solve.
+    pub min_iterations: u32,
+    /// Most iterations per solve (the solve stops there even if not converged).
+    pub max_iterations: u32,
+    /// PBF: constraint iterations per step (Macklin & Müller use a fixed count).
+    pub pbf_iterations: u32,
+    /// PBF: constraint relaxation ε (eq. 11), in units of `(1/ρ0 · m · |∇W|)²`, i.e. relative.
+    pub pbf_relaxation: f32,
+    /// PBF: artificial pressure strength k (eq. 13; 0 turns it off).
+    pub pbf_artificial_pressure: f32,
+    /// PBF: XSPH viscosity coefficient c (eq. 17).
+    pub xsph_viscosity: f32,
+}
+
+impl Default for PressureSolverSettings {
+    fn default() -> Self {
+        Self {
+            tolerance: 0.001,
+            divergence_tolerance: 0.01,
+            min_iterations: 2,
+            max_iterations: 100,
+            pbf_iterations: 4,
+            pbf_relaxation: 1e-2,
+            pbf_artificial_pressure: 0.1,
+            xsph_viscosity: 0.01,
+        }
+    }
+}
+
+/// How the time step is chosen.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum TimeStepping {
+    /// Always [`SolverConfig::time_step`] (the paper's experiments).
+    Fixed,
+    /// The Courant condition: `Δt = cfl · h / (v_max + c)` with `c` the sound speed for WCSPH and
+    /// `c = 0` for the incompressible methods, clamped to `[min, max]`.
+    Adaptive {
+        /// The Courant number (≈ 0.4).
+        cfl: f32,
+        /// Smallest step (s).
+        min: f32,
+        /// Largest step (s).
+        max: f32,
+    },
+}
+
+/// How the container's walls act on the fluid.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Default)]
+pub enum WallModel {
+    /// Only the projection of [`BoxContainer`]: particles that cross a wall are put back and
+    /// their velocity reflected; the walls add no density, so fluid next to them is under-dense
+    /// (the seed paper's boundary).
+    #[default]
+    Projection,
+    /// The walls also contribute density and pressure force as if filled with fluid at rest
+    /// (see [`crate::WallBoundary`]); the projection stays as a safeguard.
+    DensityMap,
 }
 
 /// Which neighbour search the simulation uses.
@@ -76,10 +161,16 @@ pub struct SolverConfig {
     pub gravity: Vec3,
     /// Time integrator.
     pub integrator: Integrator,
-    /// Time step Δt (s).
+    /// Time step Δt (s): the fixed step, or the first step when adaptive.
     pub time_step: f32,
+    /// Fixed or adaptive stepping.
+    pub time_stepping: TimeStepping,
+    /// Settings of the iterative pressure solvers.
+    pub solver: PressureSolverSettings,
     /// Walls; `None` leaves the fluid unbounded.
     pub container: Option<BoxContainer>,
+    /// How the walls act (when there is a container).
+    pub wall_model: WallModel,
     /// Pressure solver.
     pub method: Method,
     /// Neighbour search.
@@ -107,7 +198,10 @@ impl SolverConfig {
             gravity: Vec3::new(0.0, -9.81, 0.0),
             integrator: Integrator::ForwardEuler,
             time_step: 0.008,
+            time_stepping: TimeStepping::Fixed,
+            solver: PressureSolverSettings::default(),
             container: None,
+            wall_model: WallModel::Projection,
             method: Method::Wcsph,
             neighbor_search: NeighborAlgorithm::Grid,
             reorder_every: 0,

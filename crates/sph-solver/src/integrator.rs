@@ -55,16 +55,7 @@ impl IntegratorState {
                     });
             }
             Integrator::SymplecticEuler => {
-                positions
-                    .par_iter_mut()
-                    .zip(velocities.par_iter_mut())
-                    .zip(accelerations.par_iter())
-                    .with_min_len(MIN_PARTICLES_PER_TASK)
-                    .for_each(|((x, v), a)| {
-                        *v += *a * dt;
-                        *x += *v * dt;
-                        resolve(x, v);
-                    });
+                symplectic_euler_slices(positions, velocities, accelerations, dt, container)
             }
             Integrator::LeapFrog => {
                 let first = self.half_velocities.len() != positions.len();
@@ -96,4 +87,37 @@ impl IntegratorState {
             }
         }
     }
+}
+
+/// `v ← v + Δt a`, then `x ← x + Δt v`, then the walls: the integrator of the pressure-projection
+/// methods (and of WCSPH with [`Integrator::SymplecticEuler`]).
+pub fn symplectic_euler(particles: &mut Particles, dt: f32, container: Option<&BoxContainer>) {
+    let Particles {
+        positions,
+        velocities,
+        accelerations,
+        ..
+    } = particles;
+    symplectic_euler_slices(positions, velocities, accelerations, dt, container);
+}
+
+fn symplectic_euler_slices(
+    positions: &mut [Vec3],
+    velocities: &mut [Vec3],
+    accelerations: &[Vec3],
+    dt: f32,
+    container: Option<&BoxContainer>,
+) {
+    positions
+        .par_iter_mut()
+        .zip(velocities.par_iter_mut())
+        .zip(accelerations.par_iter())
+        .with_min_len(MIN_PARTICLES_PER_TASK)
+        .for_each(|((x, v), a)| {
+            *v += *a * dt;
+            *x += *v * dt;
+            if let Some(c) = container {
+                c.resolve(x, v);
+            }
+        });
 }

@@ -8,7 +8,9 @@
 //! max speed, CFL number, density error, energy, momentum) are the same for every method.
 //!
 //! Methods available: WCSPH (Müller et al. 2003) with a linear or Tait equation of state and
-//! forward Euler, symplectic Euler or leap-frog integration.
+//! forward Euler, symplectic Euler or leap-frog integration; PCISPH (Solenthaler & Pajarola
+//! 2009), DFSPH (Bender & Koschier 2015/2017) and position based fluids (Macklin & Müller 2013),
+//! each one file under `methods/`. Fixed or adaptive (CFL) time steps for every method.
 //!
 //! **What it is not.** It does no I/O, never prints, and knows no file or scene format: scenes are
 //! turned into a [`SolverConfig`] and initial particles by `sph-scenes`; frames are written by
@@ -24,6 +26,7 @@
 //!
 //! // A small block of the seed paper's fluid falling in a box.
 //! let mut config = SolverConfig::paper();
+//! config.clamp_negative_pressure = true; // the paper's tension would blow this block up
 //! config.container = Some(BoxContainer { min: Vec3::ZERO, max: Vec3::splat(3.0), restitution: 0.3, friction: 0.0 });
 //! let s = (config.particle_mass / config.rest_density).cbrt(); // spacing at rest density
 //! let mut positions = Vec::new();
@@ -39,6 +42,7 @@
 //! assert!((sim.time() - 0.08).abs() < 1e-9);
 //! ```
 
+mod boundary;
 mod config;
 mod container;
 mod eos;
@@ -50,7 +54,11 @@ pub mod passes;
 mod simulation;
 mod stats;
 
-pub use config::{Integrator, Method, NeighborAlgorithm, SolverConfig};
+pub use boundary::WallBoundary;
+pub use config::{
+    Integrator, Method, NeighborAlgorithm, PressureSolverSettings, SolverConfig, TimeStepping,
+    WallModel,
+};
 pub use container::{BoxContainer, Contacts};
 pub use eos::EquationOfState;
 pub use error::{BlowUp, BlowUpCause, ConfigError};

@@ -6,7 +6,7 @@
 
 use glam::{DVec3, Vec3};
 use rayon::prelude::*;
-use sph_kernels::{Kernel, KernelLaplacian, MuellerKernels, Poly6};
+use sph_kernels::{Kernel, KernelLaplacian, MuellerKernels, ViscosityKernel};
 use sph_neighbors::NeighborLists;
 
 /// Smallest number of particles a parallel task handles (below it, splitting costs more).
@@ -14,12 +14,12 @@ pub(crate) const MIN_PARTICLES_PER_TASK: usize = 256;
 /// Particles per chunk of a deterministic reduction.
 const REDUCTION_CHUNK: usize = 4096;
 
-/// `ρ_i = Σ_j m W_poly6(|x_i − x_j|)`, self-contribution included (Müller et al. 2003, eq. 3;
-/// the seed's eq. 4).
-pub fn compute_densities(
+/// `ρ_i = Σ_j m W(|x_i − x_j|)`, self-contribution included (Müller et al. 2003, eq. 3;
+/// the seed's eq. 4), for any kernel (WCSPH uses [`sph_kernels::Poly6`]).
+pub fn compute_densities<K: Kernel>(
     positions: &[Vec3],
     neighbors: &NeighborLists,
-    kernel: &Poly6,
+    kernel: &K,
     mass: f32,
     densities: &mut [f32],
 ) {
@@ -193,4 +193,106 @@ pub fn density_errors(densities: &[f32], rest_density: f32) -> (f32, f32) {
         .map(|&d| (d - rest_density).max(0.0) * inv)
         .reduce(|| 0.0, f32::max);
     ((sum / densities.len() as f64) as f32, max)
+}
+
+/// Viscosity (Müller et al. 2003, eq. 14, as in [`wcsph_accelerations`]) plus gravity: the
+/// accelerations every pressure-projection method applies before solving for pressure.
+#[allow(clippy::too_many_arguments)]
+pub fn non_pressure_accelerations(
+    positions: &[Vec3],
+    velocities: &[Vec3],
+    densities: &[f32],
+    neighbors: &NeighborLists,
+    kernel: &ViscosityKernel,
+    mass: f32,
+    viscosity: f32,
+    gravity: Vec3,
+    accelerations: &mut [Vec3],
+) {
+    if viscosity == 0.0 {
+        accelerations.par_iter_mut().for_each(|a| *a = gravity);
+        return;
+    }
+    accelerations
+        .par_iter_mut()
+        .enumerate()
+        .with_min_len(MIN_PARTICLES_PER_TASK)
+        .for_each(|(i, acceleration)| {
+            let x_i = positions[i];
+            let v_i = velocities[i];
+            let mut friction = Vec3::ZERO;
+            for &j in neighbors.neighbors(i) {
+                let j = j as usize;
+                let r = (x_i - positions[j]).length();
+                friction += (velocities[j] - v_i) * (kernel.laplacian(r) / densities[j]);
+            }
+            *acceleration = gravity + friction * (viscosity * mass / densities[i]);
+        });
+}
+
+/// Symmetric pressure accelerations `a_i = −Σ_j m (p_i/ρ_i² + p_j/ρ_j²) ∇W_ij` from the
+/// per-particle terms `p/ρ²` (Monaghan 1992), for any gradient kernel.
+pub fn pressure_accelerations<K: Kernel>(
+    positions: &[Vec3],
+    pressure_terms: &[f32],
+    neighbors: &NeighborLists,
+    kernel: &K,
+    mass: f32,
+    accelerations: &mut [Vec3],
+) {
+    accelerations
+        .par_iter_mut()
+        .enumerate()
+        .with_min_len(MIN_PARTICLES_PER_TASK)
+        .for_each(|(i, acceleration)| {
+            let x_i = positions[i];
+            let term_i = pressure_terms[i];
+            let mut sum = Vec3::ZERO;
+            for &j in neighbors.neighbors(i) {
+                let j = j as usize;
+                sum += kernel.gradient(x_i - positions[j]) * (term_i + pressure_terms[j]);
+            }
+            *acceleration = -sum * mass;
+        });
+}
+
+/// Mean relative compression `Σ max(ρ_i − ρ0, 0) / (n ρ0)` (the convergence measure of the
+/// iterative solvers), summed deterministically.
+pub fn mean_compression(densities: &[f32], rest_density: f32) -> f32 {
+    if densities.is_empty() {
+        return 0.0;
+    }
+    let sum: f64 = deterministic_sum(densities.len(), |i| {
+        (densities[i] - rest_density).max(0.0) as f64
+    });
+    (sum / (densities.len() as f64 * rest_density as f64)) as f32
+}
+
+/// Adds the walls' density map to every particle's density (see [`crate::WallBoundary`]).
+pub fn add_wall_density(positions: &[Vec3], walls: &crate::WallBoundary, densities: &mut [f32]) {
+    densities
+        .par_iter_mut()
+        .zip(positions.par_iter())
+        .with_min_len(MIN_PARTICLES_PER_TASK)
+        .for_each(|(rho, &x)| *rho += walls.density(x));
+}
+
+/// Adds the walls' pressure force `−(p_i/ρ_i²) ∇ρ_b(x_i)` (Akinci et al. 2012, eq. 10, with
+/// the boundary particles integrated out) to every particle's acceleration.
+pub fn add_wall_pressure(
+    positions: &[Vec3],
+    pressure_terms: &[f32],
+    walls: &crate::WallBoundary,
+    accelerations: &mut [Vec3],
+) {
+    accelerations
+        .par_iter_mut()
+        .zip(positions.par_iter())
+        .zip(pressure_terms.par_iter())
+        .with_min_len(MIN_PARTICLES_PER_TASK)
+        .for_each(|((a, &x), &term)| {
+            if term != 0.0 {
+                *a -= walls.at(x).1 * term;
+            }
+        });
 }

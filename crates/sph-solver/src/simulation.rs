@@ -2,7 +2,8 @@
 
 use crate::methods::{PressureSolver, StepContext, new_solver};
 use crate::{
-    BlowUp, BlowUpCause, ConfigError, NeighborAlgorithm, Particles, SolverConfig, StepStats, passes,
+    BlowUp, BlowUpCause, ConfigError, Method, NeighborAlgorithm, Particles, SolverConfig,
+    StepStats, TimeStepping, passes,
 };
 use glam::Vec3;
 use rayon::prelude::*;
@@ -119,6 +120,44 @@ pub fn validate_config(config: &SolverConfig) -> Result<(), ConfigError> {
             value: config.gravity.to_string(),
         });
     }
+    if let TimeStepping::Adaptive { cfl, min, max } = config.time_stepping {
+        positive("cfl", cfl)?;
+        positive("min_dt", min)?;
+        positive("max_dt", max)?;
+        if min > max {
+            return Err(ConfigError::OutOfRange {
+                field: "min_dt",
+                value: min as f64,
+                min: 0.0,
+                max: max as f64,
+            });
+        }
+    }
+    let s = &config.solver;
+    positive("tolerance", s.tolerance)?;
+    positive("divergence_tolerance", s.divergence_tolerance)?;
+    if s.max_iterations == 0 || s.min_iterations > s.max_iterations {
+        return Err(ConfigError::OutOfRange {
+            field: "max_iterations",
+            value: s.max_iterations as f64,
+            min: s.min_iterations.max(1) as f64,
+            max: f64::INFINITY,
+        });
+    }
+    for (field, value) in [
+        ("pbf_relaxation", s.pbf_relaxation),
+        ("pbf_artificial_pressure", s.pbf_artificial_pressure),
+        ("xsph_viscosity", s.xsph_viscosity),
+    ] {
+        if !(value.is_finite() && value >= 0.0) {
+            return Err(ConfigError::OutOfRange {
+                field,
+                value: value as f64,
+                min: 0.0,
+                max: f64::INFINITY,
+            });
+        }
+    }
     if let Some(limit) = config.speed_limit {
         positive("speed_limit", limit)?;
     }
@@ -213,7 +252,7 @@ impl Simulation {
             simulation.config.particle_mass,
             &mut simulation.particles.densities,
         );
-        simulation.last = simulation.statistics(0);
+        simulation.last = simulation.statistics(0, simulation.config.time_step);
         Ok(simulation)
     }
 
@@ -223,7 +262,7 @@ impl Simulation {
     /// outside the container) the step is still taken and counted, and the error names the step,
     /// the time and the cause; the caller decides whether to stop (the CLI does).
     pub fn step(&mut self) -> Result<StepStats, BlowUp> {
-        let dt = self.config.time_step;
+        let dt = self.next_time_step();
         let reorder_every = self.config.reorder_every as u64;
         if reorder_every > 0 && self.steps.is_multiple_of(reorder_every) {
             let start = Instant::now();
@@ -248,7 +287,8 @@ impl Simulation {
 
         let report = self.solver.step(StepContext {
             particles: &mut self.particles,
-            neighbors: &self.neighbors,
+            neighbors: &mut self.neighbors,
+            search: self.search.as_mut(),
             config: &self.config,
             kernels: &self.kernels,
             dt,
@@ -260,8 +300,10 @@ impl Simulation {
         // The f32 step as its shortest decimal, so 125 steps of 0.008 make 1.0 s, not 1.0000005.
         self.time += f32_as_decimal_f64(dt);
         let check = self.check_blow_up();
-        let mut stats = self.statistics(report.iterations);
-        stats.dt = dt;
+        let mut stats = self.statistics(report.iterations, dt);
+        if let Some(error) = report.density_error {
+            stats.density_error_mean = error;
+        }
         self.last = stats;
         self.timings.diagnostics += solved.elapsed();
         match check {
@@ -274,7 +316,27 @@ impl Simulation {
         }
     }
 
-    fn statistics(&self, iterations: u32) -> StepStats {
+    /// The step to take next: fixed, or from the Courant condition on the last step's speeds.
+    fn next_time_step(&self) -> f32 {
+        match self.config.time_stepping {
+            TimeStepping::Fixed => self.config.time_step,
+            TimeStepping::Adaptive { cfl, min, max } => {
+                let sound = match self.config.method {
+                    Method::Wcsph => self.config.eos.sound_speed(self.config.rest_density),
+                    _ => 0.0,
+                };
+                let speed = self.last.max_speed + sound;
+                let dt = if speed > 0.0 {
+                    cfl * self.config.support_radius / speed
+                } else {
+                    max
+                };
+                dt.clamp(min, max)
+            }
+        }
+    }
+
+    fn statistics(&self, iterations: u32, dt: f32) -> StepStats {
         let p = &self.particles;
         let max_speed = p
             .velocities
@@ -293,9 +355,9 @@ impl Simulation {
         StepStats {
             step: self.steps,
             time: self.time,
-            dt: self.config.time_step,
+            dt,
             max_speed,
-            cfl: self.config.time_step * max_speed / self.config.support_radius,
+            cfl: dt * max_speed / self.config.support_radius,
             density_error_mean,
             density_error_max,
             kinetic_energy,

@@ -9,20 +9,28 @@
 //! To add a method: copy `wcsph.rs` (the simplest), give the type a new [`crate::Method`]
 //! variant, and construct it in [`new_solver`].
 
+mod dfsph;
+mod pbf;
+mod pcisph;
 mod wcsph;
 
+pub use dfsph::Dfsph;
+pub use pbf::Pbf;
+pub use pcisph::Pcisph;
 pub use wcsph::Wcsph;
 
 use crate::{Method, Particles, SolverConfig};
 use sph_kernels::MuellerKernels;
-use sph_neighbors::NeighborLists;
+use sph_neighbors::{NeighborLists, NeighborSearch};
 
 /// Everything a method may read or change during one step.
 pub struct StepContext<'a> {
     /// The particles, to be advanced from time `t` to `t + dt`.
     pub particles: &'a mut Particles,
     /// Neighbour lists for the particles' positions at time `t`.
-    pub neighbors: &'a NeighborLists,
+    pub neighbors: &'a mut NeighborLists,
+    /// The neighbour search, for methods that must search again at predicted positions (PBF).
+    pub search: &'a mut dyn NeighborSearch,
     /// The configuration.
     pub config: &'a SolverConfig,
     /// Kernels for the configured support radius.
@@ -34,8 +42,11 @@ pub struct StepContext<'a> {
 /// What a method reports about its step.
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
 pub struct SolveReport {
-    /// Pressure iterations used (1 for a non-iterative method).
+    /// Pressure iterations used (1 for a non-iterative method; for DFSPH, both solves together).
     pub iterations: u32,
+    /// The mean relative compression the solver reached (its convergence measure), if it
+    /// measures one; otherwise the statistics use the densities left in the particles.
+    pub density_error: Option<f32>,
 }
 
 /// A pressure solver: one way of advancing an SPH fluid by one time step.
@@ -55,5 +66,8 @@ pub trait PressureSolver: Send {
 pub fn new_solver(config: &SolverConfig) -> Box<dyn PressureSolver> {
     match config.method {
         Method::Wcsph => Box::new(Wcsph::default()),
+        Method::Pcisph => Box::new(Pcisph::default()),
+        Method::Dfsph => Box::new(Dfsph::default()),
+        Method::Pbf => Box::new(Pbf::default()),
     }
 }

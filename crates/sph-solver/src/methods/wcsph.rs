@@ -8,6 +8,7 @@
 //! sound waves (`Δt ≲ 0.4 h / c`), which is the method's cost.
 
 use super::{PressureSolver, SolveReport, StepContext};
+use crate::WallBoundary;
 use crate::integrator::IntegratorState;
 use crate::passes::{self, ForceInputs, MIN_PARTICLES_PER_TASK};
 use rayon::prelude::*;
@@ -17,6 +18,8 @@ use rayon::prelude::*;
 pub struct Wcsph {
     pressure_terms: Vec<f32>,
     integrator: IntegratorState,
+    /// Density-map walls (poly6 density, spiky gradient), built on the first step if asked for.
+    walls: Option<Option<WallBoundary>>,
 }
 
 impl PressureSolver for Wcsph {
@@ -31,7 +34,9 @@ impl PressureSolver for Wcsph {
             config,
             kernels,
             dt,
+            ..
         } = ctx;
+        let neighbors = &*neighbors;
         let n = particles.len();
 
         passes::compute_densities(
@@ -41,6 +46,15 @@ impl PressureSolver for Wcsph {
             config.particle_mass,
             &mut particles.densities,
         );
+        let walls = self
+            .walls
+            .get_or_insert_with(|| {
+                WallBoundary::for_config(config, &kernels.density, &kernels.pressure)
+            })
+            .as_ref();
+        if let Some(walls) = walls {
+            passes::add_wall_density(&particles.positions, walls, &mut particles.densities);
+        }
 
         self.pressure_terms.resize(n, 0.0);
         let eos = config.eos;
@@ -71,10 +85,21 @@ impl PressureSolver for Wcsph {
             },
             &mut particles.accelerations,
         );
+        if let Some(walls) = walls {
+            passes::add_wall_pressure(
+                &particles.positions,
+                &self.pressure_terms,
+                walls,
+                &mut particles.accelerations,
+            );
+        }
 
         self.integrator
             .advance(config.integrator, particles, dt, config.container.as_ref());
-        SolveReport { iterations: 1 }
+        SolveReport {
+            iterations: 1,
+            density_error: None,
+        }
     }
 
     fn permute(&mut self, order: &[u32]) {

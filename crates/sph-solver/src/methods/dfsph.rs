@@ -1,0 +1,324 @@
+//! Divergence-free SPH: Bender & Koschier 2015, "Divergence-Free Smoothed Particle Hydrodynamics"
+//! (SCA '15), and 2017, "Divergence-Free SPH for Incompressible and Viscous Fluids" (IEEE TVCG).
+//!
+//! One step (2017, Alg. 1, with the divergence solve moved to the start of the step, where the
+//! fresh densities and factors of the new positions are available — the same sequence):
+//! densities and the factors `α_i = ρ_i / (|Σ_j m ∇W_ij|² + Σ_j |m ∇W_ij|²)` (eq. 11) →
+//! divergence-free solve (§3.2: `κ^v_i = (Dρ_i/Dt) α_i / Δt`, only compression counted) →
+//! viscosity + gravity → constant-density solve (§3.1: `κ_i = (ρ*_i − ρ0) α_i / Δt²`, with the
+//! predicted density `ρ*_i = ρ_i + Δt Σ_j m (v_i − v_j)·∇W_ij`, only compression counted) →
+//! positions from the corrected velocities. Both solves update velocities by
+//! `v_i −= Δt Σ_j m (κ_i/ρ_i + κ_j/ρ_j) ∇W_ij` (eq. 9) and are warm-started with the previous
+//! step's summed κ (§4). Kernel: the cubic spline for density and gradient.
+
+use super::{PressureSolver, SolveReport, StepContext};
+use crate::WallBoundary;
+use crate::particles::permute_vec;
+use crate::passes::{self, MIN_PARTICLES_PER_TASK};
+use glam::Vec3;
+use rayon::prelude::*;
+use sph_kernels::{CubicSpline, Kernel};
+use sph_neighbors::NeighborLists;
+
+/// The DFSPH method: factors, warm-start stiffnesses and scratch arrays.
+#[derive(Debug, Default)]
+pub struct Dfsph {
+    alpha: Vec<f32>,
+    kappa: Vec<f32>,
+    kappa_sum_density: Vec<f32>,
+    kappa_sum_divergence: Vec<f32>,
+    source: Vec<f32>,
+    accelerations: Vec<Vec3>,
+    /// `∇ρ_b` of the density-map walls at each particle (empty without them).
+    wall_gradient: Vec<Vec3>,
+    walls: Option<Option<WallBoundary>>,
+}
+
+/// What the solves read and never change within a step.
+struct Fluid<'a> {
+    positions: &'a [Vec3],
+    densities: &'a [f32],
+    neighbors: &'a NeighborLists,
+    kernel: CubicSpline,
+    mass: f32,
+    /// Empty, or `∇ρ_b` per particle: the walls act as static neighbours.
+    wall_gradient: &'a [Vec3],
+}
+
+impl Fluid<'_> {
+    /// `Σ_j m (v_i − v_j)·∇W_ij + v_i·∇ρ_b`: the SPH rate of density change of particle `i`.
+    #[inline]
+    fn density_rate(&self, i: usize, velocities: &[Vec3]) -> f32 {
+        let (x_i, v_i) = (self.positions[i], velocities[i]);
+        let mut rate = 0.0;
+        for &j in self.neighbors.neighbors(i) {
+            let j = j as usize;
+            rate += (v_i - velocities[j]).dot(self.kernel.gradient(x_i - self.positions[j]));
+        }
+        let wall = self.wall_gradient.get(i).map_or(0.0, |g| v_i.dot(*g));
+        rate * self.mass + wall
+    }
+
+    /// `v_i −= Δt (Σ_j m (κ_i/ρ_i + κ_j/ρ_j) ∇W_ij + (κ_i/ρ_i) ∇ρ_b)` for every particle (Jacobi).
+    fn apply_kappa(&self, kappa: &[f32], dt: f32, velocities: &mut [Vec3]) {
+        velocities
+            .par_iter_mut()
+            .enumerate()
+            .with_min_len(MIN_PARTICLES_PER_TASK)
+            .for_each(|(i, v)| {
+                let x_i = self.positions[i];
+                let k_i = kappa[i] / self.densities[i];
+                let mut sum = Vec3::ZERO;
+                for &j in self.neighbors.neighbors(i) {
+                    let j = j as usize;
+                    sum += self.kernel.gradient(x_i - self.positions[j])
+                        * (k_i + kappa[j] / self.densities[j]);
+                }
+                let wall = self.wall_gradient.get(i).map_or(Vec3::ZERO, |g| *g * k_i);
+                *v -= (sum * self.mass + wall) * dt;
+            });
+    }
+}
+
+/// One solve's parameters.
+struct Solve {
+    divergence: bool,
+    tolerance: f32,
+    min_iterations: u32,
+    max_iterations: u32,
+}
+
+impl Dfsph {
+    /// Iterates one of the two solves on `velocities`; returns (iterations, final mean error).
+    fn solve(
+        &mut self,
+        fluid: &Fluid<'_>,
+        velocities: &mut [Vec3],
+        rest: f32,
+        dt: f32,
+        solve: Solve,
+    ) -> (u32, f32) {
+        let n = fluid.positions.len();
+        let sums = if solve.divergence {
+            &mut self.kappa_sum_divergence
+        } else {
+            &mut self.kappa_sum_density
+        };
+        if sums.len() != n {
+            sums.clear();
+            sums.resize(n, 0.0);
+        }
+        // Warm start with half the last step's total stiffness (as SPlisHSPlasH does; the
+        // factor keeps the carried-over sum from accumulating across steps).
+        sums.par_iter_mut().for_each(|s| *s *= 0.5);
+        fluid.apply_kappa(sums, dt, velocities);
+        self.kappa.resize(n, 0.0);
+        self.source.resize(n, 0.0);
+        let scale = if solve.divergence {
+            1.0 / dt
+        } else {
+            1.0 / (dt * dt)
+        };
+        let mut iterations = 0;
+        let mut error = 0.0;
+        while iterations < solve.max_iterations.max(1) {
+            iterations += 1;
+            let alpha = &self.alpha;
+            let velocities_now = &*velocities;
+            self.kappa
+                .par_iter_mut()
+                .zip(self.source.par_iter_mut())
+                .enumerate()
+                .with_min_len(MIN_PARTICLES_PER_TASK)
+                .for_each(|(i, (kappa, source))| {
+                    let rate = fluid.density_rate(i, velocities_now);
+                    *source = if solve.divergence {
+                        // Only compression; particles with too few neighbours are not corrected.
+                        if fluid.neighbors.neighbors(i).len() < 12 {
+                            0.0
+                        } else {
+                            rate.max(0.0)
+                        }
+                    } else {
+                        (fluid.densities[i] + dt * rate - rest).max(0.0)
+                    };
+                    *kappa = *source * scale * alpha[i];
+                });
+            let sum: f64 = passes::deterministic_sum(n, |i| self.source[i] as f64);
+            error =
+                (sum / (n as f64 * rest as f64)) as f32 * if solve.divergence { dt } else { 1.0 };
+            if iterations >= solve.min_iterations && error < solve.tolerance {
+                break;
+            }
+            let sums = if solve.divergence {
+                &mut self.kappa_sum_divergence
+            } else {
+                &mut self.kappa_sum_density
+            };
+            sums.par_iter_mut()
+                .zip(self.kappa.par_iter())
+                .for_each(|(s, k)| *s += *k);
+            fluid.apply_kappa(&self.kappa, dt, velocities);
+        }
+        (iterations, error)
+    }
+}
+
+impl PressureSolver for Dfsph {
+    fn name(&self) -> &'static str {
+        "dfsph"
+    }
+
+    fn step(&mut self, ctx: StepContext<'_>) -> SolveReport {
+        let StepContext {
+            particles,
+            neighbors,
+            config,
+            kernels,
+            dt,
+            ..
+        } = ctx;
+        let neighbors = &*neighbors;
+        let n = particles.len();
+        let mass = config.particle_mass;
+        let rest = config.rest_density;
+        let kernel = CubicSpline::new(config.support_radius);
+        let settings = config.solver;
+
+        passes::compute_densities(
+            &particles.positions,
+            neighbors,
+            &kernel,
+            mass,
+            &mut particles.densities,
+        );
+        self.wall_gradient.clear();
+        if let Some(walls) = self
+            .walls
+            .get_or_insert_with(|| WallBoundary::for_config(config, &kernel, &kernel))
+        {
+            self.wall_gradient.resize(n, Vec3::ZERO);
+            particles
+                .densities
+                .par_iter_mut()
+                .zip(self.wall_gradient.par_iter_mut())
+                .zip(particles.positions.par_iter())
+                .with_min_len(MIN_PARTICLES_PER_TASK)
+                .for_each(|((rho, g), &x)| {
+                    let (wall_density, wall_gradient) = walls.at(x);
+                    *rho += wall_density;
+                    *g = wall_gradient;
+                });
+        }
+        self.alpha.resize(n, 0.0);
+        {
+            let positions = &particles.positions;
+            let densities = &particles.densities;
+            let wall_gradient = &self.wall_gradient;
+            self.alpha
+                .par_iter_mut()
+                .enumerate()
+                .with_min_len(MIN_PARTICLES_PER_TASK)
+                .for_each(|(i, alpha)| {
+                    let x_i = positions[i];
+                    let mut sum = wall_gradient.get(i).copied().unwrap_or(Vec3::ZERO);
+                    let mut sum_sq = 0.0;
+                    for &j in neighbors.neighbors(i) {
+                        let g = kernel.gradient(x_i - positions[j as usize]) * mass;
+                        sum += g;
+                        sum_sq += g.length_squared();
+                    }
+                    let denominator = sum.length_squared() + sum_sq;
+                    // A particle with (almost) no neighbours gets no correction (SPlisHSPlasH's 1e-6 cut).
+                    *alpha = if denominator > 1e-6 {
+                        densities[i] / denominator
+                    } else {
+                        0.0
+                    };
+                });
+        }
+
+        let wall_gradient = std::mem::take(&mut self.wall_gradient);
+        let (div_iterations, density_iterations, error) = {
+            let fluid = Fluid {
+                positions: &particles.positions,
+                densities: &particles.densities,
+                neighbors,
+                kernel,
+                mass,
+                wall_gradient: &wall_gradient,
+            };
+            let divergence = Solve {
+                divergence: true,
+                tolerance: settings.divergence_tolerance,
+                min_iterations: 1,
+                max_iterations: settings.max_iterations,
+            };
+            let (div_iterations, _) =
+                self.solve(&fluid, &mut particles.velocities, rest, dt, divergence);
+
+            self.accelerations.resize(n, Vec3::ZERO);
+            passes::non_pressure_accelerations(
+                fluid.positions,
+                &particles.velocities,
+                fluid.densities,
+                neighbors,
+                &kernels.viscosity,
+                mass,
+                config.viscosity,
+                config.gravity,
+                &mut self.accelerations,
+            );
+            particles
+                .velocities
+                .par_iter_mut()
+                .zip(self.accelerations.par_iter())
+                .for_each(|(v, a)| *v += *a * dt);
+
+            let density = Solve {
+                divergence: false,
+                tolerance: settings.tolerance,
+                min_iterations: settings.min_iterations,
+                max_iterations: settings.max_iterations,
+            };
+            let (density_iterations, error) =
+                self.solve(&fluid, &mut particles.velocities, rest, dt, density);
+            (div_iterations, density_iterations, error)
+        };
+        self.wall_gradient = wall_gradient;
+
+        // Positions from the divergence-free, density-corrected velocities; then the walls.
+        let container = config.container;
+        particles
+            .positions
+            .par_iter_mut()
+            .zip(particles.velocities.par_iter_mut())
+            .with_min_len(MIN_PARTICLES_PER_TASK)
+            .for_each(|(x, v)| {
+                *x += *v * dt;
+                if let Some(c) = &container {
+                    c.resolve(x, v);
+                }
+            });
+        // p/ρ² = κ/ρ (eq. 9 vs. the symmetric pressure force): report p = κ ρ.
+        particles
+            .pressures
+            .par_iter_mut()
+            .zip(self.kappa_sum_density.par_iter())
+            .zip(particles.densities.par_iter())
+            .for_each(|((p, k), rho)| *p = k * rho);
+        particles.accelerations.copy_from_slice(&self.accelerations);
+        SolveReport {
+            iterations: div_iterations + density_iterations,
+            density_error: Some(error),
+        }
+    }
+
+    fn permute(&mut self, order: &[u32]) {
+        for sums in [&mut self.kappa_sum_density, &mut self.kappa_sum_divergence] {
+            if sums.len() == order.len() {
+                permute_vec(sums, order);
+            }
+        }
+    }
+}

@@ -1,0 +1,239 @@
+//! Position based fluids: Macklin & Müller 2013, "Position Based Fluids" (ACM TOG 32(4)).
+//!
+//! One step (Alg. 1): apply gravity and predict positions → search neighbours at the predicted
+//! positions → a fixed number of constraint iterations, each computing densities (poly6), the
+//! density constraints `C_i = ρ_i/ρ0 − 1` (eq. 1; only compression, so surfaces do not clump),
+//! `λ_i = −C_i / (Σ_k |∇_k C_i|² + ε)` (eq. 11) and position corrections
+//! `Δx_i = (1/ρ0) Σ_j m (λ_i + λ_j + s_corr) ∇W_spiky(x_ij)` (eq. 12) with the artificial
+//! pressure `s_corr = −k (W(r)/W(0.2h))⁴` (eq. 13), the walls clamping positions → velocities
+//! from the position change → XSPH viscosity (eq. 17). PBF has no pressure: the `pressures`
+//! array holds `max(−λ_i, 0) · ρ0`, a proxy of how hard each constraint pushes.
+
+use super::{PressureSolver, SolveReport, StepContext};
+use crate::WallBoundary;
+use crate::passes::{self, MIN_PARTICLES_PER_TASK};
+use glam::Vec3;
+use rayon::prelude::*;
+use sph_kernels::{Kernel, Poly6, Spiky};
+
+/// The PBF method and its scratch arrays.
+#[derive(Debug, Default)]
+pub struct Pbf {
+    start_positions: Vec<Vec3>,
+    lambda: Vec<f32>,
+    corrections: Vec<Vec3>,
+    xsph: Vec<Vec3>,
+    /// Density-map walls (poly6 density, spiky gradient), built on the first step if asked for.
+    walls: Option<Option<WallBoundary>>,
+}
+
+impl PressureSolver for Pbf {
+    fn name(&self) -> &'static str {
+        "pbf"
+    }
+
+    fn step(&mut self, ctx: StepContext<'_>) -> SolveReport {
+        let StepContext {
+            particles,
+            neighbors,
+            search,
+            config,
+            dt,
+            ..
+        } = ctx;
+        let n = particles.len();
+        let h = config.support_radius;
+        let mass = config.particle_mass;
+        let rest = config.rest_density;
+        let settings = config.solver;
+        let poly6 = Poly6::new(h);
+        let spiky = Spiky::new(h);
+        let container = config.container;
+        let clamp = |p: Vec3| match container {
+            Some(c) => p.clamp(c.min, c.max),
+            None => p,
+        };
+
+        // Predict (eqs. 1–2 of Alg. 1); viscosity comes from XSPH at the end.
+        self.start_positions.clear();
+        self.start_positions.extend_from_slice(&particles.positions);
+        let gravity = config.gravity;
+        particles
+            .positions
+            .par_iter_mut()
+            .zip(particles.velocities.par_iter_mut())
+            .with_min_len(MIN_PARTICLES_PER_TASK)
+            .for_each(|(x, v)| {
+                *v += gravity * dt;
+                *x = clamp(*x + *v * dt);
+            });
+        search.search(&particles.positions, h, neighbors);
+        let neighbors = &*neighbors;
+
+        // Σ_k |∇_k C|² of a full neighbourhood at rest (∇C = m/ρ0 ∇W) sets the scale of λ:
+        // ε is relative to it, and so is the artificial pressure, which Macklin & Müller give
+        // as a pure number in their unit-mass, unit-free setting (taken literally in SI units it
+        // would be 10⁴ times λ and explode the first step).
+        let spacing = (mass / rest).cbrt();
+        let (_, proto_sum_sq) = super::pcisph::prototype_gradient_sums(&spiky, spacing);
+        let full_gradient_sq = proto_sum_sq * (mass / rest).powi(2);
+        let epsilon = settings.pbf_relaxation * full_gradient_sq;
+        let w_dq = poly6.value(0.2 * h);
+        let k_corr = settings.pbf_artificial_pressure / full_gradient_sq;
+        let scale = mass / rest;
+
+        self.lambda.resize(n, 0.0);
+        self.corrections.resize(n, Vec3::ZERO);
+        let walls = self
+            .walls
+            .get_or_insert_with(|| WallBoundary::for_config(config, &poly6, &spiky))
+            .as_ref();
+        let iterations = settings.pbf_iterations.max(1);
+        for _ in 0..iterations {
+            passes::compute_densities(
+                &particles.positions,
+                neighbors,
+                &poly6,
+                mass,
+                &mut particles.densities,
+            );
+            if let Some(walls) = walls {
+                passes::add_wall_density(&particles.positions, walls, &mut particles.densities);
+            }
+            {
+                let positions = &particles.positions;
+                let densities = &particles.densities;
+                self.lambda
+                    .par_iter_mut()
+                    .enumerate()
+                    .with_min_len(MIN_PARTICLES_PER_TASK)
+                    .for_each(|(i, lambda)| {
+                        let constraint = (densities[i] / rest - 1.0).max(0.0);
+                        if constraint == 0.0 {
+                            *lambda = 0.0;
+                            return;
+                        }
+                        let x_i = positions[i];
+                        // The walls are static neighbours: they add to ∇_i C but cannot move.
+                        let mut grad_i = walls.map_or(Vec3::ZERO, |w| w.at(x_i).1 / rest);
+                        let mut sum_sq = 0.0;
+                        for &j in neighbors.neighbors(i) {
+                            let g = spiky.gradient(x_i - positions[j as usize]) * scale;
+                            grad_i += g;
+                            sum_sq += g.length_squared();
+                        }
+                        *lambda = -constraint / (grad_i.length_squared() + sum_sq + epsilon);
+                    });
+            }
+            {
+                let positions = &particles.positions;
+                let lambda = &self.lambda;
+                self.corrections
+                    .par_iter_mut()
+                    .enumerate()
+                    .with_min_len(MIN_PARTICLES_PER_TASK)
+                    .for_each(|(i, dx)| {
+                        let x_i = positions[i];
+                        let mut sum = Vec3::ZERO;
+                        for &j in neighbors.neighbors(i) {
+                            let j = j as usize;
+                            let x_ij = x_i - positions[j];
+                            let s_corr = if k_corr > 0.0 {
+                                let ratio = poly6.value_r2(x_ij.length_squared()) / w_dq;
+                                let r2 = ratio * ratio;
+                                -k_corr * r2 * r2
+                            } else {
+                                0.0
+                            };
+                            sum += spiky.gradient(x_ij) * (lambda[i] + lambda[j] + s_corr);
+                        }
+                        let wall = walls.map_or(Vec3::ZERO, |w| w.at(x_i).1 * (lambda[i] / rest));
+                        *dx = sum * scale + wall;
+                    });
+            }
+            particles
+                .positions
+                .par_iter_mut()
+                .zip(self.corrections.par_iter())
+                .for_each(|(x, dx)| *x = clamp(*x + *dx));
+        }
+        passes::compute_densities(
+            &particles.positions,
+            neighbors,
+            &poly6,
+            mass,
+            &mut particles.densities,
+        );
+        if let Some(walls) = walls {
+            passes::add_wall_density(&particles.positions, walls, &mut particles.densities);
+        }
+        let error = passes::mean_compression(&particles.densities, rest);
+
+        // Velocities from positions (Alg. 1, line 21), then XSPH viscosity (eq. 17).
+        let inv_dt = 1.0 / dt;
+        particles
+            .velocities
+            .par_iter_mut()
+            .zip(particles.positions.par_iter())
+            .zip(self.start_positions.par_iter())
+            .for_each(|((v, x), x0)| *v = (*x - *x0) * inv_dt);
+        let c = settings.xsph_viscosity;
+        if c > 0.0 {
+            self.xsph.resize(n, Vec3::ZERO);
+            let positions = &particles.positions;
+            let velocities = &particles.velocities;
+            let densities = &particles.densities;
+            self.xsph
+                .par_iter_mut()
+                .enumerate()
+                .with_min_len(MIN_PARTICLES_PER_TASK)
+                .for_each(|(i, out)| {
+                    let (x_i, v_i) = (positions[i], velocities[i]);
+                    let mut sum = Vec3::ZERO;
+                    for &j in neighbors.neighbors(i) {
+                        let j = j as usize;
+                        sum += (velocities[j] - v_i)
+                            * (mass / densities[j]
+                                * poly6.value_r2((x_i - positions[j]).length_squared()));
+                    }
+                    *out = v_i + sum * c;
+                });
+            particles.velocities.copy_from_slice(&self.xsph);
+        }
+        if let Some(c) = &container {
+            // Positions are inside already; remove velocity into the walls they touch.
+            particles
+                .positions
+                .par_iter_mut()
+                .zip(particles.velocities.par_iter_mut())
+                .for_each(|(x, v)| {
+                    let mut contacts = 0;
+                    for axis in 0..3 {
+                        if x[axis] <= c.min[axis] {
+                            contacts |= 1 << (2 * axis);
+                        } else if x[axis] >= c.max[axis] {
+                            contacts |= 1 << (2 * axis + 1);
+                        }
+                    }
+                    if contacts != 0 {
+                        c.respond(v, contacts);
+                    }
+                });
+        }
+        particles
+            .pressures
+            .par_iter_mut()
+            .zip(self.lambda.par_iter())
+            .for_each(|(p, l)| *p = (-l).max(0.0) * rest);
+        particles
+            .accelerations
+            .iter_mut()
+            .for_each(|a| *a = gravity);
+        SolveReport {
+            iterations,
+            density_error: Some(error),
+        }
+    }
+
+    fn permute(&mut self, _order: &[u32]) {}
+}

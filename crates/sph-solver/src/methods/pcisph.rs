@@ -1,0 +1,217 @@
+//! Predictive-corrective incompressible SPH: Solenthaler & Pajarola 2009, "Predictive-Corrective
+//! Incompressible SPH" (ACM TOG 28(3)).
+//!
+//! One step: viscosity + gravity → iterate { predict velocities and positions with the current
+//! pressure force (§3, Alg. 2), predict densities there, raise each pressure by δ times its
+//! density error (eq. 8; clamped at zero so that the solve never pulls particles together),
+//! recompute the pressure force } until the mean compression is below the tolerance → integrate
+//! with symplectic Euler. δ (eq. 8) is precomputed on a filled prototype neighbourhood and
+//! recomputed when Δt changes. Kernel: the cubic spline for density and gradient (a consistent
+//! pair, as SPlisHSPlasH), so the predicted density change matches the real one.
+
+use super::{PressureSolver, SolveReport, StepContext};
+use crate::WallBoundary;
+use crate::passes::{self, MIN_PARTICLES_PER_TASK};
+use glam::Vec3;
+use rayon::prelude::*;
+use sph_kernels::{CubicSpline, Kernel};
+
+/// The PCISPH method and its scratch arrays.
+#[derive(Debug, Default)]
+pub struct Pcisph {
+    non_pressure: Vec<Vec3>,
+    pressure_acceleration: Vec<Vec3>,
+    predicted_positions: Vec<Vec3>,
+    predicted_densities: Vec<f32>,
+    pressure_terms: Vec<f32>,
+    /// (Δt, h, m, ρ0) → δ, cached.
+    delta: Option<((f32, f32, f32, f32), f32)>,
+    /// Density-map walls (cubic spline), built on the first step if asked for.
+    walls: Option<Option<WallBoundary>>,
+}
+
+/// `Σ_j ∇W_ij` and `Σ_j |∇W_ij|²` over a filled cubic lattice of spacing `s` around a particle.
+pub(crate) fn prototype_gradient_sums<K: Kernel>(kernel: &K, spacing: f32) -> (Vec3, f32) {
+    let n = (kernel.support() / spacing).ceil() as i32 + 1;
+    let mut sum = Vec3::ZERO;
+    let mut sum_sq = 0.0;
+    for i in -n..=n {
+        for j in -n..=n {
+            for k in -n..=n {
+                let r = Vec3::new(i as f32, j as f32, k as f32) * spacing;
+                let g = kernel.gradient(r);
+                sum += g;
+                sum_sq += g.length_squared();
+            }
+        }
+    }
+    (sum, sum_sq)
+}
+
+fn delta(kernel: &CubicSpline, dt: f32, mass: f32, rest_density: f32) -> f32 {
+    // Solenthaler & Pajarola eq. 8: δ = −1 / (β (−Σ∇W · Σ∇W − Σ ∇W·∇W)), β = 2 (Δt m / ρ0)².
+    let spacing = (mass / rest_density).cbrt();
+    let (sum, sum_sq) = prototype_gradient_sums(kernel, spacing);
+    let beta = 2.0 * (dt * mass / rest_density).powi(2);
+    1.0 / (beta * (sum.length_squared() + sum_sq))
+}
+
+impl PressureSolver for Pcisph {
+    fn name(&self) -> &'static str {
+        "pcisph"
+    }
+
+    fn step(&mut self, ctx: StepContext<'_>) -> SolveReport {
+        let StepContext {
+            particles,
+            neighbors,
+            config,
+            kernels,
+            dt,
+            ..
+        } = ctx;
+        let neighbors = &*neighbors;
+        let n = particles.len();
+        let h = config.support_radius;
+        let mass = config.particle_mass;
+        let rest = config.rest_density;
+        let kernel = CubicSpline::new(h);
+        let settings = config.solver;
+
+        let walls = self
+            .walls
+            .get_or_insert_with(|| WallBoundary::for_config(config, &kernel, &kernel))
+            .as_ref();
+        passes::compute_densities(
+            &particles.positions,
+            neighbors,
+            &kernel,
+            mass,
+            &mut particles.densities,
+        );
+        if let Some(walls) = walls {
+            passes::add_wall_density(&particles.positions, walls, &mut particles.densities);
+        }
+        self.non_pressure.resize(n, Vec3::ZERO);
+        passes::non_pressure_accelerations(
+            &particles.positions,
+            &particles.velocities,
+            &particles.densities,
+            neighbors,
+            &kernels.viscosity,
+            mass,
+            config.viscosity,
+            config.gravity,
+            &mut self.non_pressure,
+        );
+
+        let key = (dt, h, mass, rest);
+        let delta = match self.delta {
+            Some((k, d)) if k == key => d,
+            _ => {
+                let d = delta(&kernel, dt, mass, rest);
+                self.delta = Some((key, d));
+                d
+            }
+        };
+
+        self.pressure_acceleration.clear();
+        self.pressure_acceleration.resize(n, Vec3::ZERO);
+        self.predicted_positions.resize(n, Vec3::ZERO);
+        self.predicted_densities.resize(n, 0.0);
+        self.pressure_terms.resize(n, 0.0);
+        particles.pressures.iter_mut().for_each(|p| *p = 0.0);
+        let container = config.container;
+        let inv_rest2 = 1.0 / (rest * rest);
+
+        let mut iterations = 0;
+        let mut error = 0.0;
+        while iterations < settings.max_iterations.max(1) {
+            iterations += 1;
+            // Predict positions with the current pressure force; the walls clamp them.
+            self.predicted_positions
+                .par_iter_mut()
+                .enumerate()
+                .with_min_len(MIN_PARTICLES_PER_TASK)
+                .for_each(|(i, x)| {
+                    let v = particles.velocities[i]
+                        + (self.non_pressure[i] + self.pressure_acceleration[i]) * dt;
+                    let p = particles.positions[i] + v * dt;
+                    *x = match container {
+                        Some(c) => p.clamp(c.min, c.max),
+                        None => p,
+                    };
+                });
+            passes::compute_densities(
+                &self.predicted_positions,
+                neighbors,
+                &kernel,
+                mass,
+                &mut self.predicted_densities,
+            );
+            if let Some(walls) = walls {
+                passes::add_wall_density(
+                    &self.predicted_positions,
+                    walls,
+                    &mut self.predicted_densities,
+                );
+            }
+            error = passes::mean_compression(&self.predicted_densities, rest);
+            particles
+                .pressures
+                .par_iter_mut()
+                .zip(self.pressure_terms.par_iter_mut())
+                .zip(self.predicted_densities.par_iter())
+                .with_min_len(MIN_PARTICLES_PER_TASK)
+                .for_each(|((p, term), &rho)| {
+                    *p = (*p + delta * (rho - rest)).max(0.0);
+                    // The pressure force of PCISPH uses ρ0² in the denominators (§3).
+                    *term = *p * inv_rest2;
+                });
+            passes::pressure_accelerations(
+                &particles.positions,
+                &self.pressure_terms,
+                neighbors,
+                &kernel,
+                mass,
+                &mut self.pressure_acceleration,
+            );
+            if let Some(walls) = walls {
+                passes::add_wall_pressure(
+                    &particles.positions,
+                    &self.pressure_terms,
+                    walls,
+                    &mut self.pressure_acceleration,
+                );
+            }
+            if iterations >= settings.min_iterations && error < settings.tolerance {
+                break;
+            }
+        }
+
+        // Symplectic Euler with the final pressure force.
+        let Self {
+            non_pressure,
+            pressure_acceleration,
+            ..
+        } = self;
+        particles
+            .accelerations
+            .par_iter_mut()
+            .zip(non_pressure.par_iter())
+            .zip(pressure_acceleration.par_iter())
+            .for_each(|((a, np), pa)| *a = *np + *pa);
+        particles
+            .densities
+            .copy_from_slice(&self.predicted_densities);
+        crate::integrator::symplectic_euler(particles, dt, container.as_ref());
+        SolveReport {
+            iterations,
+            density_error: Some(error),
+        }
+    }
+
+    fn permute(&mut self, _order: &[u32]) {
+        // Nothing survives from one step to the next (pressures restart at zero).
+    }
+}
