@@ -1,0 +1,192 @@
+//! Every pressure solver on a resting column (`scenes/validation/hydrostatic_tank.ron`, 1500
+//! particles, 0.6 m of water, density-map walls) and on every bundled scene.
+//!
+//! Bounds, and why:
+//! - stability: no blow-up in 2 s (the solver's own detector: non-finite values, speed over the
+//!   limit, escapes);
+//! - rest: at the end the fastest particle is slower than 0.1 √(g H) = 0.24 m/s (0.15 √(g H) for
+//!   PBF, whose surface particles jitter without a cohesion model) — a column that sloshes or
+//!   leaks energy fails this by an order of magnitude;
+//! - density: the mean compression over the run stays below the method's tolerance (PCISPH,
+//!   DFSPH: 0.1 %), below 0.5 % for PBF (4 iterations) and below 1 % for WCSPH (c ≈ 10 × the
+//!   free-fall speed gives ~1 % by the usual Mach² estimate);
+//! - time step: WCSPH is stable at 1 ms and blows up at 4 ms; PCISPH and DFSPH hold the column
+//!   at 4 ms, DFSPH and PBF also at 8 ms (measured; WCSPH's acoustic limit 0.4 h / c ≈ 0.9 ms).
+
+mod common;
+
+use common::*;
+use sph::solver::{BlowUp, Method, Simulation, StepStats};
+
+const TANK: &str = "validation/hydrostatic_tank";
+const COLUMN_HEIGHT: f64 = 0.6;
+
+fn tank(method: Method, dt: f32) -> Simulation {
+    let mut setup = setup(TANK);
+    setup.config.method = method;
+    setup.config.time_step = dt;
+    simulation(setup)
+}
+
+fn run_for(sim: &mut Simulation, seconds: f64) -> Result<Vec<StepStats>, BlowUp> {
+    let steps = (seconds / sim.config().time_step as f64).round() as usize;
+    run(sim, steps)
+}
+
+#[test]
+fn every_method_holds_a_resting_column() {
+    let rest_speed = 0.1 * (9.81 * COLUMN_HEIGHT).sqrt();
+    for (method, dt, speed_bound, density_bound) in [
+        (Method::Wcsph, 0.001, rest_speed, 0.01),
+        (Method::Pcisph, 0.004, rest_speed, 0.001),
+        (Method::Dfsph, 0.004, rest_speed, 0.001),
+        (Method::Pbf, 0.004, 1.5 * rest_speed, 0.005),
+    ] {
+        let mut sim = tank(method, dt);
+        let stats = run_for(&mut sim, 2.0).unwrap_or_else(|e| panic!("{method:?} at {dt} s: {e}"));
+        let last = stats.last().unwrap();
+        let mean_error = stats
+            .iter()
+            .map(|s| s.density_error_mean as f64)
+            .sum::<f64>()
+            / stats.len() as f64;
+        let iterations = stats
+            .iter()
+            .map(|s| s.solver_iterations as f64)
+            .sum::<f64>()
+            / stats.len() as f64;
+        eprintln!(
+            "{method:?} dt = {dt}: final max speed {:.3} m/s, mean density error {:.4} %, {iterations:.1} iterations/step",
+            last.max_speed,
+            mean_error * 100.0
+        );
+        assert!(
+            (last.max_speed as f64) < speed_bound,
+            "{method:?}: still moving at {} m/s",
+            last.max_speed
+        );
+        assert!(
+            mean_error < density_bound,
+            "{method:?}: mean density error {mean_error}"
+        );
+        let container = sim.config().container.unwrap();
+        assert!(
+            sim.particles()
+                .positions
+                .iter()
+                .all(|p| container.contains(*p))
+        );
+    }
+}
+
+#[test]
+fn incompressible_methods_take_steps_where_wcsph_blows_up() {
+    assert!(
+        run_for(&mut tank(Method::Wcsph, 0.001), 1.0).is_ok(),
+        "WCSPH is stable at 1 ms"
+    );
+    let error = run_for(&mut tank(Method::Wcsph, 0.004), 1.0)
+        .expect_err("WCSPH at 4 ms is past its acoustic limit");
+    eprintln!("WCSPH at 4 ms: {error}");
+    for (method, dt) in [
+        (Method::Pcisph, 0.004),
+        (Method::Dfsph, 0.004),
+        (Method::Dfsph, 0.008),
+        (Method::Pbf, 0.008),
+    ] {
+        let stats = run_for(&mut tank(method, dt), 1.0)
+            .unwrap_or_else(|e| panic!("{method:?} at {dt} s: {e}"));
+        assert!(
+            stats.iter().all(|s| s.max_speed < 2.0),
+            "{method:?} at {dt} s stays calm"
+        );
+    }
+}
+
+#[test]
+fn iterative_solvers_report_iterations_and_converge() {
+    for method in [Method::Pcisph, Method::Dfsph] {
+        let mut sim = tank(method, 0.004);
+        let stats = run_for(&mut sim, 0.5).unwrap();
+        let settings = sim.config().solver;
+        let unconverged: Vec<&StepStats> = stats
+            .iter()
+            .filter(|s| s.density_error_mean > settings.tolerance)
+            .collect();
+        eprintln!(
+            "{method:?}: {} of {} steps ended above the tolerance",
+            unconverged.len(),
+            stats.len()
+        );
+        // A solve stops early only when converged; one that is not converged used every iteration.
+        let max_for_method = if method == Method::Dfsph {
+            2 * settings.max_iterations
+        } else {
+            settings.max_iterations
+        };
+        assert!(
+            unconverged
+                .iter()
+                .all(|s| s.solver_iterations >= settings.max_iterations.min(max_for_method))
+        );
+        assert!(
+            unconverged.len() * 100 <= stats.len(),
+            "{method:?}: {} unconverged steps",
+            unconverged.len()
+        );
+        assert!(
+            stats.iter().all(|s| s.solver_iterations >= 2),
+            "{method:?} iterates at least twice"
+        );
+        assert!(stats.iter().all(|s| s.solver_iterations <= max_for_method));
+    }
+}
+
+#[test]
+fn every_method_runs_every_bundled_scene() {
+    for scene in [
+        "dam_break",
+        "paper/case1_block",
+        "paper/case2_front_collision",
+        "paper/case3_side_collision",
+        "validation/hydrostatic_tank",
+    ] {
+        for method in Method::ALL {
+            let mut setup = setup(scene);
+            setup.config.method = method;
+            let mut sim = simulation(setup);
+            let stats = run(&mut sim, 20).unwrap_or_else(|e| panic!("{method:?} on {scene}: {e}"));
+            assert!(stats.iter().all(|s| s.max_speed.is_finite()));
+            assert_eq!(sim.method_name(), method.name());
+        }
+    }
+}
+
+#[test]
+fn adaptive_steps_follow_the_courant_condition() {
+    let mut setup = setup("dam_break");
+    setup.config.method = Method::Dfsph;
+    setup.config.time_stepping = sph::solver::TimeStepping::Adaptive {
+        cfl: 0.4,
+        min: 1e-5,
+        max: 0.005,
+    };
+    let h = setup.config.support_radius;
+    let mut sim = simulation(setup);
+    let stats = run(&mut sim, 200).expect("stable");
+    for pair in stats.windows(2) {
+        // Each step is chosen from the previous step's fastest particle.
+        let expected = (0.4 * h / pair[0].max_speed).clamp(1e-5, 0.005);
+        assert!(
+            (pair[1].dt - expected).abs() <= 1e-6 * expected.max(1e-3),
+            "dt {} vs {expected}",
+            pair[1].dt
+        );
+    }
+    assert!(
+        stats.last().unwrap().dt < stats[0].dt,
+        "the step shrinks as the column accelerates"
+    );
+    let total: f64 = stats.iter().map(|s| s.dt as f64).sum();
+    assert!((sim.time() - total).abs() < 1e-6 * total);
+}
