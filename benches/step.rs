@@ -14,6 +14,7 @@ fn dam_break(spacing: f32) -> sph::scenes::Setup {
         .and_then(|s| {
             s.build(&Overrides {
                 spacing: Some(spacing),
+                ..Default::default()
             })
         })
         .expect("bundled scene")

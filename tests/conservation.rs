@@ -79,3 +79,37 @@ fn kinetic_energy_never_grows_in_a_free_collision_with_viscosity() {
         "the collision dissipates: {ke0} -> {last}"
     );
 }
+
+/// The dam break with density-map walls: gravity converts potential into kinetic energy, walls
+/// and viscosity dissipate it, nothing can add any. (With projection-only walls the pile-up
+/// against the far wall used to inject energy: E rose 7 kJ above its start by t = 2 s.)
+#[test]
+fn dam_break_total_energy_never_grows() {
+    for method in [sph::solver::Method::Wcsph, sph::solver::Method::Dfsph] {
+        let overrides = sph::scenes::Overrides {
+            spacing: Some(0.1),
+            method: Some(method),
+        };
+        let mut setup = scene("dam_break").build(&overrides).unwrap();
+        if method == sph::solver::Method::Dfsph {
+            setup.config.time_step = 0.002;
+        }
+        let steps = (1.5 / setup.config.time_step as f64).round() as usize;
+        let mut sim = simulation(setup);
+        let e0 = sim.last_stats().kinetic_energy + sim.last_stats().potential_energy;
+        let stats = run(&mut sim, steps).expect("stable");
+        let worst = stats
+            .iter()
+            .map(|s| s.kinetic_energy + s.potential_energy - e0)
+            .fold(f64::MIN, f64::max);
+        let peak_kinetic = stats.iter().map(|s| s.kinetic_energy).fold(0.0, f64::max);
+        eprintln!(
+            "{method:?}: E0 = {e0:.1} J, largest gain {worst:.2} J, peak kinetic {peak_kinetic:.1} J"
+        );
+        assert!(peak_kinetic > 0.3 * e0, "{method:?}: the column collapses");
+        assert!(
+            worst < 0.005 * e0,
+            "{method:?}: total energy grew by {worst} J"
+        );
+    }
+}

@@ -22,8 +22,7 @@ const TANK: &str = "validation/hydrostatic_tank";
 const COLUMN_HEIGHT: f64 = 0.6;
 
 fn tank(method: Method, dt: f32) -> Simulation {
-    let mut setup = setup(TANK);
-    setup.config.method = method;
+    let mut setup = setup_with(TANK, method);
     setup.config.time_step = dt;
     simulation(setup)
 }
@@ -152,8 +151,7 @@ fn every_method_runs_every_bundled_scene() {
         "validation/hydrostatic_tank",
     ] {
         for method in Method::ALL {
-            let mut setup = setup(scene);
-            setup.config.method = method;
+            let setup = setup_with(scene, method);
             let mut sim = simulation(setup);
             let stats = run(&mut sim, 20).unwrap_or_else(|e| panic!("{method:?} on {scene}: {e}"));
             assert!(stats.iter().all(|s| s.max_speed.is_finite()));
@@ -164,8 +162,7 @@ fn every_method_runs_every_bundled_scene() {
 
 #[test]
 fn adaptive_steps_follow_the_courant_condition() {
-    let mut setup = setup("dam_break");
-    setup.config.method = Method::Dfsph;
+    let mut setup = setup_with("dam_break", Method::Dfsph);
     setup.config.time_stepping = sph::solver::TimeStepping::Adaptive {
         cfl: 0.4,
         min: 1e-5,

@@ -47,3 +47,13 @@ pub fn with_threads<T: Send>(threads: usize, f: impl FnOnce() -> T + Send) -> T 
         .expect("thread pool")
         .install(f)
 }
+
+/// Builds `scenes/<name>.ron` with another pressure solver.
+pub fn setup_with(name: &str, method: sph::solver::Method) -> Setup {
+    scene(name)
+        .build(&Overrides {
+            method: Some(method),
+            ..Overrides::default()
+        })
+        .expect("bundled scene is valid")
+}

@@ -204,7 +204,10 @@ pub fn load_scene(scene: &str) -> Result<sph_scenes::LoadedScene> {
 
 fn check(scene: &str, spacing: Option<f32>) -> Result<()> {
     let loaded = load_scene(scene)?;
-    let overrides = sph_scenes::Overrides { spacing };
+    let overrides = sph_scenes::Overrides {
+        spacing,
+        method: None,
+    };
     let setup = loaded.build(&overrides)?;
     let config = setup.config.clone();
     let n = setup.positions.len();

@@ -114,6 +114,7 @@ fn run_in_pool(args: &RunArgs, threads: usize) -> Result<ExitCode> {
     let loaded = load_scene(&args.scene)?;
     let mut setup = loaded.build(&sph_scenes::Overrides {
         spacing: args.spacing,
+        method: args.method.map(Into::into),
     })?;
     if let Some(dt) = args.dt {
         if !(dt.is_finite() && dt > 0.0) {
@@ -121,9 +122,6 @@ fn run_in_pool(args: &RunArgs, threads: usize) -> Result<ExitCode> {
         }
         setup.config.time_step = dt;
         setup.config.time_stepping = sph_solver::TimeStepping::Fixed;
-    }
-    if let Some(method) = args.method {
-        setup.config.method = method.into();
     }
     let every = match args.every {
         Some(0) => anyhow::bail!("--every must be at least 1"),

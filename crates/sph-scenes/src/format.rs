@@ -106,7 +106,9 @@ pub struct FluidBlock {
 pub struct ParticleSampling {
     /// Distance between neighbouring particles (m).
     pub spacing: f32,
-    /// Mass of one particle (kg); default `rest_density · spacing³`, which puts the interior of
+    /// Mass of one particle (kg); default: the mass that puts a particle inside a block exactly at
+    /// rest density with the method's density kernel (`rest_density · spacing³` up to the
+    /// kernel's discretisation error, see `sph_solver::rest_mass`), which puts the interior of
     /// every block exactly at rest density.
     #[serde(default)]
     pub mass: Option<f32>,

@@ -26,7 +26,8 @@
 //! let scene = sph_scenes::parse(text, None).unwrap();
 //! let setup = scene.build(&Default::default()).unwrap();
 //! assert_eq!(setup.positions.len(), 64);
-//! assert!((setup.config.particle_mass - 1000.0 * 0.05f32.powi(3)).abs() < 1e-6);
+//! // ρ0 s³, corrected by the density kernel's lattice sum (about 1 %):
+//! assert!((setup.config.particle_mass / (1000.0 * 0.05f32.powi(3)) - 1.0).abs() < 0.02);
 //!
 //! let bad = text.replace("spacing: 0.05", "spacing: -0.05");
 //! let error = sph_scenes::parse(&bad, None).unwrap().build(&Default::default()).unwrap_err();

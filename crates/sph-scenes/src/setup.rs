@@ -22,6 +22,9 @@ pub struct Overrides {
     /// A new particle spacing; the support radius scales with it (constant neighbour count) and
     /// a given particle mass scales with its cube (constant density).
     pub spacing: Option<f32>,
+    /// A different pressure solver than the scene's (the default particle mass depends on the
+    /// method's density kernel, so this must be known before sampling).
+    pub method: Option<Method>,
 }
 
 /// A scene ready to simulate: the solver's configuration and the initial particles.
@@ -424,7 +427,20 @@ impl LoadedScene {
             velocities.resize(positions.len(), vec3(block.velocity));
         }
 
-        let rest_mass = s.material.rest_density * spacing.powi(3);
+        let method = overrides.method.unwrap_or(match s.method {
+            MethodName::Wcsph => Method::Wcsph,
+            MethodName::Pcisph => Method::Pcisph,
+            MethodName::Dfsph => Method::Dfsph,
+            MethodName::Pbf => Method::Pbf,
+        });
+        // Default mass: a lattice particle sits exactly at rest density with this method's
+        // density kernel (ρ0 s³ up to the kernel's discretisation error, 1 % for poly6 at h = 2s).
+        let rest_mass = sph_solver::rest_mass(
+            method,
+            s.material.rest_density,
+            spacing,
+            s.kernel.support * scale,
+        );
         let particle_mass = s.particles.mass.map_or(rest_mass, |m| m * scale.powi(3));
         let dt = s.time.dt;
         let time_stepping = match s.time.cfl {
@@ -510,12 +526,7 @@ impl LoadedScene {
             },
             time_step: dt,
             container,
-            method: match s.method {
-                MethodName::Wcsph => Method::Wcsph,
-                MethodName::Pcisph => Method::Pcisph,
-                MethodName::Dfsph => Method::Dfsph,
-                MethodName::Pbf => Method::Pbf,
-            },
+            method,
             time_stepping,
             solver,
             wall_model: match s.domain.as_ref().map(|d| d.walls) {

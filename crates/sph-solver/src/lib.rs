@@ -62,7 +62,7 @@ pub use config::{
 pub use container::{BoxContainer, Contacts};
 pub use eos::EquationOfState;
 pub use error::{BlowUp, BlowUpCause, ConfigError};
-pub use methods::{PressureSolver, SolveReport, StepContext};
+pub use methods::{PressureSolver, SolveReport, StepContext, rest_mass};
 pub use particles::Particles;
 pub use simulation::{Simulation, Snapshot, StageTimings, validate_config};
 pub use stats::StepStats;

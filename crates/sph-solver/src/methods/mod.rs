@@ -71,3 +71,31 @@ pub fn new_solver(config: &SolverConfig) -> Box<dyn PressureSolver> {
         Method::Pbf => Box::new(Pbf::default()),
     }
 }
+
+/// The particle mass that puts a particle inside a cubic lattice of spacing `spacing` exactly at
+/// `rest_density` with the density kernel `method` uses: `m = ρ0 / Σ_j W(x_ij)` over the lattice.
+///
+/// `ρ0 s³` is the continuum answer, but a kernel sum over a coarse lattice is not the integral
+/// (poly6 at h = 2 s over-estimates by 1 %): with `ρ0 s³` a WCSPH block would start 1 % compressed
+/// and release that elastic energy as a jolt on its first steps.
+pub fn rest_mass(method: Method, rest_density: f32, spacing: f32, support_radius: f32) -> f32 {
+    use sph_kernels::{CubicSpline, Kernel, Poly6};
+    fn lattice_sum<K: Kernel>(kernel: &K, spacing: f32) -> f64 {
+        let n = (kernel.support() / spacing).ceil() as i32 + 1;
+        let mut sum = 0.0f64;
+        for i in -n..=n {
+            for j in -n..=n {
+                for k in -n..=n {
+                    let r = glam::Vec3::new(i as f32, j as f32, k as f32) * spacing;
+                    sum += kernel.value(r.length()) as f64;
+                }
+            }
+        }
+        sum
+    }
+    let sum = match method {
+        Method::Wcsph | Method::Pbf => lattice_sum(&Poly6::new(support_radius), spacing),
+        Method::Pcisph | Method::Dfsph => lattice_sum(&CubicSpline::new(support_radius), spacing),
+    };
+    (rest_density as f64 / sum) as f32
+}
