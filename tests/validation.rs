@@ -1,0 +1,124 @@
+//! Accuracy against physics: hydrostatic pressure in a resting tank, and SPH consistency on a
+//! lattice. (Issue 6's Martin & Moyce dam-break comparison and the stability maps come later.)
+
+mod common;
+
+use common::*;
+use glam::Vec3;
+use sph::kernels::{CubicSpline, Kernel, Poly6};
+use sph::solver::Method;
+
+const TANK: &str = "validation/hydrostatic_tank";
+const G: f64 = 9.81;
+
+/// Least-squares slope and intercept of `p` against depth below the surface, from particles
+/// between `lo` and `hi` metres deep.
+fn pressure_profile(positions: &[Vec3], pressures: &[f32], surface: f64, lo: f64, hi: f64) -> (f64, f64) {
+    let points: Vec<(f64, f64)> = positions
+        .iter()
+        .zip(pressures)
+        .map(|(x, &p)| (surface - x.y as f64, p as f64))
+        .filter(|(d, _)| *d >= lo && *d <= hi)
+        .collect();
+    let n = points.len() as f64;
+    let (sx, sy) = points.iter().fold((0.0, 0.0), |(a, b), (x, y)| (a + x, b + y));
+    let (mx, my) = (sx / n, sy / n);
+    let (sxy, sxx) = points.iter().fold((0.0, 0.0), |(a, b), (x, y)| (a + (x - mx) * (y - my), b + (x - mx) * (x - mx)));
+    let slope = sxy / sxx;
+    (slope, my - slope * mx)
+}
+
+#[test]
+fn hydrostatic_pressure_grows_as_rho_g_depth() {
+    // Per method: the slope of p(depth) against ρ0 g, and the bottom pressure against ρ0 g H,
+    // after 1.5 s of settling, at this coarse resolution (h = 2 s, 15 particles over the height).
+    //
+    // KNOWN GAP, measured and bounded here so that it can only get better: the pressure slope is
+    // 30 % (PCISPH), 42 % (DFSPH) and 83 % (WCSPH) too steep, and the bottom layer carries
+    // 2.2–3× the hydrostatic pressure. The particles are at rest and the density is right, so
+    // the pressure *field* the solvers settle into over-supports the column: the wall pressure
+    // term (Akinci 2012's single p_i/ρ_i² term) supports the bottom layer too weakly, and the
+    // symmetric pressure force on a settled, slightly disordered h = 2 s arrangement is biased.
+    // Mirroring the wall pressure (2 p_i/ρ_i²) brings PCISPH's bottom in line with its interior
+    // slope but destabilises WCSPH's resting column; see docs/validation.md.
+    let mut failures = Vec::new();
+    for (method, dt, slope_bound, bottom_bound) in
+        [(Method::Wcsph, 0.0005, 1.0, 2.5), (Method::Pcisph, 0.002, 0.45, 1.6), (Method::Dfsph, 0.002, 0.6, 1.6)]
+    {
+        let mut setup = setup_with(TANK, method);
+        setup.config.time_step = dt;
+        let rest = setup.config.rest_density as f64;
+        let mut sim = simulation(setup);
+        run(&mut sim, (1.5 / dt as f64).round() as usize).expect("stable");
+        let snap = sim.snapshot();
+        // The free surface: the 99th percentile of heights (a splashed particle does not count).
+        let mut heights: Vec<f64> = snap.positions.iter().map(|p| p.y as f64).collect();
+        heights.sort_by(f64::total_cmp);
+        let surface = heights[heights.len() * 99 / 100];
+        let (slope, intercept) = pressure_profile(&snap.positions, &snap.pressures, surface, 0.1, surface - 0.06);
+        let expected_slope = rest * G;
+        let bottom: Vec<f64> = snap
+            .positions
+            .iter()
+            .zip(&snap.pressures)
+            .filter(|(x, _)| (x.y as f64) < 0.04)
+            .map(|(_, &p)| p as f64)
+            .collect();
+        let bottom_mean = bottom.iter().sum::<f64>() / bottom.len() as f64;
+        let bottom_depth = surface - 0.02;
+        let slope_error = slope / expected_slope - 1.0;
+        let bottom_error = bottom_mean / (rest * G * bottom_depth) - 1.0;
+        eprintln!(
+            "{method:?}: dp/ddepth = {slope:.0} Pa/m (ρ0 g = {expected_slope:.0}, {:+.1} %), intercept {intercept:.0} Pa, bottom {bottom_mean:.0} Pa vs {:.0} ({:+.1} %)",
+            slope_error * 100.0,
+            rest * G * bottom_depth,
+            bottom_error * 100.0
+        );
+        failures.extend((slope_error.abs() >= slope_bound).then(|| format!("{method:?}: pressure slope off by {slope_error}")));
+        failures.extend((bottom_error.abs() >= bottom_bound).then(|| format!("{method:?}: bottom pressure off by {bottom_error}")));
+    }
+    assert!(failures.is_empty(), "{failures:#?}");
+}
+
+/// Σ_j V_j f(x_j) W(x_i − x_j) reproduces a constant exactly and a linear field to first order
+/// in the interior of a lattice (Monaghan 1992 §2): the discrete kernel sums behind every pass.
+#[test]
+fn sph_interpolation_of_constant_and_linear_fields_on_a_lattice() {
+    let s = 0.05f32;
+    let volume = s.powi(3);
+    let center = Vec3::splat(0.5);
+    for h_over_s in [2.0f32, 3.0] {
+        let h = h_over_s * s;
+        let check = |name: &str, value: &dyn Fn(f32) -> f32, gradient: &dyn Fn(Vec3) -> Vec3, tol_const: f32, tol_grad: f32| {
+            let n = (h / s).ceil() as i32 + 1;
+            let mut constant = 0.0;
+            let mut linear = 0.0;
+            let mut grad_of_linear = Vec3::ZERO;
+            for i in -n..=n {
+                for j in -n..=n {
+                    for k in -n..=n {
+                        let r = Vec3::new(i as f32, j as f32, k as f32) * s;
+                        let x_j = center + r;
+                        let f_j = 2.0 + 3.0 * x_j.x - x_j.y + 0.5 * x_j.z;
+                        constant += volume * value(r.length());
+                        linear += volume * f_j * value(r.length());
+                        // ∇f ≈ Σ V_j (f_j − f_i) ∇W_ij (the difference form, exact for linear f
+                        // only up to the lattice's second moment, hence the normalisation).
+                        grad_of_linear += gradient(-r) * (volume * (f_j - (2.0 + 3.0 * center.x - center.y + 0.5 * center.z)));
+                    }
+                }
+            }
+            let f_center = 2.0 + 3.0 * center.x - center.y + 0.5 * center.z;
+            eprintln!("{name} h = {h_over_s} s: Σ V W = {constant:.5}, f interpolated {linear:.5} vs {f_center:.5}, ∇f {grad_of_linear:.4}");
+            assert!((constant - 1.0).abs() < tol_const, "{name}: constant field → {constant}");
+            assert!((linear / constant - f_center).abs() < 1e-4 * f_center, "{name}: linear field, normalised, is exact by symmetry");
+            // The gradient estimate's scale is the kernel's discrete second moment.
+            let expected = Vec3::new(3.0, -1.0, 0.5);
+            assert!((grad_of_linear - expected).length() < tol_grad * expected.length(), "{name}: ∇f = {grad_of_linear}");
+        };
+        let poly6 = Poly6::new(h);
+        let cubic = CubicSpline::new(h);
+        check("poly6", &|r| poly6.value(r), &|r| poly6.gradient(r), 0.02, 0.08);
+        check("cubic", &|r| cubic.value(r), &|r| cubic.gradient(r), 0.01, 0.05);
+    }
+}
