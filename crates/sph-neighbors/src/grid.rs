@@ -1,4 +1,4 @@
-//! Uniform-grid neighbour search: counting sort into cells, parallel 27-cell queries.
+//! Uniform-grid neighbour search: counting sort into cells, parallel row-by-row queries.
 
 use crate::{NeighborLists, NeighborSearch, valid_radius, within_a};
 use glam::{Vec3, Vec3A};
@@ -7,6 +7,9 @@ use rayon::prelude::*;
 /// Cells are enlarged by this relative margin over the search radius, so that rounding in the
 /// cell coordinates can never put two particles closer than the radius two cells apart.
 const CELL_MARGIN: f64 = 1e-5;
+/// Cells per search radius along an axis (the query reaches this many cells each way); 1 was
+/// measured fastest (see the comment at its use).
+const CELLS_PER_RADIUS: u32 = 1;
 /// Particles per parallel work item of the query.
 const CHUNK: usize = 512;
 /// Sentinel cell coordinate of a particle with a non-finite position.
@@ -24,12 +27,12 @@ enum Layout {
 /// A uniform grid of cell edge ≈ the search radius, rebuilt on every search.
 ///
 /// The build is a counting sort of particle indices by cell into one flat array
-/// (`sorted`, sliced by `bucket_start`); the query visits the 3 × 3 × 3 cells around each
+/// (`sorted`, sliced by `bucket_start`); the query visits the cells within the radius of each
 /// particle, in parallel over chunks of particles, and writes each chunk's lists into a reused
 /// buffer before they are concatenated into the [`NeighborLists`]. All buffers keep their capacity,
 /// so after the first few searches of a simulation nothing is allocated.
 ///
-/// Dense cells cover the bounding box of the particles when that takes at most `2n + 4096` cells;
+/// Dense cells cover the bounding box of the particles when that takes at most `16n + 65536` cells;
 /// otherwise cell coordinates are hashed (Teschner et al. 2003) into `2n` buckets (see the crate
 /// documentation).
 #[derive(Debug, Default)]
@@ -109,7 +112,11 @@ impl NeighborSearch for UniformGrid {
         if !min.is_finite() {
             return; // no finite particle at all
         }
-        let inv_cell = 1.0 / (radius as f64 * (1.0 + CELL_MARGIN));
+        // Cells of edge `radius / CELLS_PER_RADIUS`. A query visits the rows of cells around a
+        // particle and, per row, only the cells the search sphere can reach. (Half-radius cells
+        // visit ~40 % fewer candidates but were measured 35 % slower at ~33 neighbours: more,
+        // shorter rows.)
+        let inv_cell = CELLS_PER_RADIUS as f64 / (radius as f64 * (1.0 + CELL_MARGIN));
         let to_cell = |v: f32, lo: f32| -> u32 {
             // f64 keeps the coordinate exact enough far from the origin; saturating casts keep
             // enormous extents in range (distance checks still decide).
@@ -140,7 +147,7 @@ impl NeighborSearch for UniformGrid {
 
         // 2. Choose the layout and give each particle its bucket.
         let total_cells = dims[0].saturating_mul(dims[1]).saturating_mul(dims[2]);
-        let layout = if total_cells <= 2 * n as u64 + 4096 {
+        let layout = if total_cells <= 16 * n as u64 + 65_536 {
             Layout::Dense
         } else {
             let buckets = (2 * n).next_power_of_two().max(1024) as u32;
@@ -202,7 +209,7 @@ impl NeighborSearch for UniformGrid {
             .zip(self.sorted.par_iter())
             .for_each(|(p, &i)| *p = Vec3A::from(positions[i as usize]));
 
-        // 4. Query the 27 surrounding cells of every particle, chunk by chunk in parallel.
+        // 4. Query the cells around every particle, chunk by chunk in parallel.
         let chunks = n.div_ceil(CHUNK);
         if self.chunk_lists.len() < chunks {
             self.chunk_lists.resize_with(chunks, Vec::new);
@@ -255,23 +262,56 @@ impl NeighborSearch for UniformGrid {
                             // and `found ≤ range.len() ≤` the reserved spare capacity.
                             unsafe { buffer.set_len(len) };
                         };
-                        let x_lo = c[0].saturating_sub(1);
-                        let x_hi = (c[0] as u64 + 1).min(dims[0] - 1) as u32;
-                        for dz in -1i64..=1 {
+                        // Where the particle sits inside its cell (in cell units, as the cell
+                        // index was computed), to skip rows and cells beyond the radius.
+                        let p = positions[i];
+                        let local = |a: usize, v: f32, lo: f32| {
+                            ((v as f64 - lo as f64) * inv_cell) - c[a] as f64
+                        };
+                        let frac = [
+                            local(0, p.x, min.x),
+                            local(1, p.y, min.y),
+                            local(2, p.z, min.z),
+                        ];
+                        // The radius in cell units, rounded up so that nothing reachable is skipped.
+                        let reach = CELLS_PER_RADIUS as f64 + 1e-6;
+                        let gap = |a: usize, offset: i64| -> f64 {
+                            match offset.cmp(&0) {
+                                std::cmp::Ordering::Less => (-offset - 1) as f64 + frac[a],
+                                std::cmp::Ordering::Equal => 0.0,
+                                std::cmp::Ordering::Greater => {
+                                    (offset - 1) as f64 + (1.0 - frac[a])
+                                }
+                            }
+                        };
+                        let span = CELLS_PER_RADIUS as i64;
+                        for dz in -span..=span {
                             let z = c[2] as i64 + dz;
                             if z < 0 || z as u64 >= dims[2] {
                                 continue;
                             }
-                            for dy in -1i64..=1 {
+                            let gap_z = gap(2, dz);
+                            for dy in -span..=span {
                                 let y = c[1] as i64 + dy;
                                 if y < 0 || y as u64 >= dims[1] {
                                     continue;
                                 }
+                                let gap_yz2 = gap_z * gap_z + gap(1, dy).powi(2);
+                                if gap_yz2 > reach * reach {
+                                    continue;
+                                }
+                                // Cells along x within the remaining radius of this row.
+                                let rest = (reach * reach - gap_yz2).sqrt();
+                                let below = ((rest - frac[0]).floor() as i64 + 1).clamp(0, span);
+                                let above =
+                                    ((rest - (1.0 - frac[0])).floor() as i64 + 1).clamp(0, span);
+                                let x_lo = (c[0] as i64 - below).max(0) as u32;
+                                let x_hi = (c[0] as i64 + above).min(dims[0] as i64 - 1) as u32;
                                 let (y, z) = (y as u32, z as u32);
                                 match layout {
                                     Layout::Dense => {
-                                        // Cells x−1, x, x+1 of a row are consecutive buckets:
-                                        // one contiguous range of sorted particles.
+                                        // The cells of a row are consecutive buckets: one
+                                        // contiguous range of sorted particles.
                                         let first = bucket_of_cell([x_lo, y, z]) as usize;
                                         let last = bucket_of_cell([x_hi, y, z]) as usize;
                                         scan(

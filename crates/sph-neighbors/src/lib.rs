@@ -8,7 +8,9 @@
 //! - [`BruteForce`]: the seed paper's O(n²) all-pairs loop, kept as the reference oracle and as the
 //!   paper's performance baseline.
 //! - [`UniformGrid`]: a grid of cells of edge `h`, built by a counting sort into flat cell-ordered
-//!   arrays, queried over the 27 surrounding cells in parallel with rayon. No allocation per search
+//!   arrays, queried over the 3 × 3 rows of cells around each particle (cells of edge h; each row
+//!   scanned as one contiguous range, rows and cells beyond h skipped) in parallel with rayon. No
+//!   allocation per search
 //!   once its buffers have grown, no `HashMap` anywhere.
 //!
 //! Both fill a [`NeighborLists`]: CSR-style `offsets` + `indices`, which a solver reads in every pass
@@ -16,7 +18,7 @@
 //! for cache locality.
 //!
 //! **Sparse or unbounded clouds.** The grid covers the bounding box of the particles. When that
-//! box would need more than `2n + 4096` cells (a few particles far apart), cells are not stored
+//! box would need more than `16n + 65536` cells (a few particles far apart), cells are not stored
 //! densely: the cell coordinates are hashed into a table of `2n` (rounded up to a power of two)
 //! buckets, and a query keeps only particles whose own cell is the one it is visiting, so hash
 //! collisions cost time, never correctness. Memory is O(n) either way.
