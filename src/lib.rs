@@ -22,6 +22,8 @@
 //! assert_eq!(sim.particles().len(), 1000);
 //! ```
 
+#![warn(missing_docs)]
+
 pub use sph_io as io;
 pub use sph_kernels as kernels;
 pub use sph_neighbors as neighbors;

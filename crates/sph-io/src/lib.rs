@@ -55,6 +55,8 @@
 //! # Ok::<(), sph_io::IoError>(())
 //! ```
 
+#![warn(missing_docs)]
+
 use std::fmt;
 use std::fs::{self, File};
 use std::io::{BufWriter, Write};
@@ -287,9 +289,10 @@ impl FromStr for Format {
 /// Frame `i` goes to `frame_{i:06}.vtu` or `frame_{i:06}.csv`. For [`Format::Vtk`] the
 /// `series.pvd` collection is rewritten after every frame, so the series is valid at all times.
 ///
-/// The writer always starts at index 0: files of an earlier series in the same directory are
-/// overwritten as new frames are written, and higher-numbered leftovers are not removed (the
-/// `.pvd` only lists the frames of this writer).
+/// [`SeriesWriter::create`] starts at index 0 ([`SeriesWriter::resume`] continues a series):
+/// files of an earlier series in the same directory are overwritten as new frames are written,
+/// and higher-numbered leftovers are not removed (the `.pvd` only lists the frames of this
+/// writer).
 ///
 /// If a write fails, the frame index does not advance; writing again retries the same index.
 #[derive(Debug)]
@@ -326,6 +329,48 @@ impl SeriesWriter {
             format,
             entries: Vec::new(),
         })
+    }
+
+    /// Continues the series in `dir` after its first `frames` frames (a resumed run): the next
+    /// frame written is number `frames`, and the `.pvd` keeps the first `frames` entries of the
+    /// existing one (later entries, from a run killed after its last checkpoint, are dropped and
+    /// their files overwritten). For CSV, the first `frames` frame files must exist.
+    pub fn resume(dir: impl AsRef<Path>, format: Format, frames: usize) -> Result<Self, IoError> {
+        let mut writer = Self::create(dir, format)?;
+        let listed: Vec<(f64, String)> = match format {
+            Format::Vtk if frames == 0 => Vec::new(),
+            Format::Vtk => {
+                let pvd = writer.dir.join(PVD_FILE_NAME);
+                read_pvd(&pvd)?
+                    .into_iter()
+                    .map(|(time, path)| {
+                        let name = path
+                            .file_name()
+                            .map(|n| n.to_string_lossy().into_owned())
+                            .unwrap_or_default();
+                        (time, name)
+                    })
+                    .collect()
+            }
+            Format::Csv => (0..frames)
+                .map(|i| (f64::NAN, format!("frame_{i:06}.csv")))
+                .filter(|(_, name)| writer.dir.join(name).is_file())
+                .collect(),
+        };
+        if listed.len() < frames {
+            return Err(IoError::Parse {
+                path: writer.dir.join(match format {
+                    Format::Vtk => PVD_FILE_NAME,
+                    Format::Csv => "frame_*.csv",
+                }),
+                message: format!(
+                    "the series has {} frames, the resumed run expects at least {frames}",
+                    listed.len()
+                ),
+            });
+        }
+        writer.entries = listed.into_iter().take(frames).collect();
+        Ok(writer)
     }
 
     /// Writes the next frame and returns the path of its file. For VTK, also rewrites the

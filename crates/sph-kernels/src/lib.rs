@@ -40,6 +40,8 @@
 //! assert!(visc.laplacian(0.3) > 0.0);
 //! ```
 
+#![warn(missing_docs)]
+
 use glam::Vec3;
 use std::f32::consts::PI;
 

@@ -42,6 +42,8 @@
 //! assert!(lists.neighbors(2).is_empty());
 //! ```
 
+#![warn(missing_docs)]
+
 mod brute_force;
 mod grid;
 mod lists;

@@ -34,6 +34,8 @@
 //! assert!(error.to_string().contains("`particles.spacing` must be positive"));
 //! ```
 
+#![warn(missing_docs)]
+
 mod error;
 pub mod format;
 mod locate;

@@ -42,7 +42,10 @@
 //! assert!((sim.time() - 0.08).abs() < 1e-9);
 //! ```
 
+#![warn(missing_docs)]
+
 mod boundary;
+mod checkpoint;
 mod config;
 mod container;
 mod eos;
@@ -55,6 +58,7 @@ mod simulation;
 mod stats;
 
 pub use boundary::WallBoundary;
+pub use checkpoint::{CHECKPOINT_VERSION, Checkpoint, CheckpointError};
 pub use config::{
     Integrator, Method, NeighborAlgorithm, PressureSolverSettings, SolverConfig, TimeStepping,
     WallModel,
