@@ -13,7 +13,13 @@ const G: f64 = 9.81;
 
 /// Least-squares slope and intercept of `p` against depth below the surface, from particles
 /// between `lo` and `hi` metres deep.
-fn pressure_profile(positions: &[Vec3], pressures: &[f32], surface: f64, lo: f64, hi: f64) -> (f64, f64) {
+fn pressure_profile(
+    positions: &[Vec3],
+    pressures: &[f32],
+    surface: f64,
+    lo: f64,
+    hi: f64,
+) -> (f64, f64) {
     let points: Vec<(f64, f64)> = positions
         .iter()
         .zip(pressures)
@@ -21,9 +27,13 @@ fn pressure_profile(positions: &[Vec3], pressures: &[f32], surface: f64, lo: f64
         .filter(|(d, _)| *d >= lo && *d <= hi)
         .collect();
     let n = points.len() as f64;
-    let (sx, sy) = points.iter().fold((0.0, 0.0), |(a, b), (x, y)| (a + x, b + y));
+    let (sx, sy) = points
+        .iter()
+        .fold((0.0, 0.0), |(a, b), (x, y)| (a + x, b + y));
     let (mx, my) = (sx / n, sy / n);
-    let (sxy, sxx) = points.iter().fold((0.0, 0.0), |(a, b), (x, y)| (a + (x - mx) * (y - my), b + (x - mx) * (x - mx)));
+    let (sxy, sxx) = points.iter().fold((0.0, 0.0), |(a, b), (x, y)| {
+        (a + (x - mx) * (y - my), b + (x - mx) * (x - mx))
+    });
     let slope = sxy / sxx;
     (slope, my - slope * mx)
 }
@@ -42,9 +52,11 @@ fn hydrostatic_pressure_grows_as_rho_g_depth() {
     // Mirroring the wall pressure (2 p_i/ρ_i²) brings PCISPH's bottom in line with its interior
     // slope but destabilises WCSPH's resting column; see docs/validation.md.
     let mut failures = Vec::new();
-    for (method, dt, slope_bound, bottom_bound) in
-        [(Method::Wcsph, 0.0005, 1.0, 2.5), (Method::Pcisph, 0.002, 0.45, 1.6), (Method::Dfsph, 0.002, 0.6, 1.6)]
-    {
+    for (method, dt, slope_bound, bottom_bound) in [
+        (Method::Wcsph, 0.0005, 1.0, 2.5),
+        (Method::Pcisph, 0.002, 0.45, 1.6),
+        (Method::Dfsph, 0.002, 0.6, 1.6),
+    ] {
         let mut setup = setup_with(TANK, method);
         setup.config.time_step = dt;
         let rest = setup.config.rest_density as f64;
@@ -55,7 +67,13 @@ fn hydrostatic_pressure_grows_as_rho_g_depth() {
         let mut heights: Vec<f64> = snap.positions.iter().map(|p| p.y as f64).collect();
         heights.sort_by(f64::total_cmp);
         let surface = heights[heights.len() * 99 / 100];
-        let (slope, intercept) = pressure_profile(&snap.positions, &snap.pressures, surface, 0.1, surface - 0.06);
+        let (slope, intercept) = pressure_profile(
+            &snap.positions,
+            &snap.pressures,
+            surface,
+            0.1,
+            surface - 0.06,
+        );
         let expected_slope = rest * G;
         let bottom: Vec<f64> = snap
             .positions
@@ -74,8 +92,14 @@ fn hydrostatic_pressure_grows_as_rho_g_depth() {
             rest * G * bottom_depth,
             bottom_error * 100.0
         );
-        failures.extend((slope_error.abs() >= slope_bound).then(|| format!("{method:?}: pressure slope off by {slope_error}")));
-        failures.extend((bottom_error.abs() >= bottom_bound).then(|| format!("{method:?}: bottom pressure off by {bottom_error}")));
+        failures.extend(
+            (slope_error.abs() >= slope_bound)
+                .then(|| format!("{method:?}: pressure slope off by {slope_error}")),
+        );
+        failures.extend(
+            (bottom_error.abs() >= bottom_bound)
+                .then(|| format!("{method:?}: bottom pressure off by {bottom_error}")),
+        );
     }
     assert!(failures.is_empty(), "{failures:#?}");
 }
@@ -89,7 +113,11 @@ fn sph_interpolation_of_constant_and_linear_fields_on_a_lattice() {
     let center = Vec3::splat(0.5);
     for h_over_s in [2.0f32, 3.0] {
         let h = h_over_s * s;
-        let check = |name: &str, value: &dyn Fn(f32) -> f32, gradient: &dyn Fn(Vec3) -> Vec3, tol_const: f32, tol_grad: f32| {
+        let check = |name: &str,
+                     value: &dyn Fn(f32) -> f32,
+                     gradient: &dyn Fn(Vec3) -> Vec3,
+                     tol_const: f32,
+                     tol_grad: f32| {
             let n = (h / s).ceil() as i32 + 1;
             let mut constant = 0.0;
             let mut linear = 0.0;
@@ -104,21 +132,45 @@ fn sph_interpolation_of_constant_and_linear_fields_on_a_lattice() {
                         linear += volume * f_j * value(r.length());
                         // ∇f ≈ Σ V_j (f_j − f_i) ∇W_ij (the difference form, exact for linear f
                         // only up to the lattice's second moment, hence the normalisation).
-                        grad_of_linear += gradient(-r) * (volume * (f_j - (2.0 + 3.0 * center.x - center.y + 0.5 * center.z)));
+                        grad_of_linear += gradient(-r)
+                            * (volume * (f_j - (2.0 + 3.0 * center.x - center.y + 0.5 * center.z)));
                     }
                 }
             }
             let f_center = 2.0 + 3.0 * center.x - center.y + 0.5 * center.z;
-            eprintln!("{name} h = {h_over_s} s: Σ V W = {constant:.5}, f interpolated {linear:.5} vs {f_center:.5}, ∇f {grad_of_linear:.4}");
-            assert!((constant - 1.0).abs() < tol_const, "{name}: constant field → {constant}");
-            assert!((linear / constant - f_center).abs() < 1e-4 * f_center, "{name}: linear field, normalised, is exact by symmetry");
+            eprintln!(
+                "{name} h = {h_over_s} s: Σ V W = {constant:.5}, f interpolated {linear:.5} vs {f_center:.5}, ∇f {grad_of_linear:.4}"
+            );
+            assert!(
+                (constant - 1.0).abs() < tol_const,
+                "{name}: constant field → {constant}"
+            );
+            assert!(
+                (linear / constant - f_center).abs() < 1e-4 * f_center,
+                "{name}: linear field, normalised, is exact by symmetry"
+            );
             // The gradient estimate's scale is the kernel's discrete second moment.
             let expected = Vec3::new(3.0, -1.0, 0.5);
-            assert!((grad_of_linear - expected).length() < tol_grad * expected.length(), "{name}: ∇f = {grad_of_linear}");
+            assert!(
+                (grad_of_linear - expected).length() < tol_grad * expected.length(),
+                "{name}: ∇f = {grad_of_linear}"
+            );
         };
         let poly6 = Poly6::new(h);
         let cubic = CubicSpline::new(h);
-        check("poly6", &|r| poly6.value(r), &|r| poly6.gradient(r), 0.02, 0.08);
-        check("cubic", &|r| cubic.value(r), &|r| cubic.gradient(r), 0.01, 0.05);
+        check(
+            "poly6",
+            &|r| poly6.value(r),
+            &|r| poly6.gradient(r),
+            0.02,
+            0.08,
+        );
+        check(
+            "cubic",
+            &|r| cubic.value(r),
+            &|r| cubic.gradient(r),
+            0.01,
+            0.05,
+        );
     }
 }

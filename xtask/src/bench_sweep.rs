@@ -14,7 +14,7 @@
 //! and prints a table.
 
 use crate::chart::{self, ChartSeries, PaperPoint};
-use crate::machine::{Machine, today_utc};
+use crate::machine::{CpuSample, Machine, load_average, today_utc};
 use anyhow::{Context, Result, bail};
 use indicatif::{ProgressBar, ProgressStyle};
 use sph_scenes::{LoadedScene, Overrides};
@@ -26,6 +26,10 @@ use std::time::{Duration, Instant};
 
 /// The paper's threshold for real time.
 pub const REAL_TIME_FPS: f64 = 30.0;
+/// A point timed while other processes kept more than this many cores busy is re-measured...
+const BUSY_CORES: f64 = 0.3;
+/// ...at most this many times (only points that take under 10 s).
+const BUSY_RETRIES: usize = 2;
 /// The smallest rung of the ladder; every next one doubles.
 const FIRST_TARGET: u64 = 250;
 
@@ -64,6 +68,10 @@ pub struct Args {
     /// Output folder [default: target/bench-sweep under the workspace root].
     #[arg(long, value_name = "DIR")]
     pub out: Option<PathBuf>,
+    /// On a shared machine: before each point, wait while other processes keep more than 0.3
+    /// cores busy, up to this many seconds in all (not counted in the budget).
+    #[arg(long, value_name = "S", default_value_t = 0.0)]
+    pub wait_quiet: f64,
 }
 
 /// A bundled scene of the sweep.
@@ -282,6 +290,10 @@ pub struct Point {
     pub blow_up: Option<String>,
     /// Restarts after blow-ups.
     pub restarts: usize,
+    /// Cores kept busy by other processes while the steps were timed (0 on a quiet machine;
+    /// anything near 1 on 2 cores makes the multi-threaded timing meaningless); `None` when the
+    /// timed steps took under half a second (too short to tell).
+    pub other_cores: Option<f64>,
 }
 
 impl Point {
@@ -319,7 +331,8 @@ struct CaseScene {
 impl CaseScene {
     fn load(root: &Path, name: CaseName) -> Result<Self> {
         let path = root.join(name.file());
-        let scene = sph_scenes::load(&path).with_context(|| format!("loading {}", path.display()))?;
+        let scene =
+            sph_scenes::load(&path).with_context(|| format!("loading {}", path.display()))?;
         let base_spacing = scene.spacing(&Overrides::default());
         let base_count = scene.particle_count(&Overrides::default())?;
         Ok(Self {
@@ -339,6 +352,7 @@ impl CaseScene {
             let spacing = guess * (1.0 + 0.01 * k as f32);
             let count = self.scene.particle_count(&Overrides {
                 spacing: Some(spacing),
+                ..Default::default()
             })?;
             let err = (count as f64 / target as f64).ln().abs();
             if best.is_none_or(|(_, c)| err < (c as f64 / target as f64).ln().abs()) {
@@ -346,6 +360,41 @@ impl CaseScene {
             }
         }
         Ok(best.expect("at least one spacing tried"))
+    }
+}
+
+/// Waiting for other processes to leave the machine alone (`--wait-quiet`).
+struct Quiet {
+    limit: Duration,
+    waited: Duration,
+}
+
+impl Quiet {
+    /// Waits while other processes keep more than [`BUSY_CORES`] busy, within the limit.
+    fn wait(&mut self, log: &impl Fn(String)) {
+        if self.waited >= self.limit {
+            return;
+        }
+        let start = Instant::now();
+        let mut told = false;
+        while let Some(a) = CpuSample::now() {
+            std::thread::sleep(Duration::from_millis(600));
+            let Some(busy) = CpuSample::now().and_then(|b| a.other_cores(&b)) else {
+                break;
+            };
+            if busy <= BUSY_CORES || self.waited + start.elapsed() >= self.limit {
+                break;
+            }
+            if !told {
+                log(format!(
+                    "other processes keep {busy:.2} cores busy: waiting (up to {:.0} s more)",
+                    (self.limit - self.waited - start.elapsed()).as_secs_f64()
+                ));
+                told = true;
+            }
+            std::thread::sleep(Duration::from_secs(2));
+        }
+        self.waited += start.elapsed();
     }
 }
 
@@ -362,6 +411,7 @@ fn measure(
     let started = Instant::now();
     let mut setup = case.scene.build(&Overrides {
         spacing: Some(spacing),
+        ..Default::default()
     })?;
     setup.config.neighbor_search = config.algorithm();
     let particles = setup.positions.len() as u64;
@@ -393,6 +443,7 @@ fn measure(
         let mut neighbors = 0.0;
         let mut stages = [0.0; 4];
         let timing_start = Instant::now();
+        let cpu_before = CpuSample::now();
         let mut before = *sim.timings();
         loop {
             let t = Instant::now();
@@ -423,6 +474,9 @@ fn measure(
             }
             before = *sim.timings();
         }
+        let other_cores = cpu_before
+            .zip(CpuSample::now())
+            .and_then(|(a, b)| a.other_cores(&b));
         let n = times.len() as f64;
         let median_step_s = median(&mut times);
         Ok(Point {
@@ -442,6 +496,7 @@ fn measure(
             stages: stages.map(|s| s / n),
             blow_up,
             restarts,
+            other_cores,
         })
     })
 }
@@ -515,11 +570,9 @@ pub fn run(args: Args) -> Result<()> {
     let progress = if std::io::stderr().is_terminal() {
         let bar = ProgressBar::new((jobs.len() * targets.len()) as u64);
         bar.set_style(
-            ProgressStyle::with_template(
-                "{elapsed_precise} [{bar:30}] {pos}/{len} points  {msg}",
-            )
-            .expect("valid template")
-            .progress_chars("=> "),
+            ProgressStyle::with_template("{elapsed_precise} [{bar:30}] {pos}/{len} points  {msg}")
+                .expect("valid template")
+                .progress_chars("=> "),
         );
         bar
     } else {
@@ -542,6 +595,13 @@ pub fn run(args: Args) -> Result<()> {
         machine.describe()
     ));
 
+    let load_before = load_average();
+    if let Some(load) = load_before.filter(|&l| l > 0.5) {
+        log(format!(
+            "warning: load average {load:.2} before the sweep: other work on this machine makes the timings noisy"
+        ));
+    }
+
     let mut pools = std::collections::BTreeMap::new();
     for config in &configs {
         if let std::collections::btree_map::Entry::Vacant(e) = pools.entry(config.threads) {
@@ -555,12 +615,18 @@ pub fn run(args: Args) -> Result<()> {
     }
 
     let sweep_start = Instant::now();
+    let mut quiet = Quiet {
+        limit: Duration::from_secs_f64(args.wait_quiet.max(0.0)),
+        waited: Duration::ZERO,
+    };
     let mut all: Vec<Series> = Vec::new();
     for (j, (case, config)) in jobs.iter().enumerate() {
         let pool = &pools[&config.threads];
-        let remaining = plan.budget.saturating_sub(sweep_start.elapsed());
+        // Budgets count the sweep's own time, not time spent waiting for a quiet machine.
+        let elapsed = |quiet: &Quiet| sweep_start.elapsed().saturating_sub(quiet.waited);
+        let remaining = plan.budget.saturating_sub(elapsed(&quiet));
         let share = remaining / (jobs.len() - j) as u32;
-        let series_start = Instant::now();
+        let series_start = elapsed(&quiet);
         let point_budget = share / targets.len() as u32;
         let mut points: Vec<Point> = Vec::new();
         let mut stopped = format!("reached --max-particles {}", plan.max_particles);
@@ -576,7 +642,9 @@ pub fn run(args: Args) -> Result<()> {
             if count as f64 > plan.max_particles as f64 * 1.25 {
                 break;
             }
-            let left = share.saturating_sub(series_start.elapsed()).as_secs_f64();
+            let left = share
+                .saturating_sub(elapsed(&quiet).saturating_sub(series_start))
+                .as_secs_f64();
             if !points.is_empty() {
                 let predicted = predict_next(&points, config, count, &plan);
                 if predicted > left {
@@ -595,16 +663,39 @@ pub fn run(args: Args) -> Result<()> {
                 case.name.key(),
                 config.key()
             ));
-            let point = measure(case, *config, pool, target, spacing, &plan, point_budget)
-                .with_context(|| {
-                    format!(
-                        "{} with {} at {count} particles",
-                        case.name.key(),
-                        config.key()
-                    )
-                })?;
+            // Other processes on the machine distort the timing (on 2 cores, one busy process
+            // halves a 2-thread run): a cheap point measured while the machine was busy is
+            // measured again, and the least disturbed measurement is kept.
+            let mut point: Option<Point> = None;
+            for attempt in 0..=BUSY_RETRIES {
+                quiet.wait(&log);
+                let point_start = Instant::now();
+                let p = measure(case, *config, pool, target, spacing, &plan, point_budget)
+                    .with_context(|| {
+                        format!(
+                            "{} with {} at {count} particles",
+                            case.name.key(),
+                            config.key()
+                        )
+                    })?;
+                let busy = |p: &Point| p.other_cores.unwrap_or(0.0);
+                let undisturbed = busy(&p) <= BUSY_CORES;
+                if point.as_ref().is_none_or(|best| busy(&p) < busy(best)) {
+                    point = Some(p);
+                }
+                if undisturbed
+                    || attempt == BUSY_RETRIES
+                    || point_start.elapsed() > Duration::from_secs(10)
+                {
+                    break;
+                }
+                if quiet.limit.is_zero() {
+                    std::thread::sleep(Duration::from_millis(500));
+                }
+            }
+            let point = point.expect("measured at least once");
             log(format!(
-                "{:<10} {:<13} {:>9} particles {:>7.1} neighbours {:>10.3} ms/step {:>9.1} FPS {:>4} steps{}",
+                "{:<10} {:<13} {:>9} particles {:>7.1} neighbours {:>10.3} ms/step {:>9.1} FPS {:>4} steps{}{}",
                 case.name.key(),
                 config.key(),
                 point.particles,
@@ -612,6 +703,11 @@ pub fn run(args: Args) -> Result<()> {
                 point.median_step_s * 1e3,
                 point.steps_per_s(),
                 point.timed_steps,
+                point
+                    .other_cores
+                    .filter(|&c| c > 0.25)
+                    .map(|c| format!("  (other processes busy on {c:.2} cores)"))
+                    .unwrap_or_default(),
                 point
                     .blow_up
                     .as_ref()
@@ -632,6 +728,8 @@ pub fn run(args: Args) -> Result<()> {
     }
     progress.finish_and_clear();
     let wall = sweep_start.elapsed().as_secs_f64();
+    let waited = quiet.waited.as_secs_f64();
+    let load = [load_before, load_average()];
 
     // Series in case-major order for the outputs.
     all.sort_by_key(|s| {
@@ -642,13 +740,10 @@ pub fn run(args: Args) -> Result<()> {
     });
 
     let csv = out.join("results.csv");
-    std::fs::write(&csv, results_csv(&all)).with_context(|| format!("writing {}", csv.display()))?;
+    std::fs::write(&csv, results_csv(&all))
+        .with_context(|| format!("writing {}", csv.display()))?;
 
-    let caption = format!(
-        "{}; {}; {date}",
-        machine.describe(),
-        command
-    );
+    let caption = format!("{}; {}; {date}", machine.describe(), command);
     let chart_series: Vec<ChartSeries> = all
         .iter()
         .filter(|s| !s.points.is_empty())
@@ -683,7 +778,7 @@ pub fn run(args: Args) -> Result<()> {
     let png = out.join("fps_vs_particles.png");
     chart::draw(&svg, &png, title, &caption, &chart_series, &paper)?;
 
-    let summary = summary_json(&all, &machine, &command, &date, &plan, wall);
+    let summary = summary_json(&all, &machine, &command, &date, &plan, [wall, waited], load);
     let json = out.join("summary.json");
     std::fs::write(&json, serde_json::to_string_pretty(&summary)? + "\n")
         .with_context(|| format!("writing {}", json.display()))?;
@@ -692,7 +787,7 @@ pub fn run(args: Args) -> Result<()> {
     println!();
     print!("{}", headline(&all));
     println!(
-        "\nsweep took {wall:.1} s (budget {:.0} s); wrote {}, {}, {}, {}",
+        "\nsweep took {wall:.1} s ({waited:.1} s of it waiting for a quiet machine; budget {:.0} s); wrote {}, {}, {}, {}",
         plan.budget.as_secs_f64(),
         csv.display(),
         svg.display(),
@@ -725,12 +820,12 @@ fn results_csv(all: &[Series]) -> String {
     let mut s = String::from(
         "case,config,neighbor_search,threads,target_particles,particles,spacing,support_radius,\
          mean_neighbors,median_step_ms,min_step_ms,steps_per_s,particle_steps_per_s,timed_steps,\
-         warmup_steps,setup_s,search_ms,solver_ms,diagnostics_ms,reorder_ms,blow_up,restarts\n",
+         warmup_steps,setup_s,search_ms,solver_ms,diagnostics_ms,reorder_ms,other_cores_busy,blow_up,restarts\n",
     );
     for p in all.iter().flat_map(|s| &s.points) {
         let _ = writeln!(
             s,
-            "{},{},{},{},{},{},{},{},{:.2},{:.6},{:.6},{:.4},{:.1},{},{},{:.4},{:.6},{:.6},{:.6},{:.6},{},{}",
+            "{},{},{},{},{},{},{},{},{:.2},{:.6},{:.6},{:.4},{:.1},{},{},{:.4},{:.6},{:.6},{:.6},{:.6},{},{},{}",
             p.case.key(),
             p.config.key(),
             p.neighbor_search,
@@ -751,6 +846,7 @@ fn results_csv(all: &[Series]) -> String {
             p.stages[1] * 1e3,
             p.stages[2] * 1e3,
             p.stages[3] * 1e3,
+            p.other_cores.map(|c| format!("{c:.2}")).unwrap_or_default(),
             csv_field(p.blow_up.as_deref().unwrap_or("")),
             p.restarts,
         );
@@ -848,7 +944,8 @@ fn summary_json(
     command: &str,
     date: &str,
     plan: &Plan,
-    wall: f64,
+    [wall, waited]: [f64; 2],
+    load: [Option<f64>; 2],
 ) -> serde_json::Value {
     use serde_json::{Map, Value, json};
     let mut cases = Map::new();
@@ -882,8 +979,15 @@ fn summary_json(
         "command": command,
         "date": date,
         "machine": { "cores": machine.cores, "cpu": machine.cpu },
+        "load_average_1min": { "before": load[0], "after": load[1] },
         "budget_seconds": plan.budget.as_secs_f64(),
         "wall_seconds": round3(wall),
+        "seconds_waited_for_a_quiet_machine": round3(waited),
+        "points_disturbed_by_other_processes": all
+            .iter()
+            .flat_map(|s| &s.points)
+            .filter(|p| p.other_cores.unwrap_or(0.0) > BUSY_CORES)
+            .count(),
         "max_particles": plan.max_particles,
         "real_time_fps": REAL_TIME_FPS,
         "largest_particles_at_real_time": Value::Object(cases),
@@ -895,7 +999,7 @@ fn table(all: &[Series]) -> String {
     let mut s = String::new();
     let _ = writeln!(
         s,
-        "{:<10} {:<13} {:>9} {:>10} {:>12} {:>11} {:>14} {:>6}  {:>7} {:>7}  note",
+        "{:<10} {:<13} {:>9} {:>10} {:>12} {:>11} {:>14} {:>6}  {:>7} {:>7} {:>6}  note",
         "case",
         "config",
         "particles",
@@ -905,7 +1009,8 @@ fn table(all: &[Series]) -> String {
         "particle-st/s",
         "steps",
         "search%",
-        "solver%"
+        "solver%",
+        "busy"
     );
     for p in all.iter().flat_map(|s| &s.points) {
         let stage_total: f64 = p.stages.iter().sum();
@@ -918,7 +1023,7 @@ fn table(all: &[Series]) -> String {
         };
         let _ = writeln!(
             s,
-            "{:<10} {:<13} {:>9} {:>10.1} {:>12.3} {:>11.2} {:>14.3e} {:>6}  {:>7.1} {:>7.1}  {}",
+            "{:<10} {:<13} {:>9} {:>10.1} {:>12.3} {:>11.2} {:>14.3e} {:>6}  {:>7.1} {:>7.1} {:>6}  {}",
             p.case.key(),
             p.config.key(),
             p.particles,
@@ -929,6 +1034,7 @@ fn table(all: &[Series]) -> String {
             p.timed_steps,
             pct(p.stages[0]),
             pct(p.stages[1]),
+            p.other_cores.map(|c| format!("{c:.2}")).unwrap_or_default(),
             p.blow_up
                 .as_ref()
                 .map(|b| format!("blew up: {b}"))
@@ -997,6 +1103,7 @@ mod tests {
             stages: [0.0; 4],
             blow_up: None,
             restarts: 0,
+            other_cores: None,
         }
     }
 
@@ -1030,6 +1137,7 @@ mod tests {
             configs: vec![],
             threads: None,
             out: None,
+            wait_quiet: 0.0,
         })
         .unwrap();
         assert_eq!(plan.targets(), [250, 500, 1000, 2000, 4000]);
@@ -1046,6 +1154,7 @@ mod tests {
                 .scene
                 .build(&Overrides {
                     spacing: Some(spacing),
+                    ..Default::default()
                 })
                 .unwrap();
             assert_eq!(setup.positions.len() as u64, count);

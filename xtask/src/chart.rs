@@ -23,7 +23,9 @@ pub fn register_fonts() -> Result<()> {
     if ok {
         Ok(())
     } else {
-        Err(anyhow!("the bundled font DejaVuSans.ttf could not be loaded"))
+        Err(anyhow!(
+            "the bundled font DejaVuSans.ttf could not be loaded"
+        ))
     }
 }
 
@@ -103,6 +105,24 @@ pub fn draw(
     Ok(())
 }
 
+const LIGHT: [f64; 9] = [1.0, 2.0, 3.0, 4.0, 5.0, 6.0, 7.0, 8.0, 9.0];
+
+/// Every `m × 10^k` (m in `mults`) inside `range`: tick marks of a log axis.
+fn decade_points(range: &std::ops::Range<f64>, mults: &[f64]) -> Vec<f64> {
+    let mut out = Vec::new();
+    let mut decade = 10f64.powf(range.start.log10().floor());
+    while decade <= range.end {
+        for m in mults {
+            let v = m * decade;
+            if range.contains(&v) {
+                out.push(v);
+            }
+        }
+        decade *= 10.0;
+    }
+    out
+}
+
 /// "250", "4k", "1.5M".
 fn si(v: f64) -> String {
     let (scaled, suffix) = if v >= 1e6 {
@@ -149,9 +169,12 @@ fn render<DB: DrawingBackend>(
         .plot()?;
     let (plot_area, legend_area) = body.split_horizontally(1070);
 
-    let all = series.iter().flat_map(|s| s.points.iter().map(|p| (p.0, p.1)));
+    let all = series
+        .iter()
+        .flat_map(|s| s.points.iter().map(|p| (p.0, p.1)));
     let refs = paper.iter().map(|p| (p.particles, p.fps));
-    let (mut xmin, mut xmax, mut ymin, mut ymax) = (f64::MAX, f64::MIN, REAL_TIME_FPS, REAL_TIME_FPS);
+    let (mut xmin, mut xmax, mut ymin, mut ymax) =
+        (f64::MAX, f64::MIN, REAL_TIME_FPS, REAL_TIME_FPS);
     for (x, y) in all.chain(refs) {
         if x.is_finite() && y.is_finite() && x > 0.0 && y > 0.0 {
             xmin = xmin.min(x);
@@ -173,7 +196,18 @@ fn render<DB: DrawingBackend>(
         .margin_bottom(10)
         .x_label_area_size(64)
         .y_label_area_size(96)
-        .build_cartesian_2d(x_range.clone().log_scale(), y_range.log_scale())
+        .build_cartesian_2d(
+            x_range
+                .clone()
+                .log_scale()
+                .with_key_points(decade_points(&x_range, &[1.0, 2.0, 5.0]))
+                .with_light_points(decade_points(&x_range, &LIGHT)),
+            y_range
+                .clone()
+                .log_scale()
+                .with_key_points(decade_points(&y_range, &[1.0, 2.0, 5.0]))
+                .with_light_points(decade_points(&y_range, &LIGHT)),
+        )
         .plot()?;
     chart
         .configure_mesh()
@@ -201,7 +235,7 @@ fn render<DB: DrawingBackend>(
     chart
         .draw_series(std::iter::once(Text::new(
             "30 FPS: real time",
-            (x_range.end / 2.6, REAL_TIME_FPS * 1.12),
+            (x_range.start * 1.08, REAL_TIME_FPS * 1.2),
             (FAMILY, 16).into_font().color(&REF_COLOR),
         )))
         .plot()?;
@@ -231,10 +265,7 @@ fn render<DB: DrawingBackend>(
                     .draw_series(LineSeries::new(line.clone(), color.stroke_width(2)))
                     .plot()?;
                 chart
-                    .draw_series(
-                        line.iter()
-                            .map(|&p| Circle::new(p, 5, WHITE.filled())),
-                    )
+                    .draw_series(line.iter().map(|&p| Circle::new(p, 5, WHITE.filled())))
                     .plot()?;
                 chart
                     .draw_series(
@@ -263,12 +294,22 @@ fn render<DB: DrawingBackend>(
     }
 
     // The paper's reported points: squares in the case's colour, black for the general claim.
+    // Cases 2 and 3 report nearly the same FPS: their squares are nudged sideways (in pixels)
+    // so that both stay visible.
     for p in paper {
         let fill = p.case_index.map_or(BLACK, case_color);
+        let dx = match p.case_index {
+            Some(1) => -8,
+            Some(2) => 8,
+            _ => 0,
+        };
+        let corners = [(dx - 7, -7), (dx + 7, 7)];
         chart
-            .draw_series(std::iter::once(EmptyElement::at((p.particles, p.fps))
-                + Rectangle::new([(-7, -7), (7, 7)], fill.filled())
-                + Rectangle::new([(-7, -7), (7, 7)], BLACK.stroke_width(1))))
+            .draw_series(std::iter::once(
+                EmptyElement::at((p.particles, p.fps))
+                    + Rectangle::new(corners, fill.filled())
+                    + Rectangle::new(corners, BLACK.stroke_width(1)),
+            ))
             .plot()?;
     }
 
@@ -293,7 +334,10 @@ fn legend<DB: DrawingBackend>(
     let mut configs: Vec<(ConfigName, String)> = Vec::new();
     for s in series {
         if !configs.iter().any(|(c, _)| *c == s.config) {
-            let label = s.label.split_once(", ").map_or(s.label.as_str(), |(_, l)| l);
+            let label = s
+                .label
+                .split_once(", ")
+                .map_or(s.label.as_str(), |(_, l)| l);
             configs.push((s.config, label.to_owned()));
         }
     }
@@ -318,12 +362,20 @@ fn legend<DB: DrawingBackend>(
         y += 26;
     }
     y += 14;
-    area.draw(&Text::new("Configuration (line, marker)", (x0, y), heading.clone()))
-        .plot()?;
+    area.draw(&Text::new(
+        "Configuration (line, marker)",
+        (x0, y),
+        heading.clone(),
+    ))
+    .plot()?;
     y += 30;
     let grey = RGBColor(60, 60, 60);
     for (config, label) in &configs {
-        let (a, b, mid) = ((x0, y + 8), (x0 + sample_w, y + 8), (x0 + sample_w / 2, y + 8));
+        let (a, b, mid) = (
+            (x0, y + 8),
+            (x0 + sample_w, y + 8),
+            (x0 + sample_w / 2, y + 8),
+        );
         match config {
             ConfigName::AllPairs => {
                 for k in 0..3 {
@@ -334,13 +386,15 @@ fn legend<DB: DrawingBackend>(
                     ))
                     .plot()?;
                 }
-                area.draw(&TriangleMarker::new(mid, 7, grey.filled())).plot()?;
+                area.draw(&TriangleMarker::new(mid, 7, grey.filled()))
+                    .plot()?;
             }
             ConfigName::Grid1 => {
                 area.draw(&PathElement::new([a, b], grey.stroke_width(2)))
                     .plot()?;
                 area.draw(&Circle::new(mid, 5, WHITE.filled())).plot()?;
-                area.draw(&Circle::new(mid, 5, grey.stroke_width(2))).plot()?;
+                area.draw(&Circle::new(mid, 5, grey.stroke_width(2)))
+                    .plot()?;
             }
             ConfigName::GridAll => {
                 area.draw(&PathElement::new([a, b], grey.stroke_width(4)))
@@ -353,7 +407,8 @@ fn legend<DB: DrawingBackend>(
         y += 26;
     }
     y += 14;
-    area.draw(&Text::new("Reference", (x0, y), heading)).plot()?;
+    area.draw(&Text::new("Reference", (x0, y), heading))
+        .plot()?;
     y += 30;
     for k in 0..3 {
         let s = x0 + k * 17;
@@ -410,8 +465,12 @@ fn legend<DB: DrawingBackend>(
         y += 26;
     }
     if series.iter().any(|s| s.points.iter().any(|p| p.2)) {
-        area.draw(&Cross::new((x0 + sample_w / 2, y + 8), 8, BLACK.stroke_width(2)))
-            .plot()?;
+        area.draw(&Cross::new(
+            (x0 + sample_w / 2, y + 8),
+            8,
+            BLACK.stroke_width(2),
+        ))
+        .plot()?;
         area.draw(&Text::new(
             "blew up (timed from restarts)",
             (text_x, y),

@@ -15,13 +15,15 @@ impl Machine {
     /// Probes the current machine.
     pub fn probe() -> Self {
         let cores = std::thread::available_parallelism().map_or(1, |n| n.get());
-        let cpu = std::fs::read_to_string("/proc/cpuinfo").ok().and_then(|text| {
-            text.lines()
-                .find(|l| l.starts_with("model name"))
-                .and_then(|l| l.split_once(':'))
-                .map(|(_, v)| v.trim().to_owned())
-                .filter(|v| !v.is_empty())
-        });
+        let cpu = std::fs::read_to_string("/proc/cpuinfo")
+            .ok()
+            .and_then(|text| {
+                text.lines()
+                    .find(|l| l.starts_with("model name"))
+                    .and_then(|l| l.split_once(':'))
+                    .map(|(_, v)| v.trim().to_owned())
+                    .filter(|v| !v.is_empty())
+            });
         Self { cores, cpu }
     }
 
@@ -36,6 +38,66 @@ impl Machine {
             Some(cpu) => format!("{cores}, {cpu}"),
             None => cores,
         }
+    }
+}
+
+/// The one-minute load average from `/proc/loadavg`, when readable: other work on the machine
+/// makes timings noisy and multi-threaded ones meaningless.
+pub fn load_average() -> Option<f64> {
+    std::fs::read_to_string("/proc/loadavg")
+        .ok()?
+        .split_whitespace()
+        .next()?
+        .parse()
+        .ok()
+}
+
+/// CPU time counters, to tell how much of the machine other processes used over an interval.
+#[derive(Clone, Copy, Debug)]
+pub struct CpuSample {
+    /// Busy clock ticks of all CPUs (`/proc/stat`).
+    busy: u64,
+    /// Clock ticks used by this process (`/proc/self/stat`, user + system).
+    own: u64,
+    at: std::time::Instant,
+}
+
+impl CpuSample {
+    /// Reads the counters now; `None` where `/proc` is not readable.
+    pub fn now() -> Option<Self> {
+        let stat = std::fs::read_to_string("/proc/stat").ok()?;
+        let fields: Vec<u64> = stat
+            .lines()
+            .next()?
+            .split_whitespace()
+            .skip(1)
+            .map(|f| f.parse().unwrap_or(0))
+            .collect();
+        let total: u64 = fields.iter().take(8).sum();
+        let idle = fields.get(3).copied().unwrap_or(0) + fields.get(4).copied().unwrap_or(0);
+        let own = std::fs::read_to_string("/proc/self/stat").ok()?;
+        // Fields after the command name (which may contain spaces) start at field 3.
+        let after = own.rsplit_once(')')?.1;
+        let mut rest = after.split_whitespace().skip(11);
+        let utime: u64 = rest.next()?.parse().ok()?;
+        let stime: u64 = rest.next()?.parse().ok()?;
+        Some(Self {
+            busy: total - idle,
+            own: utime + stime,
+            at: std::time::Instant::now(),
+        })
+    }
+
+    /// Cores kept busy by other processes between `self` and `later`, on average; `None` for
+    /// intervals under half a second, where the kernel's 100 Hz tick accounting is too coarse.
+    pub fn other_cores(&self, later: &Self) -> Option<f64> {
+        let ticks = later.at.duration_since(self.at).as_secs_f64() * 100.0;
+        if ticks < 50.0 {
+            return None;
+        }
+        let other =
+            later.busy.saturating_sub(self.busy) as f64 - later.own.saturating_sub(self.own) as f64;
+        Some((other / ticks).max(0.0))
     }
 }
 

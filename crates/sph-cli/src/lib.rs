@@ -8,7 +8,8 @@
 //!
 //! **What it is not.** A library for others: embed [`sph_solver::Simulation`] instead. Errors are
 //! reported with `anyhow` as one paragraph, and the process exits non-zero (1 for bad input,
-//! 3 for a simulation that blew up, 2 for bad command-line usage).
+//! 3 for a simulation that blew up, 2 for bad command-line usage, 130 for a run stopped with
+//! Ctrl-C). `sph resume DIR` continues a run from its checkpoint.
 //!
 //! # Example
 //! ```no_run
@@ -16,13 +17,15 @@
 //! sph_cli::run_from(["sph", "check", "dam_break"]).unwrap();
 //! ```
 
+#![warn(missing_docs)]
+
 mod bundled;
 mod render; // `sph render` and `sph run --preview`
 mod run;
 
 pub use bundled::{BUNDLED, BundledScene};
 pub use render::{ColorBy, RenderArgs, View}; // `sph render`
-pub use run::{RunOptions, RunSummary};
+pub use run::{CHECKPOINT_FILE_NAME, RunOptions, RunSummary};
 
 use anyhow::{Context, Result, bail};
 use clap::{Parser, Subcommand, ValueEnum};
@@ -94,6 +97,35 @@ pub enum Command {
     Scenes,
     /// Draw the frames of a series to PNG images (and an animated GIF).
     Render(RenderArgs),
+    /// Continue a stopped or killed run from the `checkpoint.bin` in its output directory.
+    Resume(ResumeArgs),
+}
+
+/// Arguments of `sph resume`.
+///
+/// The scene text and every option of the original `sph run` are stored in the checkpoint, so
+/// the run continues with the same configuration: frames go on being appended to the same
+/// series (its `series.pvd` lists the frames from before and after), checkpoints go on being
+/// written at the same cadence, and the state after each step is bit-identical to what the
+/// uninterrupted run would have computed (on any thread count). Exit codes are those of
+/// `sph run`.
+#[derive(Debug, clap::Args)]
+pub struct ResumeArgs {
+    /// Output directory of the run to continue (it holds `checkpoint.bin`).
+    pub dir: PathBuf,
+    /// Run until this many steps in all (counting those before the checkpoint) [default: the
+    /// original run's end].
+    #[arg(long)]
+    pub steps: Option<u64>,
+    /// Worker threads [default: the original run's].
+    #[arg(long)]
+    pub threads: Option<usize>,
+    /// Write the run summary as JSON to this file [default: the original run's --summary].
+    #[arg(long)]
+    pub summary: Option<PathBuf>,
+    /// No progress bar and no summary on stdout.
+    #[arg(long, short)]
+    pub quiet: bool,
 }
 
 /// Arguments of `sph run`.
@@ -140,6 +172,17 @@ pub struct RunArgs {
     /// At the end, draw the last state to preview.png in the output directory.
     #[arg(long)]
     pub preview: bool,
+    /// Write `checkpoint.bin` into the output directory every K steps and after the last step
+    /// (atomically: an old checkpoint stays intact until the new one is complete), so that
+    /// `sph resume DIR` can continue the run bit for bit after it was stopped or killed.
+    /// A run stopped with Ctrl-C writes one in any case (unless `--format none` and no
+    /// `--checkpoint-every`).
+    ///
+    /// Ctrl-C (SIGINT) stops a run cleanly after the current step: it writes the last frame, the
+    /// checkpoint and the summary (status `interrupted`) and exits with 130; a second Ctrl-C
+    /// exits at once (frames already on disk stay complete).
+    #[arg(long, value_name = "K")]
+    pub checkpoint_every: Option<u64>,
 }
 
 /// Runs `sph` with the process's arguments and turns errors into a message and an exit code.
@@ -169,6 +212,7 @@ where
     };
     match cli.command {
         Command::Run(args) => run::run(&args),
+        Command::Resume(args) => run::resume(&args),
         Command::Render(args) => render::render(&args),
         Command::Check { scene, spacing } => check(&scene, spacing).map(|()| ExitCode::SUCCESS),
         Command::Scenes => {

@@ -1,6 +1,6 @@
 //! `sph run`: the step loop with output, progress and the final summary.
 
-use crate::{OutputFormat, RunArgs, load_scene};
+use crate::{OutputFormat, ResumeArgs, RunArgs, load_scene};
 use anyhow::{Context, Result};
 use indicatif::{ProgressBar, ProgressStyle};
 use serde::Serialize;
@@ -9,6 +9,8 @@ use sph_solver::{Simulation, Snapshot};
 use std::io::IsTerminal;
 use std::path::PathBuf;
 use std::process::ExitCode;
+use std::sync::Once;
+use std::sync::atomic::{AtomicBool, Ordering};
 use std::time::Instant;
 
 /// Options of one run, after resolving the scene (for library callers and tests).
@@ -34,7 +36,7 @@ pub struct StageSeconds {
 pub struct RunSummary {
     /// Scene name.
     pub scene: String,
-    /// `"completed"` or `"blew_up"`.
+    /// `"completed"`, `"blew_up"` or `"interrupted"` (Ctrl-C).
     pub status: String,
     /// The blow-up message, if any.
     pub error: Option<String>,
@@ -44,9 +46,9 @@ pub struct RunSummary {
     pub steps: u64,
     /// Simulated time reached (s).
     pub simulated_time_s: f64,
-    /// Wall time of the step loop including output (s).
+    /// Wall time of the step loop including output (s), summed over a run and its resumes.
     pub wall_time_s: f64,
-    /// Steps per wall second.
+    /// Steps per wall second (of this invocation, for a resumed run).
     pub steps_per_s: f64,
     /// Particles × steps per wall second.
     pub particle_steps_per_s: f64,
@@ -96,68 +98,369 @@ impl Output {
     }
 }
 
-pub(crate) fn run(args: &RunArgs) -> Result<ExitCode> {
-    let threads = args
-        .threads
-        .unwrap_or_else(|| std::thread::available_parallelism().map_or(1, |n| n.get()));
+/// File name of the checkpoint `sph run --checkpoint-every` writes into the output directory.
+pub const CHECKPOINT_FILE_NAME: &str = "checkpoint.bin";
+
+/// Set by the Ctrl-C handler; the step loop stops after the step in progress.
+static INTERRUPTED: AtomicBool = AtomicBool::new(false);
+
+fn install_interrupt_handler() {
+    static ONCE: Once = Once::new();
+    ONCE.call_once(|| {
+        // Fails only if another handler is installed (an embedding program's): keep that one.
+        let _ = ctrlc::set_handler(|| {
+            if INTERRUPTED.swap(true, Ordering::SeqCst) {
+                // A second Ctrl-C: stop now. Every file is written atomically, so the frames
+                // and checkpoint on disk are complete.
+                std::process::exit(130);
+            }
+        });
+    });
+}
+
+/// Everything a run needs besides the simulation itself: the scene and the resolved options.
+/// Stored in the checkpoint's metadata, so that `sph resume` rebuilds the same run.
+struct Plan {
+    scene_source: String,
+    scene_file: Option<PathBuf>,
+    spacing: Option<f32>,
+    method: Option<sph_solver::Method>,
+    dt: Option<f32>,
+    format: OutputFormat,
+    every: u64,
+    target_steps: u64,
+    checkpoint_every: Option<u64>,
+    out_dir: PathBuf,
+    threads: usize,
+    summary: Option<PathBuf>,
+    profile: bool,
+    quiet: bool,
+    preview: bool,
+}
+
+/// Running sums for the summary (carried across a resume).
+#[derive(Clone, Copy, Default)]
+struct Totals {
+    error_sum: f64,
+    error_max: f64,
+    neighbor_sum: f64,
+    max_speed: f64,
+    wall_time: f64,
+    output_seconds: f64,
+}
+
+fn format_name(f: OutputFormat) -> &'static str {
+    match f {
+        OutputFormat::Vtk => "vtk",
+        OutputFormat::Csv => "csv",
+        OutputFormat::None => "none",
+    }
+}
+
+fn method_of(name: &str) -> Option<sph_solver::Method> {
+    use sph_solver::Method::*;
+    [Wcsph, Pcisph, Dfsph, Pbf]
+        .into_iter()
+        .find(|m| m.name() == name)
+}
+
+impl Plan {
+    fn metadata(&self, totals: &Totals, frames: usize) -> Vec<(String, String)> {
+        let opt = |v: Option<String>| v.unwrap_or_default();
+        [
+            ("scene_source", self.scene_source.clone()),
+            (
+                "scene_file",
+                opt(self.scene_file.as_ref().map(|p| p.display().to_string())),
+            ),
+            ("spacing", opt(self.spacing.map(|x| x.to_string()))),
+            ("method", opt(self.method.map(|m| m.name().to_owned()))),
+            ("dt", opt(self.dt.map(|x| x.to_string()))),
+            ("format", format_name(self.format).to_owned()),
+            ("every", self.every.to_string()),
+            ("target_steps", self.target_steps.to_string()),
+            (
+                "checkpoint_every",
+                opt(self.checkpoint_every.map(|k| k.to_string())),
+            ),
+            ("threads", self.threads.to_string()),
+            (
+                "summary",
+                opt(self.summary.as_ref().map(|p| p.display().to_string())),
+            ),
+            ("profile", self.profile.to_string()),
+            ("preview", self.preview.to_string()),
+            ("frames_written", frames.to_string()),
+            ("error_sum", totals.error_sum.to_string()),
+            ("error_max", totals.error_max.to_string()),
+            ("neighbor_sum", totals.neighbor_sum.to_string()),
+            ("max_speed", totals.max_speed.to_string()),
+            ("wall_time", totals.wall_time.to_string()),
+            ("output_seconds", totals.output_seconds.to_string()),
+        ]
+        .into_iter()
+        .map(|(k, v)| (k.to_owned(), v))
+        .collect()
+    }
+
+    /// The plan, totals and frame count stored in a checkpoint by [`Plan::metadata`].
+    fn from_checkpoint(
+        checkpoint: &sph_solver::Checkpoint,
+        dir: &std::path::Path,
+    ) -> Result<(Plan, Totals, usize)> {
+        let get = |key: &str| {
+            checkpoint
+                .metadata(key)
+                .with_context(|| format!("the checkpoint has no `{key}` entry"))
+        };
+        fn parse<T: std::str::FromStr>(key: &str, value: &str) -> Result<T> {
+            value
+                .parse()
+                .map_err(|_| anyhow::anyhow!("the checkpoint's `{key}` entry {value:?} is invalid"))
+        }
+        let optional = |key: &str| -> Result<Option<String>> {
+            let v = get(key)?;
+            Ok((!v.is_empty()).then(|| v.to_owned()))
+        };
+        let float = |key: &str| -> Result<f64> { parse(key, get(key)?) };
+        let plan = Plan {
+            scene_source: get("scene_source")?.to_owned(),
+            scene_file: optional("scene_file")?.map(PathBuf::from),
+            spacing: optional("spacing")?
+                .map(|v| parse("spacing", &v))
+                .transpose()?,
+            method: match optional("method")? {
+                None => None,
+                Some(m) => Some(method_of(&m).with_context(|| format!("unknown method {m:?}"))?),
+            },
+            dt: optional("dt")?.map(|v| parse("dt", &v)).transpose()?,
+            format: match get("format")? {
+                "vtk" => OutputFormat::Vtk,
+                "csv" => OutputFormat::Csv,
+                "none" => OutputFormat::None,
+                other => anyhow::bail!("the checkpoint's output format {other:?} is unknown"),
+            },
+            every: parse("every", get("every")?)?,
+            target_steps: parse("target_steps", get("target_steps")?)?,
+            checkpoint_every: optional("checkpoint_every")?
+                .map(|v| parse("checkpoint_every", &v))
+                .transpose()?,
+            out_dir: dir.to_path_buf(),
+            threads: parse("threads", get("threads")?)?,
+            summary: optional("summary")?.map(PathBuf::from),
+            profile: parse("profile", get("profile")?)?,
+            quiet: false,
+            preview: parse("preview", get("preview")?)?,
+        };
+        let totals = Totals {
+            error_sum: float("error_sum")?,
+            error_max: float("error_max")?,
+            neighbor_sum: float("neighbor_sum")?,
+            max_speed: float("max_speed")?,
+            wall_time: float("wall_time")?,
+            output_seconds: float("output_seconds")?,
+        };
+        let frames = parse("frames_written", get("frames_written")?)?;
+        Ok((plan, totals, frames))
+    }
+
+    /// Builds the scene with the plan's overrides: the name, the solver setup and the spacing.
+    fn build(&self) -> Result<sph_scenes::Setup> {
+        let loaded = sph_scenes::parse(&self.scene_source, self.scene_file.as_deref())?;
+        let mut setup = loaded.build(&sph_scenes::Overrides {
+            spacing: self.spacing,
+            method: self.method,
+        })?;
+        if let Some(dt) = self.dt {
+            setup.config.time_step = dt;
+            setup.config.time_stepping = sph_solver::TimeStepping::Fixed;
+        }
+        Ok(setup)
+    }
+
+    fn checkpoint_path(&self) -> PathBuf {
+        self.out_dir.join(CHECKPOINT_FILE_NAME)
+    }
+
+    /// Whether a Ctrl-C writes a checkpoint (there is a directory for it).
+    fn checkpoints_on_interrupt(&self) -> bool {
+        self.format != OutputFormat::None || self.checkpoint_every.is_some()
+    }
+}
+
+fn pool(threads: usize) -> Result<rayon::ThreadPool> {
     if threads == 0 {
         anyhow::bail!("--threads must be at least 1");
     }
-    let pool = rayon::ThreadPoolBuilder::new()
+    rayon::ThreadPoolBuilder::new()
         .num_threads(threads)
         .build()
-        .context("cannot start the worker threads")?;
-    pool.install(|| run_in_pool(args, threads))
+        .context("cannot start the worker threads")
+}
+
+/// Catches Ctrl-C from here on (before the set-up, which may take long for large scenes).
+fn catch_interrupts() {
+    INTERRUPTED.store(false, Ordering::SeqCst);
+    install_interrupt_handler();
+}
+
+pub(crate) fn run(args: &RunArgs) -> Result<ExitCode> {
+    catch_interrupts();
+    let threads = args
+        .threads
+        .unwrap_or_else(|| std::thread::available_parallelism().map_or(1, |n| n.get()));
+    pool(threads)?.install(|| run_in_pool(args, threads))
 }
 
 fn run_in_pool(args: &RunArgs, threads: usize) -> Result<ExitCode> {
     let loaded = load_scene(&args.scene)?;
-    let mut setup = loaded.build(&sph_scenes::Overrides {
+    if let Some(dt) = args.dt
+        && !(dt.is_finite() && dt > 0.0)
+    {
+        anyhow::bail!("--dt must be positive and finite, got {dt}");
+    }
+    if args.checkpoint_every == Some(0) {
+        anyhow::bail!("--checkpoint-every must be at least 1");
+    }
+    let mut plan = Plan {
+        scene_source: loaded.source().to_owned(),
+        scene_file: loaded.file().map(PathBuf::from),
         spacing: args.spacing,
         method: args.method.map(Into::into),
-    })?;
-    if let Some(dt) = args.dt {
-        if !(dt.is_finite() && dt > 0.0) {
-            anyhow::bail!("--dt must be positive and finite, got {dt}");
-        }
-        setup.config.time_step = dt;
-        setup.config.time_stepping = sph_solver::TimeStepping::Fixed;
-    }
-    let every = match args.every {
+        dt: args.dt,
+        format: args.format,
+        every: 0,
+        target_steps: 0,
+        checkpoint_every: args.checkpoint_every,
+        out_dir: PathBuf::new(),
+        threads,
+        summary: args.summary.clone(),
+        profile: args.profile,
+        quiet: args.quiet,
+        preview: args.preview,
+    };
+    let setup = plan.build()?;
+    plan.every = match args.every {
         Some(0) => anyhow::bail!("--every must be at least 1"),
         Some(k) => k,
         None => setup.output_every,
     } as u64;
     // The f32 step as the shortest decimal (0.008, not 0.00800000037997961).
-    let dt: f64 = setup
-        .config
-        .time_step
-        .to_string()
-        .parse()
-        .unwrap_or(setup.config.time_step as f64);
-    let steps = match (args.steps, args.duration) {
+    let dt = decimal(setup.config.time_step);
+    plan.target_steps = match (args.steps, args.duration) {
         (Some(n), _) => n,
         (None, Some(d)) if d.is_finite() && d > 0.0 => (d / dt).round() as u64,
         (None, Some(d)) => anyhow::bail!("--duration must be positive and finite, got {d}"),
         (None, None) => (setup.duration / dt).round() as u64,
     };
-    let name = setup.name.clone();
-    let spacing = setup.spacing; // for `--preview`
-    let n = setup.positions.len();
-    let mut simulation = Simulation::new(setup.config.clone(), setup.positions, setup.velocities)
-        .with_context(|| format!("scene `{name}` cannot be simulated"))?;
-
-    let out_dir = args
+    plan.out_dir = args
         .out
         .clone()
-        .unwrap_or_else(|| PathBuf::from("out").join(&name));
-    let mut output = match args.format {
+        .unwrap_or_else(|| PathBuf::from("out").join(&setup.name));
+    // The output directory is checked before the (possibly long) set-up and the first step.
+    let output = match plan.format {
         OutputFormat::None => Output::None,
-        OutputFormat::Vtk => Output::Series(SeriesWriter::create(&out_dir, Format::Vtk)?),
-        OutputFormat::Csv => Output::Series(SeriesWriter::create(&out_dir, Format::Csv)?),
+        OutputFormat::Vtk => Output::Series(create_series(&plan.out_dir, Format::Vtk)?),
+        OutputFormat::Csv => Output::Series(create_series(&plan.out_dir, Format::Csv)?),
     };
+    if plan.format == OutputFormat::None && plan.checkpoint_every.is_some() {
+        create_series(&plan.out_dir, Format::Csv)?; // only to check the directory for checkpoints
+    }
+    let name = setup.name.clone();
+    let spacing = setup.spacing; // for `--preview`
+    let simulation = Simulation::new(setup.config.clone(), setup.positions, setup.velocities)
+        .with_context(|| format!("scene `{name}` cannot be simulated"))?;
+    execute(&plan, simulation, output, Totals::default(), &name, spacing)
+}
 
-    let progress = if args.quiet || !std::io::stderr().is_terminal() || steps < 200 {
+fn create_series(dir: &std::path::Path, format: Format) -> Result<SeriesWriter> {
+    SeriesWriter::create(dir, format)
+        .with_context(|| format!("cannot write the output to {}", dir.display()))
+}
+
+pub(crate) fn resume(args: &ResumeArgs) -> Result<ExitCode> {
+    catch_interrupts();
+    let path = args.dir.join(CHECKPOINT_FILE_NAME);
+    let bytes = std::fs::read(&path).with_context(|| {
+        format!(
+            "cannot read the checkpoint {} (runs write one with --checkpoint-every K, or when \
+             stopped with Ctrl-C)",
+            path.display()
+        )
+    })?;
+    let checkpoint = sph_solver::Checkpoint::from_bytes(&bytes)
+        .with_context(|| format!("cannot resume from {}", path.display()))?;
+    let (mut plan, totals, frames) = Plan::from_checkpoint(&checkpoint, &args.dir)
+        .with_context(|| format!("cannot resume from {}", path.display()))?;
+    if let Some(steps) = args.steps {
+        if steps < checkpoint.steps {
+            anyhow::bail!(
+                "--steps {steps} is before the checkpoint, which is at step {}",
+                checkpoint.steps
+            );
+        }
+        plan.target_steps = steps;
+    }
+    if let Some(threads) = args.threads {
+        plan.threads = threads;
+    }
+    if args.summary.is_some() {
+        plan.summary = args.summary.clone();
+    }
+    plan.quiet = args.quiet;
+    pool(plan.threads)?.install(|| {
+        let setup = plan
+            .build()
+            .context("the scene stored in the checkpoint no longer builds")?;
+        let output = match plan.format {
+            OutputFormat::None => Output::None,
+            format => {
+                let format = if format == OutputFormat::Vtk {
+                    Format::Vtk
+                } else {
+                    Format::Csv
+                };
+                Output::Series(
+                    SeriesWriter::resume(&plan.out_dir, format, frames).with_context(|| {
+                        format!("cannot continue the series in {}", plan.out_dir.display())
+                    })?,
+                )
+            }
+        };
+        let simulation = Simulation::resume(setup.config.clone(), checkpoint)
+            .with_context(|| format!("cannot resume from {}", path.display()))?;
+        execute(
+            &plan,
+            simulation,
+            output,
+            totals,
+            &setup.name,
+            setup.spacing,
+        )
+    })
+}
+
+/// `0.008f32` as `0.008f64`: the decimal the user wrote.
+fn decimal(x: f32) -> f64 {
+    x.to_string().parse().unwrap_or(x as f64)
+}
+
+/// The step loop from the simulation's current step to the plan's last, with output,
+/// checkpoints, Ctrl-C handling and the summary.
+fn execute(
+    plan: &Plan,
+    mut simulation: Simulation,
+    mut output: Output,
+    mut totals: Totals,
+    name: &str,
+    spacing: f32,
+) -> Result<ExitCode> {
+    let n = simulation.particles().len();
+    let dt = decimal(simulation.config().time_step);
+    let first = simulation.steps();
+    let steps = plan.target_steps;
+    let every = plan.every;
+    let progress = if plan.quiet || !std::io::stderr().is_terminal() || steps < 200 {
         ProgressBar::hidden()
     } else {
         let bar = ProgressBar::new(steps);
@@ -168,30 +471,65 @@ fn run_in_pool(args: &RunArgs, threads: usize) -> Result<ExitCode> {
             .unwrap_or_else(|_| ProgressStyle::default_bar())
             .progress_chars("=> "),
         );
+        bar.set_position(first);
         bar
     };
 
     let start = Instant::now();
-    let mut output_seconds = 0.0;
-    let write_start = Instant::now();
-    output.write(&simulation.snapshot())?;
-    output_seconds += write_start.elapsed().as_secs_f64();
-    let mut error_sum = 0.0f64;
-    let mut error_max = 0.0f64;
-    let mut neighbor_sum = 0.0f64;
-    let mut max_speed = 0.0f64;
+    let wall_before = totals.wall_time;
+    let write_checkpoint = |simulation: &Simulation, totals: &Totals, frames: usize| {
+        let mut checkpoint = simulation.checkpoint();
+        let mut totals = *totals;
+        totals.wall_time = wall_before + start.elapsed().as_secs_f64();
+        checkpoint.metadata = plan.metadata(&totals, frames);
+        let path = plan.checkpoint_path();
+        std::fs::create_dir_all(&plan.out_dir)
+            .and_then(|()| {
+                sph_io::write_bytes_atomic(&path, &checkpoint.to_bytes())
+                    .map_err(std::io::Error::other)
+            })
+            .with_context(|| format!("cannot write the checkpoint {}", path.display()))
+    };
+    let frames = |output: &Output| match output {
+        Output::None => 0,
+        Output::Series(w) => w.frames_written(),
+    };
+    // The steps whose state is on disk as a frame and as a checkpoint (a resumed run's
+    // starting state is its checkpoint).
+    let mut framed = Some(first);
+    let mut checkpointed = (first > 0).then_some(first);
+    if first == 0 {
+        let write_start = Instant::now();
+        output.write(&simulation.snapshot())?;
+        totals.output_seconds += write_start.elapsed().as_secs_f64();
+    }
     let mut blow_up = None;
-    for step in 1..=steps {
+    let mut interrupted = false;
+    for step in first + 1..=steps {
+        if INTERRUPTED.load(Ordering::SeqCst) {
+            interrupted = true;
+            break;
+        }
         match simulation.step() {
             Ok(stats) => {
-                error_sum += stats.density_error_mean as f64;
-                error_max = error_max.max(stats.density_error_max as f64);
-                neighbor_sum += stats.mean_neighbors as f64;
-                max_speed = max_speed.max(stats.max_speed as f64);
+                totals.error_sum += stats.density_error_mean as f64;
+                totals.error_max = totals.error_max.max(stats.density_error_max as f64);
+                totals.neighbor_sum += stats.mean_neighbors as f64;
+                totals.max_speed = totals.max_speed.max(stats.max_speed as f64);
                 if step % every == 0 || step == steps {
                     let write_start = Instant::now();
                     output.write(&simulation.snapshot())?;
-                    output_seconds += write_start.elapsed().as_secs_f64();
+                    totals.output_seconds += write_start.elapsed().as_secs_f64();
+                    framed = Some(step);
+                }
+                if plan
+                    .checkpoint_every
+                    .is_some_and(|k| step % k == 0 || step == steps)
+                {
+                    let write_start = Instant::now();
+                    write_checkpoint(&simulation, &totals, frames(&output))?;
+                    totals.output_seconds += write_start.elapsed().as_secs_f64();
+                    checkpointed = Some(step);
                 }
                 if step % 50 == 0 {
                     progress.set_position(step);
@@ -209,8 +547,19 @@ fn run_in_pool(args: &RunArgs, threads: usize) -> Result<ExitCode> {
             }
         }
     }
+    if interrupted {
+        // Stopped after a step: its state is the last frame and the checkpoint to resume from.
+        let now = Some(simulation.steps());
+        if framed != now {
+            output.write(&simulation.snapshot())?;
+        }
+        if checkpointed != now && plan.checkpoints_on_interrupt() {
+            write_checkpoint(&simulation, &totals, frames(&output))?;
+        }
+    }
     progress.finish_and_clear();
     let wall = start.elapsed().as_secs_f64();
+    totals.wall_time += wall;
     let taken = simulation.steps();
     let good_steps = if blow_up.is_some() {
         taken.saturating_sub(1)
@@ -218,10 +567,13 @@ fn run_in_pool(args: &RunArgs, threads: usize) -> Result<ExitCode> {
         taken
     };
     let timings = simulation.timings();
+    let run_steps = taken - first;
     let summary = RunSummary {
-        scene: name.clone(),
+        scene: name.to_owned(),
         status: if blow_up.is_some() {
             "blew_up"
+        } else if interrupted {
+            "interrupted"
         } else {
             "completed"
         }
@@ -230,30 +582,27 @@ fn run_in_pool(args: &RunArgs, threads: usize) -> Result<ExitCode> {
         particles: n,
         steps: taken,
         simulated_time_s: simulation.time(),
-        wall_time_s: wall,
-        steps_per_s: taken as f64 / wall,
-        particle_steps_per_s: (taken as f64 * n as f64) / wall,
+        wall_time_s: totals.wall_time,
+        steps_per_s: run_steps as f64 / wall,
+        particle_steps_per_s: (run_steps as f64 * n as f64) / wall,
         density_error_mean: if good_steps > 0 {
-            error_sum / good_steps as f64
+            totals.error_sum / good_steps as f64
         } else {
             0.0
         },
-        density_error_max: error_max,
+        density_error_max: totals.error_max,
         method: simulation.method_name().into(),
         integrator: simulation.config().integrator.name().into(),
-        threads,
+        threads: plan.threads,
         dt,
         neighbor_search: simulation.neighbor_search_name().into(),
         mean_neighbors: if good_steps > 0 {
-            neighbor_sum / good_steps as f64
+            totals.neighbor_sum / good_steps as f64
         } else {
             simulation.last_stats().mean_neighbors as f64
         },
-        max_speed,
-        frames_written: match &output {
-            Output::None => 0,
-            Output::Series(w) => w.frames_written(),
-        },
+        max_speed: totals.max_speed,
+        frames_written: frames(&output),
         output_dir: match &output {
             Output::None => None,
             Output::Series(w) => Some(w.dir().display().to_string()),
@@ -263,23 +612,23 @@ fn run_in_pool(args: &RunArgs, threads: usize) -> Result<ExitCode> {
             neighbor_search: timings.neighbor_search.as_secs_f64(),
             solver: timings.solver.as_secs_f64(),
             diagnostics: timings.diagnostics.as_secs_f64(),
-            output: output_seconds,
+            output: totals.output_seconds,
         },
     };
-    if let Some(path) = &args.summary {
+    if let Some(path) = &plan.summary {
         let json = serde_json::to_string_pretty(&summary)?;
         sph_io::write_bytes_atomic(path, json.as_bytes())
             .with_context(|| format!("cannot write the summary {}", path.display()))?;
     }
-    if !args.quiet {
+    if !plan.quiet {
         print_summary(&summary);
     }
-    if args.profile {
+    if plan.profile {
         print_profile(&summary);
     }
     // --- `--preview`: draw the last state (see render.rs) ---
-    let preview = if args.preview {
-        let path = out_dir.join("preview.png");
+    let preview = if plan.preview && !interrupted {
+        let path = plan.out_dir.join("preview.png");
         let snapshot = simulation.snapshot();
         let container = simulation
             .config()
@@ -299,7 +648,7 @@ fn run_in_pool(args: &RunArgs, threads: usize) -> Result<ExitCode> {
             &path,
         )
         .with_context(|| format!("cannot write the preview {}", path.display()));
-        if written.is_ok() && !args.quiet {
+        if written.is_ok() && !plan.quiet {
             println!("preview              {}", path.display());
         }
         Some(written)
@@ -322,6 +671,18 @@ fn run_in_pool(args: &RunArgs, threads: usize) -> Result<ExitCode> {
                 eprintln!("error: {e:#}");
             }
             Ok(ExitCode::from(3))
+        }
+        None if interrupted => {
+            eprintln!(
+                "interrupted after step {taken} (t = {:.4} s){}",
+                simulation.time(),
+                if plan.checkpoints_on_interrupt() {
+                    format!(": continue with `sph resume {}`", plan.out_dir.display())
+                } else {
+                    String::new()
+                }
+            );
+            Ok(ExitCode::from(130))
         }
         None => {
             preview.transpose()?;

@@ -23,7 +23,8 @@ impl std::fmt::Display for Position {
 #[derive(Debug, Clone, PartialEq)]
 enum Token<'a> {
     Ident(&'a str),
-    Open,
+    /// An opening bracket; `true` for `[` (a list).
+    Open(bool),
     Close,
     Colon,
     Comma,
@@ -88,7 +89,8 @@ fn tokenize(source: &str) -> Vec<(Token<'_>, Position)> {
             tokens.push((Token::Ident(&source[start..end]), here));
         } else {
             let token = match c {
-                '(' | '[' | '{' => Token::Open,
+                '[' => Token::Open(true),
+                '(' | '{' => Token::Open(false),
                 ')' | ']' | '}' => Token::Close,
                 ':' => Token::Colon,
                 ',' => Token::Comma,
@@ -116,7 +118,7 @@ fn find_in(
     let mut element = 0usize;
     for k in open..tokens.len() {
         match (&tokens[k].0, segment) {
-            (Token::Open, _) => {
+            (Token::Open(_), _) => {
                 depth += 1;
                 if depth == 1 && segment == Segment::Index(0) && k + 1 < tokens.len() {
                     return Some((k + 1, k + 1));
@@ -159,32 +161,88 @@ pub enum Segment<'a> {
 pub fn locate(source: &str, path: &[Segment<'_>]) -> Option<Position> {
     let tokens = tokenize(source);
     // The value we are inside starts at `cursor` (its opening bracket, or the top-level struct).
-    let mut cursor = tokens.iter().position(|(t, _)| *t == Token::Open)?;
+    let mut cursor = tokens
+        .iter()
+        .position(|(t, _)| matches!(t, Token::Open(_)))?;
     let mut found = None;
     for segment in path {
-        if !matches!(tokens.get(cursor), Some((Token::Open, _))) {
+        if !matches!(tokens.get(cursor), Some((Token::Open(_), _))) {
             // An unbracketed start, e.g. an enum variant name like `Tait(`: go to its bracket.
             cursor = tokens[cursor..]
                 .iter()
-                .position(|(t, _)| *t == Token::Open)?
+                .position(|(t, _)| matches!(t, Token::Open(_)))?
                 + cursor;
         }
         if matches!(segment, Segment::Field(_)) {
             // `Some((...))` and similar wrappers: a struct is the innermost of directly nested brackets.
-            while matches!(tokens.get(cursor + 1), Some((Token::Open, _))) {
+            while matches!(tokens.get(cursor + 1), Some((Token::Open(_), _))) {
                 cursor += 1;
             }
         }
         let (at, value) = find_in(&tokens, cursor, *segment)?;
         found = Some(tokens[at].1);
         cursor = value;
-        if let (Some((Token::Ident(_), _)), Some((Token::Open, _))) =
+        if let (Some((Token::Ident(_), _)), Some((Token::Open(_), _))) =
             (tokens.get(cursor), tokens.get(cursor + 1))
         {
             cursor += 1; // `Some(` or an enum variant with fields
         }
     }
     found
+}
+
+/// The field path (`fluid[0].min`, `particles.spacing`) of the value written at `at`: the
+/// innermost field whose value, or list element, contains that position; empty at the top level.
+/// Used to name the field in RON's own errors (a wrong type, an unknown field).
+pub(crate) fn path_at(source: &str, at: Position) -> String {
+    struct Frame<'a> {
+        list: bool,
+        field: Option<&'a str>,
+        index: usize,
+    }
+    let tokens = tokenize(source);
+    let mut stack: Vec<Frame<'_>> = Vec::new();
+    for (k, (token, position)) in tokens.iter().enumerate() {
+        if (position.line, position.column) > (at.line, at.column) {
+            break;
+        }
+        match token {
+            Token::Open(list) => stack.push(Frame {
+                list: *list,
+                field: None,
+                index: 0,
+            }),
+            // A position on the closing bracket itself (a missing field) is still inside.
+            Token::Close if (position.line, position.column) < (at.line, at.column) => {
+                stack.pop();
+            }
+            Token::Comma => {
+                if let Some(frame) = stack.last_mut() {
+                    frame.index += 1;
+                    frame.field = None;
+                }
+            }
+            Token::Ident(name) if matches!(tokens.get(k + 1), Some((Token::Colon, _))) => {
+                if let Some(frame) = stack.last_mut() {
+                    frame.field = Some(name);
+                }
+            }
+            _ => {}
+        }
+    }
+    let mut path = String::new();
+    for frame in &stack {
+        if frame.list {
+            path.push_str(&format!("[{}]", frame.index));
+        }
+        if let Some(field) = frame.field {
+            if !path.is_empty() {
+                path.push('.');
+            }
+            path.push_str(field);
+        }
+    }
+    path
 }
 
 #[cfg(test)]
@@ -239,5 +297,16 @@ Scene(
             })
         );
         assert_eq!(locate(SOURCE, &[Field("missing")]), None);
+    }
+
+    #[test]
+    fn names_the_field_at_a_position() {
+        let at = |line, column| path_at(SOURCE, Position { line, column });
+        assert_eq!(at(3, 11), "name");
+        assert_eq!(at(5, 16), "fluid[0].min");
+        assert_eq!(at(7, 16), "fluid[1].max");
+        assert_eq!(at(9, 30), "particles.spacing");
+        assert_eq!(at(10, 37), "material.eos.stiffness");
+        assert_eq!(at(1, 1), "");
     }
 }

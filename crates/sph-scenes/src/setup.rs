@@ -16,6 +16,12 @@ pub const MAX_PARTICLES: u64 = 50_000_000;
 /// Largest accepted support radius in particle spacings (≈ 900 neighbours at 6).
 pub const MAX_SUPPORT_OVER_SPACING: f32 = 6.0;
 
+/// Farthest a fluid block or the domain may reach from the origin, in particle spacings: f32
+/// positions there still resolve 1/64 of a spacing (2²³ ulps per unit, / 64). Farther out,
+/// neighbouring particles would round onto each other (and the neighbour grid's cell
+/// coordinates overflow).
+const MAX_COORDINATE_IN_SPACINGS: f32 = 131_072.0;
+
 /// Changes applied on top of a scene file (the CLI's flags).
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
 pub struct Overrides {
@@ -69,21 +75,53 @@ pub fn load(path: impl AsRef<Path>) -> Result<LoadedScene, SceneError> {
 pub fn parse(source: &str, file: Option<&Path>) -> Result<LoadedScene, SceneError> {
     let options =
         ron::Options::default().with_default_extension(ron::extensions::Extensions::IMPLICIT_SOME);
-    let scene: Scene = options.from_str(source).map_err(|e| SceneError::Syntax {
-        location: Location {
-            file: file.map(Path::to_path_buf),
-            position: Some(crate::Position {
+    let scene: Scene = options.from_str(source).map_err(|e| {
+        let position = skip_whitespace(
+            source,
+            crate::Position {
                 line: e.span.start.line,
                 column: e.span.start.col,
-            }),
-        },
-        message: e.code.to_string(),
+            },
+        );
+        // RON's message names the type, not where it sits in the scene: add the field's path.
+        let field = crate::locate::path_at(source, position);
+        SceneError::Syntax {
+            location: Location {
+                file: file.map(Path::to_path_buf),
+                position: Some(position),
+            },
+            message: if field.is_empty() {
+                e.code.to_string()
+            } else {
+                format!("in `{field}`: {}", e.code)
+            },
+        }
     })?;
     Ok(LoadedScene {
         scene,
         source: source.to_owned(),
         file: file.map(Path::to_path_buf),
     })
+}
+
+/// RON reports some errors at the blank before the offending value: point at the value.
+fn skip_whitespace(source: &str, at: crate::Position) -> crate::Position {
+    let Some(line) = source.lines().nth(at.line.saturating_sub(1)) else {
+        return at;
+    };
+    let blanks = line
+        .chars()
+        .skip(at.column.saturating_sub(1))
+        .take_while(|c| c.is_whitespace())
+        .count();
+    if at.column.saturating_sub(1) + blanks < line.chars().count() {
+        crate::Position {
+            line: at.line,
+            column: at.column + blanks,
+        }
+    } else {
+        at
+    }
 }
 
 /// A field path such as `fluid[1].max`, kept as segments for [`locate`].
@@ -120,6 +158,11 @@ impl LoadedScene {
         self.file.as_deref()
     }
 
+    /// The scene's source text, as parsed.
+    pub fn source(&self) -> &str {
+        &self.source
+    }
+
     fn invalid(&self, path: &[Segment<'static>], message: impl Into<String>) -> SceneError {
         let path = FieldPath::of(path);
         SceneError::Invalid {
@@ -140,11 +183,41 @@ impl LoadedScene {
         }
     }
 
+    /// [`Self::positive`] for an `f32`, shown as written (`-0.05`, not `-0.05000000074505806`).
+    fn positive_f32(&self, path: &[Segment<'static>], value: f32) -> Result<(), SceneError> {
+        if value.is_finite() && value > 0.0 {
+            Ok(())
+        } else {
+            Err(self.invalid(path, format!("must be positive and finite, got {value}")))
+        }
+    }
+
     fn finite_vector(&self, path: &[Segment<'static>], v: Vector) -> Result<(), SceneError> {
         if v.iter().all(|c| c.is_finite()) {
             Ok(())
         } else {
             Err(self.invalid(path, format!("must be finite, got {v:?}")))
+        }
+    }
+
+    /// A point no farther from the origin than f32 resolves at this spacing.
+    fn resolvable(
+        &self,
+        path: &[Segment<'static>],
+        v: Vector,
+        spacing: f32,
+    ) -> Result<(), SceneError> {
+        let far = v.iter().fold(0.0f32, |m, c| m.max(c.abs()));
+        if far <= MAX_COORDINATE_IN_SPACINGS * spacing {
+            Ok(())
+        } else {
+            Err(self.invalid(
+                path,
+                format!(
+                    "{v:?} lies {:.3e} particle spacings from the origin: f32 positions that far out cannot resolve the spacing {spacing} (at most {MAX_COORDINATE_IN_SPACINGS} spacings are accepted)",
+                    far / spacing
+                ),
+            ))
         }
     }
 
@@ -168,6 +241,11 @@ impl LoadedScene {
         let mut all = Vec::new();
         for (b, block) in self.scene.fluid.iter().enumerate() {
             self.finite_vector(&[Field("fluid"), Index(b), Field("min")], block.min)?;
+            self.resolvable(
+                &[Field("fluid"), Index(b), Field("min")],
+                block.min,
+                spacing,
+            )?;
             self.finite_vector(
                 &[Field("fluid"), Index(b), Field("velocity")],
                 block.velocity,
@@ -187,6 +265,7 @@ impl LoadedScene {
                 }
                 (Some(max), None) => {
                     self.finite_vector(&[Field("fluid"), Index(b), Field("max")], max)?;
+                    self.resolvable(&[Field("fluid"), Index(b), Field("max")], max, spacing)?;
                     let extent = vec3(max) - vec3(block.min);
                     if !extent.cmpgt(Vec3::ZERO).all() {
                         return Err(self.invalid(
@@ -223,9 +302,9 @@ impl LoadedScene {
     /// How many particles the scene creates with these overrides (without creating them).
     pub fn particle_count(&self, overrides: &Overrides) -> Result<u64, SceneError> {
         let spacing = self.spacing(overrides);
-        self.positive(
+        self.positive_f32(
             &[Segment::Field("particles"), Segment::Field("spacing")],
-            spacing as f64,
+            spacing,
         )?;
         Ok(self
             .block_counts(spacing)?
@@ -240,10 +319,7 @@ impl LoadedScene {
         let s = &self.scene;
         let spacing = self.spacing(overrides);
         let scale = spacing / s.particles.spacing;
-        self.positive(
-            &[Field("particles"), Field("spacing")],
-            s.particles.spacing as f64,
-        )?;
+        self.positive_f32(&[Field("particles"), Field("spacing")], s.particles.spacing)?;
         if let Some(new) = overrides.spacing
             && !(new.is_finite() && new > 0.0)
         {
@@ -256,19 +332,16 @@ impl LoadedScene {
                 message: format!("must be positive and finite, got {new}"),
             });
         }
-        self.positive(
+        self.positive_f32(
             &[Field("material"), Field("rest_density")],
-            s.material.rest_density as f64,
+            s.material.rest_density,
         )?;
-        self.positive(
-            &[Field("kernel"), Field("support")],
-            s.kernel.support as f64,
-        )?;
-        self.positive(&[Field("time"), Field("dt")], s.time.dt as f64)?;
+        self.positive_f32(&[Field("kernel"), Field("support")], s.kernel.support)?;
+        self.positive_f32(&[Field("time"), Field("dt")], s.time.dt)?;
         self.positive(&[Field("time"), Field("duration")], s.time.duration)?;
         self.finite_vector(&[Field("gravity")], s.gravity)?;
         if let Some(mass) = s.particles.mass {
-            self.positive(&[Field("particles"), Field("mass")], mass as f64)?;
+            self.positive_f32(&[Field("particles"), Field("mass")], mass)?;
         }
         let ratio = s.kernel.support / s.particles.spacing;
         if ratio <= 1.0 {
@@ -316,9 +389,9 @@ impl LoadedScene {
         };
         let eos = match s.material.eos {
             Eos::Linear { stiffness } => {
-                self.positive(
+                self.positive_f32(
                     &[Field("material"), Field("eos"), Field("stiffness")],
-                    stiffness as f64,
+                    stiffness,
                 )?;
                 EquationOfState::Linear { stiffness }
             }
@@ -326,13 +399,13 @@ impl LoadedScene {
                 stiffness,
                 exponent,
             } => {
-                self.positive(
+                self.positive_f32(
                     &[Field("material"), Field("eos"), Field("stiffness")],
-                    stiffness as f64,
+                    stiffness,
                 )?;
-                self.positive(
+                self.positive_f32(
                     &[Field("material"), Field("eos"), Field("exponent")],
-                    exponent as f64,
+                    exponent,
                 )?;
                 EquationOfState::Tait {
                     stiffness,
@@ -345,6 +418,8 @@ impl LoadedScene {
             Some(d) => {
                 self.finite_vector(&[Field("domain"), Field("min")], d.min)?;
                 self.finite_vector(&[Field("domain"), Field("max")], d.max)?;
+                self.resolvable(&[Field("domain"), Field("min")], d.min, spacing)?;
+                self.resolvable(&[Field("domain"), Field("max")], d.max, spacing)?;
                 if !vec3(d.min).cmplt(vec3(d.max)).all() {
                     return Err(self.invalid(
                         &[Field("domain"), Field("max")],
@@ -398,6 +473,8 @@ impl LoadedScene {
             .collect();
         let slack = 1e-3 * spacing;
         for (b, (lo, hi)) in volumes.iter().enumerate() {
+            self.resolvable(&[Field("fluid"), Index(b)], hi.to_array(), spacing)?;
+            self.resolvable(&[Field("fluid"), Index(b)], lo.to_array(), spacing)?;
             if let Some(c) = &container
                 && !(lo.cmpge(c.min - slack).all() && hi.cmple(c.max + slack).all())
             {
@@ -446,9 +523,9 @@ impl LoadedScene {
         let time_stepping = match s.time.cfl {
             None => TimeStepping::Fixed,
             Some(cfl) => {
-                self.positive(&[Field("time"), Field("cfl")], cfl as f64)?;
+                self.positive_f32(&[Field("time"), Field("cfl")], cfl)?;
                 let min = s.time.min_dt.unwrap_or(dt / 1000.0);
-                self.positive(&[Field("time"), Field("min_dt")], min as f64)?;
+                self.positive_f32(&[Field("time"), Field("min_dt")], min)?;
                 if min > dt {
                     return Err(self.invalid(
                         &[Field("time"), Field("min_dt")],
@@ -478,7 +555,7 @@ impl LoadedScene {
             ("tolerance", solver.tolerance),
             ("divergence_tolerance", solver.divergence_tolerance),
         ] {
-            self.positive(&[Field("solver"), Field(field)], value as f64)?;
+            self.positive_f32(&[Field("solver"), Field(field)], value)?;
         }
         if solver.max_iterations == 0 || solver.min_iterations > solver.max_iterations {
             return Err(self.invalid(

@@ -33,6 +33,12 @@ pub enum ConfigError {
         /// Upper bound.
         max: f64,
     },
+    /// A checkpoint that does not fit the configuration it is resumed with.
+    #[error("the checkpoint cannot be resumed: {reason}")]
+    InvalidCheckpoint {
+        /// What does not fit.
+        reason: String,
+    },
     /// There is nothing to simulate.
     #[error("the fluid has no particles")]
     NoParticles,

@@ -19,6 +19,23 @@ impl IntegratorState {
         }
     }
 
+    /// The remembered per-particle state as flat `f32`s (`v_{n−½}` as x, y, z per particle;
+    /// empty when there is none), for a checkpoint.
+    pub fn save(&self) -> Vec<f32> {
+        self.half_velocities
+            .iter()
+            .flat_map(|v| v.to_array())
+            .collect()
+    }
+
+    /// Restores what [`IntegratorState::save`] returned (its length must be a multiple of 3).
+    pub fn restore(&mut self, values: &[f32]) {
+        self.half_velocities = values
+            .chunks_exact(3)
+            .map(|c| Vec3::new(c[0], c[1], c[2]))
+            .collect();
+    }
+
     /// Advances `particles` by `dt` using their `accelerations`, then resolves wall contacts.
     pub fn advance(
         &mut self,

@@ -47,18 +47,19 @@ pub struct Snapshot {
 /// wrap calls in `ThreadPool::install` to choose the thread count. Results are bit-identical for
 /// the same inputs, on any number of threads.
 pub struct Simulation {
-    config: SolverConfig,
-    kernels: MuellerKernels,
-    particles: Particles,
-    search: Box<dyn NeighborSearch>,
-    neighbors: NeighborLists,
-    solver: Box<dyn PressureSolver>,
-    steps: u64,
-    time: f64,
-    speed_limit: f32,
-    last: StepStats,
-    timings: StageTimings,
-    order: Vec<u32>,
+    // `pub(crate)` for `checkpoint.rs`, which saves and restores a simulation.
+    pub(crate) config: SolverConfig,
+    pub(crate) kernels: MuellerKernels,
+    pub(crate) particles: Particles,
+    pub(crate) search: Box<dyn NeighborSearch>,
+    pub(crate) neighbors: NeighborLists,
+    pub(crate) solver: Box<dyn PressureSolver>,
+    pub(crate) steps: u64,
+    pub(crate) time: f64,
+    pub(crate) speed_limit: f32,
+    pub(crate) last: StepStats,
+    pub(crate) timings: StageTimings,
+    pub(crate) order: Vec<u32>,
 }
 
 impl std::fmt::Debug for Simulation {

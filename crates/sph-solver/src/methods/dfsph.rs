@@ -321,4 +321,20 @@ impl PressureSolver for Dfsph {
             }
         }
     }
+
+    fn save_state(&self) -> Vec<Vec<f32>> {
+        // The warm starts: the summed stiffnesses of the last step's two solves.
+        vec![
+            self.kappa_sum_density.clone(),
+            self.kappa_sum_divergence.clone(),
+        ]
+    }
+
+    fn restore_state(&mut self, state: Vec<Vec<f32>>, n: usize) -> Result<(), String> {
+        super::check_state(self.name(), &state, 2, n, 1)?;
+        let mut state = state.into_iter();
+        self.kappa_sum_density = state.next().unwrap_or_default();
+        self.kappa_sum_divergence = state.next().unwrap_or_default();
+        Ok(())
+    }
 }

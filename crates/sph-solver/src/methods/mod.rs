@@ -60,6 +60,54 @@ pub trait PressureSolver: Send {
 
     /// Reorders any per-particle state the method keeps, as [`Particles::permute`] does.
     fn permute(&mut self, order: &[u32]);
+
+    /// The per-particle state the method carries from one step to the next (in storage order),
+    /// as flat `f32` arrays, for a checkpoint ([`crate::Checkpoint`]). Scratch arrays recomputed
+    /// every step are not part of it. Default: none.
+    fn save_state(&self) -> Vec<Vec<f32>> {
+        Vec::new()
+    }
+
+    /// Restores what [`PressureSolver::save_state`] returned, for `n` particles; an error names
+    /// what does not fit. Default: accepts only an empty state.
+    fn restore_state(&mut self, state: Vec<Vec<f32>>, n: usize) -> Result<(), String> {
+        let _ = n;
+        if state.iter().all(Vec::is_empty) {
+            Ok(())
+        } else {
+            Err(format!(
+                "{} keeps no state between steps, but the checkpoint has {} arrays",
+                self.name(),
+                state.len()
+            ))
+        }
+    }
+}
+
+/// Checks that a restored method state has `arrays` arrays of `n × width` (or zero) values.
+pub(crate) fn check_state(
+    method: &str,
+    state: &[Vec<f32>],
+    arrays: usize,
+    n: usize,
+    width: usize,
+) -> Result<(), String> {
+    if state.len() != arrays {
+        return Err(format!(
+            "{method} keeps {arrays} arrays between steps, the checkpoint has {}",
+            state.len()
+        ));
+    }
+    for (k, a) in state.iter().enumerate() {
+        if !a.is_empty() && a.len() != n * width {
+            return Err(format!(
+                "{method} state array {k} has {} values, expected {} ({n} particles × {width})",
+                a.len(),
+                n * width
+            ));
+        }
+    }
+    Ok(())
 }
 
 /// The solver for `config.method`.

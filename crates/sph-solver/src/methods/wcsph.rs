@@ -106,4 +106,14 @@ impl PressureSolver for Wcsph {
         // pressure_terms is recomputed every step; only the integrator remembers anything.
         self.integrator.permute(order);
     }
+
+    fn save_state(&self) -> Vec<Vec<f32>> {
+        vec![self.integrator.save()]
+    }
+
+    fn restore_state(&mut self, state: Vec<Vec<f32>>, n: usize) -> Result<(), String> {
+        super::check_state(self.name(), &state, 1, n, 3)?;
+        self.integrator.restore(&state[0]);
+        Ok(())
+    }
 }
