@@ -266,7 +266,7 @@ impl NeighborSearch for UniformGrid {
                         // index was computed), to skip rows and cells beyond the radius.
                         let p = positions[i];
                         let local = |a: usize, v: f32, lo: f32| {
-                            ((v as f64 - lo as f64) * inv_cell) - c[a] as f64
+                            (((v as f64 - lo as f64) * inv_cell) - c[a] as f64).clamp(0.0, 1.0)
                         };
                         let frac = [
                             local(0, p.x, min.x),
@@ -302,9 +302,13 @@ impl NeighborSearch for UniformGrid {
                                 }
                                 // Cells along x within the remaining radius of this row.
                                 let rest = (reach * reach - gap_yz2).sqrt();
-                                let below = ((rest - frac[0]).floor() as i64 + 1).clamp(0, span);
-                                let above =
-                                    ((rest - (1.0 - frac[0])).floor() as i64 + 1).clamp(0, span);
+                                // Clamped in f64 before the cast: a saturated cell coordinate
+                                // (an enormous position) can leave `frac` far outside [0, 1).
+                                let cells = |gap: f64| {
+                                    ((rest - gap).floor() + 1.0).clamp(0.0, span as f64) as i64
+                                };
+                                let below = cells(frac[0]);
+                                let above = cells(1.0 - frac[0]);
                                 let x_lo = (c[0] as i64 - below).max(0) as u32;
                                 let x_hi = (c[0] as i64 + above).min(dims[0] as i64 - 1) as u32;
                                 let (y, z) = (y as u32, z as u32);

@@ -209,3 +209,18 @@ proptest! {
         prop_assert_eq!(sorted_sets(&lists), sorted_sets(&reference));
     }
 }
+
+#[test]
+fn enormous_but_finite_coordinates_do_not_overflow() {
+    // Found by the scene fuzzer: a block at x = 1e30 next to one at the origin.
+    let mut positions = cloud(200, 2.0, Vec3::ZERO, 31);
+    positions.extend(cloud(200, 2.0, Vec3::new(1.0e30, 0.0, 0.0), 32));
+    positions.push(Vec3::new(-3.0e38, 3.0e38, 1.0));
+    let mut lists = NeighborLists::new();
+    UniformGrid::new().search(&positions, 0.5, &mut lists);
+    let mut reference = NeighborLists::new();
+    BruteForce.search(&positions, 0.5, &mut reference);
+    // Far from the origin f32 cannot resolve the cluster (spacing ≪ ulp(1e30)): its points
+    // coincide, which both searches must agree on.
+    assert_eq!(sorted_sets(&lists), sorted_sets(&reference));
+}
