@@ -26,6 +26,8 @@ bundled! {
     "paper/case1_block" => "scenes/paper/case1_block.ron",
     "paper/case2_front_collision" => "scenes/paper/case2_front_collision.ron",
     "paper/case3_side_collision" => "scenes/paper/case3_side_collision.ron",
+    "validation/hydrostatic_tank" => "scenes/validation/hydrostatic_tank.ron",
+    "validation/martin_moyce" => "scenes/validation/martin_moyce.ron",
 }
 
 /// The bundled scene with this short name (also accepted without its folder: `case1_block`).
