@@ -421,3 +421,40 @@ fn resuming_without_a_valid_checkpoint_is_a_clear_error() {
     assert_eq!(o.status.code(), Some(1));
     assert!(text(&o.stderr).contains("checksum"), "{}", text(&o.stderr));
 }
+
+/// The output directory vanishing mid-run (a disk unmounted, a user's `rm -rf`): the next frame
+/// fails to write, the run stops with exit 1 and an error naming the file, and it does not
+/// crash or hang. (A full disk takes the same path: the write of the temporary file fails.)
+#[test]
+fn a_vanished_output_directory_stops_the_run_with_a_clear_error() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("series");
+    let mut child = spawn(&[
+        "run",
+        "dam_break",
+        "--duration",
+        "60",
+        "--every",
+        "20",
+        "--out",
+        out.to_str().unwrap(),
+        "--quiet",
+    ]);
+    wait_for(|| out.join("frame_000002.vtu").exists(), "the first frames");
+    std::fs::remove_dir_all(&out).unwrap();
+    let status = wait_exit(&mut child);
+    let mut stderr = String::new();
+    use std::io::Read;
+    child
+        .stderr
+        .take()
+        .unwrap()
+        .read_to_string(&mut stderr)
+        .unwrap();
+    assert_eq!(status.code(), Some(1), "stderr: {stderr}");
+    assert!(
+        stderr.contains("series"),
+        "the error names the output path: {stderr}"
+    );
+    assert!(!stderr.contains("panicked"), "{stderr}");
+}
