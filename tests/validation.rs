@@ -177,11 +177,15 @@ fn sph_interpolation_of_constant_and_linear_fields_on_a_lattice() {
 
 /// The tabulated Martin & Moyce (1952) surge front: (T, Z).
 fn martin_moyce_tabulated() -> Vec<(f64, f64)> {
-    let text = std::fs::read_to_string(repo_path("tests/data/martin_moyce_1952.csv")).expect("data file");
+    let text =
+        std::fs::read_to_string(repo_path("tests/data/martin_moyce_1952.csv")).expect("data file");
     text.lines()
         .filter(|l| l.starts_with("tabulated,"))
         .map(|l| {
-            let mut f = l.split(',').skip(1).map(|v| v.parse::<f64>().expect("number"));
+            let mut f = l
+                .split(',')
+                .skip(1)
+                .map(|v| v.parse::<f64>().expect("number"));
             (f.next().unwrap(), f.next().unwrap())
         })
         .collect()
@@ -192,7 +196,10 @@ fn martin_moyce_tabulated() -> Vec<(f64, f64)> {
 /// plus half a spacing (the particle centre lies half a spacing inside the fluid's edge).
 fn martin_moyce_rms(method: Method, spacing: f32, dt: f32) -> f64 {
     let a = 0.2f64;
-    let overrides = sph::scenes::Overrides { spacing: Some(spacing), method: Some(method) };
+    let overrides = sph::scenes::Overrides {
+        spacing: Some(spacing),
+        method: Some(method),
+    };
     let mut setup = scene("validation/martin_moyce").build(&overrides).unwrap();
     setup.config.time_step = dt;
     let mut sim = simulation(setup);
@@ -208,7 +215,9 @@ fn martin_moyce_rms(method: Method, spacing: f32, dt: f32) -> f64 {
         xs.sort_by(f32::total_cmp);
         let front = xs[(xs.len() as f64 * 0.998) as usize] as f64 + spacing as f64 / 2.0;
         let z = front / a;
-        eprintln!("  {method:?} s = {spacing}: T = {t_nondim:.2}  Z = {z:.3}  experiment {z_exp:.2}");
+        eprintln!(
+            "  {method:?} s = {spacing}: T = {t_nondim:.2}  Z = {z:.3}  experiment {z_exp:.2}"
+        );
         squared += ((z - z_exp) / z_exp).powi(2);
     }
     (squared / data.len() as f64).sqrt()
@@ -222,9 +231,17 @@ fn dam_break_front_follows_martin_and_moyce_and_converges() {
     let coarse = martin_moyce_rms(Method::Wcsph, 0.02, 0.00025);
     let fine = martin_moyce_rms(Method::Wcsph, 0.01, 0.000125);
     let dfsph = martin_moyce_rms(Method::Dfsph, 0.02, 0.001);
-    eprintln!("Martin & Moyce front, relative RMS: WCSPH a/10 {:.1} %, a/20 {:.1} %; DFSPH a/10 {:.1} %", coarse * 100.0, fine * 100.0, dfsph * 100.0);
+    eprintln!(
+        "Martin & Moyce front, relative RMS: WCSPH a/10 {:.1} %, a/20 {:.1} %; DFSPH a/10 {:.1} %",
+        coarse * 100.0,
+        fine * 100.0,
+        dfsph * 100.0
+    );
     assert!(coarse < 0.13, "WCSPH at a/10: {coarse}");
     assert!(fine < 0.12, "WCSPH at a/20: {fine}");
-    assert!(fine < coarse, "the error shrinks with resolution: {coarse} -> {fine}");
+    assert!(
+        fine < coarse,
+        "the error shrinks with resolution: {coarse} -> {fine}"
+    );
     assert!(dfsph < 0.16, "DFSPH at a/10: {dfsph}");
 }
