@@ -58,6 +58,7 @@ fn step(c: &mut Criterion) {
                     &lists,
                     &kernels.density,
                     config.particle_mass,
+                    None,
                     &mut densities,
                 )
             })

@@ -41,7 +41,14 @@ fn viscous_power(viscosity: f32) -> f64 {
     let mut lists = NeighborLists::new();
     UniformGrid::new().search(&positions, h, &mut lists);
     let mut densities = vec![0.0; positions.len()];
-    compute_densities(&positions, &lists, &kernels.density, mass, &mut densities);
+    compute_densities(
+        &positions,
+        &lists,
+        &kernels.density,
+        mass,
+        None,
+        &mut densities,
+    );
     let zero_pressure = vec![0.0; positions.len()];
     let mut accelerations = vec![Vec3::ZERO; positions.len()];
     wcsph_accelerations(

@@ -15,12 +15,14 @@ pub(crate) const MIN_PARTICLES_PER_TASK: usize = 256;
 const REDUCTION_CHUNK: usize = 4096;
 
 /// `ρ_i = Σ_j m W(|x_i − x_j|)`, self-contribution included (Müller et al. 2003, eq. 3;
-/// the seed's eq. 4), for any kernel (WCSPH uses [`sph_kernels::Poly6`]).
+/// the seed's eq. 4), for any kernel (WCSPH uses [`sph_kernels::Poly6`]), plus the walls'
+/// density map `ρ_b(x_i)` when there are density-map walls (see [`crate::WallBoundary`]).
 pub fn compute_densities<K: Kernel>(
     positions: &[Vec3],
     neighbors: &NeighborLists,
     kernel: &K,
     mass: f32,
+    walls: Option<&crate::WallBoundary>,
     densities: &mut [f32],
 ) {
     let self_weight = kernel.value_r2(0.0);
@@ -34,7 +36,7 @@ pub fn compute_densities<K: Kernel>(
             for &j in neighbors.neighbors(i) {
                 sum += kernel.value_r2((x_i - positions[j as usize]).length_squared());
             }
-            *density = mass * sum;
+            *density = mass * sum + walls.map_or(0.0, |w| w.density(x_i));
         });
 }
 
@@ -266,15 +268,6 @@ pub fn mean_compression(densities: &[f32], rest_density: f32) -> f32 {
         (densities[i] - rest_density).max(0.0) as f64
     });
     (sum / (densities.len() as f64 * rest_density as f64)) as f32
-}
-
-/// Adds the walls' density map to every particle's density (see [`crate::WallBoundary`]).
-pub fn add_wall_density(positions: &[Vec3], walls: &crate::WallBoundary, densities: &mut [f32]) {
-    densities
-        .par_iter_mut()
-        .zip(positions.par_iter())
-        .with_min_len(MIN_PARTICLES_PER_TASK)
-        .for_each(|(rho, &x)| *rho += walls.density(x));
 }
 
 /// Adds the walls' pressure force `−(p_i/ρ_i²) ∇ρ_b(x_i)` (Akinci et al. 2012, eq. 10, with

@@ -251,6 +251,7 @@ impl Simulation {
             &simulation.neighbors,
             &simulation.kernels.density,
             simulation.config.particle_mass,
+            None,
             &mut simulation.particles.densities,
         );
         simulation.last = simulation.statistics(0, simulation.config.time_step);

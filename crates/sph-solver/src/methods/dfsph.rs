@@ -185,11 +185,13 @@ impl PressureSolver for Dfsph {
         let kernel = CubicSpline::new(config.support_radius);
         let settings = config.solver;
 
+        // The walls' density and gradient are added together below (the gradient is kept).
         passes::compute_densities(
             &particles.positions,
             neighbors,
             &kernel,
             mass,
+            None,
             &mut particles.densities,
         );
         self.wall_gradient.clear();

@@ -95,11 +95,9 @@ impl PressureSolver for Pbf {
                 neighbors,
                 &poly6,
                 mass,
+                walls,
                 &mut particles.densities,
             );
-            if let Some(walls) = walls {
-                passes::add_wall_density(&particles.positions, walls, &mut particles.densities);
-            }
             {
                 let positions = &particles.positions;
                 let densities = &particles.densities;
@@ -162,11 +160,9 @@ impl PressureSolver for Pbf {
             neighbors,
             &poly6,
             mass,
+            walls,
             &mut particles.densities,
         );
-        if let Some(walls) = walls {
-            passes::add_wall_density(&particles.positions, walls, &mut particles.densities);
-        }
         let error = passes::mean_compression(&particles.densities, rest);
 
         // Velocities from positions (Alg. 1, line 21), then XSPH viscosity (eq. 17).

@@ -87,11 +87,9 @@ impl PressureSolver for Pcisph {
             neighbors,
             &kernel,
             mass,
+            walls,
             &mut particles.densities,
         );
-        if let Some(walls) = walls {
-            passes::add_wall_density(&particles.positions, walls, &mut particles.densities);
-        }
         self.non_pressure.resize(n, Vec3::ZERO);
         passes::non_pressure_accelerations(
             &particles.positions,
@@ -147,15 +145,9 @@ impl PressureSolver for Pcisph {
                 neighbors,
                 &kernel,
                 mass,
+                walls,
                 &mut self.predicted_densities,
             );
-            if let Some(walls) = walls {
-                passes::add_wall_density(
-                    &self.predicted_positions,
-                    walls,
-                    &mut self.predicted_densities,
-                );
-            }
             error = passes::mean_compression(&self.predicted_densities, rest);
             particles
                 .pressures

@@ -39,22 +39,20 @@ impl PressureSolver for Wcsph {
         let neighbors = &*neighbors;
         let n = particles.len();
 
-        passes::compute_densities(
-            &particles.positions,
-            neighbors,
-            &kernels.density,
-            config.particle_mass,
-            &mut particles.densities,
-        );
         let walls = self
             .walls
             .get_or_insert_with(|| {
                 WallBoundary::for_config(config, &kernels.density, &kernels.pressure)
             })
             .as_ref();
-        if let Some(walls) = walls {
-            passes::add_wall_density(&particles.positions, walls, &mut particles.densities);
-        }
+        passes::compute_densities(
+            &particles.positions,
+            neighbors,
+            &kernels.density,
+            config.particle_mass,
+            walls,
+            &mut particles.densities,
+        );
 
         self.pressure_terms.resize(n, 0.0);
         let eos = config.eos;
