@@ -1,20 +1,10 @@
 //! The `sph` binary end to end: runs write a readable series and a summary with the promised
 //! keys; bad input and blow-ups exit non-zero with a clear message and no panic.
 
+mod common;
+
+use common::{sph, text};
 use std::path::Path;
-use std::process::{Command, Output};
-
-fn sph(args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_sph"))
-        .args(args)
-        .current_dir(env!("CARGO_MANIFEST_DIR"))
-        .output()
-        .expect("sph runs")
-}
-
-fn text(bytes: &[u8]) -> String {
-    String::from_utf8_lossy(bytes).into_owned()
-}
 
 #[test]
 fn run_writes_a_pvd_series_and_a_json_summary() {

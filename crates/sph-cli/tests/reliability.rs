@@ -1,18 +1,13 @@
 //! Reliability of `sph run`: Ctrl-C stops cleanly, checkpoints resume bit for bit (also after a
 //! `kill -9`), and output problems are reported before any step.
 
+mod common;
+
+use common::{ok, sph, text};
 use sph_solver::Checkpoint;
 use std::path::{Path, PathBuf};
-use std::process::{Child, Command, Output, Stdio};
+use std::process::{Child, Command, Stdio};
 use std::time::{Duration, Instant};
-
-fn sph(args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_sph"))
-        .args(args)
-        .current_dir(env!("CARGO_MANIFEST_DIR"))
-        .output()
-        .expect("sph runs")
-}
 
 fn spawn(args: &[&str]) -> Child {
     Command::new(env!("CARGO_BIN_EXE_sph"))
@@ -22,20 +17,6 @@ fn spawn(args: &[&str]) -> Child {
         .stderr(Stdio::piped())
         .spawn()
         .expect("sph starts")
-}
-
-fn text(bytes: &[u8]) -> String {
-    String::from_utf8_lossy(bytes).into_owned()
-}
-
-fn ok(o: &Output) {
-    assert!(
-        o.status.success(),
-        "exit {:?}\nstdout: {}\nstderr: {}",
-        o.status.code(),
-        text(&o.stdout),
-        text(&o.stderr)
-    );
 }
 
 fn signal(child: &Child, name: &str) {

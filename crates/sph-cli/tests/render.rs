@@ -5,32 +5,12 @@
 //! viridis colours are saturated, the rest of the image is grey. The colour bar is in the right
 //! 22 % of the image (the documented layout), so only the left 78 % is searched.
 
+mod common;
+
+use common::{ok, sph, text};
 use glam::Vec3;
 use image::{AnimationDecoder, RgbImage};
 use std::path::Path;
-use std::process::{Command, Output};
-
-fn sph(args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_sph"))
-        .args(args)
-        .current_dir(env!("CARGO_MANIFEST_DIR"))
-        .output()
-        .expect("sph runs")
-}
-
-fn text(bytes: &[u8]) -> String {
-    String::from_utf8_lossy(bytes).into_owned()
-}
-
-fn ok(o: &Output) {
-    assert!(
-        o.status.success(),
-        "status {:?}\nstdout: {}\nstderr: {}",
-        o.status,
-        text(&o.stdout),
-        text(&o.stderr)
-    );
-}
 
 fn s(p: &Path) -> &str {
     p.to_str().unwrap()

@@ -1,0 +1,29 @@
+//! Helpers shared by the end-to-end tests of the `sph` binary.
+#![allow(dead_code)]
+
+use std::process::{Command, Output};
+
+/// Runs the built `sph` binary from the crate's directory and waits for it.
+pub fn sph(args: &[&str]) -> Output {
+    Command::new(env!("CARGO_BIN_EXE_sph"))
+        .args(args)
+        .current_dir(env!("CARGO_MANIFEST_DIR"))
+        .output()
+        .expect("sph runs")
+}
+
+/// Process output as text.
+pub fn text(bytes: &[u8]) -> String {
+    String::from_utf8_lossy(bytes).into_owned()
+}
+
+/// Asserts that a run succeeded, showing its output when it did not.
+pub fn ok(o: &Output) {
+    assert!(
+        o.status.success(),
+        "exit {:?}\nstdout: {}\nstderr: {}",
+        o.status.code(),
+        text(&o.stdout),
+        text(&o.stderr)
+    );
+}
