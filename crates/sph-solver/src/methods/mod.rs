@@ -128,22 +128,43 @@ pub fn new_solver(config: &SolverConfig) -> Box<dyn PressureSolver> {
 /// and release that elastic energy as a jolt on its first steps.
 pub fn rest_mass(method: Method, rest_density: f32, spacing: f32, support_radius: f32) -> f32 {
     use sph_kernels::{CubicSpline, Kernel, Poly6};
-    fn lattice_sum<K: Kernel>(kernel: &K, spacing: f32) -> f64 {
-        let n = (kernel.support() / spacing).ceil() as i32 + 1;
-        let mut sum = 0.0f64;
-        for i in -n..=n {
-            for j in -n..=n {
-                for k in -n..=n {
-                    let r = glam::Vec3::new(i as f32, j as f32, k as f32) * spacing;
-                    sum += kernel.value(r.length()) as f64;
-                }
-            }
-        }
-        sum
-    }
     let sum = match method {
-        Method::Wcsph | Method::Pbf => lattice_sum(&Poly6::new(support_radius), spacing),
-        Method::Pcisph | Method::Dfsph => lattice_sum(&CubicSpline::new(support_radius), spacing),
+        Method::Wcsph | Method::Pbf => lattice_sums(&Poly6::new(support_radius), spacing).value,
+        Method::Pcisph | Method::Dfsph => {
+            lattice_sums(&CubicSpline::new(support_radius), spacing).value
+        }
     };
     (rest_density as f64 / sum) as f32
+}
+
+/// Kernel sums over a filled cubic lattice of spacing `s` around a particle at a lattice node
+/// (itself included): the prototype neighbourhood of PCISPH's δ, PBF's ε and [`rest_mass`].
+pub(crate) struct LatticeSums {
+    /// `Σ_j W(x_ij)`.
+    pub value: f64,
+    /// `Σ_j ∇W(x_ij)` (zero by symmetry, up to round-off).
+    pub gradient: glam::Vec3,
+    /// `Σ_j |∇W(x_ij)|²`.
+    pub gradient_squared: f32,
+}
+
+pub(crate) fn lattice_sums<K: sph_kernels::Kernel>(kernel: &K, spacing: f32) -> LatticeSums {
+    let n = (kernel.support() / spacing).ceil() as i32 + 1;
+    let mut sums = LatticeSums {
+        value: 0.0,
+        gradient: glam::Vec3::ZERO,
+        gradient_squared: 0.0,
+    };
+    for i in -n..=n {
+        for j in -n..=n {
+            for k in -n..=n {
+                let r = glam::Vec3::new(i as f32, j as f32, k as f32) * spacing;
+                sums.value += kernel.value(r.length()) as f64;
+                let g = kernel.gradient(r);
+                sums.gradient += g;
+                sums.gradient_squared += g.length_squared();
+            }
+        }
+    }
+    sums
 }

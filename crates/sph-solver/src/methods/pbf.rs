@@ -75,7 +75,7 @@ impl PressureSolver for Pbf {
         // as a pure number in their unit-mass, unit-free setting (taken literally in SI units it
         // would be 10⁴ times λ and explode the first step).
         let spacing = (mass / rest).cbrt();
-        let (_, proto_sum_sq) = super::pcisph::prototype_gradient_sums(&spiky, spacing);
+        let proto_sum_sq = super::lattice_sums(&spiky, spacing).gradient_squared;
         let full_gradient_sq = proto_sum_sq * (mass / rest).powi(2);
         let epsilon = settings.pbf_relaxation * full_gradient_sq;
         let w_dq = poly6.value(0.2 * h);

@@ -30,28 +30,14 @@ pub struct Pcisph {
     walls: Option<Option<WallBoundary>>,
 }
 
-/// `Σ_j ∇W_ij` and `Σ_j |∇W_ij|²` over a filled cubic lattice of spacing `s` around a particle.
-pub(crate) fn prototype_gradient_sums<K: Kernel>(kernel: &K, spacing: f32) -> (Vec3, f32) {
-    let n = (kernel.support() / spacing).ceil() as i32 + 1;
-    let mut sum = Vec3::ZERO;
-    let mut sum_sq = 0.0;
-    for i in -n..=n {
-        for j in -n..=n {
-            for k in -n..=n {
-                let r = Vec3::new(i as f32, j as f32, k as f32) * spacing;
-                let g = kernel.gradient(r);
-                sum += g;
-                sum_sq += g.length_squared();
-            }
-        }
-    }
-    (sum, sum_sq)
-}
-
 fn delta(kernel: &CubicSpline, dt: f32, mass: f32, rest_density: f32) -> f32 {
     // Solenthaler & Pajarola eq. 8: δ = −1 / (β (−Σ∇W · Σ∇W − Σ ∇W·∇W)), β = 2 (Δt m / ρ0)².
     let spacing = (mass / rest_density).cbrt();
-    let (sum, sum_sq) = prototype_gradient_sums(kernel, spacing);
+    let super::LatticeSums {
+        gradient: sum,
+        gradient_squared: sum_sq,
+        ..
+    } = super::lattice_sums(kernel, spacing);
     let beta = 2.0 * (dt * mass / rest_density).powi(2);
     1.0 / (beta * (sum.length_squared() + sum_sq))
 }
