@@ -68,7 +68,7 @@ fn every_method_holds_a_resting_column() {
             mean_error < density_bound,
             "{method:?}: mean density error {mean_error}"
         );
-        let container = sim.config().container.unwrap();
+        let container = sim.config().container.clone().unwrap();
         assert!(
             sim.particles()
                 .positions
@@ -145,6 +145,7 @@ fn iterative_solvers_report_iterations_and_converge() {
 fn every_method_runs_every_bundled_scene() {
     for scene in [
         "dam_break",
+        "dam_break_obstacle",
         "paper/case1_block",
         "paper/case2_front_collision",
         "paper/case3_side_collision",

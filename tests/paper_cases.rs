@@ -23,7 +23,11 @@ fn every_paper_case_is_stable_for_a_simulated_second_with_forward_euler_at_8_ms(
         );
         assert_eq!(setup.config.integrator, Integrator::ForwardEuler);
         assert_eq!(setup.config.time_step, 0.008);
-        let container = setup.config.container.expect("paper cases have a box");
+        let container = setup
+            .config
+            .container
+            .clone()
+            .expect("paper cases have a box");
         let mut sim = simulation(setup);
         let steps = (1.0 / 0.008f64).round() as usize;
         let stats = run(&mut sim, steps).unwrap_or_else(|e| panic!("{name}: {e}"));

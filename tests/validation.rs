@@ -192,8 +192,9 @@ fn martin_moyce_tabulated() -> Vec<(f64, f64)> {
 }
 
 /// Runs the Martin & Moyce scene and returns the relative RMS deviation of the surge front from
-/// the tabulated experiment, the front read as the 99.8th percentile of x (spray does not count)
-/// plus half a spacing (the particle centre lies half a spacing inside the fluid's edge).
+/// the tabulated experiment, the front read by `sph::solver::diagnostics::surge_front` (the
+/// 99.8th percentile of x, so spray does not count, plus half a spacing: the particle centre lies
+/// half a spacing inside the fluid's edge; `cargo xtask accuracy` reads it the same way).
 fn martin_moyce_rms(method: Method, spacing: f32, dt: f32) -> f64 {
     let a = 0.2f64;
     let overrides = sph::scenes::Overrides {
@@ -211,9 +212,8 @@ fn martin_moyce_rms(method: Method, spacing: f32, dt: f32) -> f64 {
         while sim.time() < t - 1e-12 {
             sim.step().expect("stable");
         }
-        let mut xs: Vec<f32> = sim.particles().positions.iter().map(|p| p.x).collect();
-        xs.sort_by(f32::total_cmp);
-        let front = xs[(xs.len() as f64 * 0.998) as usize] as f64 + spacing as f64 / 2.0;
+        let front = sph::solver::diagnostics::surge_front(&sim.particles().positions, spacing)
+            .expect("particles");
         let z = front / a;
         eprintln!(
             "  {method:?} s = {spacing}: T = {t_nondim:.2}  Z = {z:.3}  experiment {z_exp:.2}"

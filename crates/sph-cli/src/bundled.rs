@@ -23,6 +23,7 @@ macro_rules! bundled {
 
 bundled! {
     "dam_break" => "scenes/dam_break.ron",
+    "dam_break_obstacle" => "scenes/dam_break_obstacle.ron",
     "paper/case1_block" => "scenes/paper/case1_block.ron",
     "paper/case2_front_collision" => "scenes/paper/case2_front_collision.ron",
     "paper/case3_side_collision" => "scenes/paper/case3_side_collision.ron",

@@ -328,6 +328,10 @@ fn lattice_neighbours(ratio: f32) -> f32 {
 }
 
 fn flow_speed(config: &sph_solver::SolverConfig, initial: f32) -> f32 {
-    let height = config.container.map(|c| c.max.y - c.min.y).unwrap_or(0.0);
+    let height = config
+        .container
+        .as_ref()
+        .map(|c| c.max.y - c.min.y)
+        .unwrap_or(0.0);
     initial.max((2.0 * config.gravity.length() * height).sqrt())
 }

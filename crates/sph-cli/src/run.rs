@@ -366,11 +366,40 @@ fn run_in_pool(args: &RunArgs, threads: usize) -> Result<ExitCode> {
     if plan.format == OutputFormat::None && plan.checkpoint_every.is_some() {
         create_series(&plan.out_dir, Format::Csv)?; // only to check the directory for checkpoints
     }
+    if let Output::Series(writer) = &output {
+        write_boundary(&setup.config, writer)?;
+    }
     let name = setup.name.clone();
     let spacing = setup.spacing; // for `--preview`
     let simulation = Simulation::new(setup.config.clone(), setup.positions, setup.velocities)
         .with_context(|| format!("scene `{name}` cannot be simulated"))?;
     execute(&plan, simulation, output, Totals::default(), &name, spacing)
+}
+
+/// Writes the boundary particles (walls made of particles, obstacles) once, as
+/// `boundary.vtu` or `boundary.csv` beside the series, so that a viewer can show the solids.
+fn write_boundary(config: &sph_solver::SolverConfig, writer: &SeriesWriter) -> Result<()> {
+    let samples = sph_solver::boundary_samples(config);
+    if samples.is_empty() {
+        return Ok(());
+    }
+    let positions: Vec<_> = samples.iter().map(|(p, _)| *p).collect();
+    let zeros = vec![0.0; positions.len()];
+    let frame = sph_io::Frame {
+        time: 0.0,
+        positions: &positions,
+        velocities: &vec![glam::Vec3::ZERO; positions.len()],
+        densities: &vec![config.rest_density; positions.len()],
+        pressures: &zeros,
+    };
+    let path = writer
+        .dir()
+        .join(format!("boundary.{}", writer.format().extension()));
+    match writer.format() {
+        Format::Vtk => sph_io::write_vtu(&path, &frame),
+        Format::Csv => sph_io::write_csv(&path, &frame),
+    }
+    .with_context(|| format!("cannot write {}", path.display()))
 }
 
 fn create_series(dir: &std::path::Path, format: Format) -> Result<SeriesWriter> {

@@ -192,3 +192,41 @@ fn a_blow_up_exits_3_and_keeps_the_frames_written_before_it() {
         .collect();
     assert!(leftovers.is_empty());
 }
+
+#[test]
+fn scenes_with_obstacles_write_their_boundary_particles_once() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("obstacle");
+    let o = sph(&[
+        "run",
+        "dam_break_obstacle",
+        "--spacing",
+        "0.1",
+        "--steps",
+        "2",
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    assert!(o.status.success(), "stderr: {}", text(&o.stderr));
+    let boundary = sph_io::read_vtu(out.join("boundary.vtu")).expect("boundary.vtu loads");
+    assert!(!boundary.is_empty());
+    // Walls (outside the 4 × 3 × 1.5 tank) and the obstacle block's particles (inside it).
+    let inside_obstacle = |p: &glam::Vec3| (2.0..2.4).contains(&p.x) && p.y < 0.6;
+    assert!(boundary.positions.iter().any(inside_obstacle));
+    assert!(boundary.positions.iter().any(|p| p.y < 0.0));
+    // The series itself holds only fluid.
+    let frames = sph_io::read_series(out.join("series.pvd")).unwrap();
+    assert_eq!(frames[0].positions.len(), 1000);
+    // A scene without solids writes none.
+    let plain = dir.path().join("plain");
+    let o = sph(&[
+        "run",
+        "paper/case1_block",
+        "--steps",
+        "1",
+        "--out",
+        plain.to_str().unwrap(),
+    ]);
+    assert!(o.status.success());
+    assert!(!plain.join("boundary.vtu").exists());
+}

@@ -69,6 +69,10 @@ pub struct Domain {
     /// `Projection` (the seed paper's: particles are only put back inside).
     #[serde(default)]
     pub walls: WallsName,
+    /// Solid boxes inside the domain, made of boundary particles whatever `walls` says; default
+    /// none. Each must lie inside the domain and no fluid block may overlap one.
+    #[serde(default)]
+    pub obstacles: Vec<ObstacleBox>,
 }
 
 /// Wall models as written in scene files.
@@ -79,6 +83,19 @@ pub enum WallsName {
     DensityMap,
     /// Projection only.
     Projection,
+    /// Walls made of static boundary particles (Akinci et al. 2012, see
+    /// `sph_solver::BoundaryParticles`): exact at edges and corners, dearer than density maps.
+    Particles,
+}
+
+/// A solid box inside the domain that the fluid flows around.
+#[derive(Clone, Debug, Deserialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct ObstacleBox {
+    /// Lower corner (m).
+    pub min: Vector,
+    /// Upper corner (m).
+    pub max: Vector,
 }
 
 /// An axis-aligned block of fluid, given by its lower corner and either its upper corner or its

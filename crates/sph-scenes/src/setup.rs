@@ -5,8 +5,8 @@ use crate::locate::{Segment, locate};
 use crate::{Location, SceneError};
 use glam::Vec3;
 use sph_solver::{
-    BoxContainer, EquationOfState, Integrator, Method, NeighborAlgorithm, PressureSolverSettings,
-    SolverConfig, TimeStepping, WallModel,
+    BoxContainer, EquationOfState, Integrator, Method, NeighborAlgorithm, Obstacle,
+    PressureSolverSettings, SolverConfig, TimeStepping, WallModel,
 };
 use std::path::{Path, PathBuf};
 
@@ -428,11 +428,38 @@ impl LoadedScene {
                 }
                 self.unit_interval(&[Field("domain"), Field("restitution")], d.restitution)?;
                 self.unit_interval(&[Field("domain"), Field("friction")], d.friction)?;
+                let mut obstacles = Vec::with_capacity(d.obstacles.len());
+                for (i, o) in d.obstacles.iter().enumerate() {
+                    let at = |field| [Field("domain"), Field("obstacles"), Index(i), Field(field)];
+                    self.finite_vector(&at("min"), o.min)?;
+                    self.finite_vector(&at("max"), o.max)?;
+                    self.resolvable(&at("min"), o.min, spacing)?;
+                    self.resolvable(&at("max"), o.max, spacing)?;
+                    let (lo, hi) = (vec3(o.min), vec3(o.max));
+                    if !lo.cmplt(hi).all() {
+                        return Err(self.invalid(
+                            &at("max"),
+                            format!("{:?} must exceed `min` {:?} on every axis", o.max, o.min),
+                        ));
+                    }
+                    if !(lo.cmpge(vec3(d.min)).all() && hi.cmple(vec3(d.max)).all()) {
+                        return Err(self.invalid(
+                            &[Field("domain"), Field("obstacles"), Index(i)],
+                            format!(
+                                "spans {lo} to {hi}, which is not inside the domain {} to {}",
+                                vec3(d.min),
+                                vec3(d.max)
+                            ),
+                        ));
+                    }
+                    obstacles.push(Obstacle { min: lo, max: hi });
+                }
                 Some(BoxContainer {
                     min: vec3(d.min),
                     max: vec3(d.max),
                     restitution: d.restitution,
                     friction: d.friction,
+                    obstacles,
                 })
             }
         };
@@ -485,6 +512,19 @@ impl LoadedScene {
                         c.min, c.max
                     ),
                 ));
+            }
+            for (i, o) in container
+                .iter()
+                .flat_map(|c| c.obstacles.iter())
+                .enumerate()
+            {
+                let overlap = hi.min(o.max) - lo.max(o.min);
+                if overlap.cmpgt(Vec3::splat(slack)).all() {
+                    return Err(self.invalid(
+                        &[Field("fluid"), Index(b)],
+                        format!("overlaps obstacle {i} (domain.obstacles[{i}]): fluid cannot start inside a solid"),
+                    ));
+                }
             }
             for (other, (lo2, hi2)) in volumes.iter().enumerate().take(b) {
                 let overlap = hi.min(*hi2) - lo.max(*lo2);
@@ -608,7 +648,8 @@ impl LoadedScene {
             solver,
             wall_model: match s.domain.as_ref().map(|d| d.walls) {
                 Some(WallsName::DensityMap) => WallModel::DensityMap,
-                _ => WallModel::Projection,
+                Some(WallsName::Particles) => WallModel::Particles,
+                Some(WallsName::Projection) | None => WallModel::Projection,
             },
             neighbor_search: NeighborAlgorithm::Grid,
             reorder_every: 25,

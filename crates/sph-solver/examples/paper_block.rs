@@ -18,10 +18,8 @@ fn main() {
         .unwrap_or((config.particle_mass / config.rest_density).cbrt());
     config.clamp_negative_pressure = args.get(4).is_some_and(|s| s == "clamp");
     config.container = Some(BoxContainer {
-        min: Vec3::ZERO,
-        max: Vec3::new(4.0, 6.0, 4.0),
         restitution: 0.5,
-        friction: 0.0,
+        ..BoxContainer::new(Vec3::ZERO, Vec3::new(4.0, 6.0, 4.0))
     });
     let mut positions = Vec::new();
     for k in 0..10 {

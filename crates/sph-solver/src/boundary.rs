@@ -1,5 +1,9 @@
-//! Wall boundaries as density maps: the contribution of the box's solid walls to every nearby
-//! particle's density and pressure force, computed analytically instead of with boundary particles.
+//! Solid boundaries: the contribution of the box's walls and of obstacles to every nearby
+//! particle's density and pressure force. [`WallBoundary`] combines the walls' density maps
+//! (this file) and boundary particles ([`crate::BoundaryParticles`], for obstacles and for
+//! walls made of particles); every method sees only its [`WallBoundary::at`].
+//!
+//! The density maps compute the walls' contribution analytically instead of with particles.
 //!
 //! A wall filled with material at rest contributes to a nearby particle's density a function
 //! `Φ(d)` of its distance `d` to the wall only (see `wall_sums` for the exact definition: Akinci
@@ -9,18 +13,27 @@
 //! the wall or piled against it) nor needs projecting. Its gradient gives the wall's pressure
 //! force `a_i = −(p_i/ρ_i²) ∇ρ_b(x_i)` (Akinci et al. 2012, eq. 10). Both are tabulated once per
 //! kernel (512 samples, linear interpolation); edges and corners combine the walls as described
-//! on [`WallBoundary::at`]. The projection of [`crate::BoxContainer`] stays as the last line of
+//! on `DensityMaps::at`. The projection of [`crate::BoxContainer`] stays as the last line of
 //! defence.
 
-use crate::BoxContainer;
+use crate::boundary_particles::{Samples, sample_obstacle, sample_walls};
+use crate::{BoundaryParticles, BoxContainer, SolverConfig, WallModel};
 use glam::Vec3;
 use sph_kernels::Kernel;
 
 const SAMPLES: usize = 512;
 
-/// The six walls of a box as density and density-gradient maps.
+/// Everything solid that acts on the fluid besides the projection: the box's walls (as density
+/// maps or as particles) and the obstacles (as particles).
 #[derive(Clone, Debug, PartialEq)]
 pub struct WallBoundary {
+    maps: Option<DensityMaps>,
+    particles: Option<BoundaryParticles>,
+}
+
+/// The six walls of a box as density and density-gradient maps.
+#[derive(Clone, Debug, PartialEq)]
+struct DensityMaps {
     min: Vec3,
     max: Vec3,
     support: f32,
@@ -66,28 +79,122 @@ fn wall_sums<K: Kernel>(kernel: &K, mass: f32, spacing: f32, d: f32) -> (f64, f6
     (mass as f64 * phi, mass as f64 * slope)
 }
 
+/// Layers of boundary particles behind a face: as deep as the kernel reaches, on the lattice of
+/// spacing `(m/ρ0)^(1/3)`.
+fn lattice(config: &SolverConfig) -> (f32, i32) {
+    let spacing = (config.particle_mass / config.rest_density).cbrt();
+    let layers = (config.support_radius / spacing).ceil().max(1.0) as i32;
+    (spacing, layers)
+}
+
+/// The boundary particles `config` asks for — the walls when [`WallModel::Particles`], and
+/// every obstacle — as `(position, volume)` pairs (empty when there are none). Also for writers
+/// that want to show the solids.
+pub fn boundary_samples(config: &SolverConfig) -> Samples {
+    let Some(container) = &config.container else {
+        return Vec::new();
+    };
+    let (spacing, layers) = lattice(config);
+    let mut samples = Vec::new();
+    if config.wall_model == WallModel::Particles {
+        samples.extend(sample_walls(container, spacing, layers));
+    }
+    for obstacle in &container.obstacles {
+        samples.extend(sample_obstacle(obstacle, spacing, layers));
+    }
+    samples
+}
+
 impl WallBoundary {
-    /// The maps a method needs when `config` asks for density-map walls, else `None`.
+    /// The boundary a method needs for `config` (density from `density_kernel`, pressure force
+    /// from `gradient_kernel`), or `None` when nothing but the projection acts.
     pub fn for_config<D: Kernel, G: Kernel>(
-        config: &crate::SolverConfig,
+        config: &SolverConfig,
         density_kernel: &D,
         gradient_kernel: &G,
     ) -> Option<Self> {
-        match (config.wall_model, &config.container) {
-            (crate::WallModel::DensityMap, Some(container)) => Some(Self::new(
+        let container = config.container.as_ref()?;
+        let maps = (config.wall_model == WallModel::DensityMap).then(|| {
+            DensityMaps::new(
                 container,
                 density_kernel,
                 gradient_kernel,
                 config.rest_density,
                 config.particle_mass,
+            )
+        });
+        let samples = boundary_samples(config);
+        let particles = (!samples.is_empty()).then(|| {
+            BoundaryParticles::new(
+                &samples,
+                density_kernel,
+                gradient_kernel,
+                config.rest_density,
+            )
+        });
+        (maps.is_some() || particles.is_some()).then_some(Self { maps, particles })
+    }
+
+    /// Density maps for the walls of `container` (no particles): density from
+    /// `density_kernel`, pressure force from `gradient_kernel` (the pair a method uses for
+    /// fluid–fluid interactions).
+    pub fn new<D: Kernel, G: Kernel>(
+        container: &BoxContainer,
+        density_kernel: &D,
+        gradient_kernel: &G,
+        rest_density: f32,
+        mass: f32,
+    ) -> Self {
+        Self {
+            maps: Some(DensityMaps::new(
+                container,
+                density_kernel,
+                gradient_kernel,
+                rest_density,
+                mass,
             )),
-            _ => None,
+            particles: None,
         }
     }
 
-    /// Maps for the walls of `container`: density from `density_kernel`, pressure force from
-    /// `gradient_kernel` (the pair a method uses for fluid–fluid interactions).
-    pub fn new<D: Kernel, G: Kernel>(
+    /// The boundary particles, if any.
+    pub fn particles(&self) -> Option<&BoundaryParticles> {
+        self.particles.as_ref()
+    }
+
+    /// The solids' density contribution `ρ_b(x)` and its gradient `∇ρ_b(x)` (pointing into the
+    /// solids) at `x`: the walls' maps plus the boundary particles.
+    #[inline]
+    pub fn at(&self, x: Vec3) -> (f32, Vec3) {
+        let (mut density, mut gradient) = match &self.maps {
+            Some(maps) => maps.at(x),
+            None => (0.0, Vec3::ZERO),
+        };
+        if let Some(particles) = &self.particles {
+            let (d, g) = particles.at(x);
+            density += d;
+            gradient += g;
+        }
+        (density, gradient)
+    }
+
+    /// The solids' density contribution alone.
+    #[inline]
+    pub fn density(&self, x: Vec3) -> f32 {
+        self.at(x).0
+    }
+
+    /// Bytes held on the heap.
+    pub fn heap_bytes(&self) -> usize {
+        self.maps
+            .as_ref()
+            .map_or(0, |m| (m.density.capacity() + m.slope.capacity()) * 4)
+            + self.particles.as_ref().map_or(0, |p| p.heap_bytes())
+    }
+}
+
+impl DensityMaps {
+    fn new<D: Kernel, G: Kernel>(
         container: &BoxContainer,
         density_kernel: &D,
         gradient_kernel: &G,
@@ -133,7 +240,7 @@ impl WallBoundary {
     /// symmetry), and a close approximation in between (it would be exact everywhere for a
     /// kernel that factors over the axes). The gradient takes the same product form.
     #[inline]
-    pub fn at(&self, x: Vec3) -> (f32, Vec3) {
+    fn at(&self, x: Vec3) -> (f32, Vec3) {
         let mut outside = [0.0f32; 3]; // f_a
         let mut slope = [0.0f32; 3]; // ∂(ρ0 f_a)/∂x_a with the gradient kernel
         let mut any = false;
@@ -166,12 +273,6 @@ impl WallBoundary {
         );
         (density, gradient)
     }
-
-    /// The walls' density contribution alone.
-    #[inline]
-    pub fn density(&self, x: Vec3) -> f32 {
-        self.at(x).0
-    }
 }
 
 #[cfg(test)]
@@ -180,12 +281,7 @@ mod tests {
     use sph_kernels::{CubicSpline, Poly6, Spiky};
 
     fn unit_box() -> BoxContainer {
-        BoxContainer {
-            min: Vec3::ZERO,
-            max: Vec3::ONE,
-            restitution: 0.0,
-            friction: 0.0,
-        }
+        BoxContainer::new(Vec3::ZERO, Vec3::ONE)
     }
 
     #[test]

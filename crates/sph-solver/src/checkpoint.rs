@@ -476,10 +476,8 @@ mod tests {
         config.method = method;
         config.integrator = integrator;
         config.container = Some(BoxContainer {
-            min: Vec3::ZERO,
-            max: Vec3::splat(3.0),
             restitution: 0.3,
-            friction: 0.0,
+            ..BoxContainer::new(Vec3::ZERO, Vec3::splat(3.0))
         });
         config.reorder_every = 7;
         let s = (config.particle_mass / config.rest_density).cbrt();

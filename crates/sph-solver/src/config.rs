@@ -129,6 +129,10 @@ pub enum WallModel {
     /// The walls also contribute density and pressure force as if filled with fluid at rest
     /// (see [`crate::WallBoundary`]); the projection stays as a safeguard.
     DensityMap,
+    /// The walls are made of static boundary particles (Akinci et al. 2012, on the fluid's
+    /// rest lattice: see [`crate::BoundaryParticles`]): exact at edges and corners, dearer per
+    /// step than the maps; the projection stays as a safeguard.
+    Particles,
 }
 
 /// Which neighbour search the simulation uses.

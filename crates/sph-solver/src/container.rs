@@ -1,13 +1,39 @@
-//! The box container: walls that project particles back inside and reflect their velocity.
+//! The box container: walls that project particles back inside and reflect their velocity, and
+//! the solid obstacles inside it, which push particles out.
 
 use glam::Vec3;
 
-/// An axis-aligned box whose walls keep particles in (the only boundary the seed paper uses).
+/// A solid axis-aligned box inside the container (a static obstacle the fluid flows around).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Obstacle {
+    /// Lower corner.
+    pub min: Vec3,
+    /// Upper corner.
+    pub max: Vec3,
+}
+
+impl Obstacle {
+    /// True when `p` is strictly inside the solid.
+    #[inline]
+    pub fn contains(&self, p: Vec3) -> bool {
+        p.cmpgt(self.min).all() && p.cmplt(self.max).all()
+    }
+
+    /// Distance from `p` to the solid (0 inside or on it).
+    #[inline]
+    pub fn distance(&self, p: Vec3) -> f32 {
+        (self.min - p).max(p - self.max).max(Vec3::ZERO).length()
+    }
+}
+
+/// An axis-aligned box whose walls keep particles in (the only boundary the seed paper uses),
+/// with optional solid [`Obstacle`]s inside it.
 ///
 /// A particle found outside after a position update is projected onto the wall; the velocity
 /// component into the wall is reversed and scaled by `restitution` (0 = inelastic, 1 = elastic),
-/// and the tangential components are scaled by `1 − friction`.
-#[derive(Clone, Copy, Debug, PartialEq)]
+/// and the tangential components are scaled by `1 − friction`. A particle found inside an
+/// obstacle is put on the obstacle's nearest face and given the same response.
+#[derive(Clone, Debug, PartialEq)]
 pub struct BoxContainer {
     /// Lower corner.
     pub min: Vec3,
@@ -17,17 +43,75 @@ pub struct BoxContainer {
     pub restitution: f32,
     /// Fraction of the tangential speed removed on impact, in `[0, 1]`.
     pub friction: f32,
+    /// Solid boxes inside the container (empty for most scenes: they cost nothing then).
+    pub obstacles: Vec<Obstacle>,
 }
 
-/// Which walls a particle touched in one projection: bit `2·axis` for the lower wall, `2·axis + 1`
-/// for the upper one.
+/// Which walls a particle touched in one projection: bit `2·axis` for a wall whose normal points
+/// along `+axis` (the container's lower wall, an obstacle's upper face), `2·axis + 1` for one
+/// whose normal points along `−axis`.
 pub type Contacts = u8;
 
 impl BoxContainer {
+    /// A box with inelastic, frictionless walls and no obstacles.
+    pub fn new(min: Vec3, max: Vec3) -> Self {
+        Self {
+            min,
+            max,
+            restitution: 0.0,
+            friction: 0.0,
+            obstacles: Vec::new(),
+        }
+    }
+
+    /// True when `p` is inside the closed box and outside every obstacle.
+    #[inline]
+    pub fn admits(&self, p: Vec3) -> bool {
+        self.contains(p) && !self.obstacles.iter().any(|o| o.contains(p))
+    }
+
     /// True when `p` is inside the closed box.
     #[inline]
     pub fn contains(&self, p: Vec3) -> bool {
         p.cmpge(self.min).all() && p.cmple(self.max).all()
+    }
+
+    /// `p` moved into the box and out of every obstacle (the position part of
+    /// [`BoxContainer::resolve`], for predicted positions that carry no velocity).
+    #[inline]
+    pub fn confine(&self, p: Vec3) -> Vec3 {
+        let mut p = p.clamp(self.min, self.max);
+        if !self.obstacles.is_empty() {
+            let mut no_velocity = Vec3::ZERO;
+            self.resolve(&mut p, &mut no_velocity);
+        }
+        p
+    }
+
+    /// The walls and obstacle faces that `p` lies on (or beyond), as [`Contacts`]: for positions
+    /// already confined, to give their velocity the wall response.
+    #[inline]
+    pub fn touching(&self, p: Vec3) -> Contacts {
+        let mut contacts = 0;
+        for axis in 0..3 {
+            if p[axis] <= self.min[axis] {
+                contacts |= 1 << (2 * axis);
+            } else if p[axis] >= self.max[axis] {
+                contacts |= 1 << (2 * axis + 1);
+            }
+        }
+        for o in &self.obstacles {
+            if p.cmpge(o.min).all() && p.cmple(o.max).all() {
+                for axis in 0..3 {
+                    if p[axis] == o.max[axis] {
+                        contacts |= 1 << (2 * axis);
+                    } else if p[axis] == o.min[axis] {
+                        contacts |= 1 << (2 * axis + 1);
+                    }
+                }
+            }
+        }
+        contacts
     }
 
     /// Projects `position` into the box and applies the wall response to `velocity`; returns the
@@ -42,6 +126,29 @@ impl BoxContainer {
             } else if position[axis] > self.max[axis] {
                 position[axis] = self.max[axis];
                 contacts |= 1 << (2 * axis + 1);
+            }
+        }
+        for obstacle in &self.obstacles {
+            if obstacle.contains(*position) {
+                // Out through the nearest face.
+                let below = *position - obstacle.min;
+                let above = obstacle.max - *position;
+                let (mut axis, mut depth, mut upper) = (0, f32::INFINITY, false);
+                for a in 0..3 {
+                    if below[a] < depth {
+                        (axis, depth, upper) = (a, below[a], false);
+                    }
+                    if above[a] < depth {
+                        (axis, depth, upper) = (a, above[a], true);
+                    }
+                }
+                if upper {
+                    position[axis] = obstacle.max[axis];
+                    contacts |= 1 << (2 * axis);
+                } else {
+                    position[axis] = obstacle.min[axis];
+                    contacts |= 1 << (2 * axis + 1);
+                }
             }
         }
         if contacts != 0 {
@@ -77,10 +184,9 @@ mod tests {
 
     fn unit_box(restitution: f32, friction: f32) -> BoxContainer {
         BoxContainer {
-            min: Vec3::ZERO,
-            max: Vec3::ONE,
             restitution,
             friction,
+            ..BoxContainer::new(Vec3::ZERO, Vec3::ONE)
         }
     }
 
@@ -107,6 +213,31 @@ mod tests {
         let mut w = Vec3::new(1.0, 2.0, 3.0);
         assert_eq!(b.resolve(&mut inside, &mut w), 0);
         assert_eq!(w, Vec3::new(1.0, 2.0, 3.0));
+    }
+
+    #[test]
+    fn obstacles_push_particles_out_through_the_nearest_face() {
+        let mut b = unit_box(0.0, 0.0);
+        b.obstacles.push(Obstacle {
+            min: Vec3::new(0.4, 0.0, 0.4),
+            max: Vec3::new(0.6, 0.3, 0.6),
+        });
+        // Just below the top face, falling: lands on the top, normal speed removed.
+        let mut p = Vec3::new(0.5, 0.29, 0.5);
+        let mut v = Vec3::new(0.5, -2.0, 0.0);
+        assert!(!b.admits(p));
+        let contacts = b.resolve(&mut p, &mut v);
+        assert_eq!(p, Vec3::new(0.5, 0.3, 0.5));
+        assert_eq!(v, Vec3::new(0.5, 0.0, 0.0));
+        assert_eq!(contacts, 1 << 2, "a face whose normal points along +y");
+        assert!(b.admits(p));
+        // Just inside the −x face, moving in: out through that face.
+        let mut q = Vec3::new(0.41, 0.1, 0.5);
+        let mut w = Vec3::new(1.0, 0.0, 0.0);
+        assert_eq!(b.resolve(&mut q, &mut w), 1 << 1);
+        assert_eq!(q.x, 0.4);
+        assert_eq!(w.x, 0.0);
+        assert!((b.obstacles[0].distance(Vec3::new(0.5, 0.5, 0.5)) - 0.2).abs() < 1e-6);
     }
 
     #[test]

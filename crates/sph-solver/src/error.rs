@@ -80,6 +80,26 @@ pub enum ConfigError {
         /// Upper corner.
         max: Vec3,
     },
+    /// An obstacle is empty, inverted or not finite.
+    #[error("obstacle {index}: min {min} must be below max {max} on every axis")]
+    InvalidObstacle {
+        /// Obstacle index.
+        index: usize,
+        /// Lower corner.
+        min: Vec3,
+        /// Upper corner.
+        max: Vec3,
+    },
+    /// A particle starts inside a solid obstacle.
+    #[error("particle {index} at {position} starts inside obstacle {obstacle}")]
+    InsideObstacle {
+        /// Particle index.
+        index: usize,
+        /// Its position.
+        position: Vec3,
+        /// Obstacle index.
+        obstacle: usize,
+    },
 }
 
 /// Why a run was stopped as blown up.

@@ -27,7 +27,7 @@
 //! // A small block of the seed paper's fluid falling in a box.
 //! let mut config = SolverConfig::paper();
 //! config.clamp_negative_pressure = true; // the paper's tension would blow this block up
-//! config.container = Some(BoxContainer { min: Vec3::ZERO, max: Vec3::splat(3.0), restitution: 0.3, friction: 0.0 });
+//! config.container = Some(BoxContainer { restitution: 0.3, ..BoxContainer::new(Vec3::ZERO, Vec3::splat(3.0)) });
 //! let s = (config.particle_mass / config.rest_density).cbrt(); // spacing at rest density
 //! let mut positions = Vec::new();
 //! for i in 0..5 { for j in 0..5 { for k in 0..5 {
@@ -45,9 +45,11 @@
 #![warn(missing_docs)]
 
 mod boundary;
+mod boundary_particles;
 mod checkpoint;
 mod config;
 mod container;
+pub mod diagnostics;
 mod eos;
 mod error;
 pub mod integrator;
@@ -57,13 +59,14 @@ pub mod passes;
 mod simulation;
 mod stats;
 
-pub use boundary::WallBoundary;
+pub use boundary::{WallBoundary, boundary_samples};
+pub use boundary_particles::BoundaryParticles;
 pub use checkpoint::{CHECKPOINT_VERSION, Checkpoint, CheckpointError};
 pub use config::{
     Integrator, Method, NeighborAlgorithm, PressureSolverSettings, SolverConfig, TimeStepping,
     WallModel,
 };
-pub use container::{BoxContainer, Contacts};
+pub use container::{BoxContainer, Contacts, Obstacle};
 pub use eos::EquationOfState;
 pub use error::{BlowUp, BlowUpCause, ConfigError};
 pub use methods::{PressureSolver, SolveReport, StepContext, rest_mass};

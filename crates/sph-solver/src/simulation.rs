@@ -171,6 +171,15 @@ pub fn validate_config(config: &SolverConfig) -> Result<(), ConfigError> {
         }
         unit_interval("restitution", c.restitution)?;
         unit_interval("friction", c.friction)?;
+        for (index, o) in c.obstacles.iter().enumerate() {
+            if !(o.min.is_finite() && o.max.is_finite() && o.min.cmplt(o.max).all()) {
+                return Err(ConfigError::InvalidObstacle {
+                    index,
+                    min: o.min,
+                    max: o.max,
+                });
+            }
+        }
     }
     Ok(())
 }
@@ -216,6 +225,15 @@ impl Simulation {
                     position: *p,
                     min: c.min,
                     max: c.max,
+                });
+            }
+            if let Some(c) = &config.container
+                && let Some(obstacle) = c.obstacles.iter().position(|o| o.contains(*p))
+            {
+                return Err(ConfigError::InsideObstacle {
+                    index,
+                    position: *p,
+                    obstacle,
                 });
             }
         }
@@ -374,7 +392,7 @@ impl Simulation {
     fn check_blow_up(&self) -> Option<BlowUpCause> {
         let p = &self.particles;
         let limit2 = self.speed_limit * self.speed_limit;
-        let container = self.config.container;
+        let container = self.config.container.as_ref();
         let found = (0..p.len())
             .into_par_iter()
             .with_min_len(1024)
@@ -508,6 +526,7 @@ fn derived_speed_limit(config: &SolverConfig, initial_speed: f32) -> f32 {
     let sound = config.eos.sound_speed(config.rest_density);
     let fall_height = config
         .container
+        .as_ref()
         .map(|c| (c.max - c.min).max_element())
         .unwrap_or(10.0 * config.support_radius);
     let free_fall = (2.0 * config.gravity.length() * fall_height).sqrt();

@@ -290,7 +290,7 @@ impl PressureSolver for Dfsph {
         self.wall_gradient = wall_gradient;
 
         // Positions from the divergence-free, density-corrected velocities; then the walls.
-        let container = config.container;
+        let container = config.container.as_ref();
         particles
             .positions
             .par_iter_mut()
@@ -298,7 +298,7 @@ impl PressureSolver for Dfsph {
             .with_min_len(MIN_PARTICLES_PER_TASK)
             .for_each(|(x, v)| {
                 *x += *v * dt;
-                if let Some(c) = &container {
+                if let Some(c) = container {
                     c.resolve(x, v);
                 }
             });

@@ -48,9 +48,9 @@ impl PressureSolver for Pbf {
         let settings = config.solver;
         let poly6 = Poly6::new(h);
         let spiky = Spiky::new(h);
-        let container = config.container;
+        let container = config.container.as_ref();
         let clamp = |p: Vec3| match container {
-            Some(c) => p.clamp(c.min, c.max),
+            Some(c) => c.confine(p),
             None => p,
         };
 
@@ -196,21 +196,14 @@ impl PressureSolver for Pbf {
                 });
             particles.velocities.copy_from_slice(&self.xsph);
         }
-        if let Some(c) = &container {
+        if let Some(c) = container {
             // Positions are inside already; remove velocity into the walls they touch.
             particles
                 .positions
                 .par_iter_mut()
                 .zip(particles.velocities.par_iter_mut())
                 .for_each(|(x, v)| {
-                    let mut contacts = 0;
-                    for axis in 0..3 {
-                        if x[axis] <= c.min[axis] {
-                            contacts |= 1 << (2 * axis);
-                        } else if x[axis] >= c.max[axis] {
-                            contacts |= 1 << (2 * axis + 1);
-                        }
-                    }
+                    let contacts = c.touching(*x);
                     if contacts != 0 {
                         c.respond(v, contacts);
                     }

@@ -105,7 +105,7 @@ impl PressureSolver for Pcisph {
         self.predicted_densities.resize(n, 0.0);
         self.pressure_terms.resize(n, 0.0);
         particles.pressures.iter_mut().for_each(|p| *p = 0.0);
-        let container = config.container;
+        let container = config.container.as_ref();
         let inv_rest2 = 1.0 / (rest * rest);
 
         let mut iterations = 0;
@@ -122,7 +122,7 @@ impl PressureSolver for Pcisph {
                         + (self.non_pressure[i] + self.pressure_acceleration[i]) * dt;
                     let p = particles.positions[i] + v * dt;
                     *x = match container {
-                        Some(c) => p.clamp(c.min, c.max),
+                        Some(c) => c.confine(p),
                         None => p,
                     };
                 });
@@ -182,7 +182,7 @@ impl PressureSolver for Pcisph {
         particles
             .densities
             .copy_from_slice(&self.predicted_densities);
-        crate::integrator::symplectic_euler(particles, dt, container.as_ref());
+        crate::integrator::symplectic_euler(particles, dt, container);
         SolveReport {
             iterations,
             density_error: Some(error),
