@@ -7,7 +7,7 @@ use sph::kernels::MuellerKernels;
 use sph::neighbors::{NeighborLists, NeighborSearch, UniformGrid};
 use sph::scenes::Overrides;
 use sph::solver::Simulation;
-use sph::solver::passes::{ForceInputs, compute_densities, wcsph_accelerations};
+use sph::solver::passes::{ForceInputs, ForceScratch, compute_densities, wcsph_accelerations};
 
 fn dam_break(spacing: f32) -> sph::scenes::Setup {
     sph::scenes::load(concat!(env!("CARGO_MANIFEST_DIR"), "/scenes/dam_break.ron"))
@@ -82,6 +82,7 @@ fn step(c: &mut Criterion) {
                         viscosity: config.viscosity,
                         gravity: config.gravity,
                     },
+                    &mut ForceScratch::default(),
                     &mut accelerations,
                 )
             })

@@ -6,7 +6,7 @@ use common::*;
 use glam::Vec3;
 use sph::kernels::MuellerKernels;
 use sph::neighbors::{NeighborLists, NeighborSearch, UniformGrid};
-use sph::solver::passes::{ForceInputs, compute_densities, wcsph_accelerations};
+use sph::solver::passes::{ForceInputs, ForceScratch, compute_densities, wcsph_accelerations};
 
 /// A jittered lattice block with pseudo-random velocities.
 fn random_block() -> (Vec<Vec3>, Vec<Vec3>) {
@@ -63,6 +63,7 @@ fn viscous_power(viscosity: f32) -> f64 {
             viscosity,
             gravity: Vec3::ZERO,
         },
+        &mut ForceScratch::default(),
         &mut accelerations,
     );
     velocities

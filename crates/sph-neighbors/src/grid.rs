@@ -1,7 +1,7 @@
 //! Uniform-grid neighbour search: counting sort into cells, parallel row-by-row queries.
 
-use crate::{NeighborLists, NeighborSearch, valid_radius, within_a};
-use glam::{Vec3, Vec3A};
+use crate::{NeighborLists, NeighborSearch, valid_radius, within};
+use glam::{Vec3, Vec4};
 use rayon::prelude::*;
 
 /// Cells are enlarged by this relative margin over the search radius, so that rounding in the
@@ -41,8 +41,11 @@ pub struct UniformGrid {
     bucket_of: Vec<u32>,
     bucket_start: Vec<u32>,
     sorted: Vec<u32>,
-    /// Positions in `sorted` order, so that a query scans candidates contiguously.
-    sorted_positions: Vec<Vec3A>,
+    /// Positions in `sorted` order, one array per axis, so that a query scans candidates
+    /// contiguously, four at a time.
+    sorted_x: Vec<f32>,
+    sorted_y: Vec<f32>,
+    sorted_z: Vec<f32>,
     chunk_lists: Vec<Vec<u32>>,
     last_layout_hashed: bool,
 }
@@ -119,10 +122,9 @@ impl NeighborSearch for UniformGrid {
         let inv_cell = CELLS_PER_RADIUS as f64 / (radius as f64 * (1.0 + CELL_MARGIN));
         let to_cell = |v: f32, lo: f32| -> u32 {
             // f64 keeps the coordinate exact enough far from the origin; saturating casts keep
-            // enormous extents in range (distance checks still decide).
-            ((v as f64 - lo as f64) * inv_cell)
-                .floor()
-                .min(u32::MAX as f64 - 2.0) as u32
+            // enormous extents in range (distance checks still decide). The value is never
+            // negative (`lo` is the minimum), so truncation is the floor, without a libm call.
+            ((v as f64 - lo as f64) * inv_cell).min(u32::MAX as f64 - 2.0) as u32
         };
         let dims = [
             to_cell(max.x, min.x) as u64 + 1,
@@ -203,11 +205,18 @@ impl NeighborSearch for UniformGrid {
             cursor[0] = 0;
         }
 
-        self.sorted_positions.resize(n, Vec3A::ZERO);
-        self.sorted_positions
+        for axis in [&mut self.sorted_x, &mut self.sorted_y, &mut self.sorted_z] {
+            axis.resize(n, 0.0);
+        }
+        self.sorted_x
             .par_iter_mut()
+            .zip(self.sorted_y.par_iter_mut())
+            .zip(self.sorted_z.par_iter_mut())
             .zip(self.sorted.par_iter())
-            .for_each(|(p, &i)| *p = Vec3A::from(positions[i as usize]));
+            .for_each(|(((x, y), z), &i)| {
+                let p = positions[i as usize];
+                (*x, *y, *z) = (p.x, p.y, p.z);
+            });
 
         // 4. Query the cells around every particle, chunk by chunk in parallel.
         let chunks = n.div_ceil(CHUNK);
@@ -217,7 +226,7 @@ impl NeighborSearch for UniformGrid {
         let cell_of = &self.cell_of;
         let bucket_start = &self.bucket_start;
         let sorted = &self.sorted;
-        let sorted_positions = &self.sorted_positions;
+        let (sorted_x, sorted_y, sorted_z) = (&self.sorted_x, &self.sorted_y, &self.sorted_z);
         self.chunk_lists[..chunks]
             .par_iter_mut()
             .zip(lists.offsets[1..].par_chunks_mut(CHUNK))
@@ -229,33 +238,52 @@ impl NeighborSearch for UniformGrid {
                     let before = buffer.len();
                     let c = cell_of[i];
                     if c != NO_CELL {
-                        let x_i = Vec3A::from(positions[i]);
+                        let x_i = positions[i];
+                        let at = |k: usize| Vec3::new(sorted_x[k], sorted_y[k], sorted_z[k]);
+                        let (xi4, yi4, zi4) =
+                            (Vec4::splat(x_i.x), Vec4::splat(x_i.y), Vec4::splat(x_i.z));
+                        let r2_4 = Vec4::splat(radius2);
                         let mut scan = |range: std::ops::Range<usize>, cell: Option<[u32; 3]>| {
-                            let candidates = sorted[range.clone()]
-                                .iter()
-                                .zip(&sorted_positions[range.clone()]);
                             if let Some(cell) = cell {
-                                for (&j, &x_j) in candidates {
+                                for k in range {
+                                    let j = sorted[k];
                                     // Skip hash collisions and buckets visited twice.
                                     if cell_of[j as usize] == cell
                                         && j as usize != i
-                                        && within_a(x_i, x_j, radius2)
+                                        && within(x_i, at(k), radius2)
                                     {
                                         buffer.push(j);
                                     }
                                 }
                                 return;
                             }
-                            // Branch-free compaction: every candidate is written, and the length
-                            // advances only for a neighbour (about one candidate in six), which
-                            // avoids a mispredicted branch per candidate.
                             buffer.reserve(range.len());
                             let spare = buffer.spare_capacity_mut();
                             let mut found = 0;
-                            for (&j, &x_j) in candidates {
+                            // Four candidates at a time: the squared distances in SIMD lanes,
+                            // `(dx² + dy²) + dz²` as in `within`, compared into a bit mask
+                            // whose set bits (about one in six) are the neighbours.
+                            let mut k = range.start;
+                            while k + 4 <= range.end {
+                                let dx = xi4 - Vec4::from_slice(&sorted_x[k..k + 4]);
+                                let dy = yi4 - Vec4::from_slice(&sorted_y[k..k + 4]);
+                                let dz = zi4 - Vec4::from_slice(&sorted_z[k..k + 4]);
+                                let d2 = (dx * dx + dy * dy) + dz * dz;
+                                let mut mask = d2.cmplt(r2_4).bitmask();
+                                while mask != 0 {
+                                    let j = sorted[k + mask.trailing_zeros() as usize];
+                                    spare[found].write(j);
+                                    found += usize::from(j as usize != i);
+                                    mask &= mask - 1;
+                                }
+                                k += 4;
+                            }
+                            // The rest one by one, with branch-free compaction: every candidate
+                            // is written, and the length advances only for a neighbour.
+                            for (k, &j) in sorted.iter().enumerate().take(range.end).skip(k) {
                                 spare[found].write(j);
                                 found +=
-                                    usize::from((j as usize != i) & within_a(x_i, x_j, radius2));
+                                    usize::from((j as usize != i) & within(x_i, at(k), radius2));
                             }
                             let len = buffer.len() + found;
                             // SAFETY: the first `found` spare slots were initialised just above,
@@ -300,12 +328,21 @@ impl NeighborSearch for UniformGrid {
                                 if gap_yz2 > reach * reach {
                                     continue;
                                 }
-                                // Cells along x within the remaining radius of this row.
-                                let rest = (reach * reach - gap_yz2).sqrt();
-                                // Clamped in f64 before the cast: a saturated cell coordinate
-                                // (an enormous position) can leave `frac` far outside [0, 1).
-                                let cells = |gap: f64| {
-                                    ((rest - gap).floor() + 1.0).clamp(0.0, span as f64) as i64
+                                // Cells along x within the remaining radius of this row: those
+                                // whose gap `g` satisfies g ≤ rest = √(reach² − gap_yz²).
+                                let rest2 = reach * reach - gap_yz2;
+                                let cells = |gap: f64| -> i64 {
+                                    if span == 1 {
+                                        // One cell each way: reachable iff g² ≤ rest² (g ≥ 0),
+                                        // with no sqrt or floor in the hot loop.
+                                        i64::from(gap * gap <= rest2)
+                                    } else {
+                                        // Clamped in f64 before the cast: a saturated cell
+                                        // coordinate (an enormous position) can leave `frac`
+                                        // far outside [0, 1).
+                                        ((rest2.sqrt() - gap).floor() + 1.0).clamp(0.0, span as f64)
+                                            as i64
+                                    }
                                 };
                                 let below = cells(frac[0]);
                                 let above = cells(1.0 - frac[0]);

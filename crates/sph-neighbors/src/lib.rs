@@ -54,7 +54,7 @@ pub use grid::UniformGrid;
 pub use lists::NeighborLists;
 pub use morton::{morton_code, morton_order};
 
-use glam::{Vec3, Vec3A};
+use glam::Vec3;
 
 /// A fixed-radius neighbour search.
 pub trait NeighborSearch: Send {
@@ -71,15 +71,12 @@ pub trait NeighborSearch: Send {
 /// True when `j` is a neighbour of `i` at squared radius `radius2`: the one definition that every
 /// implementation uses, so that their results are identical.
 ///
-/// The arithmetic is done on [`Vec3A`] (SIMD lanes), which the grid's scan uses too.
+/// The squared distance is `(dx² + dy²) + dz²` in exactly this order, which the grid's SIMD
+/// scan evaluates lane by lane, so that both decide every pair alike.
 #[inline(always)]
 pub fn within(x_i: Vec3, x_j: Vec3, radius2: f32) -> bool {
-    within_a(Vec3A::from(x_i), Vec3A::from(x_j), radius2)
-}
-
-#[inline(always)]
-pub(crate) fn within_a(x_i: Vec3A, x_j: Vec3A, radius2: f32) -> bool {
-    (x_i - x_j).length_squared() < radius2
+    let d = x_i - x_j;
+    (d.x * d.x + d.y * d.y) + d.z * d.z < radius2
 }
 
 fn valid_radius(radius: f32) -> bool {

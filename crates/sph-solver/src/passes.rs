@@ -4,7 +4,7 @@
 //! per step and writes only its own particle's entry, so results do not depend on the number of
 //! threads or on scheduling.
 
-use glam::{DVec3, Vec3};
+use glam::{DVec3, Vec3, Vec3A, Vec4};
 use rayon::prelude::*;
 use sph_kernels::{Kernel, KernelLaplacian, MuellerKernels, ViscosityKernel};
 use sph_neighbors::NeighborLists;
@@ -62,6 +62,22 @@ pub struct ForceInputs<'a> {
     pub gravity: Vec3,
 }
 
+/// Reused buffers of the WCSPH force pass: what it reads of each neighbour, packed into two
+/// 16-byte records (`[x, y, z, p/ρ²]` and `[v_x, v_y, v_z, 1/ρ]`), so that a neighbour costs two
+/// aligned loads instead of four scattered ones, and `1/ρ_j` a multiplication, not a division.
+#[derive(Debug, Default, Clone)]
+pub struct ForceScratch {
+    position_term: Vec<Vec4>,
+    velocity_inv_density: Vec<Vec4>,
+}
+
+impl ForceScratch {
+    /// Bytes held on the heap.
+    pub fn heap_bytes(&self) -> usize {
+        (self.position_term.capacity() + self.velocity_inv_density.capacity()) * 16
+    }
+}
+
 /// Pressure, viscosity and gravity accelerations of every particle.
 ///
 /// Pressure, the symmetric form of Monaghan 1992 (the seed's eq. 5 divided by `m_i`):
@@ -74,26 +90,46 @@ pub struct ForceInputs<'a> {
 /// has a leading minus sign: with `∇²W_visc ≥ 0` that would *accelerate* relative motion and
 /// create energy; the sign here makes every pair's relative velocity decay. The seed's eq. 3
 /// (`a = f/ρ`) applies to force densities like eq. 14, not to the force of its eq. 5 (`a = F/m`).
-pub fn wcsph_accelerations(inputs: &ForceInputs<'_>, accelerations: &mut [Vec3]) {
+pub fn wcsph_accelerations(
+    inputs: &ForceInputs<'_>,
+    scratch: &mut ForceScratch,
+    accelerations: &mut [Vec3],
+) {
+    let n = inputs.positions.len();
+    scratch.position_term.resize(n, Vec4::ZERO);
+    scratch.velocity_inv_density.resize(n, Vec4::ZERO);
+    scratch
+        .position_term
+        .par_iter_mut()
+        .zip(scratch.velocity_inv_density.par_iter_mut())
+        .enumerate()
+        .with_min_len(MIN_PARTICLES_PER_TASK)
+        .for_each(|(i, (a, b))| {
+            *a = inputs.positions[i].extend(inputs.pressure_terms[i]);
+            *b = inputs.velocities[i].extend(1.0 / inputs.densities[i]);
+        });
     if inputs.viscosity != 0.0 {
-        accelerations_impl::<true>(inputs, accelerations);
+        accelerations_impl::<true>(inputs, scratch, accelerations);
     } else {
-        accelerations_impl::<false>(inputs, accelerations);
+        accelerations_impl::<false>(inputs, scratch, accelerations);
     }
 }
 
-fn accelerations_impl<const VISCOSITY: bool>(inputs: &ForceInputs<'_>, accelerations: &mut [Vec3]) {
+fn accelerations_impl<const VISCOSITY: bool>(
+    inputs: &ForceInputs<'_>,
+    scratch: &ForceScratch,
+    accelerations: &mut [Vec3],
+) {
     let ForceInputs {
-        positions,
-        velocities,
-        densities,
-        pressure_terms,
         neighbors,
         kernels,
         mass,
         viscosity,
         gravity,
+        ..
     } = *inputs;
+    let (position_term, velocity_inv_density) =
+        (&scratch.position_term, &scratch.velocity_inv_density);
     let spiky = kernels.pressure;
     let visc = kernels.viscosity;
     let h = spiky.support();
@@ -102,28 +138,32 @@ fn accelerations_impl<const VISCOSITY: bool>(inputs: &ForceInputs<'_>, accelerat
         .enumerate()
         .with_min_len(MIN_PARTICLES_PER_TASK)
         .for_each(|(i, acceleration)| {
-            let x_i = positions[i];
-            let v_i = velocities[i];
-            let term_i = pressure_terms[i];
-            let mut pressure = Vec3::ZERO;
-            let mut friction = Vec3::ZERO;
+            let own = position_term[i];
+            let x_i = Vec3A::from_vec4(own);
+            let term_i = own.w;
+            let own_velocity = velocity_inv_density[i];
+            let v_i = Vec3A::from_vec4(own_velocity);
+            let mut pressure = Vec3A::ZERO;
+            let mut friction = Vec3A::ZERO;
             for &j in neighbors.neighbors(i) {
                 let j = j as usize;
-                let x_ij = x_i - positions[j];
+                let other = position_term[j];
+                let x_ij = x_i - Vec3A::from_vec4(other);
                 let r = x_ij.length();
                 if r <= 0.0 || r >= h {
                     continue; // coincident particles exert no pressure force (direction undefined)
                 }
-                pressure += x_ij * ((term_i + pressure_terms[j]) * (spiky.derivative(r) / r));
+                pressure += x_ij * ((term_i + other.w) * (spiky.derivative(r) / r));
                 if VISCOSITY {
-                    friction += (velocities[j] - v_i) * (visc.laplacian(r) / densities[j]);
+                    let v_j = velocity_inv_density[j];
+                    friction += (Vec3A::from_vec4(v_j) - v_i) * (visc.laplacian(r) * v_j.w);
                 }
             }
-            let mut a = gravity - pressure * mass;
+            let mut a = Vec3A::from(gravity) - pressure * mass;
             if VISCOSITY {
-                a += friction * (viscosity * mass / densities[i]);
+                a += friction * (viscosity * mass * own_velocity.w);
             }
-            *acceleration = a;
+            *acceleration = a.into();
         });
 }
 

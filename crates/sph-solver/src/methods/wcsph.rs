@@ -13,10 +13,12 @@ use crate::integrator::IntegratorState;
 use crate::passes::{self, ForceInputs, MIN_PARTICLES_PER_TASK};
 use rayon::prelude::*;
 
-/// The WCSPH method; it keeps `p/ρ²` per particle and the integrator's state.
+/// The WCSPH method; it keeps `p/ρ²` per particle, the force pass's buffers and the
+/// integrator's state.
 #[derive(Debug, Default)]
 pub struct Wcsph {
     pressure_terms: Vec<f32>,
+    force_scratch: passes::ForceScratch,
     integrator: IntegratorState,
     /// Density-map walls (poly6 density, spiky gradient), built on the first step if asked for.
     walls: Option<Option<WallBoundary>>,
@@ -81,6 +83,7 @@ impl PressureSolver for Wcsph {
                 viscosity: config.viscosity,
                 gravity: config.gravity,
             },
+            &mut self.force_scratch,
             &mut particles.accelerations,
         );
         if let Some(walls) = walls {
