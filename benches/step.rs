@@ -1,6 +1,8 @@
 //! Cost of one time step of the dam break and of each of its passes, at 8k and 64k particles
-//! (`cargo bench --bench step`). Throughput is reported in particles, so criterion's
-//! "elements/s" is particle-steps per second for the `full_step` rows.
+//! (`cargo bench --bench step`): the full WCSPH step, the neighbour build, the density pass, the
+//! force pass, the integration, and a full DFSPH step at 0.05 % density tolerance (its pressure
+//! solve is most of it). Throughput is reported in particles, so criterion's "elements/s" is
+//! particle-steps per second for the step rows.
 use criterion::{BenchmarkId, Criterion, Throughput, criterion_group, criterion_main};
 use glam::Vec3;
 use sph::kernels::MuellerKernels;
@@ -40,6 +42,37 @@ fn step(c: &mut Criterion) {
         }
         group.bench_function(BenchmarkId::new("full_step", n), |b| {
             b.iter(|| sim.step().unwrap())
+        });
+
+        let mut dfsph_config = config.clone();
+        dfsph_config.method = sph::solver::Method::Dfsph;
+        dfsph_config.time_step = 0.001;
+        dfsph_config.solver.tolerance = 0.0005;
+        dfsph_config.particle_mass = sph::solver::rest_mass(
+            sph::solver::Method::Dfsph,
+            config.rest_density,
+            spacing,
+            config.support_radius,
+        );
+        let mut dfsph = Simulation::new(
+            dfsph_config,
+            setup.positions.clone(),
+            setup.velocities.clone(),
+        )
+        .unwrap();
+        for _ in 0..12 {
+            dfsph.step().unwrap();
+        }
+        group.bench_function(BenchmarkId::new("dfsph_step_0.05%", n), |b| {
+            b.iter(|| dfsph.step().unwrap())
+        });
+
+        let mut particles = sim.particles().clone();
+        let container = config.container.clone();
+        group.bench_function(BenchmarkId::new("integration", n), |b| {
+            b.iter(|| {
+                sph::solver::integrator::symplectic_euler(&mut particles, 1e-7, container.as_ref())
+            })
         });
 
         let positions: Vec<Vec3> = sim.particles().positions.clone();

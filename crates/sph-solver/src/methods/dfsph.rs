@@ -31,6 +31,9 @@ pub struct Dfsph {
     accelerations: Vec<Vec3>,
     /// `∇ρ_b` of the density-map walls at each particle (empty without them).
     wall_gradient: Vec<Vec3>,
+    /// `∇W_ij` for every entry of the neighbour lists, computed once per step: positions do not
+    /// change during the solves, and every iteration needs each gradient twice.
+    gradients: Vec<Vec3>,
     walls: Option<Option<WallBoundary>>,
 }
 
@@ -39,7 +42,8 @@ struct Fluid<'a> {
     positions: &'a [Vec3],
     densities: &'a [f32],
     neighbors: &'a NeighborLists,
-    kernel: CubicSpline,
+    /// `∇W_ij`, in the order of the neighbour lists.
+    gradients: &'a [Vec3],
     mass: f32,
     /// Empty, or `∇ρ_b` per particle: the walls act as static neighbours.
     wall_gradient: &'a [Vec3],
@@ -49,14 +53,20 @@ impl Fluid<'_> {
     /// `Σ_j m (v_i − v_j)·∇W_ij + v_i·∇ρ_b`: the SPH rate of density change of particle `i`.
     #[inline]
     fn density_rate(&self, i: usize, velocities: &[Vec3]) -> f32 {
-        let (x_i, v_i) = (self.positions[i], velocities[i]);
+        let v_i = velocities[i];
         let mut rate = 0.0;
-        for &j in self.neighbors.neighbors(i) {
-            let j = j as usize;
-            rate += (v_i - velocities[j]).dot(self.kernel.gradient(x_i - self.positions[j]));
+        for (&j, g) in self.neighbors.neighbors(i).iter().zip(self.gradients_of(i)) {
+            rate += (v_i - velocities[j as usize]).dot(*g);
         }
         let wall = self.wall_gradient.get(i).map_or(0.0, |g| v_i.dot(*g));
         rate * self.mass + wall
+    }
+
+    /// The gradients `∇W_ij` of particle `i`'s neighbours.
+    #[inline]
+    fn gradients_of(&self, i: usize) -> &[Vec3] {
+        let offsets = self.neighbors.offsets();
+        &self.gradients[offsets[i] as usize..offsets[i + 1] as usize]
     }
 
     /// `v_i −= Δt (Σ_j m (κ_i/ρ_i + κ_j/ρ_j) ∇W_ij + (κ_i/ρ_i) ∇ρ_b)` for every particle (Jacobi).
@@ -66,13 +76,11 @@ impl Fluid<'_> {
             .enumerate()
             .with_min_len(MIN_PARTICLES_PER_TASK)
             .for_each(|(i, v)| {
-                let x_i = self.positions[i];
                 let k_i = kappa[i] / self.densities[i];
                 let mut sum = Vec3::ZERO;
-                for &j in self.neighbors.neighbors(i) {
+                for (&j, g) in self.neighbors.neighbors(i).iter().zip(self.gradients_of(i)) {
                     let j = j as usize;
-                    sum += self.kernel.gradient(x_i - self.positions[j])
-                        * (k_i + kappa[j] / self.densities[j]);
+                    sum += *g * (k_i + kappa[j] / self.densities[j]);
                 }
                 let wall = self.wall_gradient.get(i).map_or(Vec3::ZERO, |g| *g * k_i);
                 *v -= (sum * self.mass + wall) * dt;
@@ -164,6 +172,39 @@ impl Dfsph {
     }
 }
 
+/// `∇W_ij` for every entry of the neighbour lists, in parallel over blocks of particles (each
+/// block writes its own contiguous range of the flat array).
+fn cache_gradients(
+    positions: &[Vec3],
+    neighbors: &NeighborLists,
+    kernel: &CubicSpline,
+    gradients: &mut Vec<Vec3>,
+) {
+    const BLOCK: usize = 512;
+    let offsets = neighbors.offsets();
+    let indices = neighbors.indices();
+    gradients.resize(indices.len(), Vec3::ZERO);
+    let mut blocks = Vec::with_capacity(positions.len().div_ceil(BLOCK));
+    let mut rest: &mut [Vec3] = gradients;
+    for start in (0..positions.len()).step_by(BLOCK) {
+        let end = (start + BLOCK).min(positions.len());
+        let len = (offsets[end] - offsets[start]) as usize;
+        let (block, tail) = rest.split_at_mut(len);
+        blocks.push((start..end, block));
+        rest = tail;
+    }
+    blocks.into_par_iter().for_each(|(particles, block)| {
+        let base = offsets[particles.start] as usize;
+        for i in particles {
+            let x_i = positions[i];
+            let range = offsets[i] as usize..offsets[i + 1] as usize;
+            for k in range {
+                block[k - base] = kernel.gradient(x_i - positions[indices[k] as usize]);
+            }
+        }
+    });
+}
+
 impl PressureSolver for Dfsph {
     fn name(&self) -> &'static str {
         "dfsph"
@@ -212,21 +253,28 @@ impl PressureSolver for Dfsph {
                     *g = wall_gradient;
                 });
         }
+        cache_gradients(
+            &particles.positions,
+            neighbors,
+            &kernel,
+            &mut self.gradients,
+        );
         self.alpha.resize(n, 0.0);
         {
-            let positions = &particles.positions;
             let densities = &particles.densities;
             let wall_gradient = &self.wall_gradient;
+            let gradients = &self.gradients;
+            let offsets = neighbors.offsets();
             self.alpha
                 .par_iter_mut()
                 .enumerate()
                 .with_min_len(MIN_PARTICLES_PER_TASK)
                 .for_each(|(i, alpha)| {
-                    let x_i = positions[i];
                     let mut sum = wall_gradient.get(i).copied().unwrap_or(Vec3::ZERO);
                     let mut sum_sq = 0.0;
-                    for &j in neighbors.neighbors(i) {
-                        let g = kernel.gradient(x_i - positions[j as usize]) * mass;
+                    let mine = &gradients[offsets[i] as usize..offsets[i + 1] as usize];
+                    for g in mine {
+                        let g = *g * mass;
                         sum += g;
                         sum_sq += g.length_squared();
                     }
@@ -241,12 +289,13 @@ impl PressureSolver for Dfsph {
         }
 
         let wall_gradient = std::mem::take(&mut self.wall_gradient);
+        let gradients = std::mem::take(&mut self.gradients);
         let (div_iterations, density_iterations, error) = {
             let fluid = Fluid {
                 positions: &particles.positions,
                 densities: &particles.densities,
                 neighbors,
-                kernel,
+                gradients: &gradients,
                 mass,
                 wall_gradient: &wall_gradient,
             };
@@ -288,6 +337,7 @@ impl PressureSolver for Dfsph {
             (div_iterations, density_iterations, error)
         };
         self.wall_gradient = wall_gradient;
+        self.gradients = gradients;
 
         // Positions from the divergence-free, density-corrected velocities; then the walls.
         let container = config.container.as_ref();
