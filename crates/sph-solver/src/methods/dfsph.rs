@@ -28,6 +28,8 @@ pub struct Dfsph {
     kappa_sum_density: Vec<f32>,
     kappa_sum_divergence: Vec<f32>,
     source: Vec<f32>,
+    /// `κ_j/ρ_j` of the stiffnesses being applied (one division per particle, not per pair).
+    kappa_over_density: Vec<f32>,
     accelerations: Vec<Vec3>,
     /// `∇ρ_b` of the density-map walls at each particle (empty without them).
     wall_gradient: Vec<Vec3>,
@@ -70,17 +72,29 @@ impl Fluid<'_> {
     }
 
     /// `v_i −= Δt (Σ_j m (κ_i/ρ_i + κ_j/ρ_j) ∇W_ij + (κ_i/ρ_i) ∇ρ_b)` for every particle (Jacobi).
-    fn apply_kappa(&self, kappa: &[f32], dt: f32, velocities: &mut [Vec3]) {
+    fn apply_kappa(
+        &self,
+        kappa: &[f32],
+        scaled: &mut Vec<f32>,
+        dt: f32,
+        velocities: &mut [Vec3],
+    ) {
+        scaled.resize(kappa.len(), 0.0);
+        scaled
+            .par_iter_mut()
+            .zip(kappa.par_iter().zip(self.densities.par_iter()))
+            .with_min_len(MIN_PARTICLES_PER_TASK)
+            .for_each(|(s, (k, rho))| *s = k / rho);
+        let scaled = &*scaled;
         velocities
             .par_iter_mut()
             .enumerate()
             .with_min_len(MIN_PARTICLES_PER_TASK)
             .for_each(|(i, v)| {
-                let k_i = kappa[i] / self.densities[i];
+                let k_i = scaled[i];
                 let mut sum = Vec3::ZERO;
                 for (&j, g) in self.neighbors.neighbors(i).iter().zip(self.gradients_of(i)) {
-                    let j = j as usize;
-                    sum += *g * (k_i + kappa[j] / self.densities[j]);
+                    sum += *g * (k_i + scaled[j as usize]);
                 }
                 let wall = self.wall_gradient.get(i).map_or(Vec3::ZERO, |g| *g * k_i);
                 *v -= (sum * self.mass + wall) * dt;
@@ -119,7 +133,7 @@ impl Dfsph {
         // Warm start with half the last step's total stiffness (as SPlisHSPlasH does; the
         // factor keeps the carried-over sum from accumulating across steps).
         sums.par_iter_mut().for_each(|s| *s *= 0.5);
-        fluid.apply_kappa(sums, dt, velocities);
+        fluid.apply_kappa(sums, &mut self.kappa_over_density, dt, velocities);
         self.kappa.resize(n, 0.0);
         self.source.resize(n, 0.0);
         let scale = if solve.divergence {
@@ -166,7 +180,7 @@ impl Dfsph {
             sums.par_iter_mut()
                 .zip(self.kappa.par_iter())
                 .for_each(|(s, k)| *s += *k);
-            fluid.apply_kappa(&self.kappa, dt, velocities);
+            fluid.apply_kappa(&self.kappa, &mut self.kappa_over_density, dt, velocities);
         }
         (iterations, error)
     }
