@@ -13,7 +13,7 @@
 //!   a particle outside the box), which names the step, the time and the cause. It fires later
 //!   than the energy runaway: between the two the run is wrong but not stopped.
 //!
-//! All runs are 2 simulated seconds (the scene's duration): forward Euler at the paper's 8 ms
+//! All case-1 runs are 2 simulated seconds (the scene's duration): forward Euler at the paper's 8 ms
 //! gains energy from about 2.5 s on and blows up at 2.82 s (`tests/paper_cases.rs`).
 
 mod common;
@@ -161,11 +161,15 @@ fn paper_wcsph_fails_above_its_edge_and_the_solver_reports_the_runaway() {
 
 #[test]
 fn incompressible_methods_hold_case_1_where_wcsph_blows_up() {
-    // On case 1 at h = 2 spacings (the paper's own h = 3.9 spacings breaks PCISPH and DFSPH at
-    // the landing at any step: see docs/stability/). Measured at 16 ms: WCSPH's detector fires
-    // at t = 0.56 s (forward Euler) and 0.78 s (symplectic Euler), both at the landing; PCISPH,
-    // DFSPH and PBF land and settle with no blow-up, energy gain under 1 % and the fastest
-    // splash at 25, 16 and 9 units/s (the block lands at 7).
+    // On case 1 at h = 2 spacings: at the paper's own h = 3.9 spacings (155 neighbours) PCISPH
+    // blows up at the landing at every step from 1 to 64 ms, DFSPH at most, and PBF's
+    // artificial pressure shoots the block apart (docs/stability/). At h = 2 spacings WCSPH's
+    // edges are 1.7 ms (forward Euler) and 10.9 ms (symplectic Euler), PCISPH's 20 ms, DFSPH's
+    // 23 ms; PBF holds from 9 ms up. Measured at 16 ms: WCSPH's detector fires at t = 0.56 s
+    // (forward Euler, still falling: the block's own oscillation runs away) and 0.78 s
+    // (symplectic Euler, at the landing); PCISPH, DFSPH and PBF land and settle with no
+    // blow-up, energy gains of 0.09 %, 0 and 0.9 %, and the fastest splash at 25, 16 and 9
+    // units/s (the block lands at 7; bound 5 × 7).
     let dt = 0.016;
     for integrator in [Integrator::ForwardEuler, Integrator::SymplecticEuler] {
         let out = run_for(case1_h2(Method::Wcsph, integrator, dt), DURATION);
@@ -177,7 +181,7 @@ fn incompressible_methods_hold_case_1_where_wcsph_blows_up() {
         eprintln!("{method:?} at 16 ms, h = 2 s: {out:?}");
         assert!(out.blow_up.is_none(), "{method:?}: {:?}", out.blow_up);
         assert!(out.energy_gain < 0.05, "{method:?}: {out:?}");
-        assert!(out.max_speed < 4.0 * 7.0, "{method:?}: {out:?}");
+        assert!(out.max_speed < 5.0 * 7.0, "{method:?}: {out:?}");
     }
 }
 

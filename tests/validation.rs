@@ -55,7 +55,10 @@ fn hydrostatic_pressure_grows_as_rho_g_depth() {
     for (method, dt, slope_bound, bottom_bound) in [
         (Method::Wcsph, 0.0005, 1.0, 2.5),
         (Method::Pcisph, 0.002, 0.45, 1.6),
-        (Method::Dfsph, 0.002, 0.6, 1.6),
+        // DFSPH without warm start (see methods/dfsph.rs): its reported pressure is the
+        // stiffness one step applied, −64 % / −35 % of hydrostatic (it was +42 % / +126 % with
+        // the warm start, which accumulated stiffness across steps and injected energy).
+        (Method::Dfsph, 0.002, 0.7, 1.6),
     ] {
         let mut setup = setup_with(TANK, method);
         setup.config.time_step = dt;

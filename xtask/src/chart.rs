@@ -108,7 +108,7 @@ pub fn draw(
 const LIGHT: [f64; 9] = [1.0, 2.0, 3.0, 4.0, 5.0, 6.0, 7.0, 8.0, 9.0];
 
 /// Every `m × 10^k` (m in `mults`) inside `range`: tick marks of a log axis.
-fn decade_points(range: &std::ops::Range<f64>, mults: &[f64]) -> Vec<f64> {
+pub(crate) fn decade_points(range: &std::ops::Range<f64>, mults: &[f64]) -> Vec<f64> {
     let mut out = Vec::new();
     let mut decade = 10f64.powf(range.start.log10().floor());
     while decade <= range.end {
@@ -124,7 +124,7 @@ fn decade_points(range: &std::ops::Range<f64>, mults: &[f64]) -> Vec<f64> {
 }
 
 /// "250", "4k", "1.5M".
-fn si(v: f64) -> String {
+pub(crate) fn si(v: f64) -> String {
     let (scaled, suffix) = if v >= 1e6 {
         (v / 1e6, "M")
     } else if v >= 1e3 {

@@ -4,9 +4,14 @@
 //! One module per task: add a variant to [`Task`] and a module with an `Args` struct and a
 //! `run` function.
 
+mod accuracy;
+mod bench_peers;
 mod bench_sweep;
 mod chart;
+mod heat_map;
 mod machine;
+mod pareto_chart;
+mod stability;
 
 use clap::{Parser, Subcommand};
 use std::path::PathBuf;
@@ -25,11 +30,26 @@ enum Task {
     /// the dam break, comparing the paper's all-pairs search on one thread with the grid on one
     /// and on all threads; writes a CSV, charts and a summary.
     BenchSweep(bench_sweep::Args),
+    /// The dam break in sph (DFSPH, WCSPH) and in salva3d 0.11 (DFSPH), same particles, spacing
+    /// and tolerance, all threads: checks that both do the same physics, then compares
+    /// particle-steps per second and peak memory per particle; CSV, chart, summary.
+    BenchPeers(bench_peers::Args),
+    /// Where each method is stable, inaccurate or blows up on the paper's case 1: maps over
+    /// time step × stiffness (WCSPH, both integrators), × resolution (PCISPH, DFSPH) or ×
+    /// iterations (PBF), the edges located by bisection against the CFL bounds; CSV, heat maps.
+    Stability(stability::Args),
+    /// Accuracy against cost for every method over resolutions and time steps on the Martin &
+    /// Moyce dam break and the resting tank: wall seconds per simulated second against density
+    /// error and front error, with the Pareto front; CSV, scatter charts.
+    Accuracy(accuracy::Args),
 }
 
 fn main() -> anyhow::Result<()> {
     match Cli::parse().task {
         Task::BenchSweep(args) => bench_sweep::run(args),
+        Task::BenchPeers(args) => bench_peers::run(args),
+        Task::Stability(args) => stability::run(args),
+        Task::Accuracy(args) => accuracy::run(args),
     }
 }
 

@@ -8,8 +8,17 @@
 //! viscosity + gravity → constant-density solve (§3.1: `κ_i = (ρ*_i − ρ0) α_i / Δt²`, with the
 //! predicted density `ρ*_i = ρ_i + Δt Σ_j m (v_i − v_j)·∇W_ij`, only compression counted) →
 //! positions from the corrected velocities. Both solves update velocities by
-//! `v_i −= Δt Σ_j m (κ_i/ρ_i + κ_j/ρ_j) ∇W_ij` (eq. 9) and are warm-started with the previous
-//! step's summed κ (§4). Kernel: the cubic spline for density and gradient.
+//! `v_i −= Δt Σ_j m (κ_i/ρ_i + κ_j/ρ_j) ∇W_ij` (eq. 9). Kernel: the cubic spline for density and
+//! gradient.
+//!
+//! Where we differ from the paper: no warm start (§4 starts each solve by applying the last
+//! step's summed κ, halved as SPlisHSPlasH does). Because only compression is corrected, an
+//! over-correction carried over from the last step is never taken back, and it pushed energy
+//! into the flow: the 27,000-particle dam break gained 48 % of its energy in 0.3 s at Δt =
+//! 0.67 ms (more at smaller steps), and its front ran 2× too far. Without the warm start the
+//! same run loses 2.3 % (viscosity, walls), its front matches WCSPH and salva3d within 2 %, and
+//! the mean iteration count is unchanged (3.0 per step; measured with `cargo xtask bench-peers`,
+//! see docs/performance.md).
 
 use super::{PressureSolver, SolveReport, StepContext};
 use crate::WallBoundary;
@@ -20,7 +29,8 @@ use rayon::prelude::*;
 use sph_kernels::{CubicSpline, Kernel};
 use sph_neighbors::NeighborLists;
 
-/// The DFSPH method: factors, warm-start stiffnesses and scratch arrays.
+/// The DFSPH method: factors, the summed stiffnesses of the last solves (for the reported
+/// pressure) and scratch arrays.
 #[derive(Debug, Default)]
 pub struct Dfsph {
     alpha: Vec<f32>,
@@ -72,13 +82,7 @@ impl Fluid<'_> {
     }
 
     /// `v_i −= Δt (Σ_j m (κ_i/ρ_i + κ_j/ρ_j) ∇W_ij + (κ_i/ρ_i) ∇ρ_b)` for every particle (Jacobi).
-    fn apply_kappa(
-        &self,
-        kappa: &[f32],
-        scaled: &mut Vec<f32>,
-        dt: f32,
-        velocities: &mut [Vec3],
-    ) {
+    fn apply_kappa(&self, kappa: &[f32], scaled: &mut Vec<f32>, dt: f32, velocities: &mut [Vec3]) {
         scaled.resize(kappa.len(), 0.0);
         scaled
             .par_iter_mut()
@@ -126,14 +130,9 @@ impl Dfsph {
         } else {
             &mut self.kappa_sum_density
         };
-        if sums.len() != n {
-            sums.clear();
-            sums.resize(n, 0.0);
-        }
-        // Warm start with half the last step's total stiffness (as SPlisHSPlasH does; the
-        // factor keeps the carried-over sum from accumulating across steps).
-        sums.par_iter_mut().for_each(|s| *s *= 0.5);
-        fluid.apply_kappa(sums, &mut self.kappa_over_density, dt, velocities);
+        // Every solve starts from zero stiffness: no warm start (see the module's doc).
+        sums.clear();
+        sums.resize(n, 0.0);
         self.kappa.resize(n, 0.0);
         self.source.resize(n, 0.0);
         let scale = if solve.divergence {
@@ -366,13 +365,15 @@ impl PressureSolver for Dfsph {
                     c.resolve(x, v);
                 }
             });
-        // p/ρ² = κ/ρ (eq. 9 vs. the symmetric pressure force): report p = κ ρ.
+        // p/ρ² = κ/ρ (eq. 9 vs. the symmetric pressure force): report p = κ ρ, with κ the
+        // stiffness both solves applied this step (they act as one pressure impulse).
         particles
             .pressures
             .par_iter_mut()
             .zip(self.kappa_sum_density.par_iter())
+            .zip(self.kappa_sum_divergence.par_iter())
             .zip(particles.densities.par_iter())
-            .for_each(|((p, k), rho)| *p = k * rho);
+            .for_each(|(((p, k), k_v), rho)| *p = (k + k_v) * rho);
         particles.accelerations.copy_from_slice(&self.accelerations);
         SolveReport {
             iterations: div_iterations + density_iterations,
@@ -389,7 +390,8 @@ impl PressureSolver for Dfsph {
     }
 
     fn save_state(&self) -> Vec<Vec<f32>> {
-        // The warm starts: the summed stiffnesses of the last step's two solves.
+        // The summed stiffnesses of the last step's two solves (the reported pressure; kept in
+        // the checkpoint format although each solve now starts from zero).
         vec![
             self.kappa_sum_density.clone(),
             self.kappa_sum_divergence.clone(),

@@ -1,0 +1,809 @@
+//! `cargo xtask accuracy`: what each method's accuracy costs. For every method over a ladder of
+//! resolutions and time steps, on the Martin & Moyce dam break (`scenes/validation/
+//! martin_moyce.ron`) and on the resting tank (`scenes/validation/hydrostatic_tank.ron`): wall
+//! seconds per simulated second against the mean density error, and on the dam break also
+//! against the surge-front error relative to Martin & Moyce (1952).
+//!
+//! The time steps scale with the spacing (a constant Courant number per rung), so each method's
+//! points trace a path from cheap and coarse to fine and expensive. Points run one at a time on
+//! all threads (the wall time is an axis), each preceded by an optional wait for a quiet machine;
+//! the cores other processes kept busy during each point are recorded, and the output says so
+//! when they were many. Writes `points.csv`, `summary.json` and `pareto.{svg,png}` (one panel
+//! per error measure, the Pareto front of all methods marked) to the output folder, and prints a
+//! table and each front.
+
+use crate::machine::{CpuSample, Machine, load_average, today_utc};
+use crate::pareto_chart::{self, ChartPoint, ScatterPanel};
+use crate::stability::ENERGY_GAIN_LIMIT;
+use anyhow::{Context, Result, bail};
+use sph_scenes::{LoadedScene, Overrides};
+use sph_solver::{Method, Simulation};
+use std::fmt::Write as _;
+use std::path::{Path, PathBuf};
+use std::time::{Duration, Instant};
+
+/// Other processes keeping more than this many cores busy during a point make its timing
+/// noisy (on 2 cores, one busy process halves a 2-thread run).
+pub const BUSY_CORES: f64 = 0.3;
+/// The dam break's scene file.
+pub const DAM_BREAK: &str = "scenes/validation/martin_moyce.ron";
+/// The resting tank's scene file.
+pub const TANK: &str = "scenes/validation/hydrostatic_tank.ron";
+/// The experiment's data.
+pub const MARTIN_MOYCE_DATA: &str = "tests/data/martin_moyce_1952.csv";
+/// Simulated seconds of a tank run.
+pub const TANK_DURATION_S: f64 = 1.0;
+
+/// Flags of `cargo xtask accuracy`.
+#[derive(clap::Args, Debug, Clone)]
+pub struct Args {
+    /// A few coarse points per method for CI smoke tests (well under 30 s on 2 cores).
+    #[arg(long)]
+    pub quick: bool,
+    /// Methods to measure, comma separated.
+    #[arg(
+        long,
+        value_enum,
+        value_delimiter = ',',
+        default_value = "wcsph,pcisph,dfsph,pbf"
+    )]
+    pub methods: Vec<crate::stability::MethodArg>,
+    /// Threads of the pool every point runs on [default: all cores].
+    #[arg(long, value_name = "N")]
+    pub threads: Option<usize>,
+    /// Output folder [default: target/accuracy under the workspace root].
+    #[arg(long, value_name = "DIR")]
+    pub out: Option<PathBuf>,
+    /// On a shared machine: before each point, wait while other processes keep more than 0.3
+    /// cores busy, up to this many seconds in all.
+    #[arg(long, value_name = "S", default_value_t = 0.0)]
+    pub wait_quiet: f64,
+}
+
+/// Which scene a point ran.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Case {
+    /// The Martin & Moyce dam break.
+    DamBreak,
+    /// The resting tank.
+    Tank,
+}
+
+impl Case {
+    /// Key for the CSV.
+    pub fn key(self) -> &'static str {
+        match self {
+            Case::DamBreak => "martin_moyce",
+            Case::Tank => "tank",
+        }
+    }
+    /// Scene file, relative to the workspace root.
+    fn file(self) -> &'static str {
+        match self {
+            Case::DamBreak => DAM_BREAK,
+            Case::Tank => TANK,
+        }
+    }
+}
+
+/// One point to run.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Job {
+    /// Scene.
+    pub case: Case,
+    /// Method.
+    pub method: Method,
+    /// Particle spacing (m).
+    pub spacing: f32,
+    /// Time step (s).
+    pub dt: f32,
+}
+
+/// A measured point.
+#[derive(Clone, Debug)]
+pub struct Point {
+    /// What ran.
+    pub job: Job,
+    /// Particles.
+    pub particles: usize,
+    /// Steps taken.
+    pub steps: u64,
+    /// Simulated seconds.
+    pub simulated_s: f64,
+    /// Wall seconds of the step loop (setup excluded).
+    pub wall_s: f64,
+    /// Mean over the steps of the mean compression (`StepStats::density_error_mean`).
+    pub density_error: f64,
+    /// Relative RMS deviation of the surge front from the tabulated experiment (dam break).
+    pub front_error: Option<f64>,
+    /// Mean pressure-solver iterations per step.
+    pub mean_iterations: f64,
+    /// The blow-up, if the run blew up (its errors are then not comparable).
+    pub blow_up: Option<String>,
+    /// Largest rise of kinetic + potential energy above its initial value, relative to it.
+    pub energy_gain: f64,
+    /// Cores other processes kept busy during the point (`None` under half a second).
+    pub other_cores: Option<f64>,
+}
+
+impl Point {
+    /// A run that neither blew up nor gained more than [`ENERGY_GAIN_LIMIT`] of its energy
+    /// (nothing in either scene adds energy): only such runs compete for the Pareto front.
+    pub fn valid(&self) -> bool {
+        self.blow_up.is_none() && self.energy_gain <= ENERGY_GAIN_LIMIT
+    }
+    /// Wall seconds per simulated second: the cost axis.
+    pub fn cost(&self) -> f64 {
+        self.wall_s / self.simulated_s.max(f64::MIN_POSITIVE)
+    }
+}
+
+/// The ladders: resolutions (spacings) and time steps, the steps scaled with the spacing.
+pub fn plan(quick: bool, methods: &[Method]) -> Vec<Job> {
+    // Dam break: a = 0.2 m at a/10 (1000 particles), a/14 (2744), a/20 (8000).
+    // Tank: 0.04 m (1500 particles), 0.03 m (3380).
+    let (dam_spacings, tank_spacings): (&[f32], &[f32]) = if quick {
+        (&[0.02], &[0.04])
+    } else {
+        (&[0.02, 0.2 / 14.0, 0.01], &[0.04, 0.03])
+    };
+    // Steps at the coarsest spacing (ms); finer rungs scale them by spacing / coarsest.
+    let dam_steps = |m: Method| -> &'static [f32] {
+        match (m, quick) {
+            (Method::Wcsph, true) => &[0.25],
+            (_, true) => &[1.0],
+            (Method::Wcsph, false) => &[0.125, 0.25, 0.5],
+            (Method::Dfsph, false) => &[0.5, 1.0, 2.0, 4.0],
+            (_, false) => &[0.5, 1.0, 2.0],
+        }
+    };
+    let tank_steps = |m: Method| -> &'static [f32] {
+        match (m, quick) {
+            (Method::Wcsph, true) => &[0.5],
+            (_, true) => &[4.0],
+            (Method::Wcsph, false) => &[0.25, 0.5, 1.0],
+            (Method::Pcisph, false) => &[1.0, 2.0, 4.0],
+            (_, false) => &[1.0, 2.0, 4.0, 8.0],
+        }
+    };
+    let mut jobs = Vec::new();
+    for &method in methods {
+        for (case, spacings, steps, coarsest) in [
+            (Case::DamBreak, dam_spacings, dam_steps(method), 0.02f32),
+            (Case::Tank, tank_spacings, tank_steps(method), 0.04),
+        ] {
+            for &spacing in spacings {
+                for &dt_ms in steps {
+                    jobs.push(Job {
+                        case,
+                        method,
+                        spacing,
+                        dt: dt_ms * 1e-3 * spacing / coarsest,
+                    });
+                }
+            }
+        }
+    }
+    jobs
+}
+
+/// The tabulated Martin & Moyce surge front, (T, Z).
+pub fn martin_moyce_data(root: &Path) -> Result<Vec<(f64, f64)>> {
+    let path = root.join(MARTIN_MOYCE_DATA);
+    let text =
+        std::fs::read_to_string(&path).with_context(|| format!("reading {}", path.display()))?;
+    let mut data = Vec::new();
+    for line in text.lines().filter(|l| l.starts_with("tabulated,")) {
+        let fields: Vec<&str> = line.split(',').collect();
+        let (Some(t), Some(z)) = (fields.get(1), fields.get(2)) else {
+            bail!("{}: bad line {line:?}", path.display());
+        };
+        data.push((t.trim().parse()?, z.trim().parse()?));
+    }
+    if data.is_empty() {
+        bail!("{}: no tabulated points", path.display());
+    }
+    Ok(data)
+}
+
+/// Waiting for other processes to leave the machine alone (`--wait-quiet`).
+struct Quiet {
+    limit: Duration,
+    waited: Duration,
+}
+
+impl Quiet {
+    /// Waits while other processes keep more than [`BUSY_CORES`] busy, within the limit.
+    fn wait(&mut self) {
+        if self.waited >= self.limit {
+            return;
+        }
+        let start = Instant::now();
+        while let Some(a) = CpuSample::now() {
+            std::thread::sleep(Duration::from_millis(600));
+            let Some(busy) = CpuSample::now().and_then(|b| a.other_cores(&b)) else {
+                break;
+            };
+            if busy <= BUSY_CORES || self.waited + start.elapsed() >= self.limit {
+                break;
+            }
+            std::thread::sleep(Duration::from_secs(2));
+        }
+        self.waited += start.elapsed();
+    }
+}
+
+/// Runs one point on the current thread pool.
+fn measure(scene: &LoadedScene, job: Job, data: &[(f64, f64)]) -> Result<Point> {
+    // Robust to fields the scene crate may add to `Overrides`.
+    #[allow(clippy::needless_update)]
+    let overrides = Overrides {
+        spacing: Some(job.spacing),
+        method: Some(job.method),
+        ..Default::default()
+    };
+    let mut setup = scene.build(&overrides)?;
+    setup.config.time_step = job.dt;
+    let particles = setup.positions.len();
+    // The column's width a: from the wall to the fluid's far edge.
+    let wall = setup.config.container.as_ref().map_or(0.0, |c| c.min.x) as f64;
+    let a = setup
+        .positions
+        .iter()
+        .map(|p| p.x as f64)
+        .fold(f64::MIN, f64::max)
+        + setup.spacing as f64 / 2.0
+        - wall;
+    let g = setup.config.gravity.length() as f64;
+    let spacing = setup.spacing;
+    let mut sim = Simulation::new(setup.config, setup.positions, setup.velocities)?;
+    let energy = |s: &sph_solver::StepStats| s.kinetic_energy + s.potential_energy;
+    let initial = energy(sim.last_stats());
+    let (mut error_sum, mut iterations, mut steps, mut gain) = (0.0f64, 0.0f64, 0u64, 0.0f64);
+    let mut blow_up = None;
+    let mut squared = 0.0;
+    let started = Instant::now();
+    let mut step_until = |sim: &mut Simulation, t: f64| -> bool {
+        while sim.time() < t - 1e-12 {
+            match sim.step() {
+                Ok(s) => {
+                    steps += 1;
+                    error_sum += s.density_error_mean as f64;
+                    iterations += s.solver_iterations as f64;
+                    gain = gain.max((energy(&s) - initial) / initial.abs().max(f64::MIN_POSITIVE));
+                }
+                Err(e) => {
+                    blow_up = Some(e.to_string());
+                    return false;
+                }
+            }
+        }
+        true
+    };
+    let mut front_error = None;
+    match job.case {
+        Case::DamBreak => {
+            let time_scale = (2.0 * g / a).sqrt();
+            let mut complete = true;
+            for &(t_nondim, z_exp) in data {
+                if !step_until(&mut sim, t_nondim / time_scale) {
+                    complete = false;
+                    break;
+                }
+                let front =
+                    sph_solver::diagnostics::surge_front(&sim.particles().positions, spacing)
+                        .unwrap_or(0.0)
+                        - wall;
+                squared += ((front / a - z_exp) / z_exp).powi(2);
+            }
+            if complete {
+                front_error = Some((squared / data.len() as f64).sqrt());
+            }
+        }
+        Case::Tank => {
+            step_until(&mut sim, TANK_DURATION_S);
+        }
+    }
+    let wall_s = started.elapsed().as_secs_f64();
+    Ok(Point {
+        job,
+        particles,
+        steps,
+        simulated_s: sim.time(),
+        wall_s,
+        density_error: if steps > 0 {
+            error_sum / steps as f64
+        } else {
+            0.0
+        },
+        front_error,
+        mean_iterations: if steps > 0 {
+            iterations / steps as f64
+        } else {
+            0.0
+        },
+        blow_up,
+        energy_gain: gain,
+        other_cores: None,
+    })
+}
+
+/// Indices of the points on the Pareto front of (cost, error), both minimised: no other point
+/// is at most as costly and at most as wrong, and better in one. Sorted by cost.
+pub fn pareto_front(points: &[(f64, f64)]) -> Vec<usize> {
+    let mut order: Vec<usize> = (0..points.len())
+        .filter(|&i| points[i].0.is_finite() && points[i].1.is_finite())
+        .collect();
+    order.sort_by(|&a, &b| {
+        points[a]
+            .0
+            .total_cmp(&points[b].0)
+            .then(points[a].1.total_cmp(&points[b].1))
+    });
+    let mut front = Vec::new();
+    let mut best = f64::INFINITY;
+    for i in order {
+        if points[i].1 < best {
+            best = points[i].1;
+            front.push(i);
+        }
+    }
+    front
+}
+
+/// The measures a panel plots.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+enum Measure {
+    Front,
+    DamDensity,
+    TankDensity,
+}
+
+impl Measure {
+    /// The panels, in chart order.
+    const ALL: [Measure; 3] = [Measure::Front, Measure::DamDensity, Measure::TankDensity];
+    /// Key for the CSV and JSON.
+    fn key(self) -> &'static str {
+        match self {
+            Measure::Front => "martin_moyce_front_error",
+            Measure::DamDensity => "martin_moyce_density_error",
+            Measure::TankDensity => "tank_density_error",
+        }
+    }
+    /// Panel title.
+    fn title(self) -> &'static str {
+        match self {
+            Measure::Front => "Dam break: surge front vs Martin & Moyce (relative RMS)",
+            Measure::DamDensity => "Dam break: mean compression",
+            Measure::TankDensity => "Resting tank: mean compression",
+        }
+    }
+    /// The point's value, in percent, if it belongs to this panel (blown-up runs do not).
+    fn value(self, p: &Point) -> Option<f64> {
+        if p.blow_up.is_some() {
+            return None;
+        }
+        match (self, p.job.case) {
+            (Measure::Front, Case::DamBreak) => p.front_error.map(|e| e * 100.0),
+            (Measure::DamDensity, Case::DamBreak) | (Measure::TankDensity, Case::Tank) => {
+                Some(p.density_error * 100.0)
+            }
+            _ => None,
+        }
+    }
+}
+
+/// Indices (into `points`) of the Pareto front of a measure, cheapest first, among the valid
+/// points (see [`Point::valid`]).
+fn front_of(measure: Measure, points: &[Point]) -> Vec<usize> {
+    let idx: Vec<usize> = (0..points.len())
+        .filter(|&i| points[i].valid() && measure.value(&points[i]).is_some())
+        .collect();
+    let xy: Vec<(f64, f64)> = idx
+        .iter()
+        .map(|&i| {
+            (
+                points[i].cost(),
+                measure.value(&points[i]).unwrap_or(f64::NAN),
+            )
+        })
+        .collect();
+    pareto_front(&xy).into_iter().map(|f| idx[f]).collect()
+}
+
+/// Runs `cargo xtask accuracy`.
+pub fn run(args: Args) -> Result<()> {
+    let root = crate::workspace_root();
+    let out = args
+        .out
+        .clone()
+        .unwrap_or_else(|| root.join("target/accuracy"));
+    std::fs::create_dir_all(&out).with_context(|| format!("creating {}", out.display()))?;
+    let machine = Machine::probe();
+    let threads = args.threads.unwrap_or(machine.cores).max(1);
+    let pool = rayon::ThreadPoolBuilder::new()
+        .num_threads(threads)
+        .build()
+        .context("building the thread pool")?;
+    let methods: Vec<Method> = {
+        let mut m: Vec<Method> = Vec::new();
+        for a in &args.methods {
+            if !m.contains(&a.method()) {
+                m.push(a.method());
+            }
+        }
+        m
+    };
+    let jobs = plan(args.quick, &methods);
+    let data = martin_moyce_data(&root)?;
+    let load = |case: Case| {
+        sph_scenes::load(root.join(case.file())).with_context(|| format!("loading {}", case.file()))
+    };
+    let (dam, tank) = (load(Case::DamBreak)?, load(Case::Tank)?);
+    let command = crate::command_line();
+    let date = today_utc();
+    let load_before = load_average();
+    let mut quiet = Quiet {
+        limit: Duration::from_secs_f64(args.wait_quiet.max(0.0)),
+        waited: Duration::ZERO,
+    };
+    eprintln!(
+        "accuracy: {} points, one at a time on {threads} threads",
+        jobs.len()
+    );
+    let started = Instant::now();
+    let mut points = Vec::new();
+    for (k, &job) in jobs.iter().enumerate() {
+        quiet.wait();
+        let scene = match job.case {
+            Case::DamBreak => &dam,
+            Case::Tank => &tank,
+        };
+        let before = CpuSample::now();
+        let mut point = pool.install(|| measure(scene, job, &data))?;
+        point.other_cores = before
+            .zip(CpuSample::now())
+            .and_then(|(a, b)| a.other_cores(&b));
+        eprintln!(
+            "[{:>2}/{}] {:<12} {:<6} {:>5} particles dt {:>7.4} ms: {:>8.2} wall s/sim s, density {:.3} %{}, energy {:+.2} %{}{}",
+            k + 1,
+            jobs.len(),
+            job.case.key(),
+            job.method.name(),
+            point.particles,
+            job.dt as f64 * 1e3,
+            point.cost(),
+            point.density_error * 100.0,
+            point
+                .front_error
+                .map(|e| format!(", front {:.1} %", e * 100.0))
+                .unwrap_or_default(),
+            point.energy_gain * 100.0,
+            point
+                .other_cores
+                .filter(|&c| c > BUSY_CORES)
+                .map(|c| format!(" [other processes: {c:.2} cores]"))
+                .unwrap_or_default(),
+            point
+                .blow_up
+                .as_ref()
+                .map(|b| format!(" BLEW UP: {b}"))
+                .unwrap_or_default(),
+        );
+        points.push(point);
+    }
+    let wall = started.elapsed().as_secs_f64();
+    let load_after = load_average();
+    let disturbed = points
+        .iter()
+        .filter(|p| p.other_cores.unwrap_or(0.0) > BUSY_CORES)
+        .count();
+    let noisy = disturbed * 5 > points.len();
+
+    let csv = out.join("points.csv");
+    std::fs::write(&csv, points_csv(&points, &Measure::ALL))
+        .with_context(|| format!("writing {}", csv.display()))?;
+
+    let mut caption = format!("{}; {command}; {date}", machine.describe());
+    if noisy {
+        caption.push_str(&format!(
+            "; NOISY: other processes kept > {BUSY_CORES} cores busy during {disturbed} of {} points",
+            points.len()
+        ));
+    }
+    let panels: Vec<ScatterPanel> = Measure::ALL
+        .iter()
+        .map(|&m| scatter_panel(m, &points))
+        .collect();
+    let svg = out.join("pareto.svg");
+    let png = out.join("pareto.png");
+    pareto_chart::draw(
+        &svg,
+        &png,
+        "Accuracy against cost: every method over resolutions and time steps",
+        &caption,
+        &panels,
+    )?;
+
+    let summary = summary_json(
+        &points,
+        &machine,
+        &command,
+        &date,
+        wall,
+        quiet.waited.as_secs_f64(),
+        [load_before, load_after],
+        disturbed,
+    );
+    let json = out.join("summary.json");
+    std::fs::write(&json, serde_json::to_string_pretty(&summary)? + "\n")
+        .with_context(|| format!("writing {}", json.display()))?;
+
+    print!("{}", fronts_text(&points));
+    if noisy {
+        println!(
+            "\nNOTE: timings are from a noisy shared machine: other processes kept more than {BUSY_CORES} cores busy during {disturbed} of {} points (column other_cores_busy); rerun with --wait-quiet",
+            points.len()
+        );
+    }
+    println!(
+        "\naccuracy took {wall:.1} s ({:.1} s of it waiting for a quiet machine); wrote {}, {}, {}, {}",
+        quiet.waited.as_secs_f64(),
+        csv.display(),
+        svg.display(),
+        png.display(),
+        json.display()
+    );
+    Ok(())
+}
+
+/// Position of a method in `Method::ALL` (its colour).
+fn method_index(m: Method) -> usize {
+    Method::ALL.iter().position(|&x| x == m).unwrap_or(0)
+}
+
+/// The chart panel of one measure.
+fn scatter_panel(measure: Measure, points: &[Point]) -> ScatterPanel {
+    let front_points = front_of(measure, points);
+    let mut chart_points = Vec::new();
+    let mut front = Vec::new();
+    for (i, p) in points.iter().enumerate() {
+        if let Some(v) = measure.value(p) {
+            if let Some(rank) = front_points.iter().position(|&f| f == i) {
+                front.push((rank, chart_points.len()));
+            }
+            chart_points.push(ChartPoint {
+                cost: p.cost(),
+                error: v,
+                series: method_index(p.job.method),
+                resolution: resolution_rank(points, p),
+                valid: p.valid(),
+                label: format!("{}", (p.job.dt as f64 * 1e3 * 1e4).round() / 1e4),
+            });
+        }
+    }
+    front.sort_unstable();
+    ScatterPanel {
+        title: measure.title().to_owned(),
+        y_label: "error (%)".to_owned(),
+        points: chart_points,
+        front: front.into_iter().map(|(_, k)| k).collect(),
+    }
+}
+
+/// 0 for the coarsest spacing of the point's scene, 1 for the next, ...
+fn resolution_rank(points: &[Point], p: &Point) -> usize {
+    let mut spacings: Vec<f32> = points
+        .iter()
+        .filter(|q| q.job.case == p.job.case)
+        .map(|q| q.job.spacing)
+        .collect();
+    spacings.sort_by(|a, b| b.total_cmp(a));
+    spacings.dedup();
+    spacings
+        .iter()
+        .position(|&s| s == p.job.spacing)
+        .unwrap_or(0)
+}
+
+/// Quotes a CSV field that needs it.
+fn csv_field(s: &str) -> String {
+    if s.contains([',', '"', '\n']) {
+        format!("\"{}\"", s.replace('"', "\"\""))
+    } else {
+        s.to_owned()
+    }
+}
+
+/// Every point as CSV, with whether it is on each panel's Pareto front.
+fn points_csv(points: &[Point], measures: &[Measure]) -> String {
+    let on_front: Vec<Vec<bool>> = measures
+        .iter()
+        .map(|&m| {
+            let mut flags = vec![false; points.len()];
+            for i in front_of(m, points) {
+                flags[i] = true;
+            }
+            flags
+        })
+        .collect();
+    let mut s = String::from(
+        "scene,method,spacing,particles,dt_ms,steps,simulated_s,wall_s,wall_s_per_simulated_s,\
+         density_error_mean,front_error_rms,mean_iterations,energy_gain,valid,other_cores_busy,blow_up",
+    );
+    for m in measures {
+        let _ = write!(s, ",pareto_{}", m.key());
+    }
+    s.push('\n');
+    for (i, p) in points.iter().enumerate() {
+        let _ = write!(
+            s,
+            "{},{},{},{},{:.5},{},{:.4},{:.4},{:.4},{:.6},{},{:.2},{:.5},{},{},{}",
+            p.job.case.key(),
+            p.job.method.name(),
+            p.job.spacing,
+            p.particles,
+            p.job.dt as f64 * 1e3,
+            p.steps,
+            p.simulated_s,
+            p.wall_s,
+            p.cost(),
+            p.density_error,
+            p.front_error.map(|e| format!("{e:.5}")).unwrap_or_default(),
+            p.mean_iterations,
+            p.energy_gain,
+            p.valid(),
+            p.other_cores.map(|c| format!("{c:.2}")).unwrap_or_default(),
+            csv_field(p.blow_up.as_deref().unwrap_or("")),
+        );
+        for flags in &on_front {
+            let _ = write!(s, ",{}", flags[i]);
+        }
+        s.push('\n');
+    }
+    s
+}
+
+#[allow(clippy::too_many_arguments)]
+fn summary_json(
+    points: &[Point],
+    machine: &Machine,
+    command: &str,
+    date: &str,
+    wall: f64,
+    waited: f64,
+    load: [Option<f64>; 2],
+    disturbed: usize,
+) -> serde_json::Value {
+    use serde_json::{Map, Value, json};
+    let round = |v: f64| (v * 1e5).round() / 1e5;
+    let mut fronts = Map::new();
+    for m in Measure::ALL {
+        let front: Vec<Value> = front_of(m, points)
+            .into_iter()
+            .map(|i| {
+                let p = &points[i];
+                json!({
+                    "method": p.job.method.name(),
+                    "particles": p.particles,
+                    "dt_ms": round(p.job.dt as f64 * 1e3),
+                    "wall_s_per_simulated_s": round(p.cost()),
+                    "error_percent": m.value(p).map(round),
+                })
+            })
+            .collect();
+        fronts.insert(m.key().to_owned(), Value::Array(front));
+    }
+    json!({
+        "command": command,
+        "date": date,
+        "machine": { "cores": machine.cores, "cpu": machine.cpu },
+        "load_average_1min": { "before": load[0], "after": load[1] },
+        "wall_seconds": round(wall),
+        "seconds_waited_for_a_quiet_machine": round(waited),
+        "points": points.len(),
+        "points_disturbed_by_other_processes": disturbed,
+        "blow_ups": points.iter().filter(|p| p.blow_up.is_some()).count(),
+        "gained_energy": points
+            .iter()
+            .filter(|p| p.blow_up.is_none() && !p.valid())
+            .count(),
+        "energy_gain_limit": ENERGY_GAIN_LIMIT,
+        "pareto_fronts": Value::Object(fronts),
+    })
+}
+
+/// The Pareto front of each panel as text.
+fn fronts_text(points: &[Point]) -> String {
+    let mut s = String::new();
+    let _ = writeln!(
+        s,
+        "{:<12} {:<6} {:>9} {:>9} {:>9} {:>11} {:>9} {:>9} {:>6}  note",
+        "scene",
+        "method",
+        "particles",
+        "dt (ms)",
+        "steps",
+        "wall/sim s",
+        "density%",
+        "front%",
+        "busy"
+    );
+    for p in points {
+        let _ = writeln!(
+            s,
+            "{:<12} {:<6} {:>9} {:>9.4} {:>9} {:>11.3} {:>9.4} {:>9} {:>8.2} {:>6}  {}",
+            p.job.case.key(),
+            p.job.method.name(),
+            p.particles,
+            p.job.dt as f64 * 1e3,
+            p.steps,
+            p.cost(),
+            p.density_error * 100.0,
+            p.front_error
+                .map(|e| format!("{:.2}", e * 100.0))
+                .unwrap_or_default(),
+            p.energy_gain * 100.0,
+            p.other_cores.map(|c| format!("{c:.2}")).unwrap_or_default(),
+            match (&p.blow_up, p.valid()) {
+                (Some(b), _) => format!("blew up: {b}"),
+                (None, false) => "gained energy: not on the front".to_owned(),
+                _ => String::new(),
+            },
+        );
+    }
+    for m in Measure::ALL {
+        let _ = writeln!(
+            s,
+            "\nPareto front, {} (cheapest first; runs that gained energy excluded):",
+            m.title()
+        );
+        for i in front_of(m, points) {
+            let p = &points[i];
+            let _ = writeln!(
+                s,
+                "  {:<6} {:>5} particles dt {:>7.4} ms: {:>8.3} wall s/sim s, {:.3} %",
+                p.job.method.name(),
+                p.particles,
+                p.job.dt as f64 * 1e3,
+                p.cost(),
+                m.value(p).unwrap_or(f64::NAN)
+            );
+        }
+    }
+    s
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn pareto_front_keeps_only_undominated_points() {
+        let pts = [(1.0, 5.0), (2.0, 3.0), (3.0, 4.0), (4.0, 1.0), (0.5, 9.0)];
+        assert_eq!(pareto_front(&pts), vec![4, 0, 1, 3]);
+        assert_eq!(pareto_front(&[(1.0, f64::NAN), (2.0, 1.0)]), vec![1]);
+    }
+
+    #[test]
+    fn time_steps_scale_with_the_spacing() {
+        let jobs = plan(false, &[Method::Wcsph]);
+        let coarse = jobs
+            .iter()
+            .find(|j| j.case == Case::DamBreak && j.spacing == 0.02)
+            .unwrap();
+        let fine = jobs
+            .iter()
+            .find(|j| j.case == Case::DamBreak && j.spacing == 0.01)
+            .unwrap();
+        assert!((fine.dt / coarse.dt - 0.5).abs() < 1e-6);
+        assert!(plan(true, &Method::ALL).len() <= 8);
+    }
+
+    #[test]
+    fn the_experiment_is_read() {
+        let data = martin_moyce_data(&crate::workspace_root()).unwrap();
+        assert_eq!(data.len(), 15);
+        assert_eq!(data[0], (0.41, 1.11));
+    }
+}

@@ -1,0 +1,1899 @@
+//! `cargo xtask bench-peers`: the dam break in sph (DFSPH and WCSPH) and in salva3d 0.11 (the
+//! Rust SPH library, DFSPH), same particles, spacing, kernel radius, time step and density-error
+//! tolerance, all threads for both; the physics is compared (particle counts, spacing,
+//! tolerance, the surge front after the same simulated time) before the speeds are.
+//!
+//! Both sides run as child processes, so each run's peak resident memory (`VmHWM`) is its own:
+//! salva3d's through `xtask/peers/salva` (a cargo project of its own, with its own lock file,
+//! which the main workspace and CI never build), sph's through this same executable with the
+//! hidden `--worker` flag (the library, as an application would use it: `sph_scenes::load`,
+//! `build`, `Simulation::step`). At every rung of the particle ladder the three runs alternate,
+//! `--repeats` times, and the median of each side's particle-steps per second is kept; the cores
+//! other processes kept busy during each run are recorded.
+//!
+//! Then the peak memory at `--memory-particles` (default 1,000,000), 3 steps: sph's WCSPH and
+//! DFSPH through the library, WCSPH through the `sph` command (`sph run … --steps 3 --format
+//! none`), and salva3d's DFSPH.
+//!
+//! Writes `bench_peers.csv` (one row per rung and method), `bench_peers_runs.csv` (every run),
+//! `bench_peers_memory.csv`, `bench_peers.json` (machine, command, physics check) and the chart
+//! `bench_peers.{svg,png}` into `--out` (default `docs/performance`, or `target/bench-peers`
+//! with `--quick`), and prints a table.
+
+use crate::chart;
+use crate::machine::{CpuSample, Machine, load_average, today_utc};
+use anyhow::{Context, Result, anyhow, bail};
+use plotters::coord::Shift;
+use plotters::prelude::*;
+use plotters::style::FontStyle;
+use serde_json::{Value, json};
+use sph_scenes::{LoadedScene, Overrides};
+use sph_solver::{Method, Simulation, TimeStepping, WallModel};
+use std::fmt::Write as _;
+use std::path::{Path, PathBuf};
+use std::process::{Command, Stdio};
+use std::time::{Duration, Instant};
+
+/// The scene both libraries simulate.
+const SCENE: &str = "scenes/dam_break.ron";
+/// The particle ladder (fluid particles), cut at `--max-particles`.
+const LADDER: [u64; 6] = [1_000, 8_000, 27_000, 64_000, 125_000, 216_000];
+/// The surge front is this quantile of the fluid's x coordinates (spray does not count).
+const FRONT_QUANTILE: f64 = 0.998;
+/// The physics check passes when the two DFSPH fronts differ by at most this fraction.
+const FRONT_AGREEMENT: f64 = 0.10;
+/// A run that gains more than this fraction of its initial energy (kinetic + potential) is
+/// flagged: nothing in the dam break adds energy.
+const ENERGY_GAIN: f64 = 0.005;
+/// A run timed while other processes kept more than this many cores busy counts as disturbed.
+const BUSY_CORES: f64 = 0.3;
+/// A disturbed run shorter than this (s) is run once more.
+const RETRY_UNDER_S: f64 = 30.0;
+/// Steps of the memory measurement.
+const MEMORY_STEPS: usize = 3;
+/// Relative path of the salva3d peer project.
+const PEER_MANIFEST: &str = "xtask/peers/salva/Cargo.toml";
+const FONT_FAMILY: &str = "sans-serif";
+
+/// Flags of `cargo xtask bench-peers`.
+#[derive(clap::Args, Debug, Clone)]
+pub struct Args {
+    /// A smoke run: 1000 particles, 0.1 s simulated, one repeat, memory at 8000 particles with
+    /// the library only; writes to target/bench-peers.
+    #[arg(long)]
+    pub quick: bool,
+    /// Largest rung of the ladder 1000, 8000, 27000, 64000, 125000, 216000 fluid particles
+    /// [default: 27000, or 1000 with --quick].
+    #[arg(long, value_name = "N")]
+    pub max_particles: Option<u64>,
+    /// Runs of each side at each rung (interleaved); the median is reported [default: 3, or 1
+    /// with --quick].
+    #[arg(long, value_name = "R")]
+    pub repeats: Option<usize>,
+    /// Simulated seconds of every run; the fronts are compared at its end [default: 0.3, or 0.1
+    /// with --quick].
+    #[arg(long, value_name = "S")]
+    pub duration: Option<f64>,
+    /// DFSPH time step (s) at the scene's spacing (0.05 m), scaled with the spacing (constant
+    /// Courant number); the same for both libraries.
+    #[arg(long, value_name = "S", default_value_t = 0.002)]
+    pub dfsph_dt: f32,
+    /// Density-error tolerance of both DFSPH solvers: the mean over all particles of
+    /// max(ρ/ρ0 − 1, 0) [default: sph's default, 0.001].
+    #[arg(long, value_name = "TOL")]
+    pub tolerance: Option<f32>,
+    /// Threads of both libraries [default: all cores].
+    #[arg(long, value_name = "N")]
+    pub threads: Option<usize>,
+    /// Particle count of the peak-memory measurement (sph WCSPH and DFSPH, salva3d DFSPH, 3
+    /// steps); 0 skips it [default: 1000000, or 8000 with --quick, sph only].
+    #[arg(long, value_name = "N")]
+    pub memory_particles: Option<u64>,
+    /// Output folder [default: docs/performance, or target/bench-peers with --quick].
+    #[arg(long, value_name = "DIR")]
+    pub out: Option<PathBuf>,
+    /// On a shared machine: before each run, wait while other processes keep more than 0.3
+    /// cores busy, up to this many seconds in all.
+    #[arg(long, value_name = "S", default_value_t = 0.0)]
+    pub wait_quiet: f64,
+    /// Internal: run one sph configuration (JSON) and print its result as one JSON line.
+    #[arg(long, hide = true, value_name = "JSON")]
+    pub worker: Option<String>,
+}
+
+/// The plan after defaults.
+#[derive(Clone, Debug)]
+struct Plan {
+    ladder: Vec<u64>,
+    repeats: usize,
+    duration: f64,
+    dfsph_dt: f32,
+    tolerance: f32,
+    threads: usize,
+    memory_particles: u64,
+    memory_with_cli: bool,
+    wait_quiet: Duration,
+    out: PathBuf,
+}
+
+impl Plan {
+    fn from_args(args: &Args, root: &Path, cores: usize) -> Result<Self> {
+        let max = args
+            .max_particles
+            .unwrap_or(if args.quick { 1_000 } else { 27_000 });
+        let ladder: Vec<u64> = LADDER.iter().copied().filter(|&n| n <= max).collect();
+        if ladder.is_empty() {
+            bail!("--max-particles must be at least {}", LADDER[0]);
+        }
+        let repeats = args.repeats.unwrap_or(if args.quick { 1 } else { 3 });
+        if repeats == 0 {
+            bail!("--repeats must be at least 1");
+        }
+        let duration = args.duration.unwrap_or(if args.quick { 0.1 } else { 0.3 });
+        if !(duration.is_finite() && duration > 0.0) {
+            bail!("--duration must be positive, got {duration}");
+        }
+        if !(args.dfsph_dt.is_finite() && args.dfsph_dt > 0.0) {
+            bail!("--dfsph-dt must be positive, got {}", args.dfsph_dt);
+        }
+        let tolerance = args
+            .tolerance
+            .unwrap_or(sph_solver::PressureSolverSettings::default().tolerance);
+        if !(tolerance.is_finite() && tolerance > 0.0) {
+            bail!("--tolerance must be positive, got {tolerance}");
+        }
+        let out = args.out.clone().unwrap_or_else(|| {
+            if args.quick {
+                root.join("target").join("bench-peers")
+            } else {
+                root.join("docs").join("performance")
+            }
+        });
+        Ok(Self {
+            ladder,
+            repeats,
+            duration,
+            dfsph_dt: args.dfsph_dt,
+            tolerance,
+            threads: args.threads.unwrap_or(cores).max(1),
+            memory_particles: args.memory_particles.unwrap_or(if args.quick {
+                8_000
+            } else {
+                1_000_000
+            }),
+            memory_with_cli: !args.quick,
+            wait_quiet: Duration::from_secs_f64(args.wait_quiet.max(0.0)),
+            out,
+        })
+    }
+}
+
+/// Which simulation a run is.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+enum Side {
+    /// salva3d's DFSPH.
+    Salva,
+    /// sph's DFSPH.
+    Dfsph,
+    /// sph's WCSPH (our own rows; no peer).
+    Wcsph,
+}
+
+impl Side {
+    const ALL: [Side; 3] = [Side::Salva, Side::Dfsph, Side::Wcsph];
+    fn key(self) -> &'static str {
+        match self {
+            Side::Salva => "salva3d_dfsph",
+            Side::Dfsph => "sph_dfsph",
+            Side::Wcsph => "sph_wcsph",
+        }
+    }
+    fn label(self) -> &'static str {
+        match self {
+            Side::Salva => "salva3d 0.11 DFSPH",
+            Side::Dfsph => "sph DFSPH",
+            Side::Wcsph => "sph WCSPH",
+        }
+    }
+    fn method(self) -> Method {
+        match self {
+            Side::Salva | Side::Dfsph => Method::Dfsph,
+            Side::Wcsph => Method::Wcsph,
+        }
+    }
+}
+
+/// One rung of the ladder: the spacing and what both sides are told.
+#[derive(Clone, Debug)]
+struct Rung {
+    target: u64,
+    spacing: f32,
+    /// Time step and step count of the DFSPH runs (both libraries) and of WCSPH.
+    dfsph: (f32, usize),
+    wcsph: (f32, usize),
+    /// The salva3d command line, derived from sph's DFSPH setup.
+    salva_args: Vec<String>,
+    /// sph's DFSPH setup as built here (for the physics check).
+    fluid_particles: u64,
+    support: f32,
+    mass: f32,
+    divergence_tolerance: f32,
+    min_iterations: u32,
+    max_iterations: u32,
+}
+
+/// What one child process reported (both sides print the same keys).
+#[derive(Clone, Debug)]
+struct Run {
+    side: Side,
+    target: u64,
+    repeat: usize,
+    json: Value,
+    /// Cores other processes kept busy while it ran (the child's own CPU time excluded).
+    other_cores: Option<f64>,
+}
+
+impl Run {
+    fn f(&self, key: &str) -> f64 {
+        self.json
+            .get(key)
+            .and_then(Value::as_f64)
+            .unwrap_or(f64::NAN)
+    }
+    fn u(&self, key: &str) -> u64 {
+        self.json.get(key).and_then(Value::as_u64).unwrap_or(0)
+    }
+    /// Whether other processes kept more than [`BUSY_CORES`] busy while it ran (unknown for
+    /// runs under half a second: not disturbed).
+    fn disturbed(&self) -> bool {
+        self.other_cores.is_some_and(|c| c > BUSY_CORES)
+    }
+    fn status(&self) -> &str {
+        self.json
+            .get("status")
+            .and_then(Value::as_str)
+            .unwrap_or("ok")
+    }
+}
+
+/// The median over repeats of one side at one rung (over the undisturbed repeats, if any).
+#[derive(Clone, Debug)]
+struct Row {
+    side: Side,
+    target: u64,
+    threads: usize,
+    fluid: u64,
+    boundary: u64,
+    spacing: f64,
+    dt: f64,
+    steps: u64,
+    /// Median, min and max over the repeats.
+    particle_steps_per_s: [f64; 3],
+    first_step_s: f64,
+    peak_rss: u64,
+    baseline_rss: u64,
+    initial_front: f64,
+    half_front: f64,
+    front: f64,
+    max_speed: f64,
+    outside: u64,
+    initial_energy: f64,
+    final_energy: f64,
+    mean_iterations: Option<f64>,
+    density_error: Option<f64>,
+    other_cores_max: Option<f64>,
+    /// Median over the repeats of the cores the run kept busy.
+    cpu_cores: f64,
+    status: String,
+    /// Runs made, and those the timing figures come from (the undisturbed ones, if any).
+    repeats: usize,
+    timed_repeats: usize,
+}
+
+impl Row {
+    fn median(&self) -> f64 {
+        self.particle_steps_per_s[0]
+    }
+    fn ms_per_step(&self) -> f64 {
+        1e3 * self.fluid as f64 / self.median()
+    }
+    /// Wall seconds per simulated second (steps after the first).
+    fn wall_per_simulated_s(&self) -> f64 {
+        self.ms_per_step() * 1e-3 / self.dt
+    }
+    fn bytes_per_particle(&self) -> f64 {
+        self.peak_rss as f64 / self.fluid as f64
+    }
+    /// Relative change of kinetic + potential energy over the run.
+    fn energy_change(&self) -> f64 {
+        (self.final_energy - self.initial_energy) / self.initial_energy.abs()
+    }
+}
+
+/// The physics check at one rung.
+#[derive(Clone, Debug)]
+struct Check {
+    target: u64,
+    counts_equal: bool,
+    spacing_equal: bool,
+    support_equal: bool,
+    tolerance_equal: bool,
+    initial_front: [f64; 2],
+    front: [f64; 2],
+    half_front: [f64; 2],
+    /// |salva − sph| / sph of the final front.
+    front_difference: f64,
+    /// sph WCSPH's final front, and salva's difference to it (a second reference).
+    wcsph_front: f64,
+    wcsph_difference: f64,
+    /// Relative change of kinetic + potential energy over the run: salva, sph DFSPH, sph WCSPH.
+    energy_change: [f64; 3],
+    salva_outside: u64,
+    agree: bool,
+    note: String,
+}
+
+/// Memory at `--memory-particles`.
+#[derive(Clone, Debug)]
+struct MemoryRow {
+    how: String,
+    method: &'static str,
+    particles: u64,
+    threads: usize,
+    peak_rss: u64,
+    steps: usize,
+    wall_s: f64,
+}
+
+// ---------------------------------------------------------------------------------------------
+// The worker: one sph run in this process.
+
+/// One sph run, as the parent asks for it.
+struct WorkerSpec {
+    scene: PathBuf,
+    method: Method,
+    spacing: f32,
+    dt: f32,
+    steps: usize,
+    tolerance: f32,
+    threads: usize,
+    /// Wall model other than the scene's (a diagnostic of the physics check).
+    walls: Option<WallModel>,
+}
+
+/// The name of a wall model in the worker's JSON.
+fn wall_model_name(model: WallModel) -> &'static str {
+    match model {
+        WallModel::Projection => "projection",
+        WallModel::DensityMap => "density_map",
+        WallModel::Particles => "particles",
+    }
+}
+
+impl WorkerSpec {
+    fn to_json(&self) -> String {
+        json!({
+            "scene": self.scene,
+            "method": self.method.name(),
+            "spacing": self.spacing,
+            "dt": self.dt,
+            "steps": self.steps,
+            "tolerance": self.tolerance,
+            "threads": self.threads,
+            "walls": self.walls.map(wall_model_name),
+        })
+        .to_string()
+    }
+    fn from_json(text: &str) -> Result<Self> {
+        let v: Value = serde_json::from_str(text).context("parsing --worker")?;
+        let num = |k: &str| {
+            v.get(k)
+                .and_then(Value::as_f64)
+                .ok_or_else(|| anyhow!("--worker: missing number {k}"))
+        };
+        let method = v
+            .get("method")
+            .and_then(Value::as_str)
+            .and_then(Method::from_name)
+            .ok_or_else(|| anyhow!("--worker: missing or unknown method"))?;
+        Ok(Self {
+            scene: PathBuf::from(
+                v.get("scene")
+                    .and_then(Value::as_str)
+                    .ok_or_else(|| anyhow!("--worker: missing scene"))?,
+            ),
+            method,
+            spacing: num("spacing")? as f32,
+            dt: num("dt")? as f32,
+            steps: num("steps")? as usize,
+            tolerance: num("tolerance")? as f32,
+            threads: num("threads")? as usize,
+            walls: match v.get("walls").and_then(Value::as_str) {
+                None => None,
+                Some(name) => Some(
+                    [
+                        WallModel::Projection,
+                        WallModel::DensityMap,
+                        WallModel::Particles,
+                    ]
+                    .into_iter()
+                    .find(|m| wall_model_name(*m) == name)
+                    .ok_or_else(|| anyhow!("--worker: unknown walls {name:?}"))?,
+                ),
+            },
+        })
+    }
+}
+
+/// A field of `/proc/<pid>/status` in bytes (`VmHWM:`, `VmRSS:`).
+fn proc_status_bytes(pid: &str, field: &str) -> Option<u64> {
+    let status = std::fs::read_to_string(format!("/proc/{pid}/status")).ok()?;
+    let line = status.lines().find(|l| l.starts_with(field))?;
+    let kb: u64 = line.split_whitespace().nth(1)?.parse().ok()?;
+    Some(kb * 1024)
+}
+
+/// The value at quantile `q` (nearest rank on `(n − 1)·q`; the peer uses the same rule).
+fn quantile(values: &mut [f32], q: f64) -> f64 {
+    if values.is_empty() {
+        return f64::NAN;
+    }
+    values.sort_by(f32::total_cmp);
+    let i = ((values.len() - 1) as f64 * q).round() as usize;
+    f64::from(values[i.min(values.len() - 1)])
+}
+
+fn front(sim: &Simulation) -> f64 {
+    let mut xs: Vec<f32> = sim.particles().positions.iter().map(|p| p.x).collect();
+    quantile(&mut xs, FRONT_QUANTILE)
+}
+
+fn finite(x: f64) -> Value {
+    if x.is_finite() { json!(x) } else { Value::Null }
+}
+
+/// Runs one sph configuration and prints one JSON line (the salva peer's keys and more).
+fn worker(spec: &str) -> Result<()> {
+    let baseline_rss = proc_status_bytes("self", "VmRSS:");
+    let spec = WorkerSpec::from_json(spec)?;
+    let scene = sph_scenes::load(&spec.scene)
+        .with_context(|| format!("loading {}", spec.scene.display()))?;
+    let mut setup = scene.build(&Overrides {
+        spacing: Some(spec.spacing),
+        method: Some(spec.method),
+    })?;
+    setup.config.time_step = spec.dt;
+    setup.config.time_stepping = TimeStepping::Fixed;
+    setup.config.solver.tolerance = spec.tolerance;
+    if let Some(walls) = spec.walls {
+        setup.config.wall_model = walls;
+    }
+    let config = setup.config.clone();
+    let container = config.container.clone();
+    let fluid = setup.positions.len();
+    let pool = rayon::ThreadPoolBuilder::new()
+        .num_threads(spec.threads.max(1))
+        .build()
+        .context("building a rayon pool")?;
+    let result = pool.install(|| -> Result<Value> {
+        let mut sim = Simulation::new(setup.config, setup.positions, setup.velocities)?;
+        let initial_front = front(&sim);
+        let energy = |sim: &Simulation| {
+            let s = sim.last_stats();
+            s.kinetic_energy + s.potential_energy
+        };
+        let initial_energy = energy(&sim);
+        let mut half_front = f64::NAN;
+        let mut step_s = Vec::with_capacity(spec.steps);
+        let mut iterations = 0u64;
+        let mut density_error = 0.0f64;
+        let mut status = "ok".to_owned();
+        let started = Instant::now();
+        for step in 0..spec.steps {
+            let t = Instant::now();
+            let r = sim.step();
+            step_s.push(t.elapsed().as_secs_f64());
+            match r {
+                Ok(stats) => {
+                    iterations += u64::from(stats.solver_iterations);
+                    density_error += f64::from(stats.density_error_mean);
+                }
+                Err(e) => {
+                    status = format!("blew up: {e}");
+                    break;
+                }
+            }
+            if step + 1 == spec.steps / 2 {
+                half_front = front(&sim);
+            }
+        }
+        let wall_s = started.elapsed().as_secs_f64();
+        let peak_rss = proc_status_bytes("self", "VmHWM:");
+        let taken = step_s.len();
+        let rest_s: f64 = step_s.iter().skip(1).sum();
+        let particle_steps_per_s = if taken > 1 && rest_s > 0.0 {
+            (fluid * (taken - 1)) as f64 / rest_s
+        } else {
+            (fluid * taken) as f64 / wall_s
+        };
+        let mut sorted = step_s.clone();
+        sorted.sort_by(f64::total_cmp);
+        let slack = setup.spacing;
+        let outside = container.as_ref().map_or(0, |c| {
+            sim.particles()
+                .positions
+                .iter()
+                .filter(|p| (0..3).any(|a| !(p[a] >= c.min[a] - slack && p[a] <= c.max[a] + slack)))
+                .count()
+        });
+        Ok(json!({
+            "solver": format!("sph {}", spec.method.name()),
+            "status": status,
+            "fluid_particles": fluid,
+            "boundary_particles": 0,
+            "wall_model": wall_model_name(config.wall_model),
+            "spacing": setup.spacing,
+            "support": config.support_radius,
+            "mass": config.particle_mass,
+            "dt": spec.dt,
+            "steps": taken,
+            "simulated_s": sim.time(),
+            "threads": spec.threads,
+            "tolerance": config.solver.tolerance,
+            "divergence_tolerance": config.solver.divergence_tolerance,
+            "min_iterations": config.solver.min_iterations,
+            "max_iterations": config.solver.max_iterations,
+            "wall_s": wall_s,
+            "first_step_s": step_s.first().copied().unwrap_or(f64::NAN),
+            "median_step_s": sorted.get(sorted.len() / 2).copied().unwrap_or(f64::NAN),
+            "particle_steps_per_s": particle_steps_per_s,
+            "mean_iterations": iterations as f64 / taken.max(1) as f64,
+            "mean_density_error": density_error / taken.max(1) as f64,
+            "initial_front_x": initial_front,
+            "half_front_x": finite(half_front),
+            "front_x": front(&sim),
+            "max_speed": sim.last_stats().max_speed,
+            "initial_energy_j": initial_energy,
+            "final_energy_j": energy(&sim),
+            "outside": outside,
+            "heap_bytes": sim.heap_bytes(),
+            "baseline_rss_bytes": baseline_rss,
+            "peak_rss_bytes": peak_rss,
+        }))
+    })?;
+    println!("{result}");
+    Ok(())
+}
+
+// ---------------------------------------------------------------------------------------------
+// The parent: ladder, peer, children, outputs.
+
+/// Clock ticks (1/100 s) of this process's waited-for children (`cutime + cstime`).
+fn children_ticks() -> Option<u64> {
+    let stat = std::fs::read_to_string("/proc/self/stat").ok()?;
+    let after = stat.rsplit_once(')')?.1;
+    let mut rest = after.split_whitespace().skip(13);
+    let cutime: u64 = rest.next()?.parse().ok()?;
+    let cstime: u64 = rest.next()?.parse().ok()?;
+    Some(cutime + cstime)
+}
+
+/// Runs a child to completion and parses the last line of its stdout as JSON (adding
+/// `cpu_cores_used`, the child's CPU time over its wall time); returns it with the cores other
+/// processes kept busy meanwhile.
+fn run_child(mut cmd: Command, what: &str) -> Result<(Value, Option<f64>)> {
+    let before = CpuSample::now();
+    let children_before = children_ticks();
+    let started = Instant::now();
+    let output = cmd
+        .stderr(Stdio::inherit())
+        .output()
+        .with_context(|| format!("starting {what}"))?;
+    let elapsed = started.elapsed().as_secs_f64();
+    let after = CpuSample::now();
+    let child_cores = children_before
+        .zip(children_ticks())
+        .map(|(a, b)| b.saturating_sub(a) as f64 / (elapsed * 100.0));
+    let other = before
+        .zip(after)
+        .and_then(|(a, b)| a.other_cores(&b))
+        .zip(child_cores)
+        .map(|(all, child)| (all - child).max(0.0));
+    if !output.status.success() {
+        bail!("{what} failed ({})", output.status);
+    }
+    let stdout = String::from_utf8_lossy(&output.stdout);
+    let line = stdout
+        .lines()
+        .rev()
+        .find(|l| l.trim_start().starts_with('{'))
+        .ok_or_else(|| anyhow!("{what} printed no JSON line"))?;
+    let mut json: Value =
+        serde_json::from_str(line).with_context(|| format!("parsing the output of {what}"))?;
+    // The child's own CPU time over its wall time: how many cores it kept busy (setup included).
+    if let (Some(obj), Some(cores)) = (json.as_object_mut(), child_cores) {
+        obj.insert("cpu_cores_used".into(), json!(cores));
+    }
+    Ok((json, other))
+}
+
+/// The spacing whose fluid particle count is closest to `target`, and that count.
+fn spacing_for(scene: &LoadedScene, target: u64) -> Result<(f32, u64)> {
+    let base_spacing = scene.spacing(&Overrides::default());
+    let base_count = scene.particle_count(&Overrides::default())?;
+    let guess = base_spacing * (base_count as f32 / target as f32).cbrt();
+    let mut best: Option<(f32, u64)> = None;
+    // Nearest the guess first, so that among equal counts the round spacing (0.1, 0.05) wins.
+    for k in [0, -1, 1, -2, 2, -3, 3, -4, 4, -5, 5, -6, 6] {
+        let spacing = guess * (1.0 + 0.01 * k as f32);
+        let count = scene.particle_count(&Overrides {
+            spacing: Some(spacing),
+            ..Default::default()
+        })?;
+        let err = |c: u64| (c as f64 / target as f64).ln().abs();
+        if best.is_none_or(|(_, c)| err(count) < err(c)) {
+            best = Some((spacing, count));
+        }
+    }
+    best.ok_or_else(|| anyhow!("no spacing tried"))
+}
+
+fn vec_arg(v: [f32; 3]) -> String {
+    format!("{},{},{}", v[0], v[1], v[2])
+}
+
+/// Builds sph's DFSPH setup at the rung's spacing and derives salva's command line from it.
+fn rung(scene: &LoadedScene, target: u64, plan: &Plan) -> Result<Rung> {
+    let (spacing, _) = spacing_for(scene, target)?;
+    let base_spacing = scene.spacing(&Overrides::default());
+    let mut setup = scene.build(&Overrides {
+        spacing: Some(spacing),
+        method: Some(Method::Dfsph),
+    })?;
+    setup.config.solver.tolerance = plan.tolerance;
+    let c = &setup.config;
+    let container = c
+        .container
+        .as_ref()
+        .ok_or_else(|| anyhow!("{SCENE} has no domain: the peer needs a tank"))?;
+    // The block as the lattice fills it: its particles' bounding box, half a spacing out.
+    let mut lo = [f32::MAX; 3];
+    let mut hi = [f32::MIN; 3];
+    for p in &setup.positions {
+        for a in 0..3 {
+            lo[a] = lo[a].min(p[a] - 0.5 * spacing);
+            hi[a] = hi[a].max(p[a] + 0.5 * spacing);
+        }
+    }
+    let scale = |dt: f32| dt * spacing / base_spacing;
+    let steps = |dt: f32| ((plan.duration / f64::from(dt)).round() as usize).max(2);
+    let dfsph_dt = scale(plan.dfsph_dt);
+    let wcsph_dt = scale(scene.scene.time.dt);
+    let dfsph = (dfsph_dt, steps(dfsph_dt));
+    let wcsph = (wcsph_dt, steps(wcsph_dt));
+    let s = &c.solver;
+    let salva_args: Vec<String> = [
+        ("domain-min", vec_arg(container.min.to_array())),
+        ("domain-max", vec_arg(container.max.to_array())),
+        ("block-min", vec_arg(lo)),
+        ("block-max", vec_arg(hi)),
+        ("spacing", spacing.to_string()),
+        ("rest-density", c.rest_density.to_string()),
+        ("mass", c.particle_mass.to_string()),
+        ("support", c.support_radius.to_string()),
+        (
+            "kinematic-viscosity",
+            (c.viscosity / c.rest_density).to_string(),
+        ),
+        ("gravity", vec_arg(c.gravity.to_array())),
+        ("dt", dfsph.0.to_string()),
+        ("steps", dfsph.1.to_string()),
+        ("tolerance", s.tolerance.to_string()),
+        ("divergence-tolerance", s.divergence_tolerance.to_string()),
+        ("min-iterations", s.min_iterations.to_string()),
+        ("max-iterations", s.max_iterations.to_string()),
+        ("threads", plan.threads.to_string()),
+    ]
+    .into_iter()
+    .flat_map(|(k, v)| [format!("--{k}"), v])
+    .collect();
+    Ok(Rung {
+        target,
+        spacing,
+        dfsph,
+        wcsph,
+        salva_args,
+        fluid_particles: setup.positions.len() as u64,
+        support: c.support_radius,
+        mass: c.particle_mass,
+        divergence_tolerance: s.divergence_tolerance,
+        min_iterations: s.min_iterations,
+        max_iterations: s.max_iterations,
+    })
+}
+
+fn cargo() -> String {
+    std::env::var("CARGO").unwrap_or_else(|_| "cargo".to_owned())
+}
+
+/// Builds the salva3d peer (its own lock file, its own target folder); returns its binary and
+/// the build's wall time.
+fn build_peer(root: &Path) -> Result<(PathBuf, f64)> {
+    let target_dir = root.join("target").join("peers");
+    let started = Instant::now();
+    let status = Command::new(cargo())
+        .args(["build", "--release", "--locked", "--manifest-path"])
+        .arg(root.join(PEER_MANIFEST))
+        .arg("--target-dir")
+        .arg(&target_dir)
+        .status()
+        .context("running cargo to build the salva3d peer")?;
+    if !status.success() {
+        bail!(
+            "building the salva3d peer ({PEER_MANIFEST}) failed ({status}); it needs crates.io \
+             once to fetch salva3d 0.11 and nalgebra"
+        );
+    }
+    let bin = target_dir
+        .join("release")
+        .join(format!("salva-peer{}", std::env::consts::EXE_SUFFIX));
+    Ok((bin, started.elapsed().as_secs_f64()))
+}
+
+fn median(values: &mut [f64]) -> f64 {
+    values.sort_by(f64::total_cmp);
+    let n = values.len();
+    if n == 0 {
+        f64::NAN
+    } else if n % 2 == 1 {
+        values[n / 2]
+    } else {
+        0.5 * (values[n / 2 - 1] + values[n / 2])
+    }
+}
+
+/// The median row of one side's runs at one rung.
+fn summarise(side: Side, target: u64, runs: &[&Run], threads: usize) -> Row {
+    // The undisturbed runs if there are any (other processes only ever slow a run down).
+    let quiet: Vec<&Run> = runs.iter().copied().filter(|r| !r.disturbed()).collect();
+    let timed = if quiet.is_empty() { runs } else { &quiet[..] };
+    let mut pss: Vec<f64> = timed.iter().map(|r| r.f("particle_steps_per_s")).collect();
+    let min = pss.iter().copied().fold(f64::INFINITY, f64::min);
+    let max = pss.iter().copied().fold(f64::NEG_INFINITY, f64::max);
+    let med = median(&mut pss);
+    // Physics from the first run (the sph runs are deterministic; salva's nearly so).
+    let first = runs[0];
+    let opt = |k: &str| {
+        let v = first.f(k);
+        v.is_finite().then_some(v)
+    };
+    Row {
+        side,
+        target,
+        threads,
+        fluid: first.u("fluid_particles"),
+        boundary: first.u("boundary_particles"),
+        spacing: first.f("spacing"),
+        dt: first.f("dt"),
+        steps: first.u("steps"),
+        particle_steps_per_s: [med, min, max],
+        first_step_s: median(
+            &mut timed
+                .iter()
+                .map(|r| r.f("first_step_s"))
+                .collect::<Vec<_>>(),
+        ),
+        peak_rss: runs
+            .iter()
+            .map(|r| r.u("peak_rss_bytes"))
+            .max()
+            .unwrap_or(0),
+        baseline_rss: first.u("baseline_rss_bytes"),
+        initial_front: first.f("initial_front_x"),
+        half_front: first.f("half_front_x"),
+        front: first.f("front_x"),
+        max_speed: first.f("max_speed"),
+        outside: first.u("outside"),
+        initial_energy: first.f("initial_energy_j"),
+        final_energy: first.f("final_energy_j"),
+        mean_iterations: opt("mean_iterations"),
+        density_error: opt("mean_density_error"),
+        other_cores_max: timed
+            .iter()
+            .filter_map(|r| r.other_cores)
+            .fold(None, |a: Option<f64>, b| Some(a.map_or(b, |a| a.max(b)))),
+        cpu_cores: median(
+            &mut timed
+                .iter()
+                .map(|r| r.f("cpu_cores_used"))
+                .collect::<Vec<_>>(),
+        ),
+        status: runs
+            .iter()
+            .map(|r| r.status())
+            .find(|s| *s != "ok")
+            .unwrap_or("ok")
+            .to_owned(),
+        repeats: runs.len(),
+        timed_repeats: timed.len(),
+    }
+}
+
+/// Compares salva's DFSPH run with sph's at one rung.
+fn check(rung: &Rung, rows: [&Row; 3], salva_json: &Value, plan: &Plan) -> Check {
+    let [salva, ours, wcsph] = rows;
+    let close = |a: f64, b: f64| (a - b).abs() <= 1e-5 * b.abs().max(1e-12);
+    let salva_f = |k: &str| {
+        salva_json
+            .get(k)
+            .and_then(Value::as_f64)
+            .unwrap_or(f64::NAN)
+    };
+    let counts_equal = salva.fluid == ours.fluid && ours.fluid == rung.fluid_particles;
+    let spacing_equal = close(salva.spacing, ours.spacing);
+    let support_equal = close(salva_f("support"), f64::from(rung.support));
+    let tolerance_equal = close(salva_f("tolerance"), f64::from(plan.tolerance))
+        && close(
+            salva_f("divergence_tolerance"),
+            f64::from(rung.divergence_tolerance),
+        );
+    let front_difference = (salva.front - ours.front).abs() / ours.front;
+    let wcsph_difference = (salva.front - wcsph.front).abs() / wcsph.front;
+    let energy_change = [
+        salva.energy_change(),
+        ours.energy_change(),
+        wcsph.energy_change(),
+    ];
+    let mut reasons = Vec::new();
+    if !counts_equal {
+        reasons.push(format!(
+            "fluid particle counts differ ({} vs {})",
+            salva.fluid, ours.fluid
+        ));
+    }
+    if !spacing_equal || !support_equal {
+        reasons.push("spacing or kernel radius differ".to_owned());
+    }
+    if !tolerance_equal {
+        reasons.push("tolerances differ".to_owned());
+    }
+    if salva.outside > 0 {
+        reasons.push(format!(
+            "{} salva3d particles leaked through its one-layer walls",
+            salva.outside
+        ));
+    }
+    if salva.status != "ok" || ours.status != "ok" {
+        reasons.push(format!("a run failed: {} / {}", salva.status, ours.status));
+    }
+    let fronts_agree = front_difference.is_finite() && front_difference <= FRONT_AGREEMENT;
+    if !fronts_agree {
+        // Nothing in the scene adds energy (gravity, walls and viscosity only take it): a side
+        // that gains energy has a front that is not physical.
+        let gainers: Vec<String> = [(salva, energy_change[0]), (ours, energy_change[1])]
+            .iter()
+            .filter(|(_, d)| *d > ENERGY_GAIN)
+            .map(|(r, d)| format!("{} gained {:+.1} % energy", r.side.label(), 100.0 * d))
+            .collect();
+        let why = if gainers.is_empty() {
+            "the wall models differ (salva3d: one layer of boundary particles; sph: density-map \
+             walls) and so do the viscosity models (salva3d: artificial viscosity set to the same \
+             ν; sph: Müller's Laplacian)"
+                .to_owned()
+        } else {
+            format!(
+                "{} over the run, which nothing in the scene can supply",
+                gainers.join(", ")
+            )
+        };
+        reasons.push(format!(
+            "the DFSPH fronts differ by {:.1} % (over {:.0} %; salva3d vs sph WCSPH: {:.1} %): {why}",
+            100.0 * front_difference,
+            100.0 * FRONT_AGREEMENT,
+            100.0 * wcsph_difference,
+        ));
+    }
+    let agree = reasons.is_empty();
+    Check {
+        target: rung.target,
+        counts_equal,
+        spacing_equal,
+        support_equal,
+        tolerance_equal,
+        initial_front: [salva.initial_front, ours.initial_front],
+        front: [salva.front, ours.front],
+        half_front: [salva.half_front, ours.half_front],
+        front_difference,
+        wcsph_front: wcsph.front,
+        wcsph_difference,
+        energy_change,
+        salva_outside: salva.outside,
+        agree,
+        note: reasons.join("; "),
+    }
+}
+
+/// Waits while other processes keep more than 0.3 cores busy, until `waited` reaches `limit`.
+fn wait_quiet(limit: Duration, waited: &mut Duration) {
+    let start = Instant::now();
+    let mut told = false;
+    while *waited + start.elapsed() < limit {
+        let Some(a) = CpuSample::now() else { break };
+        std::thread::sleep(Duration::from_millis(600));
+        let Some(busy) = CpuSample::now().and_then(|b| a.other_cores(&b)) else {
+            break;
+        };
+        if busy <= BUSY_CORES {
+            break;
+        }
+        if !told {
+            eprintln!("  other processes keep {busy:.2} cores busy: waiting");
+            told = true;
+        }
+        std::thread::sleep(Duration::from_secs(2));
+    }
+    *waited += start.elapsed();
+}
+
+/// One progress line per run.
+fn report_run(run: &Run, retrying: bool) {
+    eprintln!(
+        "  {:<20} {:>7} fluid {:>6} boundary  {:>5} steps  {:>10.0} particle-steps/s  front \
+         {:.3} m  peak {:>6.1} MiB{}{}{}",
+        run.side.label(),
+        run.u("fluid_particles"),
+        run.u("boundary_particles"),
+        run.u("steps"),
+        run.f("particle_steps_per_s"),
+        run.f("front_x"),
+        run.u("peak_rss_bytes") as f64 / 1048576.0,
+        run.other_cores
+            .filter(|&c| c > BUSY_CORES)
+            .map(|c| format!("  (other processes busy on {c:.2} cores)"))
+            .unwrap_or_default(),
+        if run.status() == "ok" {
+            String::new()
+        } else {
+            format!("  {}", run.status())
+        },
+        if retrying { "  -> once more" } else { "" }
+    );
+}
+
+/// Runs a command, polling `/proc/<pid>/status` for its peak resident memory.
+fn peak_rss_of(mut cmd: Command) -> Result<(u64, f64)> {
+    let started = Instant::now();
+    let mut child = cmd
+        .stdout(Stdio::null())
+        .stderr(Stdio::inherit())
+        .spawn()
+        .context("starting the memory measurement")?;
+    let pid = child.id().to_string();
+    let mut peak = 0;
+    let status = loop {
+        if let Some(v) = proc_status_bytes(&pid, "VmHWM:") {
+            peak = peak.max(v);
+        }
+        if let Some(status) = child.try_wait()? {
+            break status;
+        }
+        std::thread::sleep(Duration::from_millis(5));
+    };
+    if !status.success() {
+        bail!("the memory measurement failed ({status})");
+    }
+    Ok((peak, started.elapsed().as_secs_f64()))
+}
+
+/// Runs the ladder and the memory measurement; writes every output.
+pub fn run(args: Args) -> Result<()> {
+    if let Some(spec) = &args.worker {
+        return worker(spec);
+    }
+    let root = crate::workspace_root();
+    let machine = Machine::probe();
+    let plan = Plan::from_args(&args, &root, machine.cores)?;
+    let command = crate::command_line();
+    let date = today_utc();
+    let scene_path = root.join(SCENE);
+    let scene = sph_scenes::load(&scene_path)
+        .with_context(|| format!("loading {}", scene_path.display()))?;
+    std::fs::create_dir_all(&plan.out)
+        .with_context(|| format!("creating {}", plan.out.display()))?;
+    let me = std::env::current_exe().context("locating the xtask executable")?;
+
+    eprintln!(
+        "bench-peers: dam break ({SCENE}), ladder {:?} fluid particles, {} repeats, {} s \
+         simulated, {} threads, on {}",
+        plan.ladder,
+        plan.repeats,
+        plan.duration,
+        plan.threads,
+        machine.describe()
+    );
+    let load_before = load_average();
+    if let Some(load) = load_before.filter(|&l| l > 0.5) {
+        eprintln!(
+            "warning: load average {load:.2}: other work on this machine makes the timings noisy"
+        );
+    }
+    eprintln!("building the salva3d peer ({PEER_MANIFEST}) ...");
+    let (peer, build_s) = build_peer(&root)?;
+    eprintln!("salva3d peer ready in {build_s:.1} s");
+
+    let started = Instant::now();
+    let rungs: Vec<Rung> = plan
+        .ladder
+        .iter()
+        .map(|&n| rung(&scene, n, &plan))
+        .collect::<Result<_>>()?;
+    let mut runs: Vec<Run> = Vec::new();
+    let mut waited = Duration::ZERO;
+    for r in &rungs {
+        for repeat in 0..plan.repeats {
+            // Alternate which side goes first, so that a slow phase of the machine does not
+            // always fall on the same side.
+            let mut order = Side::ALL.to_vec();
+            if repeat % 2 == 1 {
+                order.reverse();
+            }
+            for side in order {
+                let make = || match side {
+                    Side::Salva => {
+                        let mut cmd = Command::new(&peer);
+                        cmd.args(&r.salva_args);
+                        cmd
+                    }
+                    Side::Dfsph | Side::Wcsph => {
+                        let (dt, steps) = if side == Side::Dfsph {
+                            r.dfsph
+                        } else {
+                            r.wcsph
+                        };
+                        let spec = WorkerSpec {
+                            scene: scene_path.clone(),
+                            method: side.method(),
+                            spacing: r.spacing,
+                            dt,
+                            steps,
+                            tolerance: plan.tolerance,
+                            threads: plan.threads,
+                            walls: None,
+                        };
+                        let mut cmd = Command::new(&me);
+                        cmd.args(["bench-peers", "--worker", &spec.to_json()]);
+                        cmd
+                    }
+                };
+                let what = format!("{} at {} particles", side.label(), r.target);
+                // A run that other processes disturbed, and that is cheap to repeat, is run
+                // once more; both are kept, and the summary prefers undisturbed runs.
+                for attempt in 0..=1 {
+                    wait_quiet(plan.wait_quiet, &mut waited);
+                    let t = Instant::now();
+                    let (json, other_cores) = run_child(make(), &what)?;
+                    let run = Run {
+                        side,
+                        target: r.target,
+                        repeat,
+                        json,
+                        other_cores,
+                    };
+                    let retry = attempt == 0
+                        && run.disturbed()
+                        && t.elapsed() < Duration::from_secs_f64(RETRY_UNDER_S);
+                    report_run(&run, retry);
+                    runs.push(run);
+                    if !retry {
+                        break;
+                    }
+                }
+            }
+        }
+    }
+
+    let mut rows = Vec::new();
+    let mut checks = Vec::new();
+    for r in &rungs {
+        let mut by_side = Vec::new();
+        for side in Side::ALL {
+            let of: Vec<&Run> = runs
+                .iter()
+                .filter(|x| x.side == side && x.target == r.target)
+                .collect();
+            by_side.push(summarise(side, r.target, &of, plan.threads));
+        }
+        let salva_json = &runs
+            .iter()
+            .find(|x| x.side == Side::Salva && x.target == r.target)
+            .expect("a salva run")
+            .json;
+        checks.push(check(
+            r,
+            [&by_side[0], &by_side[1], &by_side[2]],
+            salva_json,
+            &plan,
+        ));
+        rows.extend(by_side);
+    }
+    let ladder_s = started.elapsed().as_secs_f64();
+
+    // Peak memory at a large count: the library (Simulation alone) and the `sph` command.
+    let mut memory = Vec::new();
+    if plan.memory_particles > 0 {
+        let (spacing, count) = spacing_for(&scene, plan.memory_particles)?;
+        for method in [Method::Wcsph, Method::Dfsph] {
+            let dt = match method {
+                Method::Dfsph => plan.dfsph_dt,
+                _ => scene.scene.time.dt,
+            } * spacing
+                / scene.spacing(&Overrides::default());
+            let spec = WorkerSpec {
+                scene: scene_path.clone(),
+                method,
+                spacing,
+                dt,
+                steps: MEMORY_STEPS,
+                tolerance: plan.tolerance,
+                threads: plan.threads,
+                walls: None,
+            };
+            let mut cmd = Command::new(&me);
+            cmd.args(["bench-peers", "--worker", &spec.to_json()]);
+            let what = format!("sph {} memory at {count} particles", method.name());
+            eprintln!("{what} ...");
+            let t = Instant::now();
+            let (json, _) = run_child(cmd, &what)?;
+            memory.push(MemoryRow {
+                how: "library (Simulation::step)".to_owned(),
+                method: method.name(),
+                particles: json
+                    .get("fluid_particles")
+                    .and_then(Value::as_u64)
+                    .unwrap_or(count),
+                threads: plan.threads,
+                peak_rss: json
+                    .get("peak_rss_bytes")
+                    .and_then(Value::as_u64)
+                    .unwrap_or(0),
+                steps: MEMORY_STEPS,
+                wall_s: t.elapsed().as_secs_f64(),
+            });
+        }
+        if plan.memory_with_cli {
+            // salva3d at the same count, the same 3 steps (its boundary particles included).
+            let mut r = rung(&scene, plan.memory_particles, &plan)?;
+            if let Some(i) = r.salva_args.iter().position(|a| a == "--steps") {
+                r.salva_args[i + 1] = MEMORY_STEPS.to_string();
+            }
+            let mut cmd = Command::new(&peer);
+            cmd.args(&r.salva_args);
+            let what = format!("salva3d memory at {count} particles");
+            eprintln!("{what} ...");
+            let t = Instant::now();
+            let (json, _) = run_child(cmd, &what)?;
+            memory.push(MemoryRow {
+                how: format!(
+                    "salva3d peer, {} boundary particles",
+                    json.get("boundary_particles")
+                        .and_then(Value::as_u64)
+                        .unwrap_or(0)
+                ),
+                method: "salva3d_dfsph",
+                particles: json
+                    .get("fluid_particles")
+                    .and_then(Value::as_u64)
+                    .unwrap_or(count),
+                threads: plan.threads,
+                peak_rss: json
+                    .get("peak_rss_bytes")
+                    .and_then(Value::as_u64)
+                    .unwrap_or(0),
+                steps: MEMORY_STEPS,
+                wall_s: t.elapsed().as_secs_f64(),
+            });
+
+            eprintln!("building the sph command (cargo build --release -p sph-cli) ...");
+            let built = Command::new(cargo())
+                .current_dir(&root)
+                .args(["build", "--release", "-p", "sph-cli"])
+                .status();
+            let sph = root
+                .join("target")
+                .join("release")
+                .join(format!("sph{}", std::env::consts::EXE_SUFFIX));
+            match built {
+                Ok(s) if s.success() && sph.exists() => {
+                    let mut cmd = Command::new(&sph);
+                    cmd.current_dir(&root).args([
+                        "run",
+                        SCENE,
+                        "--spacing",
+                        &spacing.to_string(),
+                        "--steps",
+                        &MEMORY_STEPS.to_string(),
+                        "--format",
+                        "none",
+                        "--quiet",
+                        "--threads",
+                        &plan.threads.to_string(),
+                    ]);
+                    let (peak, wall_s) = peak_rss_of(cmd)?;
+                    memory.push(MemoryRow {
+                        how: format!(
+                            "sph run {SCENE} --spacing {spacing} --steps {MEMORY_STEPS} \
+                             --format none --quiet"
+                        ),
+                        method: "wcsph",
+                        particles: count,
+                        threads: plan.threads,
+                        peak_rss: peak,
+                        steps: MEMORY_STEPS,
+                        wall_s,
+                    });
+                }
+                other => eprintln!(
+                    "warning: the sph command could not be built ({other:?}); memory measured \
+                     through the library only"
+                ),
+            }
+        }
+    }
+    let wall = started.elapsed().as_secs_f64();
+    let load_after = load_average();
+
+    // Outputs.
+    let csv = plan.out.join("bench_peers.csv");
+    std::fs::write(&csv, rows_csv(&rows)).with_context(|| format!("writing {}", csv.display()))?;
+    let runs_csv_path = plan.out.join("bench_peers_runs.csv");
+    std::fs::write(&runs_csv_path, runs_csv(&runs))
+        .with_context(|| format!("writing {}", runs_csv_path.display()))?;
+    let memory_csv_path = plan.out.join("bench_peers_memory.csv");
+    std::fs::write(&memory_csv_path, memory_csv(&memory))
+        .with_context(|| format!("writing {}", memory_csv_path.display()))?;
+    let busiest = runs
+        .iter()
+        .filter_map(|r| r.other_cores)
+        .fold(0.0f64, f64::max);
+    let caption = format!(
+        "{}; {command}; {date}; {} s simulated, tolerance {}, median of {}; other processes \
+         busy on up to {busiest:.1} cores",
+        machine.describe(),
+        plan.duration,
+        plan.tolerance,
+        plan.repeats
+    );
+    let svg = plan.out.join("bench_peers.svg");
+    let png = plan.out.join("bench_peers.png");
+    let step_ratio = f64::from(plan.dfsph_dt) / f64::from(scene.scene.time.dt);
+    draw_chart(&svg, &png, &caption, &rows, step_ratio)?;
+    let summary = json!({
+        "command": command,
+        "date": date,
+        "machine": { "cores": machine.cores, "cpu": machine.cpu, "description": machine.describe() },
+        "load_average_1min": { "before": load_before, "after": load_after },
+        "scene": SCENE,
+        "threads": plan.threads,
+        "repeats": plan.repeats,
+        "simulated_s": plan.duration,
+        "dfsph_dt_at_scene_spacing": plan.dfsph_dt,
+        "tolerance": plan.tolerance,
+        "peer_build_s": build_s,
+        "ladder_wall_s": ladder_s,
+        "wall_s": wall,
+        "seconds_waited_for_a_quiet_machine": waited.as_secs_f64(),
+        "rungs": rungs.iter().map(|r| json!({
+            "target": r.target,
+            "spacing": r.spacing,
+            "support": r.support,
+            "mass": r.mass,
+            "dfsph_dt": r.dfsph.0,
+            "dfsph_steps": r.dfsph.1,
+            "wcsph_dt": r.wcsph.0,
+            "wcsph_steps": r.wcsph.1,
+            "min_iterations": r.min_iterations,
+            "max_iterations": r.max_iterations,
+            "divergence_tolerance": r.divergence_tolerance,
+            "salva_args": r.salva_args.join(" "),
+        })).collect::<Vec<_>>(),
+        "physics_check": checks.iter().map(|c| json!({
+            "target": c.target,
+            "agree": c.agree,
+            "counts_equal": c.counts_equal,
+            "spacing_equal": c.spacing_equal,
+            "support_equal": c.support_equal,
+            "tolerance_equal": c.tolerance_equal,
+            "initial_front_x": { "salva3d": c.initial_front[0], "sph": c.initial_front[1] },
+            "half_front_x": { "salva3d": finite(c.half_front[0]), "sph": finite(c.half_front[1]) },
+            "front_x": { "salva3d": c.front[0], "sph": c.front[1] },
+            "front_difference": finite(c.front_difference),
+            "sph_wcsph_front_x": finite(c.wcsph_front),
+            "salva_vs_sph_wcsph_front_difference": finite(c.wcsph_difference),
+            "energy_change": {
+                "salva3d": finite(c.energy_change[0]),
+                "sph_dfsph": finite(c.energy_change[1]),
+                "sph_wcsph": finite(c.energy_change[2]),
+            },
+            "salva_outside": c.salva_outside,
+            "note": c.note,
+        })).collect::<Vec<_>>(),
+        "ratio_sph_dfsph_over_salva": ratios(&rows).iter().map(|(n, r)| json!({
+            "target": n, "ratio": finite(*r)
+        })).collect::<Vec<_>>(),
+    });
+    let json_path = plan.out.join("bench_peers.json");
+    std::fs::write(&json_path, serde_json::to_string_pretty(&summary)? + "\n")
+        .with_context(|| format!("writing {}", json_path.display()))?;
+
+    print!("{}", physics_report(&checks, &plan));
+    println!();
+    print!("{}", table(&rows));
+    println!();
+    print!("{}", memory_report(&memory));
+    println!(
+        "\nsalva3d peer build {build_s:.1} s; ladder {ladder_s:.1} s ({:.1} s of it waiting for a \
+         quiet machine); ladder and memory {wall:.1} s; wrote {}, {}, {}, {}, {}, {}",
+        waited.as_secs_f64(),
+        csv.display(),
+        runs_csv_path.display(),
+        memory_csv_path.display(),
+        json_path.display(),
+        svg.display(),
+        png.display()
+    );
+    Ok(())
+}
+
+/// sph DFSPH's median particle-steps per second over salva's, per rung.
+fn ratios(rows: &[Row]) -> Vec<(u64, f64)> {
+    let mut out = Vec::new();
+    for salva in rows.iter().filter(|r| r.side == Side::Salva) {
+        if let Some(ours) = rows
+            .iter()
+            .find(|r| r.side == Side::Dfsph && r.target == salva.target)
+        {
+            out.push((salva.target, ours.median() / salva.median()));
+        }
+    }
+    out
+}
+
+fn ratio_of(rows: &[Row], target: u64) -> Option<f64> {
+    ratios(rows)
+        .into_iter()
+        .find(|(n, _)| *n == target)
+        .map(|(_, r)| r)
+}
+
+fn opt(v: Option<f64>, digits: usize) -> String {
+    v.map(|x| format!("{x:.digits$}")).unwrap_or_default()
+}
+
+fn rows_csv(rows: &[Row]) -> String {
+    let mut s = String::from(
+        "target_particles,solver,threads,fluid_particles,boundary_particles,spacing,dt,steps,\
+         runs,timed_runs,particle_steps_per_s,particle_steps_per_s_min,particle_steps_per_s_max,\
+         ms_per_step,wall_s_per_simulated_s,first_step_s,mean_iterations,mean_density_error,\
+         peak_rss_bytes,baseline_rss_bytes,bytes_per_particle,initial_front_x,half_front_x,\
+         front_x,max_speed,outside,energy_change,cpu_cores_used,other_cores_busy_max,ratio_vs_salva3d,status\n",
+    );
+    for r in rows {
+        let ratio = match r.side {
+            Side::Salva => Some(1.0),
+            Side::Dfsph => ratio_of(rows, r.target),
+            Side::Wcsph => None,
+        };
+        let _ = writeln!(
+            s,
+            "{},{},{},{},{},{:.6},{:.7},{},{},{},{:.0},{:.0},{:.0},{:.4},{:.3},{:.4},{},{},{},{},{:.0},{:.4},{:.4},{:.4},{:.3},{},{:.5},{:.2},{},{},{}",
+            r.target,
+            r.side.key(),
+            r.threads,
+            r.fluid,
+            r.boundary,
+            r.spacing,
+            r.dt,
+            r.steps,
+            r.repeats,
+            r.timed_repeats,
+            r.particle_steps_per_s[0],
+            r.particle_steps_per_s[1],
+            r.particle_steps_per_s[2],
+            r.ms_per_step(),
+            r.wall_per_simulated_s(),
+            r.first_step_s,
+            opt(r.mean_iterations, 2),
+            opt(r.density_error, 6),
+            r.peak_rss,
+            r.baseline_rss,
+            r.bytes_per_particle(),
+            r.initial_front,
+            r.half_front,
+            r.front,
+            r.max_speed,
+            r.outside,
+            r.energy_change(),
+            r.cpu_cores,
+            opt(r.other_cores_max, 2),
+            opt(ratio, 2),
+            r.status.replace(',', ";"),
+        );
+    }
+    s
+}
+
+fn runs_csv(runs: &[Run]) -> String {
+    let mut s = String::from(
+        "target_particles,solver,repeat,fluid_particles,steps,wall_s,first_step_s,median_step_s,\
+         particle_steps_per_s,front_x,peak_rss_bytes,cpu_cores_used,other_cores_busy,status\n",
+    );
+    for r in runs {
+        let _ = writeln!(
+            s,
+            "{},{},{},{},{},{:.4},{:.5},{:.6},{:.0},{:.4},{},{:.2},{},{}",
+            r.target,
+            r.side.key(),
+            r.repeat,
+            r.u("fluid_particles"),
+            r.u("steps"),
+            r.f("wall_s"),
+            r.f("first_step_s"),
+            r.f("median_step_s"),
+            r.f("particle_steps_per_s"),
+            r.f("front_x"),
+            r.u("peak_rss_bytes"),
+            r.f("cpu_cores_used"),
+            opt(r.other_cores, 2),
+            r.status().replace(',', ";"),
+        );
+    }
+    s
+}
+
+fn memory_csv(memory: &[MemoryRow]) -> String {
+    let mut s = String::from(
+        "how,method,particles,threads,steps,peak_rss_bytes,bytes_per_particle,wall_s\n",
+    );
+    for m in memory {
+        let _ = writeln!(
+            s,
+            "\"{}\",{},{},{},{},{},{:.0},{:.2}",
+            m.how.replace('"', "'"),
+            m.method,
+            m.particles,
+            m.threads,
+            m.steps,
+            m.peak_rss,
+            m.peak_rss as f64 / m.particles as f64,
+            m.wall_s
+        );
+    }
+    s
+}
+
+fn physics_report(checks: &[Check], plan: &Plan) -> String {
+    let mut s = format!(
+        "physics check (salva3d DFSPH vs sph DFSPH, surge front = {:.1}th percentile of x after \
+         {} s; agreement within {:.0} %):\n",
+        FRONT_QUANTILE * 100.0,
+        plan.duration,
+        FRONT_AGREEMENT * 100.0
+    );
+    for c in checks {
+        let yes = |b: bool| if b { "same" } else { "DIFFERENT" };
+        let _ = writeln!(
+            s,
+            "  {:>7} particles: counts {}, spacing {}, kernel radius {}, tolerances {}; front \
+             {:.3} -> {:.3} m (salva3d) vs {:.3} -> {:.3} m (sph), difference {:.1} % (sph WCSPH \
+             {:.3} m, {:.1} %); energy {:+.1} % / {:+.1} % (WCSPH {:+.1} %): {}{}",
+            c.target,
+            yes(c.counts_equal),
+            yes(c.spacing_equal),
+            yes(c.support_equal),
+            yes(c.tolerance_equal),
+            c.initial_front[0],
+            c.front[0],
+            c.initial_front[1],
+            c.front[1],
+            100.0 * c.front_difference,
+            c.wcsph_front,
+            100.0 * c.wcsph_difference,
+            100.0 * c.energy_change[0],
+            100.0 * c.energy_change[1],
+            100.0 * c.energy_change[2],
+            if c.agree { "AGREE" } else { "DO NOT AGREE" },
+            if c.note.is_empty() {
+                String::new()
+            } else {
+                format!(" ({})", c.note)
+            }
+        );
+    }
+    s
+}
+
+fn table(rows: &[Row]) -> String {
+    let mut s = String::new();
+    let _ = writeln!(
+        s,
+        "{:>7} {:<19} {:>7} {:>7} {:>8} {:>6} {:>13} {:>10} {:>9} {:>6} {:>9} {:>10} {:>8} {:>7} {:>5} {:>6} {:>7}",
+        "N",
+        "solver",
+        "threads",
+        "fluid",
+        "boundary",
+        "steps",
+        "particle-st/s",
+        "ms/step",
+        "wall/sim",
+        "iters",
+        "peak MiB",
+        "bytes/part",
+        "front m",
+        "energy",
+        "cores",
+        "busy",
+        "ratio"
+    );
+    for r in rows {
+        let ratio = match r.side {
+            Side::Dfsph => ratio_of(rows, r.target).map(|x| format!("{x:.1}x")),
+            _ => None,
+        };
+        let _ = writeln!(
+            s,
+            "{:>7} {:<19} {:>7} {:>7} {:>8} {:>6} {:>13.0} {:>10.3} {:>9.2} {:>6} {:>9.1} {:>10.0} {:>8.3} {:>6.1}% {:>5.2} {:>6} {:>7}{}",
+            r.target,
+            r.side.label(),
+            r.threads,
+            r.fluid,
+            r.boundary,
+            r.steps,
+            r.median(),
+            r.ms_per_step(),
+            r.wall_per_simulated_s(),
+            opt(r.mean_iterations, 1),
+            r.peak_rss as f64 / 1048576.0,
+            r.bytes_per_particle(),
+            r.front,
+            100.0 * r.energy_change(),
+            r.cpu_cores,
+            opt(r.other_cores_max, 2),
+            ratio.unwrap_or_default(),
+            if r.status == "ok" {
+                String::new()
+            } else {
+                format!("  {}", r.status)
+            }
+        );
+    }
+    s
+}
+
+fn memory_report(memory: &[MemoryRow]) -> String {
+    let mut s = String::from("peak resident memory:\n");
+    if memory.is_empty() {
+        s.push_str("  (not measured)\n");
+    }
+    for m in memory {
+        let _ = writeln!(
+            s,
+            "  {:<13} {:>8} particles, {} threads: {:>7.1} MiB = {:>5.0} bytes/particle  [{}]",
+            m.method,
+            m.particles,
+            m.threads,
+            m.peak_rss as f64 / 1048576.0,
+            m.peak_rss as f64 / m.particles as f64,
+            m.how
+        );
+    }
+    s
+}
+
+// ---------------------------------------------------------------------------------------------
+// The chart.
+
+trait PlotResult<T> {
+    fn plot(self) -> Result<T>;
+}
+
+impl<T, E: std::fmt::Debug> PlotResult<T> for std::result::Result<T, E> {
+    fn plot(self) -> Result<T> {
+        self.map_err(|e| anyhow!("drawing the chart failed: {e:?}"))
+    }
+}
+
+fn side_color(side: Side) -> RGBColor {
+    match side {
+        Side::Salva => RGBColor(200, 40, 40),
+        Side::Dfsph => RGBColor(31, 119, 180),
+        Side::Wcsph => RGBColor(44, 160, 44),
+    }
+}
+
+/// Particle-steps per second against fluid particles, one line per solver, ratios annotated.
+fn draw_chart(svg: &Path, png: &Path, caption: &str, rows: &[Row], step_ratio: f64) -> Result<()> {
+    chart::register_fonts()?;
+    let size = (1400, 900);
+    {
+        let root = SVGBackend::new(svg, size).into_drawing_area();
+        render(&root, caption, rows, step_ratio)?;
+        root.present().plot()?;
+    }
+    {
+        let root = BitMapBackend::new(png, size).into_drawing_area();
+        render(&root, caption, rows, step_ratio)?;
+        root.present().plot()?;
+    }
+    Ok(())
+}
+
+fn render<DB: DrawingBackend>(
+    root: &DrawingArea<DB, Shift>,
+    caption: &str,
+    rows: &[Row],
+    step_ratio: f64,
+) -> Result<()> {
+    root.fill(&WHITE).plot()?;
+    let (header, body) = root.split_vertically(86);
+    header
+        .draw(&Text::new(
+            "Dam break: sph against salva3d, fluid particle-steps per second",
+            (30, 16),
+            (FONT_FAMILY, 28).into_font().style(FontStyle::Bold),
+        ))
+        .plot()?;
+    header
+        .draw(&Text::new(
+            caption.to_owned(),
+            (30, 56),
+            (FONT_FAMILY, 15).into_font().color(&RGBColor(70, 70, 70)),
+        ))
+        .plot()?;
+    let (plot_area, legend_area) = body.split_horizontally(1060);
+
+    let points = |side: Side| -> Vec<(f64, f64)> {
+        rows.iter()
+            .filter(|r| r.side == side && r.median().is_finite() && r.median() > 0.0)
+            .map(|r| (r.fluid as f64, r.median()))
+            .collect()
+    };
+    let (mut xmin, mut xmax, mut ymin, mut ymax) = (f64::MAX, f64::MIN, f64::MAX, f64::MIN);
+    for side in Side::ALL {
+        for (x, y) in points(side) {
+            xmin = xmin.min(x);
+            xmax = xmax.max(x);
+            ymin = ymin.min(y);
+            ymax = ymax.max(y);
+        }
+    }
+    if xmin > xmax {
+        (xmin, xmax, ymin, ymax) = (1e3, 1e5, 1e5, 1e7);
+    }
+    let x_range = (xmin / 1.6)..(xmax * 1.6);
+    let ymax = ymax.max(
+        10.0 * points(Side::Salva)
+            .iter()
+            .map(|p| p.1)
+            .fold(0.0f64, f64::max),
+    );
+    let y_range = (ymin / 2.0)..(ymax * 3.0);
+    let mut chart = ChartBuilder::on(&plot_area)
+        .margin_left(20)
+        .margin_right(10)
+        .margin_top(10)
+        .margin_bottom(10)
+        .x_label_area_size(64)
+        .y_label_area_size(96)
+        .build_cartesian_2d(
+            x_range
+                .clone()
+                .log_scale()
+                .with_key_points(chart::decade_points(&x_range, &[1.0, 2.0, 5.0])),
+            y_range
+                .clone()
+                .log_scale()
+                .with_key_points(chart::decade_points(&y_range, &[1.0, 2.0, 5.0])),
+        )
+        .plot()?;
+    chart
+        .configure_mesh()
+        .x_desc("fluid particles")
+        .y_desc("fluid particle-steps per second")
+        .axis_desc_style((FONT_FAMILY, 20))
+        .label_style((FONT_FAMILY, 16))
+        .x_label_formatter(&|v| chart::si(*v))
+        .y_label_formatter(&|v| chart::si(*v))
+        .light_line_style(RGBColor(235, 235, 235))
+        .bold_line_style(RGBColor(200, 200, 200))
+        .draw()
+        .plot()?;
+    for side in Side::ALL {
+        let color = side_color(side);
+        let line = points(side);
+        chart
+            .draw_series(LineSeries::new(line.clone(), color.stroke_width(3)))
+            .plot()?;
+        match side {
+            Side::Salva => chart
+                .draw_series(line.iter().map(|&p| {
+                    EmptyElement::at(p) + Rectangle::new([(-6, -6), (6, 6)], color.filled())
+                }))
+                .plot()?,
+            Side::Dfsph => chart
+                .draw_series(line.iter().map(|&p| Circle::new(p, 6, color.filled())))
+                .plot()?,
+            Side::Wcsph => chart
+                .draw_series(
+                    line.iter()
+                        .map(|&p| TriangleMarker::new(p, 7, color.filled())),
+                )
+                .plot()?,
+        };
+    }
+    // Issue #7's target: 10x salva3d's DFSPH.
+    let target: Vec<(f64, f64)> = points(Side::Salva)
+        .into_iter()
+        .map(|(x, y)| (x, 10.0 * y))
+        .collect();
+    chart
+        .draw_series(DashedLineSeries::new(
+            target,
+            10,
+            7,
+            side_color(Side::Dfsph).stroke_width(2),
+        ))
+        .plot()?;
+    // The ratio over salva3d above each sph DFSPH point.
+    for (target, ratio) in ratios(rows) {
+        if let Some(r) = rows
+            .iter()
+            .find(|r| r.side == Side::Dfsph && r.target == target)
+            && ratio.is_finite()
+        {
+            chart
+                .draw_series(std::iter::once(
+                    EmptyElement::at((r.fluid as f64, r.median()))
+                        + Text::new(
+                            format!("{ratio:.1}x salva3d"),
+                            (-40, -30),
+                            (FONT_FAMILY, 17)
+                                .into_font()
+                                .style(FontStyle::Bold)
+                                .color(&side_color(Side::Dfsph)),
+                        ),
+                ))
+                .plot()?;
+        }
+    }
+
+    let heading = (FONT_FAMILY, 18).into_font().style(FontStyle::Bold);
+    let text = (FONT_FAMILY, 15).into_font();
+    let mut y = 30;
+    legend_area
+        .draw(&Text::new("Solver (all threads)", (10, y), heading))
+        .plot()?;
+    y += 32;
+    for side in Side::ALL {
+        let color = side_color(side);
+        legend_area
+            .draw(&PathElement::new(
+                [(10, y + 8), (56, y + 8)],
+                color.stroke_width(3),
+            ))
+            .plot()?;
+        legend_area
+            .draw(&Text::new(side.label(), (68, y), text.clone()))
+            .plot()?;
+        y += 28;
+    }
+    for k in 0..3 {
+        let x = 10 + k * 17;
+        legend_area
+            .draw(&PathElement::new(
+                [(x, y + 8), (x + 10, y + 8)],
+                side_color(Side::Dfsph).stroke_width(2),
+            ))
+            .plot()?;
+    }
+    legend_area
+        .draw(&Text::new("10x salva3d (issue #7)", (68, y), text.clone()))
+        .plot()?;
+    y += 38;
+    let steps_line = format!("WCSPH takes {step_ratio:.0}x smaller steps");
+    for line in [
+        "DFSPH: same particles, spacing,",
+        "kernel radius, time step and",
+        "density tolerance. salva3d",
+        "walls: one layer of boundary",
+        "particles (not counted);",
+        "sph: density-map walls.",
+        &steps_line,
+        "(acoustic CFL).",
+    ] {
+        legend_area
+            .draw(&Text::new(line.to_owned(), (10, y), text.clone()))
+            .plot()?;
+        y += 20;
+    }
+    Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn quantile_is_nearest_rank() {
+        let mut v: Vec<f32> = (0..1000).map(|i| i as f32).collect();
+        assert_eq!(quantile(&mut v, 0.998), 997.0);
+        assert_eq!(quantile(&mut [3.0, 1.0, 2.0], 0.5), 2.0);
+        assert!(quantile(&mut [], 0.5).is_nan());
+    }
+
+    #[test]
+    fn worker_spec_round_trips() {
+        let spec = WorkerSpec {
+            scene: PathBuf::from("scenes/dam_break.ron"),
+            method: Method::Dfsph,
+            spacing: 0.05,
+            dt: 0.002,
+            steps: 10,
+            tolerance: 0.001,
+            threads: 2,
+            walls: Some(WallModel::Particles),
+        };
+        let back = WorkerSpec::from_json(&spec.to_json()).unwrap();
+        assert_eq!(back.method, Method::Dfsph);
+        assert_eq!(back.steps, 10);
+        assert_eq!(back.spacing, 0.05);
+        assert_eq!(back.scene, spec.scene);
+        assert_eq!(back.walls, Some(WallModel::Particles));
+    }
+
+    #[test]
+    fn rungs_give_the_salva_peer_the_same_scene() {
+        let root = crate::workspace_root();
+        let scene = sph_scenes::load(root.join(SCENE)).unwrap();
+        let plan = Plan::from_args(
+            &Args {
+                quick: true,
+                max_particles: None,
+                repeats: None,
+                duration: None,
+                dfsph_dt: 0.002,
+                tolerance: None,
+                threads: Some(2),
+                memory_particles: None,
+                out: None,
+                wait_quiet: 0.0,
+                worker: None,
+            },
+            &root,
+            2,
+        )
+        .unwrap();
+        let r = rung(&scene, 8_000, &plan).unwrap();
+        assert_eq!(r.fluid_particles, 8_000);
+        assert!((r.spacing - 0.05).abs() < 1e-6);
+        // dt at the scene's spacing, and the step count covering the duration.
+        assert!((r.dfsph.0 - 0.002).abs() < 1e-6);
+        assert_eq!(r.dfsph.1, 50);
+        let arg = |k: &str| {
+            let i = r.salva_args.iter().position(|a| a == k).unwrap();
+            r.salva_args[i + 1].clone()
+        };
+        assert_eq!(arg("--block-min"), "0,0,0");
+        assert_eq!(arg("--domain-max"), "4,3,1.5");
+        assert_eq!(arg("--steps"), "50");
+        assert_eq!(arg("--threads"), "2");
+        let block_max: Vec<f32> = arg("--block-max")
+            .split(',')
+            .map(|v| v.parse().unwrap())
+            .collect();
+        assert!(
+            block_max.iter().all(|v| (v - 1.0).abs() < 1e-5),
+            "{block_max:?}"
+        );
+    }
+}

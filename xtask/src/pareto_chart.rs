@@ -1,0 +1,360 @@
+//! The scatter chart of `cargo xtask accuracy`: error against wall seconds per simulated second,
+//! log-log, one panel per error measure, colour = method, marker = resolution, the Pareto front
+//! (the points no other point beats on both axes) drawn as a black staircase with ringed points.
+//! SVG and PNG with the bundled font.
+
+use anyhow::{Result, anyhow};
+use plotters::coord::Shift;
+use plotters::prelude::*;
+use plotters::style::FontStyle;
+use std::path::Path;
+
+// Layout (pixels) and the method colours (the order of `Method::ALL`).
+const FAMILY: &str = "sans-serif";
+const PANEL_W: u32 = 620;
+const PANEL_H: u32 = 620;
+const HEADER: u32 = 86;
+const LEGEND: u32 = 110;
+
+const METHOD_COLORS: [RGBColor; 4] = [
+    RGBColor(31, 119, 180),
+    RGBColor(230, 120, 0),
+    RGBColor(44, 160, 44),
+    RGBColor(148, 60, 189),
+];
+const METHOD_NAMES: [&str; 4] = ["WCSPH", "PCISPH", "DFSPH", "PBF"];
+
+/// One measured point.
+#[derive(Clone, Debug)]
+pub struct ChartPoint {
+    /// Wall seconds per simulated second.
+    pub cost: f64,
+    /// Error (%).
+    pub error: f64,
+    /// Method index (colour), as in `Method::ALL`.
+    pub series: usize,
+    /// Resolution rank (marker): 0 coarsest.
+    pub resolution: usize,
+    /// Whether the run is physically valid (drawn hollow and kept off the front if not).
+    pub valid: bool,
+    /// Time step label (ms), drawn next to the point.
+    pub label: String,
+}
+
+/// One panel: an error measure.
+#[derive(Clone, Debug)]
+pub struct ScatterPanel {
+    /// Title.
+    pub title: String,
+    /// Y axis description.
+    pub y_label: String,
+    /// The points.
+    pub points: Vec<ChartPoint>,
+    /// Indices into `points` of the Pareto front, cheapest first.
+    pub front: Vec<usize>,
+}
+
+/// Turns plotters' errors into anyhow errors.
+trait PlotResult<T> {
+    /// The result, with the error described.
+    fn plot(self) -> Result<T>;
+}
+
+impl<T, E: std::fmt::Debug> PlotResult<T> for std::result::Result<T, E> {
+    fn plot(self) -> Result<T> {
+        self.map_err(|e| anyhow!("drawing the scatter chart failed: {e:?}"))
+    }
+}
+
+/// Draws the panels side by side to `svg` and `png`.
+pub fn draw(
+    svg: &Path,
+    png: &Path,
+    title: &str,
+    caption: &str,
+    panels: &[ScatterPanel],
+) -> Result<()> {
+    crate::chart::register_fonts()?;
+    let size = (
+        (PANEL_W * panels.len().max(1) as u32).max(1200),
+        HEADER + PANEL_H + LEGEND,
+    );
+    {
+        let root = SVGBackend::new(svg, size).into_drawing_area();
+        render(&root, title, caption, panels)?;
+        root.present().plot()?;
+    }
+    {
+        let root = BitMapBackend::new(png, size).into_drawing_area();
+        render(&root, title, caption, panels)?;
+        root.present().plot()?;
+    }
+    Ok(())
+}
+
+/// Decade ticks (1, 2, 5 × 10^k) inside a range.
+fn ticks(range: &std::ops::Range<f64>) -> Vec<f64> {
+    let mut out = Vec::new();
+    let mut decade = 10f64.powf(range.start.log10().floor());
+    while decade <= range.end {
+        for m in [1.0, 2.0, 5.0] {
+            let v = m * decade;
+            if range.contains(&v) {
+                out.push(v);
+            }
+        }
+        decade *= 10.0;
+    }
+    out
+}
+
+/// An axis label: `0.05`, `2`, `20`.
+fn number(v: f64) -> String {
+    if v >= 10.0 {
+        format!("{v:.0}")
+    } else if v >= 1.0 {
+        format!("{v:.1}")
+            .trim_end_matches('0')
+            .trim_end_matches('.')
+            .to_owned()
+    } else {
+        let digits = (-v.log10().floor()) as usize;
+        format!("{v:.digits$}")
+    }
+}
+
+/// Draws the header, the panels side by side and the legend.
+fn render<DB: DrawingBackend>(
+    root: &DrawingArea<DB, Shift>,
+    title: &str,
+    caption: &str,
+    panels: &[ScatterPanel],
+) -> Result<()> {
+    root.fill(&WHITE).plot()?;
+    let (header, rest) = root.split_vertically(HEADER);
+    header
+        .draw(&Text::new(
+            title.to_owned(),
+            (30, 16),
+            (FAMILY, 26).into_font().style(FontStyle::Bold),
+        ))
+        .plot()?;
+    header
+        .draw(&Text::new(
+            caption.to_owned(),
+            (30, 56),
+            (FAMILY, 14).into_font().color(&RGBColor(70, 70, 70)),
+        ))
+        .plot()?;
+    let (body, legend_area) = rest.split_vertically(PANEL_H);
+    let areas = body.split_evenly((1, panels.len().max(1)));
+    for (area, panel) in areas.iter().zip(panels) {
+        render_panel(area, panel)?;
+    }
+    legend(&legend_area, panels)?;
+    Ok(())
+}
+
+/// A legend marker: circle, triangle or square by resolution rank.
+fn marker<DB: DrawingBackend>(
+    area: &DrawingArea<DB, Shift>,
+    center: (i32, i32),
+    resolution: usize,
+    color: RGBColor,
+) -> Result<()> {
+    let style = color.filled();
+    match resolution {
+        0 => area.draw(&Circle::new(center, 6, style)).plot(),
+        1 => area.draw(&TriangleMarker::new(center, 8, style)).plot(),
+        _ => area
+            .draw(&Rectangle::new(
+                [(center.0 - 6, center.1 - 6), (center.0 + 6, center.1 + 6)],
+                style,
+            ))
+            .plot(),
+    }
+}
+
+/// Draws one panel: log-log axes, the front's staircase, the points and their rings.
+fn render_panel<DB: DrawingBackend>(area: &DrawingArea<DB, Shift>, p: &ScatterPanel) -> Result<()> {
+    let (mut xmin, mut xmax, mut ymin, mut ymax) = (f64::MAX, f64::MIN, f64::MAX, f64::MIN);
+    for c in &p.points {
+        if c.cost > 0.0 && c.error > 0.0 && c.cost.is_finite() && c.error.is_finite() {
+            xmin = xmin.min(c.cost);
+            xmax = xmax.max(c.cost);
+            ymin = ymin.min(c.error);
+            ymax = ymax.max(c.error);
+        }
+    }
+    if xmin > xmax {
+        (xmin, xmax, ymin, ymax) = (0.1, 10.0, 0.1, 10.0);
+    }
+    let x_range = (xmin / 1.6)..(xmax * 1.6);
+    let y_range = (ymin / 1.6)..(ymax * 1.6);
+    let mut chart = ChartBuilder::on(area)
+        .caption(
+            p.title.clone(),
+            (FAMILY, 17).into_font().style(FontStyle::Bold),
+        )
+        .margin(14)
+        .x_label_area_size(50)
+        .y_label_area_size(70)
+        .build_cartesian_2d(
+            x_range.clone().log_scale().with_key_points(ticks(&x_range)),
+            y_range.clone().log_scale().with_key_points(ticks(&y_range)),
+        )
+        .plot()?;
+    chart
+        .configure_mesh()
+        .x_desc("wall seconds per simulated second")
+        .y_desc(p.y_label.clone())
+        .axis_desc_style((FAMILY, 16))
+        .label_style((FAMILY, 13))
+        .x_label_formatter(&|v| number(*v))
+        .y_label_formatter(&|v| number(*v))
+        .light_line_style(RGBColor(240, 240, 240))
+        .bold_line_style(RGBColor(210, 210, 210))
+        .draw()
+        .plot()?;
+    // The front: a staircase (each front point is the best error at its cost and above).
+    let mut stairs = Vec::new();
+    for (k, &i) in p.front.iter().enumerate() {
+        let c = &p.points[i];
+        stairs.push((c.cost, c.error));
+        let next_x = p
+            .front
+            .get(k + 1)
+            .map_or(x_range.end, |&j| p.points[j].cost);
+        stairs.push((next_x, c.error));
+    }
+    chart
+        .draw_series(LineSeries::new(stairs, BLACK.stroke_width(2)))
+        .plot()?;
+    let label_font = (FAMILY, 10).into_font().color(&RGBColor(90, 90, 90));
+    let color = |c: &ChartPoint| {
+        let rgb = METHOD_COLORS[c.series % METHOD_COLORS.len()];
+        if c.valid {
+            rgb.filled()
+        } else {
+            rgb.stroke_width(2)
+        }
+    };
+    chart
+        .draw_series(
+            p.points
+                .iter()
+                .filter(|c| c.resolution == 0)
+                .map(|c| EmptyElement::at((c.cost, c.error)) + Circle::new((0, 0), 6, color(c))),
+        )
+        .plot()?;
+    // (plotters' TriangleMarker always fills: hollow triangles are drawn as closed paths.)
+    chart
+        .draw_series(
+            p.points
+                .iter()
+                .filter(|c| c.resolution == 1 && c.valid)
+                .map(|c| {
+                    EmptyElement::at((c.cost, c.error)) + TriangleMarker::new((0, 0), 8, color(c))
+                }),
+        )
+        .plot()?;
+    chart
+        .draw_series(
+            p.points
+                .iter()
+                .filter(|c| c.resolution == 1 && !c.valid)
+                .map(|c| {
+                    EmptyElement::at((c.cost, c.error))
+                        + PathElement::new(vec![(0, -8), (7, 4), (-7, 4), (0, -8)], color(c))
+                }),
+        )
+        .plot()?;
+    chart
+        .draw_series(p.points.iter().filter(|c| c.resolution >= 2).map(|c| {
+            EmptyElement::at((c.cost, c.error)) + Rectangle::new([(-6, -6), (6, 6)], color(c))
+        }))
+        .plot()?;
+    chart
+        .draw_series(p.points.iter().map(|c| {
+            EmptyElement::at((c.cost, c.error))
+                + Text::new(c.label.clone(), (8, -14), label_font.clone())
+        }))
+        .plot()?;
+    chart
+        .draw_series(p.front.iter().map(|&i| {
+            let c = &p.points[i];
+            EmptyElement::at((c.cost, c.error)) + Circle::new((0, 0), 11, BLACK.stroke_width(2))
+        }))
+        .plot()?;
+    Ok(())
+}
+
+/// Draws the method colours, the resolution markers and the front's key.
+fn legend<DB: DrawingBackend>(
+    area: &DrawingArea<DB, Shift>,
+    panels: &[ScatterPanel],
+) -> Result<()> {
+    let text = (FAMILY, 15).into_font();
+    let mut methods: Vec<usize> = panels
+        .iter()
+        .flat_map(|p| p.points.iter().map(|c| c.series))
+        .collect();
+    methods.sort_unstable();
+    methods.dedup();
+    let mut x = 30;
+    let y = 20;
+    for &m in &methods {
+        let color = METHOD_COLORS[m % METHOD_COLORS.len()];
+        area.draw(&Circle::new((x + 8, y + 8), 7, color.filled()))
+            .plot()?;
+        area.draw(&Text::new(
+            METHOD_NAMES.get(m).copied().unwrap_or("method").to_owned(),
+            (x + 22, y),
+            text.clone(),
+        ))
+        .plot()?;
+        x += 130;
+    }
+    let grey = RGBColor(80, 80, 80);
+    x += 30;
+    for (rank, label) in [(0, "coarse"), (1, "medium"), (2, "fine")] {
+        marker(area, (x + 8, y + 8), rank, grey)?;
+        area.draw(&Text::new(label.to_owned(), (x + 22, y), text.clone()))
+            .plot()?;
+        x += 110;
+    }
+    let y2 = y + 34;
+    area.draw(&Circle::new((38, y2 + 8), 11, BLACK.stroke_width(2)))
+        .plot()?;
+    area.draw(&PathElement::new(
+        [(20, y2 + 8), (56, y2 + 8)],
+        BLACK.stroke_width(2),
+    ))
+    .plot()?;
+    area.draw(&Text::new(
+        "Pareto front: no other point is both cheaper and more accurate (ringed; staircase). Hollow: gained > 5 % energy, kept off the front",
+        (60, y2),
+        text.clone(),
+    ))
+    .plot()?;
+    area.draw(&Text::new(
+        "resolution: dam break a/10, a/14, a/20 (1000, 2744, 8000 particles); tank 0.04 m, 0.03 m (1500, 3380); numbers: time step in ms",
+        (60, y2 + 24),
+        text,
+    ))
+    .plot()?;
+    Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::{number, ticks};
+
+    #[test]
+    fn ticks_and_labels() {
+        assert_eq!(ticks(&(0.3..30.0)), vec![0.5, 1.0, 2.0, 5.0, 10.0, 20.0]);
+        assert_eq!(number(0.05), "0.05");
+        assert_eq!(number(2.0), "2");
+        assert_eq!(number(20.0), "20");
+    }
+}

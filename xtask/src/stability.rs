@@ -1,0 +1,1275 @@
+//! `cargo xtask stability`: where each method stays stable, where it turns inaccurate, gains
+//! energy or blows up, on the seed paper's case 1 (a 1000-particle block falling 2.5 units in a
+//! box).
+//!
+//! One map per method and integrator, over the time step (columns) and a second parameter
+//! (rows): the linear equation of state's stiffness k for WCSPH (with forward Euler, the paper's,
+//! and with symplectic Euler), the resolution for PCISPH and DFSPH, and the constraint iterations
+//! per step for PBF; every map also has rows at the paper's h = 3.9 spacings and at h = 2
+//! spacings. Every cell is one run of [`DURATION_S`] simulated seconds from the scene's initial
+//! state, classified as
+//! - **blown up**: the solver's own detector fired (`Err(BlowUp)`: a non-finite value, a speed
+//!   over the scene's limit, a particle outside the box), with the step and the cause;
+//! - **gains energy**: kinetic + potential energy rose more than [`ENERGY_GAIN_LIMIT`] above its
+//!   initial value (nothing in the scene adds energy) and the detector did not fire;
+//! - **inaccurate**: it ran to the end, but the mean compression averaged over the run exceeds
+//!   [`INACCURATE_FACTOR`] × the solver tolerance (10 × 0.1 % = 1 %);
+//! - **stable** otherwise.
+//!
+//! Then every row's edges are located by bisection (in log Δt): the upper one between the last
+//! column that held and the first that failed (blew up or gained energy), and, where the
+//! smallest steps fail and larger ones hold (PBF), a lower one. Each is compared with the
+//! textbook bound: the acoustic CFL condition Δt ≤ 0.4 h/c (c = √k) for WCSPH, the advective one
+//! Δt ≤ 0.4 h/v (v = the block's free-fall speed at the floor) for the others.
+//!
+//! Cells are independent: they run in parallel on a rayon pool (timings are not the point here,
+//! and results are bit-identical on any number of threads). Writes `cells.csv`, `edges.csv`,
+//! `summary.json` and one heat map per method (`<method>.svg`, `<method>.png`) to the output
+//! folder, and prints the maps as text.
+
+use crate::heat_map::{self, Class, Panel, PanelCell};
+use crate::machine::{Machine, today_utc};
+use anyhow::{Context, Result, bail};
+use indicatif::{ProgressBar, ProgressStyle};
+use rayon::prelude::*;
+use sph_scenes::{LoadedScene, Overrides};
+use sph_solver::{EquationOfState, Integrator, Method, Simulation};
+use std::fmt::Write as _;
+use std::io::IsTerminal;
+use std::path::{Path, PathBuf};
+use std::sync::atomic::{AtomicUsize, Ordering};
+use std::time::Instant;
+
+/// The scene every map runs: the paper's case 1.
+pub const SCENE: &str = "scenes/paper/case1_block.ron";
+/// Simulated seconds per cell: the block falls for 0.7 s, hits the floor and splashes; by 2 s
+/// it is settling (and forward Euler, which gains energy, has not yet run away: at the paper's
+/// 8 ms it blows up at 2.82 s).
+pub const DURATION_S: f64 = 2.0;
+/// A run whose mean compression exceeds this many solver tolerances is "inaccurate".
+pub const INACCURATE_FACTOR: f32 = 10.0;
+/// A run whose kinetic + potential energy rises above its initial value by more than this
+/// fraction has gained energy no process in the scene provides (gravity is conservative, the
+/// walls keep 30 % of the normal speed, viscosity dissipates). Forward Euler's smooth drift over
+/// 2 s is about 0.1 % per ms of Δt on case 1 (0.8 % at 8 ms); the runaway it turns into jumps
+/// past 15 % within one step of the ladder.
+pub const ENERGY_GAIN_LIMIT: f64 = 0.05;
+/// Courant number of the textbook bounds `Δt ≤ C h / speed`.
+pub const COURANT: f64 = 0.4;
+/// The paper's case 1 block has 10 particles per edge.
+const BASE_EDGE: u32 = 10;
+
+/// Flags of `cargo xtask stability`.
+#[derive(clap::Args, Debug, Clone)]
+pub struct Args {
+    /// A small map for CI smoke tests (a few cells per method, 1 simulated second, no
+    /// bisection; well under 30 s on 2 cores).
+    #[arg(long)]
+    pub quick: bool,
+    /// Methods to map, comma separated.
+    #[arg(
+        long,
+        value_enum,
+        value_delimiter = ',',
+        default_value = "wcsph,pcisph,dfsph,pbf"
+    )]
+    pub methods: Vec<MethodArg>,
+    /// Simulated seconds per cell [default: 2, or 1 with --quick].
+    #[arg(long, value_name = "S")]
+    pub duration: Option<f64>,
+    /// Bisection steps per row to locate the edge (each halves the interval in log Δt)
+    /// [default: 5, or 0 with --quick].
+    #[arg(long, value_name = "N")]
+    pub refine: Option<u32>,
+    /// Threads of the pool the cells share [default: all cores].
+    #[arg(long, value_name = "N")]
+    pub threads: Option<usize>,
+    /// Output folder [default: target/stability under the workspace root].
+    #[arg(long, value_name = "DIR")]
+    pub out: Option<PathBuf>,
+}
+
+/// A method as named on the command line.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum)]
+pub enum MethodArg {
+    /// Weakly compressible SPH (both integrators).
+    Wcsph,
+    /// Predictive-corrective incompressible SPH.
+    Pcisph,
+    /// Divergence-free SPH.
+    Dfsph,
+    /// Position based fluids.
+    Pbf,
+}
+
+impl MethodArg {
+    /// The solver's method.
+    pub fn method(self) -> Method {
+        match self {
+            MethodArg::Wcsph => Method::Wcsph,
+            MethodArg::Pcisph => Method::Pcisph,
+            MethodArg::Dfsph => Method::Dfsph,
+            MethodArg::Pbf => Method::Pbf,
+        }
+    }
+}
+
+/// The second axis of a map: what a row changes from the paper's case 1.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Row {
+    /// Linear EOS stiffness k (p = k (ρ − ρ0), c = √k); `None`: the scene's 2000.
+    pub stiffness: Option<f32>,
+    /// Particles per edge of the block (the scene has 10): the spacing scales by 10/n, and h
+    /// with it.
+    pub edge: u32,
+    /// Support radius in particle spacings; `None`: the scene's (h = 1 = 3.9 spacings, the
+    /// paper's), with the paper's particle mass. Otherwise the mass that puts the lattice at
+    /// rest density with the method's kernel (`sph_solver::rest_mass`).
+    pub h_over_spacing: Option<f32>,
+    /// PBF constraint iterations per step; `None`: the default 4.
+    pub pbf_iterations: Option<u32>,
+}
+
+impl Row {
+    /// A row of the paper's case 1 as it is (1000 particles, h = 3.9 spacings).
+    pub const PAPER: Row = Row {
+        stiffness: None,
+        edge: BASE_EDGE,
+        h_over_spacing: None,
+        pbf_iterations: None,
+    };
+
+    /// Row label for tables and charts.
+    pub fn label(&self, method: Method) -> String {
+        let h = match self.h_over_spacing {
+            None => "h = 3.9 s (paper)".to_owned(),
+            Some(r) => format!("h = {r} s"),
+        };
+        let n = self.edge.pow(3);
+        match method {
+            Method::Wcsph => format!("k = {}, {h}", self.stiffness.unwrap_or(2000.0)),
+            Method::Pbf => format!("{} it, {h}", self.pbf_iterations.unwrap_or(4)),
+            _ => format!("{n} p, {h}"),
+        }
+    }
+}
+
+/// One map: a method (and integrator) over time steps × one other parameter.
+#[derive(Clone, Debug)]
+pub struct MapSpec {
+    /// Key for files and CSV (`wcsph_forward_euler`, `pcisph`, ...).
+    pub key: String,
+    /// Which chart it belongs to (one per method).
+    pub chart: &'static str,
+    /// The pressure solver.
+    pub method: Method,
+    /// The integrator (WCSPH; the other methods integrate their own way).
+    pub integrator: Integrator,
+    /// Time steps (s), increasing.
+    pub dts: Vec<f32>,
+    /// Rows, top to bottom.
+    pub rows: Vec<Row>,
+}
+
+impl MapSpec {
+    /// Title of the map's panel.
+    pub fn title(&self) -> String {
+        match self.method {
+            Method::Wcsph => format!(
+                "WCSPH, {} (time step x stiffness k)",
+                self.integrator.name().replace('_', " ")
+            ),
+            Method::Pcisph => "PCISPH (time step x resolution)".to_owned(),
+            Method::Dfsph => "DFSPH (time step x resolution)".to_owned(),
+            Method::Pbf => "PBF (time step x constraint iterations)".to_owned(),
+        }
+    }
+}
+
+/// Milliseconds to seconds.
+fn ms(values: &[f32]) -> Vec<f32> {
+    values.iter().map(|v| v * 1e-3).collect()
+}
+
+/// The maps of a run.
+///
+/// Every map has rows at the paper's h = 3.9 spacings and rows at h = 2 spacings (the iterative
+/// solvers' design point, SPlisHSPlasH's ratio, and the other bundled scenes'), so that the
+/// methods can be compared on the same scene.
+pub fn plan(quick: bool, methods: &[MethodArg]) -> Vec<MapSpec> {
+    let wcsph_dts = if quick {
+        ms(&[8.0, 16.0])
+    } else {
+        ms(&[
+            1.0, 2.0, 3.0, 4.0, 6.0, 8.0, 10.0, 12.0, 16.0, 24.0, 32.0, 48.0, 64.0,
+        ])
+    };
+    let iterative_dts = if quick {
+        ms(&[8.0, 32.0])
+    } else {
+        ms(&[1.0, 2.0, 4.0, 8.0, 12.0, 16.0, 24.0, 32.0, 48.0, 64.0])
+    };
+    let h2 = |edge: u32| Row {
+        edge,
+        h_over_spacing: Some(2.0),
+        ..Row::PAPER
+    };
+    let wcsph_rows: Vec<Row> = if quick {
+        vec![Row::PAPER]
+    } else {
+        let mut rows: Vec<Row> = [16000.0, 8000.0, 4000.0, 2000.0, 1000.0, 500.0, 250.0]
+            .into_iter()
+            .map(|k| Row {
+                stiffness: Some(k),
+                ..Row::PAPER
+            })
+            .collect();
+        rows.push(h2(BASE_EDGE));
+        rows
+    };
+    let resolution_rows: Vec<Row> = if quick {
+        vec![h2(BASE_EDGE)]
+    } else {
+        vec![Row::PAPER, h2(16), h2(13), h2(10), h2(8)]
+    };
+    let iteration_rows: Vec<Row> = if quick {
+        vec![h2(BASE_EDGE)]
+    } else {
+        let mut rows = vec![Row::PAPER];
+        rows.extend([16, 8, 4, 2, 1].map(|i| Row {
+            pbf_iterations: Some(i),
+            ..h2(BASE_EDGE)
+        }));
+        rows
+    };
+    let mut maps = Vec::new();
+    for m in dedup(methods) {
+        match m {
+            MethodArg::Wcsph => {
+                for integrator in [Integrator::ForwardEuler, Integrator::SymplecticEuler] {
+                    maps.push(MapSpec {
+                        key: format!("wcsph_{}", integrator.name()),
+                        chart: "wcsph",
+                        method: Method::Wcsph,
+                        integrator,
+                        dts: wcsph_dts.clone(),
+                        rows: wcsph_rows.clone(),
+                    });
+                }
+            }
+            MethodArg::Pcisph | MethodArg::Dfsph => maps.push(MapSpec {
+                key: m.method().name().to_owned(),
+                chart: m.method().name(),
+                method: m.method(),
+                integrator: Integrator::SymplecticEuler,
+                dts: iterative_dts.clone(),
+                rows: resolution_rows.clone(),
+            }),
+            MethodArg::Pbf => maps.push(MapSpec {
+                key: "pbf".to_owned(),
+                chart: "pbf",
+                method: Method::Pbf,
+                integrator: Integrator::SymplecticEuler,
+                dts: iterative_dts.clone(),
+                rows: iteration_rows.clone(),
+            }),
+        }
+    }
+    maps
+}
+
+/// The items in order, repeats dropped.
+fn dedup<T: PartialEq + Copy>(items: &[T]) -> Vec<T> {
+    let mut out = Vec::new();
+    for &item in items {
+        if !out.contains(&item) {
+            out.push(item);
+        }
+    }
+    out
+}
+
+/// How a cell ended.
+#[derive(Clone, Debug, PartialEq)]
+pub enum Outcome {
+    /// Ran to the end with the density error under the threshold.
+    Stable,
+    /// Ran to the end with the density error over the threshold.
+    Inaccurate,
+    /// Kinetic + potential energy rose more than [`ENERGY_GAIN_LIMIT`] above its initial value
+    /// (nothing in the scene can add energy: the integrator did), and the solver's own detector
+    /// did not fire; the run was stopped there.
+    GainsEnergy {
+        /// The step it was seen on.
+        step: u64,
+        /// Simulated time at the end of that step (s).
+        time: f64,
+    },
+    /// The solver reported a blow-up.
+    BlownUp {
+        /// The step it was detected on.
+        step: u64,
+        /// Simulated time at the end of that step (s).
+        time: f64,
+        /// `non_finite`, `speed_limit` or `escaped`.
+        kind: &'static str,
+        /// The solver's message.
+        cause: String,
+    },
+}
+
+impl Outcome {
+    /// Short name for the CSV.
+    pub fn name(&self) -> &'static str {
+        match self {
+            Outcome::Stable => "stable",
+            Outcome::Inaccurate => "inaccurate",
+            Outcome::GainsEnergy { .. } => "gains_energy",
+            Outcome::BlownUp { .. } => "blown_up",
+        }
+    }
+    /// Whether the run failed: blew up or gained energy (the edge is between these and the
+    /// rest).
+    pub fn failed(&self) -> bool {
+        matches!(self, Outcome::BlownUp { .. } | Outcome::GainsEnergy { .. })
+    }
+    /// One letter for the text maps.
+    fn letter(&self) -> &'static str {
+        match self {
+            Outcome::Stable => "S",
+            Outcome::Inaccurate => "i",
+            Outcome::GainsEnergy { .. } => "E",
+            Outcome::BlownUp { .. } => "X",
+        }
+    }
+}
+
+/// One run of the map.
+#[derive(Clone, Debug)]
+pub struct Cell {
+    /// Index of its map.
+    pub map: usize,
+    /// Row in its map.
+    pub row: usize,
+    /// Time step (s).
+    pub dt: f32,
+    /// Whether it is a bisection run (not a column of the map).
+    pub refinement: bool,
+    /// Particle count.
+    pub particles: usize,
+    /// Particle spacing.
+    pub spacing: f32,
+    /// Kernel support radius h.
+    pub support: f32,
+    /// Sound speed of the EOS, √k.
+    pub sound_speed: f32,
+    /// The speed over which the solver reports a blow-up.
+    pub speed_limit: f32,
+    /// PBF iterations setting.
+    pub pbf_iterations: u32,
+    /// How it ended.
+    pub outcome: Outcome,
+    /// When the energy first rose past [`ENERGY_GAIN_LIMIT`] (s), if it did (the run went on
+    /// to see whether the solver's detector fires).
+    pub energy_gain_time: Option<f64>,
+    /// Steps that returned `Ok`.
+    pub steps: u64,
+    /// Mean over those steps of the mean compression (`StepStats::density_error_mean`).
+    pub density_error_mean: f64,
+    /// Largest per-step mean compression.
+    pub density_error_peak: f32,
+    /// Largest speed over those steps.
+    pub max_speed: f32,
+    /// Largest rise of kinetic + potential energy over its initial value, relative to it.
+    pub energy_gain: f64,
+    /// Mean pressure-solver iterations per step.
+    pub mean_iterations: f64,
+    /// Wall seconds the run took (on a shared pool: only a rough cost).
+    pub wall_s: f64,
+}
+
+/// The located edge of one row.
+#[derive(Clone, Debug)]
+pub struct Edge {
+    /// Map index.
+    pub map: usize,
+    /// Row index.
+    pub row: usize,
+    /// What the upper bracket is.
+    pub kind: EdgeKind,
+    /// Largest Δt known to hold (s) below the first failure above the smallest step that held.
+    pub held: Option<f32>,
+    /// Smallest Δt known to fail above `held` (s).
+    pub blew: Option<f32>,
+    /// When the smallest steps fail and larger ones hold (PBF's position corrections turn into
+    /// velocities divided by Δt): the lower edge, (largest Δt known to fail, smallest known to
+    /// hold) (s).
+    pub lower: Option<(f32, f32)>,
+    /// A larger column of the map held although a smaller one failed above the lower edge.
+    pub non_monotone: bool,
+    /// The textbook bound for this row (s).
+    pub bound: f64,
+    /// What the bound is.
+    pub bound_name: &'static str,
+}
+
+/// Where in the ladder the edge lies.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum EdgeKind {
+    /// Bracketed between two steps.
+    Bracketed,
+    /// Every column held: the edge is above the ladder.
+    AboveLadder,
+    /// No column held.
+    BelowLadder,
+}
+
+impl Edge {
+    /// The geometric middle of the bracket.
+    pub fn middle(&self) -> Option<f64> {
+        match (self.held, self.blew) {
+            (Some(a), Some(b)) => Some((a as f64 * b as f64).sqrt()),
+            _ => None,
+        }
+    }
+}
+
+/// The scene with the values every cell starts from.
+struct Base {
+    scene: LoadedScene,
+    spacing: f32,
+    /// Free-fall speed of the block's bottom at the floor.
+    fall_speed: f64,
+}
+
+impl Base {
+    /// Loads the scene and derives the landing speed from its initial state.
+    fn load(root: &Path) -> Result<Self> {
+        let path = root.join(SCENE);
+        let scene =
+            sph_scenes::load(&path).with_context(|| format!("loading {}", path.display()))?;
+        let spacing = scene.spacing(&Overrides::default());
+        let setup = scene.build(&Overrides::default())?;
+        let floor = setup.config.container.as_ref().map_or(0.0, |c| c.min.y);
+        let bottom = setup
+            .positions
+            .iter()
+            .map(|p| p.y)
+            .fold(f32::INFINITY, f32::min);
+        let fall_speed = (2.0 * setup.config.gravity.length() as f64 * (bottom - floor) as f64)
+            .max(0.0)
+            .sqrt();
+        Ok(Self {
+            scene,
+            spacing,
+            fall_speed,
+        })
+    }
+
+    /// Spacing and support radius of a row.
+    fn geometry(&self, row: &Row) -> (f32, f32) {
+        let scale = BASE_EDGE as f32 / row.edge as f32;
+        let spacing = self.spacing * scale;
+        let support = match row.h_over_spacing {
+            Some(r) => r * spacing,
+            None => self.scene.scene.kernel.support * scale,
+        };
+        (spacing, support)
+    }
+
+    /// The textbook bound of a row: the acoustic CFL condition for WCSPH, the advective one
+    /// (with the block's free-fall speed at the floor) for the others.
+    fn bound(&self, spec: &MapSpec, row: &Row) -> (f64, &'static str) {
+        let (_, h) = self.geometry(row);
+        match spec.method {
+            Method::Wcsph => {
+                let c = (row.stiffness.unwrap_or(2000.0) as f64).sqrt();
+                (COURANT * h as f64 / c, "acoustic CFL 0.4 h/c (WCSPH)")
+            }
+            _ => (
+                COURANT * h as f64 / self.fall_speed,
+                "advective CFL 0.4 h/v_fall (others)",
+            ),
+        }
+    }
+}
+
+/// Runs one cell.
+fn run_cell(
+    base: &Base,
+    spec: &MapSpec,
+    (map, row): (usize, usize),
+    dt: f32,
+    duration: f64,
+    refinement: bool,
+) -> Result<Cell> {
+    let started = Instant::now();
+    let params = spec.rows[row];
+    let (spacing, support) = base.geometry(&params);
+    // Robust to fields the scene crate may add to `Overrides`.
+    #[allow(clippy::needless_update)]
+    let overrides = Overrides {
+        spacing: (params.edge != BASE_EDGE).then_some(spacing),
+        method: Some(spec.method),
+        ..Default::default()
+    };
+    let mut setup = base.scene.build(&overrides)?;
+    let config = &mut setup.config;
+    config.time_step = dt;
+    config.integrator = spec.integrator;
+    if params.h_over_spacing.is_some() {
+        config.support_radius = support;
+        config.particle_mass =
+            sph_solver::rest_mass(spec.method, config.rest_density, setup.spacing, support);
+    }
+    if let Some(k) = params.stiffness {
+        config.eos = EquationOfState::Linear { stiffness: k };
+    }
+    if let Some(i) = params.pbf_iterations {
+        config.solver.pbf_iterations = i;
+    }
+    let sound_speed = config.eos.sound_speed(config.rest_density);
+    let tolerance = config.solver.tolerance;
+    let pbf_iterations = config.solver.pbf_iterations;
+    let particles = setup.positions.len();
+    let support = config.support_radius;
+    let spacing = setup.spacing;
+    let mut sim = Simulation::new(setup.config, setup.positions, setup.velocities)?;
+    let energy = |s: &sph_solver::StepStats| s.kinetic_energy + s.potential_energy;
+    let initial = energy(sim.last_stats());
+    let steps = (duration / dt as f64).round().max(1.0) as u64;
+    let (mut ok, mut error_sum, mut error_peak, mut max_speed, mut gain, mut iterations) =
+        (0u64, 0.0f64, 0.0f32, 0.0f32, 0.0f64, 0.0f64);
+    let mut gained: Option<(u64, f64)> = None;
+    let mut blow_up = None;
+    for _ in 0..steps {
+        match sim.step() {
+            Ok(s) => {
+                ok += 1;
+                error_sum += s.density_error_mean as f64;
+                error_peak = error_peak.max(s.density_error_mean);
+                max_speed = max_speed.max(s.max_speed);
+                gain = gain.max((energy(&s) - initial) / initial.abs().max(f64::MIN_POSITIVE));
+                iterations += s.solver_iterations as f64;
+                if gain > ENERGY_GAIN_LIMIT && gained.is_none() {
+                    gained = Some((s.step, s.time));
+                }
+            }
+            Err(e) => {
+                let kind = match e.cause {
+                    sph_solver::BlowUpCause::NonFinite { .. } => "non_finite",
+                    sph_solver::BlowUpCause::SpeedLimit { .. } => "speed_limit",
+                    sph_solver::BlowUpCause::Escaped { .. } => "escaped",
+                };
+                blow_up = Some(Outcome::BlownUp {
+                    step: e.step,
+                    time: e.time,
+                    kind,
+                    cause: e.cause.to_string(),
+                });
+                break;
+            }
+        }
+    }
+    let density_error_mean = if ok > 0 { error_sum / ok as f64 } else { 0.0 };
+    let outcome = match (blow_up, gained) {
+        (Some(b), _) => b,
+        (None, Some((step, time))) => Outcome::GainsEnergy { step, time },
+        (None, None) if density_error_mean > (INACCURATE_FACTOR * tolerance) as f64 => {
+            Outcome::Inaccurate
+        }
+        (None, None) => Outcome::Stable,
+    };
+    Ok(Cell {
+        map,
+        row,
+        dt,
+        refinement,
+        particles,
+        spacing,
+        support,
+        sound_speed,
+        speed_limit: sim.speed_limit(),
+        pbf_iterations,
+        outcome,
+        energy_gain_time: gained.map(|(_, t)| t),
+        steps: ok,
+        density_error_mean,
+        density_error_peak: error_peak,
+        max_speed,
+        energy_gain: gain,
+        mean_iterations: if ok > 0 { iterations / ok as f64 } else { 0.0 },
+        wall_s: started.elapsed().as_secs_f64(),
+    })
+}
+
+/// The brackets of a row from its map cells (before bisection): the upper edge (kind, held,
+/// failed), the lower edge (failed, held) if the smallest steps fail, and whether a step above
+/// the upper edge held again.
+#[allow(clippy::type_complexity)]
+fn bracket(cells: &[&Cell]) -> (EdgeKind, Option<f32>, Option<f32>, Option<(f32, f32)>, bool) {
+    let mut sorted: Vec<&&Cell> = cells.iter().collect();
+    sorted.sort_by(|a, b| a.dt.total_cmp(&b.dt));
+    let Some(first_held) = sorted.iter().position(|c| !c.outcome.failed()) else {
+        return (
+            EdgeKind::BelowLadder,
+            None,
+            sorted.first().map(|c| c.dt),
+            None,
+            false,
+        );
+    };
+    let lower = (first_held > 0).then(|| (sorted[first_held - 1].dt, sorted[first_held].dt));
+    match sorted[first_held..]
+        .iter()
+        .position(|c| c.outcome.failed())
+        .map(|k| k + first_held)
+    {
+        None => (
+            EdgeKind::AboveLadder,
+            sorted.last().map(|c| c.dt),
+            None,
+            lower,
+            false,
+        ),
+        Some(i) => (
+            EdgeKind::Bracketed,
+            Some(sorted[i - 1].dt),
+            Some(sorted[i].dt),
+            lower,
+            sorted[i..].iter().any(|c| !c.outcome.failed()),
+        ),
+    }
+}
+
+/// Runs `cells` jobs on the pool, in parallel, most expensive first.
+fn run_jobs(
+    base: &Base,
+    maps: &[MapSpec],
+    jobs: Vec<(usize, usize, f32)>,
+    duration: f64,
+    progress: &ProgressBar,
+) -> Result<Vec<Cell>> {
+    let mut jobs = jobs;
+    let cost = |&(m, r, dt): &(usize, usize, f32)| {
+        let row = &maps[m].rows[r];
+        let n = row.edge.pow(3) as f64;
+        let h = row.h_over_spacing.unwrap_or(3.9) as f64;
+        n * h.powi(3) * duration / dt as f64
+    };
+    jobs.sort_by(|a, b| cost(b).total_cmp(&cost(a)));
+    let done = AtomicUsize::new(0);
+    jobs.par_iter()
+        .with_max_len(1)
+        .map(|&(m, r, dt)| {
+            let cell = run_cell(base, &maps[m], (m, r), dt, duration, false)?;
+            done.fetch_add(1, Ordering::Relaxed);
+            progress.inc(1);
+            Ok(cell)
+        })
+        .collect()
+}
+
+/// Bisects one bracket (a step that held, one that failed; either may be the larger) `steps`
+/// times in log Δt, returning the runs and the final (held, failed).
+fn bisect(
+    base: &Base,
+    spec: &MapSpec,
+    (map, row): (usize, usize),
+    (mut held, mut blew): (f32, f32),
+    steps: u32,
+    duration: f64,
+    progress: &ProgressBar,
+) -> Result<(Vec<Cell>, f32, f32)> {
+    let mut runs = Vec::new();
+    for _ in 0..steps {
+        let mid = (held * blew).sqrt();
+        let cell = run_cell(base, spec, (map, row), mid, duration, true)?;
+        if cell.outcome.failed() {
+            blew = mid;
+        } else {
+            held = mid;
+        }
+        runs.push(cell);
+        progress.inc(1);
+    }
+    Ok((runs, held, blew))
+}
+
+/// Runs `cargo xtask stability`.
+pub fn run(args: Args) -> Result<()> {
+    let root = crate::workspace_root();
+    let out = args
+        .out
+        .clone()
+        .unwrap_or_else(|| root.join("target/stability"));
+    std::fs::create_dir_all(&out).with_context(|| format!("creating {}", out.display()))?;
+    let duration = args
+        .duration
+        .unwrap_or(if args.quick { 1.0 } else { DURATION_S });
+    if !(duration.is_finite() && duration > 0.0) {
+        bail!("--duration must be positive, got {duration}");
+    }
+    let refine = args.refine.unwrap_or(if args.quick { 0 } else { 5 });
+    let machine = Machine::probe();
+    let threads = args.threads.unwrap_or(machine.cores).max(1);
+    let pool = rayon::ThreadPoolBuilder::new()
+        .num_threads(threads)
+        .build()
+        .context("building the thread pool")?;
+    let base = Base::load(&root)?;
+    let maps = plan(args.quick, &args.methods);
+    let command = crate::command_line();
+    let date = today_utc();
+    let started = Instant::now();
+
+    let jobs: Vec<(usize, usize, f32)> = maps
+        .iter()
+        .enumerate()
+        .flat_map(|(m, spec)| {
+            (0..spec.rows.len()).flat_map(move |r| spec.dts.iter().map(move |&dt| (m, r, dt)))
+        })
+        .collect();
+    let progress = if std::io::stderr().is_terminal() {
+        ProgressBar::new(jobs.len() as u64)
+    } else {
+        ProgressBar::hidden()
+    };
+    progress.set_style(
+        ProgressStyle::with_template("{elapsed_precise} [{bar:40}] {pos}/{len} runs")
+            .unwrap_or_else(|_| ProgressStyle::default_bar()),
+    );
+    eprintln!(
+        "stability: {} maps, {} cells of {duration} s on {SCENE}, {threads} threads",
+        maps.len(),
+        jobs.len()
+    );
+    let mut cells = pool.install(|| run_jobs(&base, &maps, jobs, duration, &progress))?;
+
+    // Edges: bracket each row from its columns, then bisect the brackets (rows in parallel).
+    let mut edges: Vec<Edge> = Vec::new();
+    for (m, spec) in maps.iter().enumerate() {
+        for (r, row) in spec.rows.iter().enumerate() {
+            let row_cells: Vec<&Cell> = cells
+                .iter()
+                .filter(|c| c.map == m && c.row == r && !c.refinement)
+                .collect();
+            let (kind, held, blew, lower, non_monotone) = bracket(&row_cells);
+            let (bound, bound_name) = base.bound(spec, row);
+            edges.push(Edge {
+                map: m,
+                row: r,
+                kind,
+                held,
+                blew,
+                lower,
+                non_monotone,
+                bound,
+                bound_name,
+            });
+        }
+    }
+    if refine > 0 {
+        // (edge, is the lower edge, held, failed)
+        let brackets: Vec<(usize, bool, f32, f32)> = edges
+            .iter()
+            .enumerate()
+            .flat_map(|(i, e)| {
+                let upper = match (e.kind, e.held, e.blew) {
+                    (EdgeKind::Bracketed, Some(h), Some(b)) => Some((i, false, h, b)),
+                    _ => None,
+                };
+                let lower = e.lower.map(|(failed, held)| (i, true, held, failed));
+                upper.into_iter().chain(lower)
+            })
+            .collect();
+        progress.inc_length((brackets.len() * refine as usize) as u64);
+        let refined: Vec<(usize, bool, Vec<Cell>, f32, f32)> = pool.install(|| {
+            brackets
+                .par_iter()
+                .with_max_len(1)
+                .map(|&(i, is_lower, held, failed)| {
+                    let e = &edges[i];
+                    let (runs, held, failed) = bisect(
+                        &base,
+                        &maps[e.map],
+                        (e.map, e.row),
+                        (held, failed),
+                        refine,
+                        duration,
+                        &progress,
+                    )?;
+                    Ok((i, is_lower, runs, held, failed))
+                })
+                .collect::<Result<Vec<_>>>()
+        })?;
+        for (i, is_lower, runs, held, failed) in refined {
+            if is_lower {
+                edges[i].lower = Some((failed, held));
+            } else {
+                edges[i].held = Some(held);
+                edges[i].blew = Some(failed);
+            }
+            cells.extend(runs);
+        }
+    }
+    progress.finish_and_clear();
+    cells.sort_by(|a, b| {
+        (a.map, a.row, a.refinement)
+            .cmp(&(b.map, b.row, b.refinement))
+            .then(a.dt.total_cmp(&b.dt))
+    });
+    let wall = started.elapsed().as_secs_f64();
+
+    let csv = out.join("cells.csv");
+    std::fs::write(&csv, cells_csv(&maps, &cells))
+        .with_context(|| format!("writing {}", csv.display()))?;
+    let edges_path = out.join("edges.csv");
+    std::fs::write(&edges_path, edges_csv(&maps, &edges))
+        .with_context(|| format!("writing {}", edges_path.display()))?;
+
+    let caption = format!(
+        "{SCENE}, {duration} s per cell; {}; {command}; {date}",
+        machine.describe()
+    );
+    let mut charts = Vec::new();
+    for chart in dedup(&maps.iter().map(|m| m.chart).collect::<Vec<_>>()) {
+        let panels: Vec<Panel> = maps
+            .iter()
+            .enumerate()
+            .filter(|(_, m)| m.chart == chart)
+            .map(|(m, spec)| panel(m, spec, &cells, &edges))
+            .collect();
+        let svg = out.join(format!("{chart}.svg"));
+        let png = out.join(format!("{chart}.png"));
+        let title = format!(
+            "Stability map, {}: stable, inaccurate (mean compression > {} %), gains energy or blows up",
+            chart.to_uppercase(),
+            INACCURATE_FACTOR * 0.1
+        );
+        heat_map::draw(&svg, &png, &title, &caption, &panels)?;
+        charts.push(png);
+    }
+    let summary = summary_json(
+        &maps, &cells, &edges, &command, &date, &machine, wall, duration,
+    );
+    let json = out.join("summary.json");
+    std::fs::write(&json, serde_json::to_string_pretty(&summary)? + "\n")
+        .with_context(|| format!("writing {}", json.display()))?;
+
+    print!("{}", text_maps(&maps, &cells, &edges));
+    println!(
+        "\nstability took {wall:.1} s ({} runs); wrote {}, {}, {} and {} charts in {}",
+        cells.len(),
+        csv.display(),
+        edges_path.display(),
+        json.display(),
+        charts.len(),
+        out.display()
+    );
+    Ok(())
+}
+
+/// Formats a time step in ms without float noise (`10`, `2.5`).
+fn ms_label(dt: f32) -> String {
+    let v = (dt as f64 * 1e3 * 1e4).round() / 1e4;
+    format!("{v}")
+}
+
+/// The heat-map panel of one map.
+fn panel(m: usize, spec: &MapSpec, cells: &[Cell], edges: &[Edge]) -> Panel {
+    let mut panel_cells = Vec::new();
+    for c in cells.iter().filter(|c| c.map == m && !c.refinement) {
+        let Some(col) = spec.dts.iter().position(|&d| d == c.dt) else {
+            continue;
+        };
+        let (class, text, detail) = match &c.outcome {
+            Outcome::BlownUp { time, kind, .. } => (
+                Class::BlownUp,
+                format!("t={time:.2}"),
+                match *kind {
+                    "speed_limit" => "speed limit".to_owned(),
+                    "non_finite" => "NaN".to_owned(),
+                    other => other.to_owned(),
+                },
+            ),
+            Outcome::GainsEnergy { time, .. } => (
+                Class::GainsEnergy,
+                format!("t={time:.2}"),
+                format!("E +{:.0}%", c.energy_gain * 100.0),
+            ),
+            outcome => (
+                if *outcome == Outcome::Stable {
+                    Class::Stable
+                } else {
+                    Class::Inaccurate
+                },
+                format!("{:.2}%", c.density_error_mean * 100.0),
+                if spec.method == Method::Wcsph {
+                    if c.energy_gain > 0.001 {
+                        format!("E +{:.1}%", c.energy_gain * 100.0)
+                    } else {
+                        String::new()
+                    }
+                } else {
+                    format!("{:.1} it", c.mean_iterations)
+                },
+            ),
+        };
+        panel_cells.push(PanelCell {
+            col,
+            row: c.row,
+            class,
+            text,
+            detail,
+        });
+    }
+    let row_edges = edges.iter().filter(|e| e.map == m);
+    Panel {
+        title: spec.title(),
+        columns: spec.dts.iter().map(|&d| d as f64 * 1e3).collect(),
+        rows: spec.rows.iter().map(|r| r.label(spec.method)).collect(),
+        cells: panel_cells,
+        bounds: row_edges.clone().map(|e| (e.row, e.bound * 1e3)).collect(),
+        bound_label: edges
+            .iter()
+            .find(|e| e.map == m)
+            .map_or("", |e| e.bound_name)
+            .to_owned(),
+        edges: row_edges
+            .flat_map(|e| {
+                let upper = match (e.kind, e.held, e.blew) {
+                    (EdgeKind::Bracketed, Some(h), Some(b)) => {
+                        Some((e.row, h as f64 * 1e3, b as f64 * 1e3))
+                    }
+                    _ => None,
+                };
+                let lower = e
+                    .lower
+                    .map(|(failed, held)| (e.row, held as f64 * 1e3, failed as f64 * 1e3));
+                upper.into_iter().chain(lower)
+            })
+            .collect(),
+    }
+}
+
+/// Quotes a CSV field that needs it.
+fn csv_field(s: &str) -> String {
+    if s.contains([',', '"', '\n']) {
+        format!("\"{}\"", s.replace('"', "\"\""))
+    } else {
+        s.to_owned()
+    }
+}
+
+/// An optional value as text, empty when absent.
+fn opt<T: std::fmt::Display>(v: Option<T>) -> String {
+    v.map(|v| v.to_string()).unwrap_or_default()
+}
+
+/// The row columns shared by both CSVs.
+const ROW_COLUMNS: &str =
+    "map,method,integrator,row,stiffness,particles_per_edge,h_over_spacing_set,pbf_iterations_set";
+
+/// The [`ROW_COLUMNS`] fields of a row.
+fn row_fields(spec: &MapSpec, row: &Row) -> String {
+    format!(
+        "{},{},{},{},{},{},{},{}",
+        spec.key,
+        spec.method.name(),
+        spec.integrator.name(),
+        csv_field(&row.label(spec.method)),
+        row.stiffness.unwrap_or(2000.0),
+        row.edge,
+        opt(row.h_over_spacing),
+        opt(row.pbf_iterations),
+    )
+}
+
+/// Every run as CSV.
+fn cells_csv(maps: &[MapSpec], cells: &[Cell]) -> String {
+    let mut s = format!(
+        "{ROW_COLUMNS},dt_ms,refinement,particles,spacing,support_radius,sound_speed,\
+         pbf_iterations,outcome,blow_up_step,blow_up_time_s,blow_up_kind,blow_up_cause,\
+         energy_gain_time_s,steps_ok,density_error_mean,density_error_peak,max_speed,speed_limit,\
+         energy_gain,mean_iterations,wall_s\n",
+    );
+    for c in cells {
+        let spec = &maps[c.map];
+        let (step, time, kind, cause) = match &c.outcome {
+            Outcome::BlownUp {
+                step,
+                time,
+                kind,
+                cause,
+            } => (
+                step.to_string(),
+                format!("{time:.4}"),
+                kind.to_string(),
+                cause.clone(),
+            ),
+            _ => Default::default(),
+        };
+        let _ = writeln!(
+            s,
+            "{},{},{},{},{},{},{:.3},{},{},{},{},{},{},{},{},{:.6},{:.6},{:.4},{:.2},{:.5},{:.2},{:.3}",
+            row_fields(spec, &spec.rows[c.row]),
+            ms_label(c.dt),
+            c.refinement,
+            c.particles,
+            c.spacing,
+            c.support,
+            c.sound_speed,
+            c.pbf_iterations,
+            c.outcome.name(),
+            step,
+            time,
+            kind,
+            csv_field(&cause),
+            c.energy_gain_time
+                .map(|t| format!("{t:.4}"))
+                .unwrap_or_default(),
+            c.steps,
+            c.density_error_mean,
+            c.density_error_peak,
+            c.max_speed,
+            c.speed_limit,
+            c.energy_gain,
+            c.mean_iterations,
+            c.wall_s,
+        );
+    }
+    s
+}
+
+/// The CSV and JSON name of an edge kind.
+fn edge_kind(kind: EdgeKind) -> &'static str {
+    match kind {
+        EdgeKind::Bracketed => "bracketed",
+        EdgeKind::AboveLadder => "above_ladder",
+        EdgeKind::BelowLadder => "below_ladder",
+    }
+}
+
+/// Every row's edge as CSV.
+fn edges_csv(maps: &[MapSpec], edges: &[Edge]) -> String {
+    let mut s = format!(
+        "{ROW_COLUMNS},edge,held_dt_ms,failed_dt_ms,middle_dt_ms,bound,bound_dt_ms,middle_over_bound,non_monotone,lower_edge_failed_dt_ms,lower_edge_held_dt_ms\n",
+    );
+    for e in edges {
+        let spec = &maps[e.map];
+        let f = |v: Option<f64>| v.map(|v| format!("{v:.4}")).unwrap_or_default();
+        let _ = writeln!(
+            s,
+            "{},{},{},{},{},{},{:.4},{},{},{},{}",
+            row_fields(spec, &spec.rows[e.row]),
+            edge_kind(e.kind),
+            f(e.held.map(|v| v as f64 * 1e3)),
+            f(e.blew.map(|v| v as f64 * 1e3)),
+            f(e.middle().map(|v| v * 1e3)),
+            csv_field(e.bound_name),
+            e.bound * 1e3,
+            f(e.middle().map(|v| v / e.bound)),
+            e.non_monotone,
+            f(e.lower.map(|(failed, _)| failed as f64 * 1e3)),
+            f(e.lower.map(|(_, held)| held as f64 * 1e3)),
+        );
+    }
+    s
+}
+
+#[allow(clippy::too_many_arguments)]
+fn summary_json(
+    maps: &[MapSpec],
+    cells: &[Cell],
+    edges: &[Edge],
+    command: &str,
+    date: &str,
+    machine: &Machine,
+    wall: f64,
+    duration: f64,
+) -> serde_json::Value {
+    use serde_json::json;
+    let round = |v: f64| (v * 1e4).round() / 1e4;
+    let edges_json: Vec<serde_json::Value> = edges
+        .iter()
+        .map(|e| {
+            let spec = &maps[e.map];
+            json!({
+                "map": spec.key,
+                "row": spec.rows[e.row].label(spec.method),
+                "edge": edge_kind(e.kind),
+                "held_dt_ms": e.held.map(|v| round(v as f64 * 1e3)),
+                "failed_dt_ms": e.blew.map(|v| round(v as f64 * 1e3)),
+                "bound": e.bound_name,
+                "bound_dt_ms": round(e.bound * 1e3),
+                "middle_over_bound": e.middle().map(|m| round(m / e.bound)),
+                "non_monotone": e.non_monotone,
+                "lower_edge_failed_dt_ms": e.lower.map(|(f, _)| round(f as f64 * 1e3)),
+                "lower_edge_held_dt_ms": e.lower.map(|(_, h)| round(h as f64 * 1e3)),
+            })
+        })
+        .collect();
+    let count = |name: &str| cells.iter().filter(|c| c.outcome.name() == name).count();
+    json!({
+        "command": command,
+        "date": date,
+        "machine": { "cores": machine.cores, "cpu": machine.cpu },
+        "scene": SCENE,
+        "duration_s": duration,
+        "inaccurate_above_mean_compression": INACCURATE_FACTOR as f64 * 0.001,
+        "gains_energy_above": ENERGY_GAIN_LIMIT,
+        "wall_seconds": round(wall),
+        "runs": cells.len(),
+        "stable": count("stable"),
+        "inaccurate": count("inaccurate"),
+        "gains_energy": count("gains_energy"),
+        "blown_up": count("blown_up"),
+        "edges": edges_json,
+    })
+}
+
+/// The maps as text: one letter per cell and the edges.
+fn text_maps(maps: &[MapSpec], cells: &[Cell], edges: &[Edge]) -> String {
+    let mut s = String::new();
+    for (m, spec) in maps.iter().enumerate() {
+        let _ = writeln!(
+            s,
+            "\n{} — S stable, i inaccurate, E gains energy, X blown up",
+            spec.title()
+        );
+        let _ = write!(s, "{:>26} |", "dt (ms)");
+        for &dt in &spec.dts {
+            let _ = write!(s, "{:>5}", ms_label(dt));
+        }
+        let _ = writeln!(
+            s,
+            " | edge (ms): held / failed    bound (ms)  edge/bound  lower edge: failed / held"
+        );
+        for (r, row) in spec.rows.iter().enumerate() {
+            let _ = write!(s, "{:>26} |", row.label(spec.method));
+            for &dt in &spec.dts {
+                let letter = cells
+                    .iter()
+                    .find(|c| c.map == m && c.row == r && !c.refinement && c.dt == dt)
+                    .map_or("?", |c| c.outcome.letter());
+                let _ = write!(s, "{letter:>5}");
+            }
+            if let Some(e) = edges.iter().find(|e| e.map == m && e.row == r) {
+                let fmt = |v: Option<f32>| v.map_or("-".to_owned(), |v| format!("{:.2}", v * 1e3));
+                let _ = write!(
+                    s,
+                    " | {:>6} / {:<6}{}  {:>8.2}  {:>10}",
+                    fmt(e.held),
+                    fmt(e.blew),
+                    if e.non_monotone { " (!)" } else { "    " },
+                    e.bound * 1e3,
+                    e.middle()
+                        .map_or("-".to_owned(), |v| format!("{:.2}", v / e.bound))
+                );
+                if let Some((failed, held)) = e.lower {
+                    let _ = write!(s, "  {:>6} / {:<6}", fmt(Some(failed)), fmt(Some(held)));
+                }
+            }
+            let _ = writeln!(s);
+        }
+    }
+    s
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A minimal cell that held or failed.
+    fn cell(dt: f32, blew: bool) -> Cell {
+        Cell {
+            map: 0,
+            row: 0,
+            dt,
+            refinement: false,
+            particles: 1,
+            spacing: 1.0,
+            support: 1.0,
+            sound_speed: 1.0,
+            speed_limit: 1.0,
+            pbf_iterations: 4,
+            energy_gain_time: None,
+            outcome: if blew {
+                Outcome::BlownUp {
+                    step: 1,
+                    time: 0.1,
+                    kind: "non_finite",
+                    cause: String::new(),
+                }
+            } else {
+                Outcome::Stable
+            },
+            steps: 1,
+            density_error_mean: 0.0,
+            density_error_peak: 0.0,
+            max_speed: 0.0,
+            energy_gain: 0.0,
+            mean_iterations: 1.0,
+            wall_s: 0.0,
+        }
+    }
+
+    #[test]
+    fn brackets_find_the_first_blow_up_and_flag_holes() {
+        let cells = [cell(0.004, true), cell(0.001, false), cell(0.002, false)];
+        let refs: Vec<&Cell> = cells.iter().collect();
+        assert_eq!(
+            bracket(&refs),
+            (EdgeKind::Bracketed, Some(0.002), Some(0.004), None, false)
+        );
+        let cells = [cell(0.001, false), cell(0.002, true), cell(0.004, false)];
+        let refs: Vec<&Cell> = cells.iter().collect();
+        assert_eq!(
+            bracket(&refs),
+            (EdgeKind::Bracketed, Some(0.001), Some(0.002), None, true)
+        );
+        let cells = [cell(0.001, true), cell(0.002, false), cell(0.004, false)];
+        let refs: Vec<&Cell> = cells.iter().collect();
+        assert_eq!(
+            bracket(&refs),
+            (
+                EdgeKind::AboveLadder,
+                Some(0.004),
+                None,
+                Some((0.001, 0.002)),
+                false
+            )
+        );
+        let cells = [cell(0.001, false)];
+        let refs: Vec<&Cell> = cells.iter().collect();
+        assert_eq!(bracket(&refs).0, EdgeKind::AboveLadder);
+        let cells = [cell(0.001, true)];
+        let refs: Vec<&Cell> = cells.iter().collect();
+        assert_eq!(bracket(&refs).0, EdgeKind::BelowLadder);
+    }
+
+    #[test]
+    fn quick_plan_is_small_and_the_full_one_covers_the_paper_step() {
+        let all = [
+            MethodArg::Wcsph,
+            MethodArg::Pcisph,
+            MethodArg::Dfsph,
+            MethodArg::Pbf,
+        ];
+        let quick: usize = plan(true, &all)
+            .iter()
+            .map(|m| m.dts.len() * m.rows.len())
+            .sum();
+        assert!(quick <= 12, "{quick}");
+        let full = plan(false, &all);
+        assert_eq!(full.len(), 5);
+        let wcsph = &full[0];
+        assert!(wcsph.dts.contains(&0.008));
+        assert!(wcsph.rows.iter().any(|r| r.stiffness == Some(2000.0)));
+        assert!(
+            full.iter()
+                .all(|m| m.rows.iter().any(|r| r.h_over_spacing.is_none()))
+        );
+    }
+}
