@@ -12,7 +12,7 @@
 //! per error measure, the Pareto front of all methods marked) to the output folder, and prints a
 //! table and each front.
 
-use crate::machine::{CpuSample, Machine, load_average, today_utc};
+use crate::machine::{BUSY_CORES, CpuSample, Machine, Quiet, load_average, today_utc};
 use crate::pareto_chart::{self, ChartPoint, ScatterPanel};
 use crate::stability::ENERGY_GAIN_LIMIT;
 use anyhow::{Context, Result, bail};
@@ -20,11 +20,8 @@ use sph_scenes::{LoadedScene, Overrides};
 use sph_solver::{Method, Simulation};
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
-use std::time::{Duration, Instant};
+use std::time::Instant;
 
-/// Other processes keeping more than this many cores busy during a point make its timing
-/// noisy (on 2 cores, one busy process halves a 2-thread run).
-pub const BUSY_CORES: f64 = 0.3;
 /// The dam break's scene file.
 pub const DAM_BREAK: &str = "scenes/validation/martin_moyce.ron";
 /// The resting tank's scene file.
@@ -204,33 +201,6 @@ pub fn martin_moyce_data(root: &Path) -> Result<Vec<(f64, f64)>> {
         bail!("{}: no tabulated points", path.display());
     }
     Ok(data)
-}
-
-/// Waiting for other processes to leave the machine alone (`--wait-quiet`).
-struct Quiet {
-    limit: Duration,
-    waited: Duration,
-}
-
-impl Quiet {
-    /// Waits while other processes keep more than [`BUSY_CORES`] busy, within the limit.
-    fn wait(&mut self) {
-        if self.waited >= self.limit {
-            return;
-        }
-        let start = Instant::now();
-        while let Some(a) = CpuSample::now() {
-            std::thread::sleep(Duration::from_millis(600));
-            let Some(busy) = CpuSample::now().and_then(|b| a.other_cores(&b)) else {
-                break;
-            };
-            if busy <= BUSY_CORES || self.waited + start.elapsed() >= self.limit {
-                break;
-            }
-            std::thread::sleep(Duration::from_secs(2));
-        }
-        self.waited += start.elapsed();
-    }
 }
 
 /// Runs one point on the current thread pool.
@@ -414,17 +384,10 @@ fn front_of(measure: Measure, points: &[Point]) -> Vec<usize> {
 /// Runs `cargo xtask accuracy`.
 pub fn run(args: Args) -> Result<()> {
     let root = crate::workspace_root();
-    let out = args
-        .out
-        .clone()
-        .unwrap_or_else(|| root.join("target/accuracy"));
-    std::fs::create_dir_all(&out).with_context(|| format!("creating {}", out.display()))?;
+    let out = crate::output_folder(args.out.as_deref(), "target/accuracy")?;
     let machine = Machine::probe();
     let threads = args.threads.unwrap_or(machine.cores).max(1);
-    let pool = rayon::ThreadPoolBuilder::new()
-        .num_threads(threads)
-        .build()
-        .context("building the thread pool")?;
+    let pool = crate::thread_pool(threads)?;
     let methods: Vec<Method> = {
         let mut m: Vec<Method> = Vec::new();
         for a in &args.methods {
@@ -443,10 +406,7 @@ pub fn run(args: Args) -> Result<()> {
     let command = crate::command_line();
     let date = today_utc();
     let load_before = load_average();
-    let mut quiet = Quiet {
-        limit: Duration::from_secs_f64(args.wait_quiet.max(0.0)),
-        waited: Duration::ZERO,
-    };
+    let mut quiet = Quiet::new(args.wait_quiet);
     eprintln!(
         "accuracy: {} points, one at a time on {threads} threads",
         jobs.len()
@@ -454,7 +414,7 @@ pub fn run(args: Args) -> Result<()> {
     let started = Instant::now();
     let mut points = Vec::new();
     for (k, &job) in jobs.iter().enumerate() {
-        quiet.wait();
+        quiet.wait(|_, _| {});
         let scene = match job.case {
             Case::DamBreak => &dam,
             Case::Tank => &tank,

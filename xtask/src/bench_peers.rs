@@ -20,8 +20,8 @@
 //! `bench_peers.{svg,png}` into `--out` (default `docs/performance`, or `target/bench-peers`
 //! with `--quick`), and prints a table.
 
-use crate::chart;
-use crate::machine::{CpuSample, Machine, load_average, today_utc};
+use crate::chart::{self, FAMILY};
+use crate::machine::{BUSY_CORES, CpuSample, Machine, Quiet, load_average, today_utc};
 use anyhow::{Context, Result, anyhow, bail};
 use plotters::coord::Shift;
 use plotters::prelude::*;
@@ -45,15 +45,12 @@ const FRONT_AGREEMENT: f64 = 0.10;
 /// A run that gains more than this fraction of its initial energy (kinetic + potential) is
 /// flagged: nothing in the dam break adds energy.
 const ENERGY_GAIN: f64 = 0.005;
-/// A run timed while other processes kept more than this many cores busy counts as disturbed.
-const BUSY_CORES: f64 = 0.3;
 /// A disturbed run shorter than this (s) is run once more.
 const RETRY_UNDER_S: f64 = 30.0;
 /// Steps of the memory measurement.
 const MEMORY_STEPS: usize = 3;
 /// Relative path of the salva3d peer project.
 const PEER_MANIFEST: &str = "xtask/peers/salva/Cargo.toml";
-const FONT_FAMILY: &str = "sans-serif";
 
 /// Flags of `cargo xtask bench-peers`.
 #[derive(clap::Args, Debug, Clone)]
@@ -112,7 +109,7 @@ struct Plan {
     threads: usize,
     memory_particles: u64,
     memory_with_cli: bool,
-    wait_quiet: Duration,
+    wait_quiet: f64,
     out: PathBuf,
 }
 
@@ -162,7 +159,7 @@ impl Plan {
                 1_000_000
             }),
             memory_with_cli: !args.quick,
-            wait_quiet: Duration::from_secs_f64(args.wait_quiet.max(0.0)),
+            wait_quiet: args.wait_quiet,
             out,
         })
     }
@@ -913,28 +910,6 @@ fn check(rung: &Rung, rows: [&Row; 3], salva_json: &Value, plan: &Plan) -> Check
     }
 }
 
-/// Waits while other processes keep more than 0.3 cores busy, until `waited` reaches `limit`.
-fn wait_quiet(limit: Duration, waited: &mut Duration) {
-    let start = Instant::now();
-    let mut told = false;
-    while *waited + start.elapsed() < limit {
-        let Some(a) = CpuSample::now() else { break };
-        std::thread::sleep(Duration::from_millis(600));
-        let Some(busy) = CpuSample::now().and_then(|b| a.other_cores(&b)) else {
-            break;
-        };
-        if busy <= BUSY_CORES {
-            break;
-        }
-        if !told {
-            eprintln!("  other processes keep {busy:.2} cores busy: waiting");
-            told = true;
-        }
-        std::thread::sleep(Duration::from_secs(2));
-    }
-    *waited += start.elapsed();
-}
-
 /// One progress line per run.
 fn report_run(run: &Run, retrying: bool) {
     eprintln!(
@@ -1028,7 +1003,7 @@ pub fn run(args: Args) -> Result<()> {
         .map(|&n| rung(&scene, n, &plan))
         .collect::<Result<_>>()?;
     let mut runs: Vec<Run> = Vec::new();
-    let mut waited = Duration::ZERO;
+    let mut quiet = Quiet::new(plan.wait_quiet);
     for r in &rungs {
         for repeat in 0..plan.repeats {
             // Alternate which side goes first, so that a slow phase of the machine does not
@@ -1069,7 +1044,9 @@ pub fn run(args: Args) -> Result<()> {
                 // A run that other processes disturbed, and that is cheap to repeat, is run
                 // once more; both are kept, and the summary prefers undisturbed runs.
                 for attempt in 0..=1 {
-                    wait_quiet(plan.wait_quiet, &mut waited);
+                    quiet.wait(|busy, _| {
+                        eprintln!("  other processes keep {busy:.2} cores busy: waiting");
+                    });
                     let t = Instant::now();
                     let (json, other_cores) = run_child(make(), &what)?;
                     let run = Run {
@@ -1281,7 +1258,7 @@ pub fn run(args: Args) -> Result<()> {
         "peer_build_s": build_s,
         "ladder_wall_s": ladder_s,
         "wall_s": wall,
-        "seconds_waited_for_a_quiet_machine": waited.as_secs_f64(),
+        "seconds_waited_for_a_quiet_machine": quiet.waited.as_secs_f64(),
         "rungs": rungs.iter().map(|r| json!({
             "target": r.target,
             "spacing": r.spacing,
@@ -1333,7 +1310,7 @@ pub fn run(args: Args) -> Result<()> {
     println!(
         "\nsalva3d peer build {build_s:.1} s; ladder {ladder_s:.1} s ({:.1} s of it waiting for a \
          quiet machine); ladder and memory {wall:.1} s; wrote {}, {}, {}, {}, {}, {}",
-        waited.as_secs_f64(),
+        quiet.waited.as_secs_f64(),
         csv.display(),
         runs_csv_path.display(),
         memory_csv_path.display(),
@@ -1593,15 +1570,7 @@ fn memory_report(memory: &[MemoryRow]) -> String {
 // ---------------------------------------------------------------------------------------------
 // The chart.
 
-trait PlotResult<T> {
-    fn plot(self) -> Result<T>;
-}
-
-impl<T, E: std::fmt::Debug> PlotResult<T> for std::result::Result<T, E> {
-    fn plot(self) -> Result<T> {
-        self.map_err(|e| anyhow!("drawing the chart failed: {e:?}"))
-    }
-}
+chart::plot_result!("chart");
 
 fn side_color(side: Side) -> RGBColor {
     match side {
@@ -1613,19 +1582,14 @@ fn side_color(side: Side) -> RGBColor {
 
 /// Particle-steps per second against fluid particles, one line per solver, ratios annotated.
 fn draw_chart(svg: &Path, png: &Path, caption: &str, rows: &[Row], step_ratio: f64) -> Result<()> {
-    chart::register_fonts()?;
-    let size = (1400, 900);
-    {
-        let root = SVGBackend::new(svg, size).into_drawing_area();
-        render(&root, caption, rows, step_ratio)?;
-        root.present().plot()?;
-    }
-    {
-        let root = BitMapBackend::new(png, size).into_drawing_area();
-        render(&root, caption, rows, step_ratio)?;
-        root.present().plot()?;
-    }
-    Ok(())
+    chart::save_svg_png(
+        svg,
+        png,
+        (1400, 900),
+        "chart",
+        |root| render(root, caption, rows, step_ratio),
+        |root| render(root, caption, rows, step_ratio),
+    )
 }
 
 fn render<DB: DrawingBackend>(
@@ -1636,20 +1600,14 @@ fn render<DB: DrawingBackend>(
 ) -> Result<()> {
     root.fill(&WHITE).plot()?;
     let (header, body) = root.split_vertically(86);
-    header
-        .draw(&Text::new(
+    chart::header(
+        &header,
+        (
             "Dam break: sph against salva3d, fluid particle-steps per second",
-            (30, 16),
-            (FONT_FAMILY, 28).into_font().style(FontStyle::Bold),
-        ))
-        .plot()?;
-    header
-        .draw(&Text::new(
-            caption.to_owned(),
-            (30, 56),
-            (FONT_FAMILY, 15).into_font().color(&RGBColor(70, 70, 70)),
-        ))
-        .plot()?;
+            28,
+        ),
+        (caption, 15),
+    )?;
     let (plot_area, legend_area) = body.split_horizontally(1060);
 
     let points = |side: Side| -> Vec<(f64, f64)> {
@@ -1678,36 +1636,12 @@ fn render<DB: DrawingBackend>(
             .fold(0.0f64, f64::max),
     );
     let y_range = (ymin / 2.0)..(ymax * 3.0);
-    let mut chart = ChartBuilder::on(&plot_area)
-        .margin_left(20)
-        .margin_right(10)
-        .margin_top(10)
-        .margin_bottom(10)
-        .x_label_area_size(64)
-        .y_label_area_size(96)
-        .build_cartesian_2d(
-            x_range
-                .clone()
-                .log_scale()
-                .with_key_points(chart::decade_points(&x_range, &[1.0, 2.0, 5.0])),
-            y_range
-                .clone()
-                .log_scale()
-                .with_key_points(chart::decade_points(&y_range, &[1.0, 2.0, 5.0])),
-        )
-        .plot()?;
-    chart
-        .configure_mesh()
-        .x_desc("fluid particles")
-        .y_desc("fluid particle-steps per second")
-        .axis_desc_style((FONT_FAMILY, 20))
-        .label_style((FONT_FAMILY, 16))
-        .x_label_formatter(&|v| chart::si(*v))
-        .y_label_formatter(&|v| chart::si(*v))
-        .light_line_style(RGBColor(235, 235, 235))
-        .bold_line_style(RGBColor(200, 200, 200))
-        .draw()
-        .plot()?;
+    let mut chart = chart::log_log_chart(
+        &plot_area,
+        (&x_range, &y_range),
+        &[],
+        ("fluid particles", "fluid particle-steps per second"),
+    )?;
     for side in Side::ALL {
         let color = side_color(side);
         let line = points(side);
@@ -1757,7 +1691,7 @@ fn render<DB: DrawingBackend>(
                         + Text::new(
                             format!("{ratio:.1}x salva3d"),
                             (-40, -30),
-                            (FONT_FAMILY, 17)
+                            (FAMILY, 17)
                                 .into_font()
                                 .style(FontStyle::Bold)
                                 .color(&side_color(Side::Dfsph)),
@@ -1767,8 +1701,8 @@ fn render<DB: DrawingBackend>(
         }
     }
 
-    let heading = (FONT_FAMILY, 18).into_font().style(FontStyle::Bold);
-    let text = (FONT_FAMILY, 15).into_font();
+    let heading = (FAMILY, 18).into_font().style(FontStyle::Bold);
+    let text = (FAMILY, 15).into_font();
     let mut y = 30;
     legend_area
         .draw(&Text::new("Solver (all threads)", (10, y), heading))

@@ -14,7 +14,7 @@
 //! and prints a table.
 
 use crate::chart::{self, ChartSeries, PaperPoint};
-use crate::machine::{CpuSample, Machine, load_average, today_utc};
+use crate::machine::{BUSY_CORES, CpuSample, Machine, Quiet, load_average, today_utc};
 use anyhow::{Context, Result, bail};
 use indicatif::{ProgressBar, ProgressStyle};
 use sph_scenes::{LoadedScene, Overrides};
@@ -26,9 +26,8 @@ use std::time::{Duration, Instant};
 
 /// The paper's threshold for real time.
 pub const REAL_TIME_FPS: f64 = 30.0;
-/// A point timed while other processes kept more than this many cores busy is re-measured...
-const BUSY_CORES: f64 = 0.3;
-/// ...at most this many times (only points that take under 10 s).
+/// A point timed while other processes kept more than [`BUSY_CORES`] busy is re-measured at
+/// most this many times (only points that take under 10 s).
 const BUSY_RETRIES: usize = 2;
 /// The smallest rung of the ladder; every next one doubles.
 const FIRST_TARGET: u64 = 250;
@@ -363,41 +362,6 @@ impl CaseScene {
     }
 }
 
-/// Waiting for other processes to leave the machine alone (`--wait-quiet`).
-struct Quiet {
-    limit: Duration,
-    waited: Duration,
-}
-
-impl Quiet {
-    /// Waits while other processes keep more than [`BUSY_CORES`] busy, within the limit.
-    fn wait(&mut self, log: &impl Fn(String)) {
-        if self.waited >= self.limit {
-            return;
-        }
-        let start = Instant::now();
-        let mut told = false;
-        while let Some(a) = CpuSample::now() {
-            std::thread::sleep(Duration::from_millis(600));
-            let Some(busy) = CpuSample::now().and_then(|b| a.other_cores(&b)) else {
-                break;
-            };
-            if busy <= BUSY_CORES || self.waited + start.elapsed() >= self.limit {
-                break;
-            }
-            if !told {
-                log(format!(
-                    "other processes keep {busy:.2} cores busy: waiting (up to {:.0} s more)",
-                    (self.limit - self.waited - start.elapsed()).as_secs_f64()
-                ));
-                told = true;
-            }
-            std::thread::sleep(Duration::from_secs(2));
-        }
-        self.waited += start.elapsed();
-    }
-}
-
 /// Times one point: warm-up, then steps one at a time until the point's budget or the step cap.
 fn measure(
     case: &CaseScene,
@@ -536,11 +500,7 @@ fn predict_next(series: &[Point], config: &Config, next_particles: u64, plan: &P
 pub fn run(args: Args) -> Result<()> {
     let plan = Plan::from_args(&args)?;
     let root = crate::workspace_root();
-    let out = args
-        .out
-        .clone()
-        .unwrap_or_else(|| root.join("target").join("bench-sweep"));
-    std::fs::create_dir_all(&out).with_context(|| format!("creating {}", out.display()))?;
+    let out = crate::output_folder(args.out.as_deref(), "target/bench-sweep")?;
     let machine = Machine::probe();
     let all_threads = args.threads.unwrap_or(machine.cores).max(1);
     let command = crate::command_line();
@@ -615,10 +575,7 @@ pub fn run(args: Args) -> Result<()> {
     }
 
     let sweep_start = Instant::now();
-    let mut quiet = Quiet {
-        limit: Duration::from_secs_f64(args.wait_quiet.max(0.0)),
-        waited: Duration::ZERO,
-    };
+    let mut quiet = Quiet::new(args.wait_quiet);
     let mut all: Vec<Series> = Vec::new();
     for (j, (case, config)) in jobs.iter().enumerate() {
         let pool = &pools[&config.threads];
@@ -668,7 +625,12 @@ pub fn run(args: Args) -> Result<()> {
             // measured again, and the least disturbed measurement is kept.
             let mut point: Option<Point> = None;
             for attempt in 0..=BUSY_RETRIES {
-                quiet.wait(&log);
+                quiet.wait(|busy, left| {
+                    log(format!(
+                        "other processes keep {busy:.2} cores busy: waiting (up to {:.0} s more)",
+                        left.as_secs_f64()
+                    ));
+                });
                 let point_start = Instant::now();
                 let p = measure(case, *config, pool, target, spacing, &plan, point_budget)
                     .with_context(|| {

@@ -4,6 +4,7 @@
 use crate::bench_sweep::{ConfigName, REAL_TIME_FPS};
 use anyhow::{Result, anyhow};
 use plotters::coord::Shift;
+use plotters::coord::combinators::WithKeyPoints;
 use plotters::prelude::*;
 use plotters::style::FontStyle;
 use std::path::Path;
@@ -11,7 +12,8 @@ use std::sync::OnceLock;
 
 /// The bundled font (see `assets/fonts/LICENSE-DejaVu.txt`).
 static FONT: &[u8] = include_bytes!("../../assets/fonts/DejaVuSans.ttf");
-const FAMILY: &str = "sans-serif";
+/// The family the bundled font is registered under, for every chart's text.
+pub(crate) const FAMILY: &str = "sans-serif";
 
 /// Registers the bundled font under "sans-serif" (once).
 pub fn register_fonts() -> Result<()> {
@@ -27,6 +29,79 @@ pub fn register_fonts() -> Result<()> {
             "the bundled font DejaVuSans.ttf could not be loaded"
         ))
     }
+}
+
+/// Defines a chart module's `PlotResult`: `.plot()` turns plotters' errors into anyhow errors
+/// that say what was being drawn (`plot_result!("heat map")`: "drawing the heat map failed: …").
+macro_rules! plot_result {
+    ($what:literal) => {
+        /// Turns plotters' errors into anyhow errors.
+        trait PlotResult<T> {
+            /// The result, with the error described.
+            fn plot(self) -> anyhow::Result<T>;
+        }
+
+        impl<T, E: std::fmt::Debug> PlotResult<T> for std::result::Result<T, E> {
+            fn plot(self) -> anyhow::Result<T> {
+                self.map_err(|e| {
+                    anyhow::anyhow!(concat!("drawing the ", $what, " failed: {:?}"), e)
+                })
+            }
+        }
+    };
+}
+pub(crate) use plot_result;
+
+plot_result!("chart");
+
+/// Registers the bundled font, then renders a chart of `size` pixels twice, with `svg_render`
+/// to `svg` and with `png_render` to `png` (the same function: plotters' backends are types).
+/// `what` names the chart in errors ("drawing the {what} failed").
+pub(crate) fn save_svg_png(
+    svg: &Path,
+    png: &Path,
+    size: (u32, u32),
+    what: &str,
+    svg_render: impl FnOnce(&DrawingArea<SVGBackend<'_>, Shift>) -> Result<()>,
+    png_render: impl FnOnce(&DrawingArea<BitMapBackend<'_>, Shift>) -> Result<()>,
+) -> Result<()> {
+    register_fonts()?;
+    let failed = |e: &dyn std::fmt::Debug| anyhow!("drawing the {what} failed: {e:?}");
+    {
+        let root = SVGBackend::new(svg, size).into_drawing_area();
+        svg_render(&root)?;
+        root.present().map_err(|e| failed(&e))?;
+    }
+    {
+        let root = BitMapBackend::new(png, size).into_drawing_area();
+        png_render(&root)?;
+        root.present().map_err(|e| failed(&e))?;
+    }
+    Ok(())
+}
+
+/// Draws a chart's header at the top left of `area`: the title in bold at `title_size` pixels,
+/// the caption in grey at `caption_size` below it.
+pub(crate) fn header<DB: DrawingBackend>(
+    area: &DrawingArea<DB, Shift>,
+    (title, title_size): (&str, u32),
+    (caption, caption_size): (&str, u32),
+) -> Result<()> {
+    area.draw(&Text::new(
+        title.to_owned(),
+        (30, 16),
+        (FAMILY, title_size).into_font().style(FontStyle::Bold),
+    ))
+    .plot()?;
+    area.draw(&Text::new(
+        caption.to_owned(),
+        (30, 56),
+        (FAMILY, caption_size)
+            .into_font()
+            .color(&RGBColor(70, 70, 70)),
+    ))
+    .plot()?;
+    Ok(())
 }
 
 /// One line of the chart: a case (its colour) in one configuration (its line and marker).
@@ -71,16 +146,6 @@ fn case_color(i: usize) -> RGBColor {
     CASE_COLORS[i % CASE_COLORS.len()]
 }
 
-trait PlotResult<T> {
-    fn plot(self) -> Result<T>;
-}
-
-impl<T, E: std::fmt::Debug> PlotResult<T> for std::result::Result<T, E> {
-    fn plot(self) -> Result<T> {
-        self.map_err(|e| anyhow!("drawing the chart failed: {e:?}"))
-    }
-}
-
 /// Draws the FPS-against-particles chart to `svg` and `png`.
 pub fn draw(
     svg: &Path,
@@ -90,19 +155,14 @@ pub fn draw(
     series: &[ChartSeries],
     paper: &[PaperPoint],
 ) -> Result<()> {
-    register_fonts()?;
-    let size = (1500, 950);
-    {
-        let root = SVGBackend::new(svg, size).into_drawing_area();
-        render(&root, title, caption, series, paper)?;
-        root.present().plot()?;
-    }
-    {
-        let root = BitMapBackend::new(png, size).into_drawing_area();
-        render(&root, title, caption, series, paper)?;
-        root.present().plot()?;
-    }
-    Ok(())
+    save_svg_png(
+        svg,
+        png,
+        (1500, 950),
+        "chart",
+        |root| render(root, title, caption, series, paper),
+        |root| render(root, title, caption, series, paper),
+    )
 }
 
 const LIGHT: [f64; 9] = [1.0, 2.0, 3.0, 4.0, 5.0, 6.0, 7.0, 8.0, 9.0];
@@ -121,6 +181,49 @@ pub(crate) fn decade_points(range: &std::ops::Range<f64>, mults: &[f64]) -> Vec<
         decade *= 10.0;
     }
     out
+}
+
+/// An axis of a log-log chart: key points at 1, 2, 5 × 10^k.
+pub(crate) type LogAxis = WithKeyPoints<LogCoord<f64>>;
+
+/// A log-log chart on `area` over `x_range` × `y_range` with its mesh drawn: key points at
+/// 1, 2, 5 × 10^k, light lines at `light` × 10^k (none if empty), SI labels, the axis
+/// descriptions `(x_desc, y_desc)`.
+pub(crate) fn log_log_chart<'a, DB: DrawingBackend>(
+    area: &'a DrawingArea<DB, Shift>,
+    (x_range, y_range): (&std::ops::Range<f64>, &std::ops::Range<f64>),
+    light: &[f64],
+    (x_desc, y_desc): (&str, &str),
+) -> Result<ChartContext<'a, DB, Cartesian2d<LogAxis, LogAxis>>> {
+    let axis = |range: &std::ops::Range<f64>| {
+        range
+            .clone()
+            .log_scale()
+            .with_key_points(decade_points(range, &[1.0, 2.0, 5.0]))
+            .with_light_points(decade_points(range, light))
+    };
+    let mut chart = ChartBuilder::on(area)
+        .margin_left(20)
+        .margin_right(10)
+        .margin_top(10)
+        .margin_bottom(10)
+        .x_label_area_size(64)
+        .y_label_area_size(96)
+        .build_cartesian_2d(axis(x_range), axis(y_range))
+        .plot()?;
+    chart
+        .configure_mesh()
+        .x_desc(x_desc)
+        .y_desc(y_desc)
+        .axis_desc_style((FAMILY, 20))
+        .label_style((FAMILY, 16))
+        .x_label_formatter(&|v| si(*v))
+        .y_label_formatter(&|v| si(*v))
+        .light_line_style(RGBColor(235, 235, 235))
+        .bold_line_style(RGBColor(200, 200, 200))
+        .draw()
+        .plot()?;
+    Ok(chart)
 }
 
 /// "250", "4k", "1.5M".
@@ -152,21 +255,8 @@ fn render<DB: DrawingBackend>(
     paper: &[PaperPoint],
 ) -> Result<()> {
     root.fill(&WHITE).plot()?;
-    let (header, body) = root.split_vertically(86);
-    header
-        .draw(&Text::new(
-            title.to_owned(),
-            (30, 16),
-            (FAMILY, 28).into_font().style(FontStyle::Bold),
-        ))
-        .plot()?;
-    header
-        .draw(&Text::new(
-            caption.to_owned(),
-            (30, 56),
-            (FAMILY, 16).into_font().color(&RGBColor(70, 70, 70)),
-        ))
-        .plot()?;
+    let (header_area, body) = root.split_vertically(86);
+    header(&header_area, (title, 28), (caption, 16))?;
     let (plot_area, legend_area) = body.split_horizontally(1070);
 
     let all = series
@@ -189,38 +279,12 @@ fn render<DB: DrawingBackend>(
     let x_range = (xmin / 1.4)..(xmax * 1.4);
     let y_range = (ymin / 2.0)..(ymax * 2.0);
 
-    let mut chart = ChartBuilder::on(&plot_area)
-        .margin_left(20)
-        .margin_right(10)
-        .margin_top(10)
-        .margin_bottom(10)
-        .x_label_area_size(64)
-        .y_label_area_size(96)
-        .build_cartesian_2d(
-            x_range
-                .clone()
-                .log_scale()
-                .with_key_points(decade_points(&x_range, &[1.0, 2.0, 5.0]))
-                .with_light_points(decade_points(&x_range, &LIGHT)),
-            y_range
-                .clone()
-                .log_scale()
-                .with_key_points(decade_points(&y_range, &[1.0, 2.0, 5.0]))
-                .with_light_points(decade_points(&y_range, &LIGHT)),
-        )
-        .plot()?;
-    chart
-        .configure_mesh()
-        .x_desc("particles")
-        .y_desc("steps per second (FPS, simulation only)")
-        .axis_desc_style((FAMILY, 20))
-        .label_style((FAMILY, 16))
-        .x_label_formatter(&|v| si(*v))
-        .y_label_formatter(&|v| si(*v))
-        .light_line_style(RGBColor(235, 235, 235))
-        .bold_line_style(RGBColor(200, 200, 200))
-        .draw()
-        .plot()?;
+    let mut chart = log_log_chart(
+        &plot_area,
+        (&x_range, &y_range),
+        &LIGHT,
+        ("particles", "steps per second (FPS, simulation only)"),
+    )?;
 
     // The 30 FPS real-time line.
     let real_time = ShapeStyle::from(&REF_COLOR).stroke_width(2);

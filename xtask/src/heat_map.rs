@@ -2,14 +2,14 @@
 //! parameter down, each cell coloured by its outcome, with the textbook bound and the measured
 //! edge of every row drawn over the cells. SVG and PNG with the bundled font.
 
-use anyhow::{Result, anyhow};
+use crate::chart::{self, FAMILY};
+use anyhow::Result;
 use plotters::coord::Shift;
 use plotters::prelude::*;
 use plotters::style::FontStyle;
 use std::path::Path;
 
 // Layout (pixels) and colours.
-const FAMILY: &str = "sans-serif";
 const WIDTH: u32 = 1400;
 const HEADER: u32 = 86;
 const LEGEND: u32 = 70;
@@ -92,34 +92,19 @@ impl Panel {
     }
 }
 
-/// Turns plotters' errors into anyhow errors.
-trait PlotResult<T> {
-    /// The result, with the error described.
-    fn plot(self) -> Result<T>;
-}
-
-impl<T, E: std::fmt::Debug> PlotResult<T> for std::result::Result<T, E> {
-    fn plot(self) -> Result<T> {
-        self.map_err(|e| anyhow!("drawing the heat map failed: {e:?}"))
-    }
-}
+chart::plot_result!("heat map");
 
 /// Draws the panels, stacked, to `svg` and `png`.
 pub fn draw(svg: &Path, png: &Path, title: &str, caption: &str, panels: &[Panel]) -> Result<()> {
-    crate::chart::register_fonts()?;
     let height = HEADER + LEGEND + panels.iter().map(|p| p.height() as u32 + 20).sum::<u32>();
-    let size = (WIDTH, height);
-    {
-        let root = SVGBackend::new(svg, size).into_drawing_area();
-        render(&root, title, caption, panels)?;
-        root.present().plot()?;
-    }
-    {
-        let root = BitMapBackend::new(png, size).into_drawing_area();
-        render(&root, title, caption, panels)?;
-        root.present().plot()?;
-    }
-    Ok(())
+    chart::save_svg_png(
+        svg,
+        png,
+        (WIDTH, height),
+        "heat map",
+        |root| render(root, title, caption, panels),
+        |root| render(root, title, caption, panels),
+    )
 }
 
 /// Fractional column position of a time step: linear in log Δt between column centres,
@@ -148,18 +133,7 @@ fn render<DB: DrawingBackend>(
     panels: &[Panel],
 ) -> Result<()> {
     root.fill(&WHITE).plot()?;
-    root.draw(&Text::new(
-        title.to_owned(),
-        (30, 16),
-        (FAMILY, 26).into_font().style(FontStyle::Bold),
-    ))
-    .plot()?;
-    root.draw(&Text::new(
-        caption.to_owned(),
-        (30, 56),
-        (FAMILY, 15).into_font().color(&RGBColor(70, 70, 70)),
-    ))
-    .plot()?;
+    chart::header(root, (title, 26), (caption, 15))?;
     let mut y = HEADER as i32;
     for p in panels {
         render_panel(root, p, y)?;

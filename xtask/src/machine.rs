@@ -1,6 +1,6 @@
 //! What machine a measurement ran on, for captions and reports.
 
-use std::time::{SystemTime, UNIX_EPOCH};
+use std::time::{Duration, Instant, SystemTime, UNIX_EPOCH};
 
 /// The machine's description.
 #[derive(Clone, Debug)]
@@ -59,7 +59,7 @@ pub struct CpuSample {
     busy: u64,
     /// Clock ticks used by this process (`/proc/self/stat`, user + system).
     own: u64,
-    at: std::time::Instant,
+    at: Instant,
 }
 
 impl CpuSample {
@@ -84,7 +84,7 @@ impl CpuSample {
         Some(Self {
             busy: total - idle,
             own: utime + stime,
-            at: std::time::Instant::now(),
+            at: Instant::now(),
         })
     }
 
@@ -98,6 +98,55 @@ impl CpuSample {
         let other =
             later.busy.saturating_sub(self.busy) as f64 - later.own.saturating_sub(self.own) as f64;
         Some((other / ticks).max(0.0))
+    }
+}
+
+/// A run timed while other processes kept more than this many cores busy counts as disturbed
+/// (on 2 cores, one busy process halves a 2-thread run); `--wait-quiet` waits while they do.
+pub const BUSY_CORES: f64 = 0.3;
+
+/// Waiting for other processes to leave the machine alone (`--wait-quiet`), up to a limit in
+/// all; what was waited is kept, to be reported and left out of time budgets.
+#[derive(Clone, Debug)]
+pub struct Quiet {
+    /// The most to wait in all.
+    pub limit: Duration,
+    /// Time spent waiting so far.
+    pub waited: Duration,
+}
+
+impl Quiet {
+    /// Waits at most `limit_s` seconds in all (`--wait-quiet S`; negative: not at all).
+    pub fn new(limit_s: f64) -> Self {
+        Self {
+            limit: Duration::from_secs_f64(limit_s.max(0.0)),
+            waited: Duration::ZERO,
+        }
+    }
+
+    /// Waits while other processes keep more than [`BUSY_CORES`] busy, within the limit;
+    /// `tell(busy, left)` is called once when it starts waiting, with the cores other processes
+    /// keep busy and the time left to wait.
+    pub fn wait(&mut self, tell: impl FnOnce(f64, Duration)) {
+        if self.waited >= self.limit {
+            return;
+        }
+        let start = Instant::now();
+        let mut tell = Some(tell);
+        while let Some(a) = CpuSample::now() {
+            std::thread::sleep(Duration::from_millis(600));
+            let Some(busy) = CpuSample::now().and_then(|b| a.other_cores(&b)) else {
+                break;
+            };
+            if busy <= BUSY_CORES || self.waited + start.elapsed() >= self.limit {
+                break;
+            }
+            if let Some(tell) = tell.take() {
+                tell(busy, self.limit - self.waited - start.elapsed());
+            }
+            std::thread::sleep(Duration::from_secs(2));
+        }
+        self.waited += start.elapsed();
     }
 }
 

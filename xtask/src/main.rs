@@ -13,8 +13,9 @@ mod machine;
 mod pareto_chart;
 mod stability;
 
+use anyhow::Context;
 use clap::{Parser, Subcommand};
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 
 /// Project tasks for the sph workspace.
 #[derive(Parser, Debug)]
@@ -57,6 +58,21 @@ fn main() -> anyhow::Result<()> {
 pub fn workspace_root() -> PathBuf {
     let manifest = PathBuf::from(env!("CARGO_MANIFEST_DIR"));
     manifest.parent().map(PathBuf::from).unwrap_or(manifest)
+}
+
+/// A task's output folder, created: `--out`, or `default` (relative to the workspace root).
+pub fn output_folder(out: Option<&Path>, default: &str) -> anyhow::Result<PathBuf> {
+    let out = out.map_or_else(|| workspace_root().join(default), Path::to_path_buf);
+    std::fs::create_dir_all(&out).with_context(|| format!("creating {}", out.display()))?;
+    Ok(out)
+}
+
+/// A rayon pool of `threads` threads for a task's runs.
+pub fn thread_pool(threads: usize) -> anyhow::Result<rayon::ThreadPool> {
+    rayon::ThreadPoolBuilder::new()
+        .num_threads(threads)
+        .build()
+        .context("building the thread pool")
 }
 
 /// The command line as a person would type it, for captions and reports.

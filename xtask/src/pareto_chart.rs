@@ -3,14 +3,14 @@
 //! (the points no other point beats on both axes) drawn as a black staircase with ringed points.
 //! SVG and PNG with the bundled font.
 
-use anyhow::{Result, anyhow};
+use crate::chart::{self, FAMILY, decade_points};
+use anyhow::Result;
 use plotters::coord::Shift;
 use plotters::prelude::*;
 use plotters::style::FontStyle;
 use std::path::Path;
 
 // Layout (pixels) and the method colours (the order of `Method::ALL`).
-const FAMILY: &str = "sans-serif";
 const PANEL_W: u32 = 620;
 const PANEL_H: u32 = 620;
 const HEADER: u32 = 86;
@@ -54,17 +54,7 @@ pub struct ScatterPanel {
     pub front: Vec<usize>,
 }
 
-/// Turns plotters' errors into anyhow errors.
-trait PlotResult<T> {
-    /// The result, with the error described.
-    fn plot(self) -> Result<T>;
-}
-
-impl<T, E: std::fmt::Debug> PlotResult<T> for std::result::Result<T, E> {
-    fn plot(self) -> Result<T> {
-        self.map_err(|e| anyhow!("drawing the scatter chart failed: {e:?}"))
-    }
-}
+chart::plot_result!("scatter chart");
 
 /// Draws the panels side by side to `svg` and `png`.
 pub fn draw(
@@ -74,38 +64,23 @@ pub fn draw(
     caption: &str,
     panels: &[ScatterPanel],
 ) -> Result<()> {
-    crate::chart::register_fonts()?;
     let size = (
         (PANEL_W * panels.len().max(1) as u32).max(1200),
         HEADER + PANEL_H + LEGEND,
     );
-    {
-        let root = SVGBackend::new(svg, size).into_drawing_area();
-        render(&root, title, caption, panels)?;
-        root.present().plot()?;
-    }
-    {
-        let root = BitMapBackend::new(png, size).into_drawing_area();
-        render(&root, title, caption, panels)?;
-        root.present().plot()?;
-    }
-    Ok(())
+    chart::save_svg_png(
+        svg,
+        png,
+        size,
+        "scatter chart",
+        |root| render(root, title, caption, panels),
+        |root| render(root, title, caption, panels),
+    )
 }
 
 /// Decade ticks (1, 2, 5 × 10^k) inside a range.
 fn ticks(range: &std::ops::Range<f64>) -> Vec<f64> {
-    let mut out = Vec::new();
-    let mut decade = 10f64.powf(range.start.log10().floor());
-    while decade <= range.end {
-        for m in [1.0, 2.0, 5.0] {
-            let v = m * decade;
-            if range.contains(&v) {
-                out.push(v);
-            }
-        }
-        decade *= 10.0;
-    }
-    out
+    decade_points(range, &[1.0, 2.0, 5.0])
 }
 
 /// An axis label: `0.05`, `2`, `20`.
@@ -132,20 +107,7 @@ fn render<DB: DrawingBackend>(
 ) -> Result<()> {
     root.fill(&WHITE).plot()?;
     let (header, rest) = root.split_vertically(HEADER);
-    header
-        .draw(&Text::new(
-            title.to_owned(),
-            (30, 16),
-            (FAMILY, 26).into_font().style(FontStyle::Bold),
-        ))
-        .plot()?;
-    header
-        .draw(&Text::new(
-            caption.to_owned(),
-            (30, 56),
-            (FAMILY, 14).into_font().color(&RGBColor(70, 70, 70)),
-        ))
-        .plot()?;
+    chart::header(&header, (title, 26), (caption, 14))?;
     let (body, legend_area) = rest.split_vertically(PANEL_H);
     let areas = body.split_evenly((1, panels.len().max(1)));
     for (area, panel) in areas.iter().zip(panels) {

@@ -699,11 +699,7 @@ fn bisect(
 /// Runs `cargo xtask stability`.
 pub fn run(args: Args) -> Result<()> {
     let root = crate::workspace_root();
-    let out = args
-        .out
-        .clone()
-        .unwrap_or_else(|| root.join("target/stability"));
-    std::fs::create_dir_all(&out).with_context(|| format!("creating {}", out.display()))?;
+    let out = crate::output_folder(args.out.as_deref(), "target/stability")?;
     let duration = args
         .duration
         .unwrap_or(if args.quick { 1.0 } else { DURATION_S });
@@ -713,10 +709,7 @@ pub fn run(args: Args) -> Result<()> {
     let refine = args.refine.unwrap_or(if args.quick { 0 } else { 5 });
     let machine = Machine::probe();
     let threads = args.threads.unwrap_or(machine.cores).max(1);
-    let pool = rayon::ThreadPoolBuilder::new()
-        .num_threads(threads)
-        .build()
-        .context("building the thread pool")?;
+    let pool = crate::thread_pool(threads)?;
     let base = Base::load(&root)?;
     let maps = plan(args.quick, &args.methods);
     let command = crate::command_line();
