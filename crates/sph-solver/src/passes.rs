@@ -310,6 +310,46 @@ pub fn mean_compression(densities: &[f32], rest_density: f32) -> f32 {
     (sum / (densities.len() as f64 * rest_density as f64)) as f32
 }
 
+/// Adds the walls' density `ρ_b(x_i)` to every particle's density and keeps `∇ρ_b(x_i)` in
+/// `gradients`, for passes at the same positions (one boundary query per particle and step).
+pub fn add_wall_density(
+    positions: &[Vec3],
+    walls: &crate::WallBoundary,
+    densities: &mut [f32],
+    gradients: &mut Vec<Vec3>,
+) {
+    gradients.resize(positions.len(), Vec3::ZERO);
+    densities
+        .par_iter_mut()
+        .zip(gradients.par_iter_mut())
+        .zip(positions.par_iter())
+        .with_min_len(MIN_PARTICLES_PER_TASK)
+        .for_each(|((rho, g), &x)| {
+            let (wall_density, wall_gradient) = walls.at(x);
+            *rho += wall_density;
+            *g = wall_gradient;
+        });
+}
+
+/// Adds the walls' pressure force `−(p_i/ρ_i²) ∇ρ_b(x_i)` from gradients kept by
+/// [`add_wall_density`] at the current positions.
+pub fn add_kept_wall_pressure(
+    wall_gradients: &[Vec3],
+    pressure_terms: &[f32],
+    accelerations: &mut [Vec3],
+) {
+    accelerations
+        .par_iter_mut()
+        .zip(wall_gradients.par_iter())
+        .zip(pressure_terms.par_iter())
+        .with_min_len(MIN_PARTICLES_PER_TASK)
+        .for_each(|((a, g), &term)| {
+            if term != 0.0 {
+                *a -= *g * term;
+            }
+        });
+}
+
 /// Adds the walls' pressure force `−(p_i/ρ_i²) ∇ρ_b(x_i)` (Akinci et al. 2012, eq. 10, with
 /// the boundary particles integrated out) to every particle's acceleration.
 pub fn add_wall_pressure(

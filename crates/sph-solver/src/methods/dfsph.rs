@@ -253,18 +253,12 @@ impl PressureSolver for Dfsph {
             .walls
             .get_or_insert_with(|| WallBoundary::for_config(config, &kernel, &kernel))
         {
-            self.wall_gradient.resize(n, Vec3::ZERO);
-            particles
-                .densities
-                .par_iter_mut()
-                .zip(self.wall_gradient.par_iter_mut())
-                .zip(particles.positions.par_iter())
-                .with_min_len(MIN_PARTICLES_PER_TASK)
-                .for_each(|((rho, g), &x)| {
-                    let (wall_density, wall_gradient) = walls.at(x);
-                    *rho += wall_density;
-                    *g = wall_gradient;
-                });
+            passes::add_wall_density(
+                &particles.positions,
+                walls,
+                &mut particles.densities,
+                &mut self.wall_gradient,
+            );
         }
         cache_gradients(
             &particles.positions,

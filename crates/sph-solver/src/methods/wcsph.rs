@@ -19,6 +19,8 @@ use rayon::prelude::*;
 pub struct Wcsph {
     pressure_terms: Vec<f32>,
     force_scratch: passes::ForceScratch,
+    /// `∇ρ_b` of the walls at each particle, kept from the density pass for the wall pressure.
+    wall_gradient: Vec<glam::Vec3>,
     integrator: IntegratorState,
     /// Density-map walls (poly6 density, spiky gradient), built on the first step if asked for.
     walls: Option<Option<WallBoundary>>,
@@ -52,9 +54,17 @@ impl PressureSolver for Wcsph {
             neighbors,
             &kernels.density,
             config.particle_mass,
-            walls,
+            None,
             &mut particles.densities,
         );
+        if let Some(walls) = walls {
+            passes::add_wall_density(
+                &particles.positions,
+                walls,
+                &mut particles.densities,
+                &mut self.wall_gradient,
+            );
+        }
 
         self.pressure_terms.resize(n, 0.0);
         let eos = config.eos;
@@ -86,11 +96,10 @@ impl PressureSolver for Wcsph {
             &mut self.force_scratch,
             &mut particles.accelerations,
         );
-        if let Some(walls) = walls {
-            passes::add_wall_pressure(
-                &particles.positions,
+        if walls.is_some() {
+            passes::add_kept_wall_pressure(
+                &self.wall_gradient,
                 &self.pressure_terms,
-                walls,
                 &mut particles.accelerations,
             );
         }
