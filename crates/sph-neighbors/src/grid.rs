@@ -1,7 +1,8 @@
 //! Uniform-grid neighbour search: counting sort into cells, parallel row-by-row queries.
 
+use crate::scan::{Lanes, Scanner};
 use crate::{NeighborLists, NeighborSearch, valid_radius, within};
-use glam::{Vec3, Vec4};
+use glam::Vec3;
 use rayon::prelude::*;
 
 /// Cells are enlarged by this relative margin over the search radius, so that rounding in the
@@ -42,18 +43,43 @@ pub struct UniformGrid {
     bucket_start: Vec<u32>,
     sorted: Vec<u32>,
     /// Positions in `sorted` order, one array per axis, so that a query scans candidates
-    /// contiguously, four at a time.
+    /// contiguously, 4, 8 or 16 at a time (see `scan.rs`).
     sorted_x: Vec<f32>,
     sorted_y: Vec<f32>,
     sorted_z: Vec<f32>,
-    chunk_lists: Vec<Vec<u32>>,
+    /// Per work item: its particles' lists before they are concatenated, and its candidates.
+    chunk_scratch: Vec<ChunkScratch>,
     last_layout_hashed: bool,
+    /// The SIMD width cap set by [`UniformGrid::with_max_lanes`] (0: none).
+    max_lanes: usize,
+    /// The scan implementation, chosen at the first search.
+    lanes: Option<Lanes>,
 }
 
 impl UniformGrid {
     /// An empty grid; buffers grow on the first search.
     pub fn new() -> Self {
         Self::default()
+    }
+
+    /// Caps the SIMD width of the candidate scan at `lanes` (4, 8 or 16; the CPU's widest is used
+    /// by default, or what the `SPH_NEIGHBOR_LANES` environment variable allows). Every width
+    /// returns identical lists; this exists to test each and to measure what they gain.
+    pub fn with_max_lanes(mut self, lanes: usize) -> Self {
+        self.max_lanes = lanes;
+        self.lanes = None;
+        self
+    }
+
+    /// The SIMD width the candidate scan uses on this CPU (4, 8 or 16).
+    pub fn lanes(&mut self) -> usize {
+        self.scan_lanes().width()
+    }
+
+    fn scan_lanes(&mut self) -> Lanes {
+        *self
+            .lanes
+            .get_or_insert_with(|| Lanes::detect(self.max_lanes))
     }
 
     /// True when the last search hashed its cells (a sparse cloud) instead of storing them densely.
@@ -67,10 +93,92 @@ impl UniformGrid {
             + (self.bucket_of.capacity() + self.bucket_start.capacity() + self.sorted.capacity())
                 * 4
             + self
-                .chunk_lists
+                .chunk_scratch
                 .iter()
-                .map(|l| l.capacity() * 4)
+                .map(ChunkScratch::heap_bytes)
                 .sum::<usize>()
+    }
+}
+
+/// What one parallel work item of the query reuses from search to search.
+#[derive(Debug, Default)]
+struct ChunkScratch {
+    /// The lists of the item's particles, concatenated.
+    lists: Vec<u32>,
+    candidates: Candidates,
+}
+
+impl ChunkScratch {
+    fn heap_bytes(&self) -> usize {
+        self.lists.capacity() * 4 + self.candidates.heap_bytes()
+    }
+}
+
+/// The particles of the 27 cells around one cell, in grid order, one array per axis.
+#[derive(Debug, Default)]
+struct Candidates {
+    /// The cell they surround (`None`: nothing gathered yet).
+    cell: Option<[u32; 3]>,
+    xs: Vec<f32>,
+    ys: Vec<f32>,
+    zs: Vec<f32>,
+    ids: Vec<u32>,
+}
+
+impl Candidates {
+    fn heap_bytes(&self) -> usize {
+        (self.xs.capacity() + self.ys.capacity() + self.zs.capacity() + self.ids.capacity()) * 4
+    }
+
+    /// Gathers the rows `y ± 1, z ± 1` of cells `x ± 1` around `c` (clipped to the grid) of a
+    /// dense grid; each row is one contiguous run of `all`.
+    fn gather(&mut self, c: [u32; 3], dims: [u64; 3], bucket_start: &[u32], all: &Scanner<'_>) {
+        self.cell = Some(c);
+        let clip = |v: u32, d: u64| (v.saturating_sub(1), (v + 1).min(d as u32 - 1));
+        let (x_lo, x_hi) = clip(c[0], dims[0]);
+        let (y_lo, y_hi) = clip(c[1], dims[1]);
+        let (z_lo, z_hi) = clip(c[2], dims[2]);
+        let bucket = |x: u32, y: u32, z: u32| {
+            (x as u64 + dims[0] * (y as u64 + dims[1] * z as u64)) as usize
+        };
+        let mut rows = [(0usize, 0usize); 9];
+        let mut row_count = 0;
+        for z in z_lo..=z_hi {
+            for y in y_lo..=y_hi {
+                rows[row_count] = (
+                    bucket_start[bucket(x_lo, y, z)] as usize,
+                    bucket_start[bucket(x_hi, y, z) + 1] as usize,
+                );
+                row_count += 1;
+            }
+        }
+        let rows = &rows[..row_count];
+        let total: usize = rows.iter().map(|&(start, end)| end - start).sum();
+        // Sized once, then filled row by row with plain slice copies (rows hold a few dozen
+        // particles; `push` per element measured 1.8× slower for the whole search).
+        for v in [&mut self.xs, &mut self.ys, &mut self.zs] {
+            v.resize(total, 0.0);
+        }
+        self.ids.resize(total, 0);
+        let mut at = 0;
+        for &(start, end) in rows {
+            let len = end - start;
+            self.xs[at..at + len].copy_from_slice(&all.xs[start..end]);
+            self.ys[at..at + len].copy_from_slice(&all.ys[start..end]);
+            self.zs[at..at + len].copy_from_slice(&all.zs[start..end]);
+            self.ids[at..at + len].copy_from_slice(&all.ids[start..end]);
+            at += len;
+        }
+    }
+
+    fn scanner(&self, lanes: Lanes) -> Scanner<'_> {
+        Scanner {
+            lanes,
+            xs: &self.xs,
+            ys: &self.ys,
+            zs: &self.zs,
+            ids: &self.ids,
+        }
     }
 }
 
@@ -99,6 +207,7 @@ impl NeighborSearch for UniformGrid {
             return;
         }
         let radius2 = radius * radius;
+        let lanes = self.scan_lanes();
 
         // 1. Bounding box of the finite positions, and each particle's cell.
         let (min, max) = positions
@@ -220,19 +329,33 @@ impl NeighborSearch for UniformGrid {
 
         // 4. Query the cells around every particle, chunk by chunk in parallel.
         let chunks = n.div_ceil(CHUNK);
-        if self.chunk_lists.len() < chunks {
-            self.chunk_lists.resize_with(chunks, Vec::new);
+        if self.chunk_scratch.len() < chunks {
+            self.chunk_scratch
+                .resize_with(chunks, ChunkScratch::default);
         }
         let cell_of = &self.cell_of;
         let bucket_start = &self.bucket_start;
         let sorted = &self.sorted;
         let (sorted_x, sorted_y, sorted_z) = (&self.sorted_x, &self.sorted_y, &self.sorted_z);
-        self.chunk_lists[..chunks]
+        let scanner = Scanner {
+            lanes,
+            xs: sorted_x,
+            ys: sorted_y,
+            zs: sorted_z,
+            ids: sorted,
+        };
+        let scanner = &scanner;
+        self.chunk_scratch[..chunks]
             .par_iter_mut()
             .zip(lists.offsets[1..].par_chunks_mut(CHUNK))
             .enumerate()
-            .for_each(|(chunk, (buffer, counts))| {
+            .for_each(|(chunk, (scratch, counts))| {
+                let ChunkScratch {
+                    lists: buffer,
+                    candidates,
+                } = scratch;
                 buffer.clear();
+                candidates.cell = None;
                 for (k, count) in counts.iter_mut().enumerate() {
                     let i = chunk * CHUNK + k;
                     let before = buffer.len();
@@ -240,9 +363,6 @@ impl NeighborSearch for UniformGrid {
                     if c != NO_CELL {
                         let x_i = positions[i];
                         let at = |k: usize| Vec3::new(sorted_x[k], sorted_y[k], sorted_z[k]);
-                        let (xi4, yi4, zi4) =
-                            (Vec4::splat(x_i.x), Vec4::splat(x_i.y), Vec4::splat(x_i.z));
-                        let r2_4 = Vec4::splat(radius2);
                         let mut scan = |range: std::ops::Range<usize>, cell: Option<[u32; 3]>| {
                             if let Some(cell) = cell {
                                 for k in range {
@@ -257,39 +377,28 @@ impl NeighborSearch for UniformGrid {
                                 }
                                 return;
                             }
-                            buffer.reserve(range.len());
-                            let spare = buffer.spare_capacity_mut();
-                            let mut found = 0;
-                            // Four candidates at a time: the squared distances in SIMD lanes,
-                            // `(dx² + dy²) + dz²` as in `within`, compared into a bit mask
-                            // whose set bits (about one in six) are the neighbours.
-                            let mut k = range.start;
-                            while k + 4 <= range.end {
-                                let dx = xi4 - Vec4::from_slice(&sorted_x[k..k + 4]);
-                                let dy = yi4 - Vec4::from_slice(&sorted_y[k..k + 4]);
-                                let dz = zi4 - Vec4::from_slice(&sorted_z[k..k + 4]);
-                                let d2 = (dx * dx + dy * dy) + dz * dz;
-                                let mut mask = d2.cmplt(r2_4).bitmask();
-                                while mask != 0 {
-                                    let j = sorted[k + mask.trailing_zeros() as usize];
-                                    spare[found].write(j);
-                                    found += usize::from(j as usize != i);
-                                    mask &= mask - 1;
-                                }
-                                k += 4;
-                            }
-                            // The rest one by one, with branch-free compaction: every candidate
-                            // is written, and the length advances only for a neighbour.
-                            for (k, &j) in sorted.iter().enumerate().take(range.end).skip(k) {
-                                spare[found].write(j);
-                                found +=
-                                    usize::from((j as usize != i) & within(x_i, at(k), radius2));
-                            }
-                            let len = buffer.len() + found;
-                            // SAFETY: the first `found` spare slots were initialised just above,
-                            // and `found ≤ range.len() ≤` the reserved spare capacity.
-                            unsafe { buffer.set_len(len) };
+                            scanner.scan(range, x_i, radius2, i as u32, buffer);
                         };
+                        if layout == Layout::Dense {
+                            // Particles of one cell share their candidates: the 3 × 3 rows of
+                            // cells around it, gathered once into one contiguous run (the
+                            // simulation's Z-order keeps a cell's particles consecutive, so
+                            // this happens about once per cell) and scanned whole, without
+                            // per-particle pruning, which wide SIMD lanes do not need: every
+                            // list is the one the pruned rows give, in the same order.
+                            if candidates.cell != Some(c) {
+                                candidates.gather(c, dims, bucket_start, scanner);
+                            }
+                            candidates.scanner(lanes).scan(
+                                0..candidates.ids.len(),
+                                x_i,
+                                radius2,
+                                i as u32,
+                                buffer,
+                            );
+                            *count = (buffer.len() - before) as u32;
+                            continue;
+                        }
                         // Where the particle sits inside its cell (in cell units, as the cell
                         // index was computed), to skip rows and cells beyond the radius.
                         let p = positions[i];
@@ -384,21 +493,27 @@ impl NeighborSearch for UniformGrid {
             lists.offsets[i + 1] += lists.offsets[i];
         }
         let total = lists.offsets[n] as usize;
-        lists.indices.resize(total, 0);
+        // Not zero-filled first: every slot is written by exactly one chunk's copy below.
+        lists.indices.clear();
+        lists.indices.reserve(total);
         let target = SharedPtr(lists.indices.as_mut_ptr());
         let offsets = &lists.offsets;
-        self.chunk_lists[..chunks]
+        self.chunk_scratch[..chunks]
             .par_iter()
             .enumerate()
-            .for_each(|(chunk, buffer)| {
+            .for_each(|(chunk, scratch)| {
+                let buffer = &scratch.lists;
                 let start = offsets[chunk * CHUNK] as usize;
                 let t = target;
                 // SAFETY: chunk `chunk` owns indices[offsets[chunk·CHUNK] .. offsets[end of chunk]],
                 // whose length is exactly `buffer.len()` (the sum of its particles' counts); the
-                // ranges of different chunks are disjoint and lie inside `indices` (len = total).
+                // ranges of different chunks are disjoint and lie inside `indices`' capacity (≥ total).
                 unsafe {
                     std::ptr::copy_nonoverlapping(buffer.as_ptr(), t.0.add(start), buffer.len());
                 }
             });
+        // SAFETY: the chunks' ranges tile 0..total (their lengths sum to offsets[n] = total), so
+        // every element below `total` was initialised by the copies above; capacity ≥ total.
+        unsafe { lists.indices.set_len(total) };
     }
 }

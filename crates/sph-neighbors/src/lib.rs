@@ -48,6 +48,7 @@ mod brute_force;
 mod grid;
 mod lists;
 mod morton;
+mod scan;
 
 pub use brute_force::BruteForce;
 pub use grid::UniformGrid;

@@ -27,6 +27,19 @@ fn assert_agree(positions: &[Vec3], radius: f32) -> UniformGrid {
         sorted_sets(&reference),
         "grid and all-pairs differ"
     );
+    // Every SIMD width the CPU has (4, 8, 16 lanes) gives the very same lists, in the same order.
+    for width in [4, 8, 16] {
+        let mut narrow = UniformGrid::new().with_max_lanes(width);
+        let mut narrow_lists = NeighborLists::new();
+        narrow.search(positions, radius, &mut narrow_lists);
+        assert_eq!(
+            narrow_lists,
+            lists,
+            "{} lanes differ from {}",
+            narrow.lanes(),
+            grid.lanes()
+        );
+    }
     grid
 }
 
