@@ -195,7 +195,23 @@ fn drop_onto_pool(method: Method, dt: f32, clamp: bool) -> DropOutcome {
     let config = setup.config.clone();
     let mut pool = simulation(setup);
     let steps = (1.0 / dt as f64).round() as usize;
-    run(&mut pool, steps).expect("the pool settles");
+    if let Err(e) = run(&mut pool, steps) {
+        // Without a remedy for tension the pool itself may not settle: that fails the checks
+        // as surely as a misbehaving drop does.
+        return DropOutcome {
+            blow_up: Some(e),
+            gain_j: f64::NAN,
+            e0: f64::NAN,
+            fall_energy_j: f64::NAN,
+            free_fall_speed: f32::NAN,
+            speed: f32::NAN,
+            height: f32::NAN,
+            final_height: f32::NAN,
+            surface: f32::NAN,
+            release: f32::NAN,
+            pool_speed: f32::NAN,
+        };
+    }
     let snap = pool.snapshot();
     let mut heights: Vec<f32> = snap.positions.iter().map(|p| p.y).collect();
     heights.sort_by(f32::total_cmp);
@@ -299,7 +315,8 @@ fn an_isolated_particle_dropped_onto_a_resting_pool_neither_gains_energy_nor_sho
     assert!(failures.is_empty(), "{failures:#?}");
     // The same checks catch the failure with the remedy off: WCSPH without the clamp. Measured:
     // the pool does not even settle (its surface tears apart under tension, particles reach
-    // 61 m/s and the ceiling), and the dropped particle reaches 24 m/s.
+    // 56–61 m/s, the solver's speed limit, and the ceiling), and when the pool does get through
+    // its second of settling the dropped particle reaches 24 m/s.
     let out = drop_onto_pool(Method::Wcsph, 0.001, false);
     eprintln!("WCSPH without the clamp: {out:?}");
     assert!(!passes(&out), "unclamped WCSPH passed the checks: {out:?}");

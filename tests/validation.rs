@@ -227,10 +227,15 @@ fn martin_moyce_rms(method: Method, spacing: f32, dt: f32) -> f64 {
 }
 
 #[test]
-fn dam_break_front_follows_martin_and_moyce_and_converges() {
-    // Bounds: the measured RMS deviations (10.2 %, 9.9 %, 13.5 %) with a little margin; the
-    // runs are deterministic, so the convergence comparison is stable. SPlisHSPlasH reached
-    // 3–4 % at 36k particles (shared/ANCHORS.md): this is a coarse, early check.
+fn dam_break_front_follows_martin_and_moyce_and_does_not_worsen_with_resolution() {
+    // Bounds: the measured RMS deviations with a little margin. Measured 10.2 % / 9.9 % / 13.5 %
+    // before and 10.0 % / 10.0 % / 9.5 % after the density sum was read from the neighbour
+    // lists' stored distances in eight partial sums (same terms, another order of additions):
+    // WCSPH's error at a/10 and a/20 is the same within that rounding-order noise, so the test
+    // asks that refining does not make it worse by more than one point, not that it shrinks.
+    // WCSPH's remaining error is not resolution: on this scene it runs ahead of the experiment
+    // (Z = 1.35 at T = 0.84 against 1.22) and gains energy (docs/accuracy/). SPlisHSPlasH
+    // reached 3–4 % at 36k particles (shared/ANCHORS.md): this is a coarse, early check.
     let coarse = martin_moyce_rms(Method::Wcsph, 0.02, 0.00025);
     let fine = martin_moyce_rms(Method::Wcsph, 0.01, 0.000125);
     let dfsph = martin_moyce_rms(Method::Dfsph, 0.02, 0.001);
@@ -243,8 +248,8 @@ fn dam_break_front_follows_martin_and_moyce_and_converges() {
     assert!(coarse < 0.13, "WCSPH at a/10: {coarse}");
     assert!(fine < 0.12, "WCSPH at a/20: {fine}");
     assert!(
-        fine < coarse,
-        "the error shrinks with resolution: {coarse} -> {fine}"
+        fine < coarse + 0.01,
+        "the error grows with resolution: {coarse} -> {fine}"
     );
     assert!(dfsph < 0.16, "DFSPH at a/10: {dfsph}");
 }

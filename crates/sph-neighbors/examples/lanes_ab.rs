@@ -1,5 +1,8 @@
-//! A/B of the grid's SIMD widths on one jittered, Z-ordered block, one thread, medians.
-//! Run: `cargo run --release -p sph-neighbors --example lanes_ab -- [N] [repeats]`
+//! A/B of the grid's SIMD widths (4, 8, 16 lanes, alternated in one run; medians) on one
+//! jittered block in Z-order, as a simulation holds its particles; it also checks that every
+//! width returns the very same lists.
+//! Run: `cargo run --release -p sph-neighbors --example lanes_ab -- [N] [repeats] [width]`,
+//! environment `THREADS` (default 1) and `JITTER` (of the spacing, default 0.1).
 use glam::Vec3;
 use sph_neighbors::{NeighborLists, NeighborSearch, UniformGrid, morton_order};
 use std::time::Instant;
@@ -14,14 +17,26 @@ fn main() {
         .map(|i| {
             let (x, y, z) = (i % side, (i / side) % side, i / (side * side));
             let jitter = ((i * 2_654_435_761) % 1000) as f32 / 1000.0 - 0.5;
-            Vec3::new(x as f32, y as f32, z as f32) * spacing + Vec3::splat(0.1 * jitter)
+            Vec3::new(x as f32, y as f32, z as f32) * spacing
+                + Vec3::splat(
+                    std::env::var("JITTER")
+                        .ok()
+                        .and_then(|s| s.parse::<f32>().ok())
+                        .unwrap_or(0.1)
+                        * jitter,
+                )
         })
         .collect();
     let mut order = Vec::new();
     morton_order(&lattice, 1.0, &mut order);
     let positions: Vec<Vec3> = order.iter().map(|&i| lattice[i as usize]).collect();
     let pool = rayon::ThreadPoolBuilder::new()
-        .num_threads(1)
+        .num_threads(
+            std::env::var("THREADS")
+                .ok()
+                .and_then(|s| s.parse().ok())
+                .unwrap_or(1),
+        )
         .build()
         .unwrap();
     let widths: Vec<usize> = match args.next().and_then(|s| s.parse().ok()) {

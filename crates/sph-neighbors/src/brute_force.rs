@@ -1,6 +1,6 @@
 //! The seed paper's all-pairs neighbour search: O(n²), one thread, kept as the oracle.
 
-use crate::{NeighborLists, NeighborSearch, valid_radius, within};
+use crate::{NeighborLists, NeighborSearch, squared_distance, valid_radius, within};
 use glam::Vec3;
 
 /// All-pairs search: every particle tested against every other, on the calling thread.
@@ -18,7 +18,7 @@ impl NeighborSearch for BruteForce {
 
     fn search(&mut self, positions: &[Vec3], radius: f32, lists: &mut NeighborLists) {
         let n = positions.len();
-        lists.reset_empty(n);
+        lists.reset_empty(n, 31); // one segment
         if !valid_radius(radius) {
             return;
         }
@@ -26,10 +26,10 @@ impl NeighborSearch for BruteForce {
         for (i, &x_i) in positions.iter().enumerate() {
             for (j, &x_j) in positions.iter().enumerate() {
                 if j != i && within(x_i, x_j, radius2) {
-                    lists.indices.push(j as u32);
+                    lists.segments[0].push(j as u32, squared_distance(x_i, x_j));
                 }
             }
-            lists.offsets[i + 1] = lists.indices.len() as u32;
+            lists.offsets[i + 1] = lists.segments[0].len() as u32;
         }
     }
 }

@@ -1,7 +1,7 @@
 //! Uniform-grid neighbour search: counting sort into cells, parallel row-by-row queries.
 
-use crate::scan::{Lanes, Scanner};
-use crate::{NeighborLists, NeighborSearch, valid_radius, within};
+use crate::scan::{Found, Lanes, Scanner};
+use crate::{NeighborLists, NeighborSearch, squared_distance, valid_radius, within};
 use glam::Vec3;
 use rayon::prelude::*;
 
@@ -11,7 +11,7 @@ const CELL_MARGIN: f64 = 1e-5;
 /// Cells per search radius along an axis (the query reaches this many cells each way); 1 was
 /// measured fastest (see the comment at its use).
 const CELLS_PER_RADIUS: u32 = 1;
-/// Particles per parallel work item of the query.
+/// Particles per parallel work item of the query, and per segment of the lists (a power of two).
 const CHUNK: usize = 512;
 /// Sentinel cell coordinate of a particle with a non-finite position.
 const NO_CELL: [u32; 3] = [u32::MAX; 3];
@@ -104,13 +104,13 @@ impl UniformGrid {
 #[derive(Debug, Default)]
 struct ChunkScratch {
     /// The lists of the item's particles, concatenated.
-    lists: Vec<u32>,
+    lists: Found,
     candidates: Candidates,
 }
 
 impl ChunkScratch {
     fn heap_bytes(&self) -> usize {
-        self.lists.capacity() * 4 + self.candidates.heap_bytes()
+        self.lists.heap_bytes() + self.candidates.heap_bytes()
     }
 }
 
@@ -182,18 +182,41 @@ impl Candidates {
     }
 }
 
+/// `1 / cell edge` for a search radius (see [`CELL_MARGIN`]).
+pub(crate) fn inverse_cell_size(radius: f32) -> f64 {
+    CELLS_PER_RADIUS as f64 / (radius as f64 * (1.0 + CELL_MARGIN))
+}
+
+/// Where the grid puts the corner of cell (0, 0, 0) for particles whose bounding box starts at
+/// `min`: a fraction of a cell below it. Scenes start particles on a lattice of spacing h/2
+/// from the box's corner, which would put every other lattice plane exactly on a cell face;
+/// after one step half of those particles would have crossed it, leaving each cell's particles
+/// scattered in memory (and the query gathering candidates for nearly every particle instead of
+/// once per cell: measured 0.98 gathers per particle instead of 0.12).
+pub(crate) fn grid_origin(min: Vec3, inv_cell: f64) -> [f64; 3] {
+    const SHIFT: f64 = 0.2887; // of a cell; an irrational-looking fraction, off h/2 and h/3 lattices
+    let shift = SHIFT / inv_cell;
+    [
+        min.x as f64 - shift,
+        min.y as f64 - shift,
+        min.z as f64 - shift,
+    ]
+}
+
+/// The cell coordinate of `v` along one axis whose lowest position is `lo` (≤ v).
+#[inline]
+pub(crate) fn cell_coordinate(v: f32, lo: f64, inv_cell: f64) -> u32 {
+    // f64 keeps the coordinate exact enough far from the origin; saturating casts keep enormous
+    // extents in range (distance checks still decide). The value is never negative (`lo` is
+    // below the minimum), so truncation is the floor, without a libm call.
+    ((v as f64 - lo) * inv_cell).min(u32::MAX as f64 - 2.0) as u32
+}
+
 #[inline]
 fn hash_cell(c: [u32; 3]) -> u32 {
     // Teschner et al. 2003, "Optimized Spatial Hashing for Collision Detection of Deformable Objects".
     c[0].wrapping_mul(73_856_093) ^ c[1].wrapping_mul(19_349_663) ^ c[2].wrapping_mul(83_492_791)
 }
-
-/// Raw pointer that may be shared between the threads that write disjoint ranges through it.
-#[derive(Clone, Copy)]
-struct SharedPtr(*mut u32);
-// SAFETY: used only to write disjoint index ranges from different threads (see `search`).
-unsafe impl Send for SharedPtr {}
-unsafe impl Sync for SharedPtr {}
 
 impl NeighborSearch for UniformGrid {
     fn name(&self) -> &'static str {
@@ -202,7 +225,7 @@ impl NeighborSearch for UniformGrid {
 
     fn search(&mut self, positions: &[Vec3], radius: f32, lists: &mut NeighborLists) {
         let n = positions.len();
-        lists.reset_empty(n);
+        lists.reset_empty(n, CHUNK.trailing_zeros());
         if !valid_radius(radius) || n == 0 {
             return;
         }
@@ -228,17 +251,13 @@ impl NeighborSearch for UniformGrid {
         // particle and, per row, only the cells the search sphere can reach. (Half-radius cells
         // visit ~40 % fewer candidates but were measured 35 % slower at ~33 neighbours: more,
         // shorter rows.)
-        let inv_cell = CELLS_PER_RADIUS as f64 / (radius as f64 * (1.0 + CELL_MARGIN));
-        let to_cell = |v: f32, lo: f32| -> u32 {
-            // f64 keeps the coordinate exact enough far from the origin; saturating casts keep
-            // enormous extents in range (distance checks still decide). The value is never
-            // negative (`lo` is the minimum), so truncation is the floor, without a libm call.
-            ((v as f64 - lo as f64) * inv_cell).min(u32::MAX as f64 - 2.0) as u32
-        };
+        let inv_cell = inverse_cell_size(radius);
+        let origin = grid_origin(min, inv_cell);
+        let to_cell = |v: f32, lo: f64| cell_coordinate(v, lo, inv_cell);
         let dims = [
-            to_cell(max.x, min.x) as u64 + 1,
-            to_cell(max.y, min.y) as u64 + 1,
-            to_cell(max.z, min.z) as u64 + 1,
+            to_cell(max.x, origin[0]) as u64 + 1,
+            to_cell(max.y, origin[1]) as u64 + 1,
+            to_cell(max.z, origin[2]) as u64 + 1,
         ];
         self.cell_of.resize(n, NO_CELL);
         self.cell_of
@@ -247,9 +266,9 @@ impl NeighborSearch for UniformGrid {
             .for_each(|(cell, p)| {
                 *cell = if p.is_finite() {
                     [
-                        to_cell(p.x, min.x),
-                        to_cell(p.y, min.y),
-                        to_cell(p.z, min.z),
+                        to_cell(p.x, origin[0]),
+                        to_cell(p.y, origin[1]),
+                        to_cell(p.z, origin[2]),
                     ]
                 } else {
                     NO_CELL
@@ -372,7 +391,7 @@ impl NeighborSearch for UniformGrid {
                                         && j as usize != i
                                         && within(x_i, at(k), radius2)
                                     {
-                                        buffer.push(j);
+                                        buffer.push(j, squared_distance(x_i, at(k)));
                                     }
                                 }
                                 return;
@@ -402,13 +421,13 @@ impl NeighborSearch for UniformGrid {
                         // Where the particle sits inside its cell (in cell units, as the cell
                         // index was computed), to skip rows and cells beyond the radius.
                         let p = positions[i];
-                        let local = |a: usize, v: f32, lo: f32| {
-                            (((v as f64 - lo as f64) * inv_cell) - c[a] as f64).clamp(0.0, 1.0)
+                        let local = |a: usize, v: f32, lo: f64| {
+                            (((v as f64 - lo) * inv_cell) - c[a] as f64).clamp(0.0, 1.0)
                         };
                         let frac = [
-                            local(0, p.x, min.x),
-                            local(1, p.y, min.y),
-                            local(2, p.z, min.z),
+                            local(0, p.x, origin[0]),
+                            local(1, p.y, origin[1]),
+                            local(2, p.z, origin[2]),
                         ];
                         // The radius in cell units, rounded up so that nothing reachable is skipped.
                         let reach = CELLS_PER_RADIUS as f64 + 1e-6;
@@ -488,32 +507,17 @@ impl NeighborSearch for UniformGrid {
                 }
             });
 
-        // 5. Prefix-sum the counts into offsets, then copy every chunk's lists into place.
+        // 5. Prefix-sum the counts into offsets, and hand every work item's lists over as one
+        // segment (a swap: the grid keeps the lists' old buffers for its next search).
         for i in 0..n {
             lists.offsets[i + 1] += lists.offsets[i];
         }
-        let total = lists.offsets[n] as usize;
-        // Not zero-filled first: every slot is written by exactly one chunk's copy below.
-        lists.indices.clear();
-        lists.indices.reserve(total);
-        let target = SharedPtr(lists.indices.as_mut_ptr());
-        let offsets = &lists.offsets;
-        self.chunk_scratch[..chunks]
-            .par_iter()
-            .enumerate()
-            .for_each(|(chunk, scratch)| {
-                let buffer = &scratch.lists;
-                let start = offsets[chunk * CHUNK] as usize;
-                let t = target;
-                // SAFETY: chunk `chunk` owns indices[offsets[chunk·CHUNK] .. offsets[end of chunk]],
-                // whose length is exactly `buffer.len()` (the sum of its particles' counts); the
-                // ranges of different chunks are disjoint and lie inside `indices`' capacity (≥ total).
-                unsafe {
-                    std::ptr::copy_nonoverlapping(buffer.as_ptr(), t.0.add(start), buffer.len());
-                }
-            });
-        // SAFETY: the chunks' ranges tile 0..total (their lengths sum to offsets[n] = total), so
-        // every element below `total` was initialised by the copies above; capacity ≥ total.
-        unsafe { lists.indices.set_len(total) };
+        debug_assert_eq!(lists.segment_count, chunks);
+        for (scratch, segment) in self.chunk_scratch[..chunks]
+            .iter_mut()
+            .zip(&mut lists.segments)
+        {
+            std::mem::swap(&mut scratch.lists, segment);
+        }
     }
 }

@@ -76,8 +76,15 @@ pub trait NeighborSearch: Send {
 /// scan evaluates lane by lane, so that both decide every pair alike.
 #[inline(always)]
 pub fn within(x_i: Vec3, x_j: Vec3, radius2: f32) -> bool {
+    squared_distance(x_i, x_j) < radius2
+}
+
+/// `|x_i − x_j|²` as every search computes it: `(dx² + dy²) + dz²`, in this order, no fused
+/// multiply-add; the value [`NeighborLists::distances_squared`] holds.
+#[inline(always)]
+pub fn squared_distance(x_i: Vec3, x_j: Vec3) -> f32 {
     let d = x_i - x_j;
-    (d.x * d.x + d.y * d.y) + d.z * d.z < radius2
+    (d.x * d.x + d.y * d.y) + d.z * d.z
 }
 
 fn valid_radius(radius: f32) -> bool {

@@ -18,7 +18,8 @@ pub fn morton_code(x: u32, y: u32, z: u32) -> u64 {
     spread(x) | (spread(y) << 1) | (spread(z) << 2)
 }
 
-/// A permutation that sorts particles along a Z-order curve over cells of edge `cell_size`:
+/// A permutation that sorts particles along a Z-order curve over cells of edge `cell_size` (the
+/// cells [`UniformGrid`](crate::UniformGrid) uses for that search radius):
 /// `order[k]` is the index of the particle that should come `k`-th.
 ///
 /// Ties (particles in one cell) keep their original order, so the result is deterministic.
@@ -29,19 +30,22 @@ pub fn morton_order(positions: &[Vec3], cell_size: f32, order: &mut Vec<u32>) {
         .iter()
         .filter(|p| p.is_finite())
         .fold(Vec3::splat(f32::INFINITY), |m, &p| m.min(p));
+    // The grid's own cells for a search radius of `cell_size` (the same scale and rounding), so
+    // that after reordering the particles of every grid cell are consecutive, which the grid's
+    // query exploits (it gathers a cell's candidates once for a run of its particles).
     let inv = if cell_size.is_finite() && cell_size > 0.0 {
-        1.0 / cell_size as f64
+        crate::grid::inverse_cell_size(cell_size)
     } else {
         1.0
     };
+    let origin = crate::grid::grid_origin(min, inv);
     let mut keyed: Vec<(u64, u32)> = positions
         .par_iter()
         .enumerate()
         .map(|(i, p)| {
             let code = if p.is_finite() {
-                let c =
-                    |v: f32, m: f32| (((v as f64 - m as f64) * inv).floor() as u32).min(0x1f_ffff);
-                morton_code(c(p.x, min.x), c(p.y, min.y), c(p.z, min.z))
+                let c = |v: f32, lo: f64| crate::grid::cell_coordinate(v, lo, inv).min(0x1f_ffff);
+                morton_code(c(p.x, origin[0]), c(p.y, origin[1]), c(p.z, origin[2]))
             } else {
                 u64::MAX
             };

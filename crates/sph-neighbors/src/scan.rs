@@ -71,6 +71,33 @@ impl Lanes {
     }
 }
 
+/// Neighbours found so far: indices and squared distances, side by side.
+#[derive(Clone, Debug, Default)]
+pub(crate) struct Found {
+    pub ids: Vec<u32>,
+    pub distances_squared: Vec<f32>,
+}
+
+impl Found {
+    pub fn len(&self) -> usize {
+        self.ids.len()
+    }
+
+    pub fn clear(&mut self) {
+        self.ids.clear();
+        self.distances_squared.clear();
+    }
+
+    pub fn push(&mut self, id: u32, distance_squared: f32) {
+        self.ids.push(id);
+        self.distances_squared.push(distance_squared);
+    }
+
+    pub fn heap_bytes(&self) -> usize {
+        (self.ids.capacity() + self.distances_squared.capacity()) * 4
+    }
+}
+
 /// Positions in grid order, one array per axis, with their particle indices.
 pub(crate) struct Scanner<'a> {
     pub lanes: Lanes,
@@ -82,7 +109,7 @@ pub(crate) struct Scanner<'a> {
 
 impl Scanner<'_> {
     /// Appends to `out` the `ids[k]` for `k` in `range` with `|x_i − x_k|² < radius2` and
-    /// `ids[k] != self_id`, in increasing `k`.
+    /// `ids[k] != self_id`, in increasing `k`, with their squared distances.
     #[inline]
     pub fn scan(
         &self,
@@ -90,18 +117,23 @@ impl Scanner<'_> {
         x_i: Vec3,
         radius2: f32,
         self_id: u32,
-        out: &mut Vec<u32>,
+        out: &mut Found,
     ) {
         assert!(range.end <= self.ids.len() && range.start <= range.end);
         assert!(self.xs.len() == self.ids.len() && self.ys.len() == self.ids.len());
         assert!(self.zs.len() == self.ids.len());
-        out.reserve(range.len() + SCAN_SLACK);
+        out.ids.reserve(range.len() + SCAN_SLACK);
+        out.distances_squared.reserve(range.len() + SCAN_SLACK);
         let before = out.len();
-        // SAFETY: `range` lies inside every array (asserted above), and `out` has room for
-        // `range.len() + SCAN_SLACK` more elements, more than any implementation writes; each
-        // returns how many of the slots it wrote are neighbours, all initialised.
+        debug_assert_eq!(before, out.distances_squared.len());
+        // SAFETY: `range` lies inside every array (asserted above), and both output vectors have
+        // room for `range.len() + SCAN_SLACK` more elements, more than any implementation
+        // writes; each returns how many of the slots it wrote are neighbours, all initialised.
         unsafe {
-            let dst = out.as_mut_ptr().add(before);
+            let dst = Dst {
+                ids: out.ids.as_mut_ptr().add(before),
+                d2: out.distances_squared.as_mut_ptr().add(before),
+            };
             let found = match self.lanes {
                 #[cfg(target_arch = "x86_64")]
                 Lanes::Avx512 => x86::scan_avx512(self, range, x_i, radius2, self_id, dst),
@@ -109,7 +141,28 @@ impl Scanner<'_> {
                 Lanes::Avx2 => x86::scan_avx2(self, range, x_i, radius2, self_id, dst),
                 Lanes::Portable => scan_portable(self, range, x_i, radius2, self_id, dst),
             };
-            out.set_len(before + found);
+            out.ids.set_len(before + found);
+            out.distances_squared.set_len(before + found);
+        }
+    }
+}
+
+/// Where a scan writes: the next free index and squared-distance slots.
+#[derive(Clone, Copy)]
+struct Dst {
+    ids: *mut u32,
+    d2: *mut f32,
+}
+
+impl Dst {
+    /// # Safety
+    /// Slot `at` is inside both reserved regions.
+    #[inline(always)]
+    unsafe fn write(self, at: usize, id: u32, d2: f32) {
+        // SAFETY: the caller's.
+        unsafe {
+            self.ids.add(at).write(id);
+            self.d2.add(at).write(d2);
         }
     }
 }
@@ -122,7 +175,7 @@ unsafe fn scan_portable(
     x_i: Vec3,
     radius2: f32,
     self_id: u32,
-    dst: *mut u32,
+    dst: Dst,
 ) -> usize {
     let (xi4, yi4, zi4) = (Vec4::splat(x_i.x), Vec4::splat(x_i.y), Vec4::splat(x_i.z));
     let r2_4 = Vec4::splat(radius2);
@@ -134,30 +187,50 @@ unsafe fn scan_portable(
         let dz = zi4 - Vec4::from_slice(&s.zs[k..k + 4]);
         let d2 = (dx * dx + dy * dy) + dz * dz;
         let mut mask = d2.cmplt(r2_4).bitmask();
+        let d2 = d2.to_array();
         while mask != 0 {
-            let j = s.ids[k + mask.trailing_zeros() as usize];
+            let lane = mask.trailing_zeros() as usize;
+            let j = s.ids[k + lane];
             // SAFETY: found ≤ k − range.start < range.len().
-            unsafe { dst.add(found).write(j) };
+            unsafe { dst.write(found, j, d2[lane]) };
             found += usize::from(j != self_id);
             mask &= mask - 1;
         }
         k += 4;
     }
-    // The rest one by one, branch-free: every candidate is written, the count advances only for
-    // a neighbour.
-    for k in k..range.end {
+    // SAFETY: found ≤ k − range.start, so found + (range.end − k) ≤ range.len().
+    found + unsafe { scan_tail(s, k..range.end, x_i, radius2, self_id, dst, found) }
+}
+
+/// The candidates left over after the full vectors, one by one, branch-free: every candidate is
+/// written, the count advances only for a neighbour. Returns how many it found.
+///
+/// # Safety
+/// `dst` valid for `found + range.len()` writes.
+#[inline(always)]
+unsafe fn scan_tail(
+    s: &Scanner<'_>,
+    range: std::ops::Range<usize>,
+    x_i: Vec3,
+    radius2: f32,
+    self_id: u32,
+    dst: Dst,
+    mut found: usize,
+) -> usize {
+    let start = found;
+    for k in range {
         let j = s.ids[k];
-        let x_k = Vec3::new(s.xs[k], s.ys[k], s.zs[k]);
-        // SAFETY: as above.
-        unsafe { dst.add(found).write(j) };
-        found += usize::from((j != self_id) & crate::within(x_i, x_k, radius2));
+        let d2 = crate::squared_distance(x_i, Vec3::new(s.xs[k], s.ys[k], s.zs[k]));
+        // SAFETY: found < start + range.len(), the caller's bound.
+        unsafe { dst.write(found, j, d2) };
+        found += usize::from((j != self_id) & (d2 < radius2));
     }
-    found
+    found - start
 }
 
 #[cfg(target_arch = "x86_64")]
 mod x86 {
-    use super::Scanner;
+    use super::{Dst, Scanner, scan_tail};
     use glam::Vec3;
     use std::arch::x86_64::*;
 
@@ -171,7 +244,7 @@ mod x86 {
         x_i: Vec3,
         radius2: f32,
         self_id: u32,
-        dst: *mut u32,
+        dst: Dst,
     ) -> usize {
         let (xi, yi, zi) = (
             _mm512_set1_ps(x_i.x),
@@ -203,7 +276,9 @@ mod x86 {
                 let ids = _mm512_maskz_loadu_epi32(near, s.ids.as_ptr().add(k) as *const i32);
                 let keep = _mm512_mask_cmpneq_epi32_mask(near, ids, me);
                 let packed = _mm512_maskz_compress_epi32(keep, ids);
-                _mm512_storeu_si512(dst.add(found) as *mut __m512i, packed);
+                _mm512_storeu_si512(dst.ids.add(found) as *mut __m512i, packed);
+                let packed_d2 = _mm512_maskz_compress_ps(keep, d2);
+                _mm512_storeu_ps(dst.d2.add(found), packed_d2);
                 found += keep.count_ones() as usize;
             }
             k += 16;
@@ -240,7 +315,7 @@ mod x86 {
         x_i: Vec3,
         radius2: f32,
         self_id: u32,
-        dst: *mut u32,
+        dst: Dst,
     ) -> usize {
         let (xi, yi, zi) = (
             _mm256_set1_ps(x_i.x),
@@ -268,18 +343,14 @@ mod x86 {
                     as usize;
                 let perm = _mm256_loadu_si256(LEFT_PACK[keep].as_ptr() as *const __m256i);
                 let packed = _mm256_permutevar8x32_epi32(ids, perm);
-                _mm256_storeu_si256(dst.add(found) as *mut __m256i, packed);
+                _mm256_storeu_si256(dst.ids.add(found) as *mut __m256i, packed);
+                let packed_d2 = _mm256_permutevar8x32_ps(d2, perm);
+                _mm256_storeu_ps(dst.d2.add(found), packed_d2);
                 found += keep.count_ones() as usize;
             }
             k += 8;
         }
-        for k in k..range.end {
-            let j = s.ids[k];
-            let x_k = Vec3::new(s.xs[k], s.ys[k], s.zs[k]);
-            // SAFETY: found ≤ k − range.start < range.len().
-            unsafe { dst.add(found).write(j) };
-            found += usize::from((j != self_id) & crate::within(x_i, x_k, radius2));
-        }
-        found
+        // SAFETY: found ≤ k − range.start, so found + (range.end − k) ≤ range.len().
+        found + unsafe { scan_tail(s, k..range.end, x_i, radius2, self_id, dst, found) }
     }
 }

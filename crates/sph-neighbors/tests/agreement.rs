@@ -3,7 +3,7 @@
 
 use glam::Vec3;
 use proptest::prelude::*;
-use sph_neighbors::{BruteForce, NeighborLists, NeighborSearch, UniformGrid};
+use sph_neighbors::{BruteForce, NeighborLists, NeighborSearch, UniformGrid, squared_distance};
 
 fn sorted_sets(lists: &NeighborLists) -> Vec<Vec<u32>> {
     (0..lists.len())
@@ -27,6 +27,17 @@ fn assert_agree(positions: &[Vec3], radius: f32) -> UniformGrid {
         sorted_sets(&reference),
         "grid and all-pairs differ"
     );
+    // Each pair's squared distance is stored as `squared_distance` computes it, bit for bit.
+    for l in [&lists, &reference] {
+        for i in 0..l.len() {
+            assert_eq!(l.neighbors(i).len(), l.distances_squared(i).len());
+            for (&j, &d2) in l.neighbors(i).iter().zip(l.distances_squared(i)) {
+                let expected = squared_distance(positions[i], positions[j as usize]);
+                assert_eq!(d2.to_bits(), expected.to_bits(), "pair {i}-{j}");
+                assert!(d2 < radius * radius);
+            }
+        }
+    }
     // Every SIMD width the CPU has (4, 8, 16 lanes) gives the very same lists, in the same order.
     for width in [4, 8, 16] {
         let mut narrow = UniformGrid::new().with_max_lanes(width);
@@ -184,8 +195,11 @@ fn reused_buffers_give_the_same_answer_and_stop_growing() {
     let mut grid = UniformGrid::new();
     let mut lists = NeighborLists::new();
     let a = cloud(5000, 8.0, Vec3::ZERO, 21);
+    // The grid and the lists swap their segment buffers at every search, so the first two
+    // searches grow both sets; after that nothing grows.
     grid.search(&a, 1.0, &mut lists);
     let first = lists.clone();
+    grid.search(&a, 1.0, &mut lists);
     let bytes = grid.heap_bytes() + lists.heap_bytes();
     for _ in 0..3 {
         grid.search(&a, 1.0, &mut lists);

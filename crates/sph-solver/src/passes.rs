@@ -40,6 +40,47 @@ pub fn compute_densities<K: Kernel>(
         });
 }
 
+/// The same density summation as [`compute_densities`] (no walls), read from the squared
+/// distances the neighbour search stored: valid only while the positions are the ones the lists
+/// were built from. It streams `r²` contiguously instead of gathering each neighbour's
+/// position, in eight independent partial sums (a fixed order, so the result is deterministic;
+/// it differs from [`compute_densities`] in the last bits, by the order of the additions).
+pub fn compute_densities_from_lists<K: Kernel>(
+    neighbors: &NeighborLists,
+    kernel: &K,
+    mass: f32,
+    densities: &mut [f32],
+) {
+    const LANES: usize = 8;
+    let self_weight = kernel.value_r2(0.0);
+    densities
+        .par_iter_mut()
+        .enumerate()
+        .with_min_len(MIN_PARTICLES_PER_TASK)
+        .for_each(|(i, density)| {
+            let r2 = neighbors.distances_squared(i);
+            let mut partial = [0.0f32; LANES];
+            let mut blocks = r2.chunks_exact(LANES);
+            for block in &mut blocks {
+                for (sum, &r2) in partial.iter_mut().zip(block) {
+                    *sum += kernel.value_r2(r2);
+                }
+            }
+            let mut sum = self_weight;
+            for &r2 in blocks.remainder() {
+                sum += kernel.value_r2(r2);
+            }
+            let pairs = [
+                partial[0] + partial[4],
+                partial[1] + partial[5],
+                partial[2] + partial[6],
+                partial[3] + partial[7],
+            ];
+            sum += (pairs[0] + pairs[2]) + (pairs[1] + pairs[3]);
+            *density = mass * sum;
+        });
+}
+
 /// Inputs of the WCSPH force pass.
 pub struct ForceInputs<'a> {
     /// Positions.

@@ -264,12 +264,10 @@ impl Simulation {
             simulation.config.support_radius,
             &mut simulation.neighbors,
         );
-        passes::compute_densities(
-            &simulation.particles.positions,
+        passes::compute_densities_from_lists(
             &simulation.neighbors,
             &simulation.kernels.density,
             simulation.config.particle_mass,
-            None,
             &mut simulation.particles.densities,
         );
         simulation.last = simulation.statistics(0, simulation.config.time_step);

@@ -195,8 +195,7 @@ fn cache_gradients(
 ) {
     const BLOCK: usize = 512;
     let offsets = neighbors.offsets();
-    let indices = neighbors.indices();
-    gradients.resize(indices.len(), Vec3::ZERO);
+    gradients.resize(neighbors.total(), Vec3::ZERO);
     let mut blocks = Vec::with_capacity(positions.len().div_ceil(BLOCK));
     let mut rest: &mut [Vec3] = gradients;
     for start in (0..positions.len()).step_by(BLOCK) {
@@ -210,9 +209,10 @@ fn cache_gradients(
         let base = offsets[particles.start] as usize;
         for i in particles {
             let x_i = positions[i];
-            let range = offsets[i] as usize..offsets[i + 1] as usize;
-            for k in range {
-                block[k - base] = kernel.gradient(x_i - positions[indices[k] as usize]);
+            let start = offsets[i] as usize - base;
+            let mine = &mut block[start..start + neighbors.neighbors(i).len()];
+            for (g, &j) in mine.iter_mut().zip(neighbors.neighbors(i)) {
+                *g = kernel.gradient(x_i - positions[j as usize]);
             }
         }
     });
@@ -240,14 +240,7 @@ impl PressureSolver for Dfsph {
         let settings = config.solver;
 
         // The walls' density and gradient are added together below (the gradient is kept).
-        passes::compute_densities(
-            &particles.positions,
-            neighbors,
-            &kernel,
-            mass,
-            None,
-            &mut particles.densities,
-        );
+        passes::compute_densities_from_lists(neighbors, &kernel, mass, &mut particles.densities);
         self.wall_gradient.clear();
         if let Some(walls) = self
             .walls

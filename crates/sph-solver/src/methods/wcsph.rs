@@ -49,12 +49,10 @@ impl PressureSolver for Wcsph {
                 WallBoundary::for_config(config, &kernels.density, &kernels.pressure)
             })
             .as_ref();
-        passes::compute_densities(
-            &particles.positions,
+        passes::compute_densities_from_lists(
             neighbors,
             &kernels.density,
             config.particle_mass,
-            None,
             &mut particles.densities,
         );
         if let Some(walls) = walls {
