@@ -1,5 +1,6 @@
 //! Build + query cost of the neighbour search at 10k and 100k particles with about 33 neighbours
-//! each (a lattice of spacing h/2, slightly jittered), grid against the all-pairs reference.
+//! each (a lattice of spacing h/2, slightly jittered, in Z-order), grid against the all-pairs
+//! reference, and the grid at each SIMD width (`grid_lanes_W`, one thread).
 //! The all-pairs search is measured at 10k only: at 100k one search takes minutes.
 use criterion::{BenchmarkId, Criterion, Throughput, criterion_group, criterion_main};
 use glam::Vec3;
@@ -31,7 +32,12 @@ fn neighbors(c: &mut Criterion) {
     let mut group = c.benchmark_group("neighbor_search");
     group.sample_size(10);
     for n in [10_000usize, 100_000] {
-        let positions = block(n, spacing);
+        // In Z-order over the grid's cells, as a simulation keeps its particles (it reorders
+        // them every few steps); the all-pairs search does not care.
+        let lattice = block(n, spacing);
+        let mut order = Vec::new();
+        morton_order(&lattice, h, &mut order);
+        let positions: Vec<Vec3> = order.iter().map(|&i| lattice[i as usize]).collect();
         group.throughput(Throughput::Elements(n as u64));
         let mut lists = NeighborLists::new();
         let mut grid = UniformGrid::new();
@@ -45,6 +51,20 @@ fn neighbors(c: &mut Criterion) {
                 .expect("thread pool");
             b.iter(|| pool.install(|| grid.search(p, h, &mut lists)))
         });
+        for width in [4usize, 8, 16] {
+            let mut narrow = UniformGrid::new().with_max_lanes(width);
+            let name = format!("grid_1_thread_lanes_{}", narrow.lanes());
+            if narrow.lanes() != width {
+                continue; // this CPU lacks the width
+            }
+            group.bench_with_input(BenchmarkId::new(name, n), &positions, |b, p| {
+                let pool = rayon::ThreadPoolBuilder::new()
+                    .num_threads(1)
+                    .build()
+                    .expect("thread pool");
+                b.iter(|| pool.install(|| narrow.search(p, h, &mut lists)))
+            });
+        }
         if n <= 10_000 {
             group.bench_with_input(BenchmarkId::new("all_pairs", n), &positions, |b, p| {
                 b.iter(|| BruteForce.search(p, h, &mut lists))

@@ -8,14 +8,17 @@
 //! - [`BruteForce`]: the seed paper's O(n²) all-pairs loop, kept as the reference oracle and as the
 //!   paper's performance baseline.
 //! - [`UniformGrid`]: a grid of cells of edge `h`, built by a counting sort into flat cell-ordered
-//!   arrays, queried over the 3 × 3 rows of cells around each particle (cells of edge h; each row
-//!   scanned as one contiguous range, rows and cells beyond h skipped) in parallel with rayon. No
-//!   allocation per search
-//!   once its buffers have grown, no `HashMap` anywhere.
+//!   arrays and queried in parallel with rayon: the particles of the 27 cells around a cell are
+//!   gathered once into one contiguous run and tested against each particle of that cell, 16
+//!   (AVX-512), 8 (AVX2) or 4 (portable SIMD) candidates at a time, the width chosen at run time
+//!   from what the CPU offers (all widths give identical lists; [`UniformGrid::with_max_lanes`]
+//!   caps it). No allocation per search once its buffers have grown, no `HashMap` anywhere.
 //!
-//! Both fill a [`NeighborLists`]: CSR-style `offsets` + `indices`, which a solver reads in every pass
-//! of a time step without querying again. [`morton_order`] gives a Z-order permutation of particles
-//! for cache locality.
+//! Both fill a [`NeighborLists`]: CSR-style offsets over each pair's neighbour index and squared
+//! distance, which a solver reads in every pass of a time step without querying again (a density
+//! sum needs only the stored r²). [`morton_order`] gives a Z-order permutation of particles over
+//! the grid's own cells: after it, every cell's particles are consecutive, which the query
+//! relies on for speed (never for correctness).
 //!
 //! **Sparse or unbounded clouds.** The grid covers the bounding box of the particles. When that
 //! box would need more than `16n + 65536` cells (a few particles far apart), cells are not stored
