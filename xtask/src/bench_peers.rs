@@ -356,6 +356,8 @@ struct WorkerSpec {
     threads: usize,
     /// Wall model other than the scene's (a diagnostic of the physics check).
     walls: Option<WallModel>,
+    /// Divergence-solve tolerance other than sph's default (to match another library's).
+    divergence_tolerance: Option<f32>,
 }
 
 /// The name of a wall model in the worker's JSON.
@@ -378,6 +380,7 @@ impl WorkerSpec {
             "tolerance": self.tolerance,
             "threads": self.threads,
             "walls": self.walls.map(wall_model_name),
+            "divergence_tolerance": self.divergence_tolerance,
         })
         .to_string()
     }
@@ -405,6 +408,10 @@ impl WorkerSpec {
             steps: num("steps")? as usize,
             tolerance: num("tolerance")? as f32,
             threads: num("threads")? as usize,
+            divergence_tolerance: v
+                .get("divergence_tolerance")
+                .and_then(Value::as_f64)
+                .map(|t| t as f32),
             walls: match v.get("walls").and_then(Value::as_str) {
                 None => None,
                 Some(name) => Some(
@@ -462,6 +469,9 @@ fn worker(spec: &str) -> Result<()> {
     setup.config.time_step = spec.dt;
     setup.config.time_stepping = TimeStepping::Fixed;
     setup.config.solver.tolerance = spec.tolerance;
+    if let Some(t) = spec.divergence_tolerance {
+        setup.config.solver.divergence_tolerance = t;
+    }
     if let Some(walls) = spec.walls {
         setup.config.wall_model = walls;
     }
@@ -1033,6 +1043,7 @@ pub fn run(args: Args) -> Result<()> {
                             steps,
                             tolerance: plan.tolerance,
                             threads: plan.threads,
+                            divergence_tolerance: None,
                             walls: None,
                         };
                         let mut cmd = Command::new(&me);
@@ -1113,6 +1124,7 @@ pub fn run(args: Args) -> Result<()> {
                 steps: MEMORY_STEPS,
                 tolerance: plan.tolerance,
                 threads: plan.threads,
+                divergence_tolerance: None,
                 walls: None,
             };
             let mut cmd = Command::new(&me);
@@ -1775,6 +1787,7 @@ mod tests {
             steps: 10,
             tolerance: 0.001,
             threads: 2,
+            divergence_tolerance: None,
             walls: Some(WallModel::Particles),
         };
         let back = WorkerSpec::from_json(&spec.to_json()).unwrap();
