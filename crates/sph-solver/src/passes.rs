@@ -280,9 +280,10 @@ pub fn density_errors(densities: &[f32], rest_density: f32) -> (f32, f32) {
 
 /// Viscosity (Müller et al. 2003, eq. 14, as in [`wcsph_accelerations`]) plus gravity: the
 /// accelerations every pressure-projection method applies before solving for pressure.
-#[allow(clippy::too_many_arguments)]
+///
+/// The pair distances come from the lists' stored r² (the kernel needs only `r`, not the
+/// direction), so the particles must still be at the positions the lists were built from.
 pub fn non_pressure_accelerations(
-    positions: &[Vec3],
     velocities: &[Vec3],
     densities: &[f32],
     neighbors: &NeighborLists,
@@ -301,12 +302,15 @@ pub fn non_pressure_accelerations(
         .enumerate()
         .with_min_len(MIN_PARTICLES_PER_TASK)
         .for_each(|(i, acceleration)| {
-            let x_i = positions[i];
             let v_i = velocities[i];
             let mut friction = Vec3::ZERO;
-            for &j in neighbors.neighbors(i) {
+            for (&j, &r2) in neighbors
+                .neighbors(i)
+                .iter()
+                .zip(neighbors.distances_squared(i))
+            {
                 let j = j as usize;
-                let r = (x_i - positions[j]).length();
+                let r = r2.sqrt();
                 friction += (velocities[j] - v_i) * (kernel.laplacian(r) / densities[j]);
             }
             *acceleration = gravity + friction * (viscosity * mass / densities[i]);

@@ -310,7 +310,6 @@ impl PressureSolver for Dfsph {
 
             self.accelerations.resize(n, Vec3::ZERO);
             passes::non_pressure_accelerations(
-                fluid.positions,
                 &particles.velocities,
                 fluid.densities,
                 neighbors,

@@ -78,7 +78,6 @@ impl PressureSolver for Pcisph {
         );
         self.non_pressure.resize(n, Vec3::ZERO);
         passes::non_pressure_accelerations(
-            &particles.positions,
             &particles.velocities,
             &particles.densities,
             neighbors,
