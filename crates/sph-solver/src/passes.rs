@@ -283,6 +283,7 @@ pub fn density_errors(densities: &[f32], rest_density: f32) -> (f32, f32) {
 ///
 /// The pair distances come from the lists' stored r² (the kernel needs only `r`, not the
 /// direction), so the particles must still be at the positions the lists were built from.
+#[allow(clippy::too_many_arguments)]
 pub fn non_pressure_accelerations(
     velocities: &[Vec3],
     densities: &[f32],
