@@ -28,10 +28,13 @@ enum Layout {
 /// A uniform grid of cell edge ≈ the search radius, rebuilt on every search.
 ///
 /// The build is a counting sort of particle indices by cell into one flat array
-/// (`sorted`, sliced by `bucket_start`); the query visits the cells within the radius of each
-/// particle, in parallel over chunks of particles, and writes each chunk's lists into a reused
-/// buffer before they are concatenated into the [`NeighborLists`]. All buffers keep their capacity,
-/// so after the first few searches of a simulation nothing is allocated.
+/// (`sorted`, sliced by `bucket_start`, with per-axis position arrays in the same order); the
+/// query runs in parallel over chunks of 512 particles: for a dense grid it gathers the 27 cells
+/// around a particle's cell into one contiguous run once per run of that cell's particles and
+/// scans it in SIMD lanes (`scan.rs`); for hashed cells it visits the reachable cells one by
+/// one. Each chunk's lists become one segment of the [`NeighborLists`], handed over by swapping
+/// buffers. All buffers keep their capacity, so after the first few searches of a simulation
+/// nothing is allocated.
 ///
 /// Dense cells cover the bounding box of the particles when that takes at most `16n + 65536` cells;
 /// otherwise cell coordinates are hashed (Teschner et al. 2003) into `2n` buckets (see the crate
@@ -381,30 +384,13 @@ impl NeighborSearch for UniformGrid {
                     let c = cell_of[i];
                     if c != NO_CELL {
                         let x_i = positions[i];
-                        let at = |k: usize| Vec3::new(sorted_x[k], sorted_y[k], sorted_z[k]);
-                        let mut scan = |range: std::ops::Range<usize>, cell: Option<[u32; 3]>| {
-                            if let Some(cell) = cell {
-                                for k in range {
-                                    let j = sorted[k];
-                                    // Skip hash collisions and buckets visited twice.
-                                    if cell_of[j as usize] == cell
-                                        && j as usize != i
-                                        && within(x_i, at(k), radius2)
-                                    {
-                                        buffer.push(j, squared_distance(x_i, at(k)));
-                                    }
-                                }
-                                return;
-                            }
-                            scanner.scan(range, x_i, radius2, i as u32, buffer);
-                        };
                         if layout == Layout::Dense {
                             // Particles of one cell share their candidates: the 3 × 3 rows of
                             // cells around it, gathered once into one contiguous run (the
                             // simulation's Z-order keeps a cell's particles consecutive, so
                             // this happens about once per cell) and scanned whole, without
-                            // per-particle pruning, which wide SIMD lanes do not need: every
-                            // list is the one the pruned rows give, in the same order.
+                            // per-particle pruning, which wide SIMD lanes do not need (cells out
+                            // of reach hold no neighbours, so the lists are the same).
                             if candidates.cell != Some(c) {
                                 candidates.gather(c, dims, bucket_start, scanner);
                             }
@@ -418,6 +404,22 @@ impl NeighborSearch for UniformGrid {
                             *count = (buffer.len() - before) as u32;
                             continue;
                         }
+                        // Hashed cells: each cell of each row on its own, pruned to the rows and
+                        // cells the radius reaches (candidates of other cells sharing a bucket
+                        // are skipped by their cell).
+                        let at = |k: usize| Vec3::new(sorted_x[k], sorted_y[k], sorted_z[k]);
+                        let mut scan_cell = |range: std::ops::Range<usize>, cell: [u32; 3]| {
+                            for k in range {
+                                let j = sorted[k];
+                                // Skip hash collisions and buckets visited twice.
+                                if cell_of[j as usize] == cell
+                                    && j as usize != i
+                                    && within(x_i, at(k), radius2)
+                                {
+                                    buffer.push(j, squared_distance(x_i, at(k)));
+                                }
+                            }
+                        };
                         // Where the particle sits inside its cell (in cell units, as the cell
                         // index was computed), to skip rows and cells beyond the radius.
                         let p = positions[i];
@@ -477,28 +479,12 @@ impl NeighborSearch for UniformGrid {
                                 let x_lo = (c[0] as i64 - below).max(0) as u32;
                                 let x_hi = (c[0] as i64 + above).min(dims[0] as i64 - 1) as u32;
                                 let (y, z) = (y as u32, z as u32);
-                                match layout {
-                                    Layout::Dense => {
-                                        // The cells of a row are consecutive buckets: one
-                                        // contiguous range of sorted particles.
-                                        let first = bucket_of_cell([x_lo, y, z]) as usize;
-                                        let last = bucket_of_cell([x_hi, y, z]) as usize;
-                                        scan(
-                                            bucket_start[first] as usize
-                                                ..bucket_start[last + 1] as usize,
-                                            None,
-                                        );
-                                    }
-                                    Layout::Hashed { .. } => {
-                                        for x in x_lo..=x_hi {
-                                            let b = bucket_of_cell([x, y, z]) as usize;
-                                            scan(
-                                                bucket_start[b] as usize
-                                                    ..bucket_start[b + 1] as usize,
-                                                Some([x, y, z]),
-                                            );
-                                        }
-                                    }
+                                for x in x_lo..=x_hi {
+                                    let b = bucket_of_cell([x, y, z]) as usize;
+                                    scan_cell(
+                                        bucket_start[b] as usize..bucket_start[b + 1] as usize,
+                                        [x, y, z],
+                                    );
                                 }
                             }
                         }
