@@ -1,7 +1,7 @@
 //! Uniform-grid neighbour search: counting sort into cells, parallel row-by-row queries.
 
 use crate::scan::{Found, Lanes, Scanner};
-use crate::{NeighborLists, NeighborSearch, squared_distance, valid_radius, within};
+use crate::{NeighborLists, NeighborSearch, squared_distance, valid_radius};
 use glam::Vec3;
 use rayon::prelude::*;
 
@@ -141,9 +141,7 @@ impl Candidates {
         let (x_lo, x_hi) = clip(c[0], dims[0]);
         let (y_lo, y_hi) = clip(c[1], dims[1]);
         let (z_lo, z_hi) = clip(c[2], dims[2]);
-        let bucket = |x: u32, y: u32, z: u32| {
-            (x as u64 + dims[0] * (y as u64 + dims[1] * z as u64)) as usize
-        };
+        let bucket = |x: u32, y: u32, z: u32| dense_bucket([x, y, z], dims) as usize;
         let mut rows = [(0usize, 0usize); 9];
         let mut row_count = 0;
         for z in z_lo..=z_hi {
@@ -213,6 +211,13 @@ pub(crate) fn cell_coordinate(v: f32, lo: f64, inv_cell: f64) -> u32 {
     // extents in range (distance checks still decide). The value is never negative (`lo` is
     // below the minimum), so truncation is the floor, without a libm call.
     ((v as f64 - lo) * inv_cell).min(u32::MAX as f64 - 2.0) as u32
+}
+
+/// The bucket of cell `c` in a dense grid of `dims` cells: `x + dims.x · (y + dims.y · z)`, so
+/// that the cells of a row along x are consecutive buckets.
+#[inline]
+fn dense_bucket(c: [u32; 3], dims: [u64; 3]) -> u32 {
+    (c[0] as u64 + dims[0] * (c[1] as u64 + dims[1] * c[2] as u64)) as u32
 }
 
 #[inline]
@@ -293,9 +298,7 @@ impl NeighborSearch for UniformGrid {
         };
         let bucket_of_cell = move |c: [u32; 3]| -> u32 {
             match layout {
-                Layout::Dense => {
-                    (c[0] as u64 + dims[0] * (c[1] as u64 + dims[1] * c[2] as u64)) as u32
-                }
+                Layout::Dense => dense_bucket(c, dims),
                 Layout::Hashed { mask } => hash_cell(c) & mask,
             }
         };
@@ -411,12 +414,11 @@ impl NeighborSearch for UniformGrid {
                         let mut scan_cell = |range: std::ops::Range<usize>, cell: [u32; 3]| {
                             for k in range {
                                 let j = sorted[k];
-                                // Skip hash collisions and buckets visited twice.
-                                if cell_of[j as usize] == cell
-                                    && j as usize != i
-                                    && within(x_i, at(k), radius2)
-                                {
-                                    buffer.push(j, squared_distance(x_i, at(k)));
+                                // Skip hash collisions and buckets visited twice; `crate::within` is
+                                // this squared distance below the radius².
+                                let d2 = squared_distance(x_i, at(k));
+                                if cell_of[j as usize] == cell && j as usize != i && d2 < radius2 {
+                                    buffer.push(j, d2);
                                 }
                             }
                         };
