@@ -49,7 +49,7 @@ fn step(c: &mut Criterion) {
         dfsph_config.time_step = 0.001;
         dfsph_config.solver.tolerance = 0.0005;
         dfsph_config.particle_mass = sph::solver::rest_mass(
-            sph::solver::Method::Dfsph,
+            dfsph_config.kernel,
             config.rest_density,
             spacing,
             config.support_radius,
@@ -110,7 +110,8 @@ fn step(c: &mut Criterion) {
                         densities: &densities,
                         pressure_terms: &terms,
                         neighbors: &lists,
-                        kernels: &kernels,
+                        gradient_kernel: kernels.pressure,
+                        viscosity_kernel: kernels.viscosity,
                         mass: config.particle_mass,
                         viscosity: config.viscosity,
                         gravity: config.gravity,

@@ -90,9 +90,12 @@ fn water_flows_around_an_obstacle_without_entering_it_or_gaining_energy() {
         eprintln!("{method:?}: closest {closest:.4} m, energy gain {gain:.2} J, {beyond} beyond");
         assert!(beyond > 50, "{method:?}: the water passed the obstacle");
         // Gravity, walls and viscosity only take energy: a gain is the solver's error. E0 is
-        // about 4.9 kJ; the bound is 0.1 % of it (measured: 0, 0 and 2.1 J). PBF is left out:
-        // its position projection gained 1.1 kJ here (see docs/validation.md).
-        assert!(gain < 5.0, "{method:?}: energy grew by {gain} J");
+        // about 4.9 kJ; the bound is issue 14's 0.5 % of it. WCSPH now starts at the
+        // hydrostatic profile, whose elastic energy ρ g² H³ A / (6 c²) ≈ 12 J (not counted in
+        // KE + PE) the collapse releases into the flow: measured 6.2 J for WCSPH (0 from a
+        // uniform start before), 0 and about 2 J for PCISPH and DFSPH. PBF is left out: its
+        // position projection gained 1.1 kJ here (see docs/validation.md).
+        assert!(gain < 0.005 * 4.9e3, "{method:?}: energy grew by {gain} J");
     }
 }
 

@@ -152,7 +152,13 @@ fn every_method_runs_every_bundled_scene() {
         "validation/hydrostatic_tank",
     ] {
         for method in Method::ALL {
-            let setup = setup_with(scene, method);
+            let mut setup = setup_with(scene, method);
+            if method == Method::Pbf {
+                // PBF gains energy at steps below ~3 ms (its corrections become velocities
+                // ∝ 1/Δt; docs/validation.md): at the dam break's 0.25 ms the energy check stops
+                // it on step 6 (+12 %). This test is about running every scene at all.
+                setup.config.energy_growth_limit = None;
+            }
             let mut sim = simulation(setup);
             let stats = run(&mut sim, 20).unwrap_or_else(|e| panic!("{method:?} on {scene}: {e}"));
             assert!(stats.iter().all(|s| s.max_speed.is_finite()));
@@ -164,8 +170,10 @@ fn every_method_runs_every_bundled_scene() {
 #[test]
 fn adaptive_steps_follow_the_courant_condition() {
     let mut setup = setup_with("dam_break", Method::Dfsph);
+    // cfl 0.1: Δt = 0.01 m / v_max falls below the 5 ms cap once the water moves faster than
+    // 2 m/s (with 0.4 the cap held until a corner jet passed 8 m/s, which no longer happens).
     setup.config.time_stepping = sph::solver::TimeStepping::Adaptive {
-        cfl: 0.4,
+        cfl: 0.1,
         min: 1e-5,
         max: 0.005,
     };
@@ -174,7 +182,7 @@ fn adaptive_steps_follow_the_courant_condition() {
     let stats = run(&mut sim, 200).expect("stable");
     for pair in stats.windows(2) {
         // Each step is chosen from the previous step's fastest particle.
-        let expected = (0.4 * h / pair[0].max_speed).clamp(1e-5, 0.005);
+        let expected = (0.1 * h / pair[0].max_speed).clamp(1e-5, 0.005);
         assert!(
             (pair[1].dt - expected).abs() <= 1e-6 * expected.max(1e-3),
             "dt {} vs {expected}",

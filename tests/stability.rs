@@ -10,8 +10,9 @@
 //!   0.1 % per ms of Δt over 2 s; past its edge the drift turns into a runaway (the seed paper's
 //!   "abrupt velocity gains above 10 ms");
 //! - **blow-up**: the solver's own detector (`Err(BlowUp)`: non-finite values, a speed over 1.5 c,
-//!   a particle outside the box), which names the step, the time and the cause. It fires later
-//!   than the energy runaway: between the two the run is wrong but not stopped.
+//!   a particle outside the box, and kinetic + potential energy 10 % above its start), which
+//!   names the step, the time and the cause. Before the energy check, the detector fired only
+//!   from 32 ms on and forward Euler's runaway between 11 and 24 ms went unreported.
 //!
 //! All case-1 runs are 2 simulated seconds (the scene's duration): forward Euler at the paper's 8 ms
 //! gains energy from about 2.5 s on and blows up at 2.82 s (`tests/paper_cases.rs`).
@@ -55,6 +56,9 @@ fn run_for(mut sim: Simulation, seconds: f64) -> Outcome {
                 out.max_speed = out.max_speed.max(s.max_speed);
             }
             Err(e) => {
+                if let BlowUpCause::EnergyGrowth { growth, .. } = e.cause {
+                    out.energy_gain = out.energy_gain.max(growth);
+                }
                 out.blow_up = Some(e);
                 break;
             }
@@ -79,7 +83,7 @@ fn case1_h2(method: Method, integrator: Integrator, dt: f32) -> Simulation {
     let c = &mut setup.config;
     c.support_radius = 2.0 * setup.spacing;
     c.particle_mass =
-        sph::solver::rest_mass(method, c.rest_density, setup.spacing, c.support_radius);
+        sph::solver::rest_mass(c.kernel, c.rest_density, setup.spacing, c.support_radius);
     c.integrator = integrator;
     c.time_step = dt;
     simulation(setup)
@@ -146,7 +150,9 @@ fn paper_wcsph_fails_above_its_edge_and_the_solver_reports_the_runaway() {
         assert!(
             matches!(
                 e.cause,
-                BlowUpCause::SpeedLimit { .. } | BlowUpCause::NonFinite { .. }
+                BlowUpCause::SpeedLimit { .. }
+                    | BlowUpCause::NonFinite { .. }
+                    | BlowUpCause::EnergyGrowth { .. }
             ),
             "{e}"
         );
@@ -157,6 +163,42 @@ fn paper_wcsph_fails_above_its_edge_and_the_solver_reports_the_runaway() {
     let out = run_for(case1(Integrator::SymplecticEuler, 0.024), DURATION);
     eprintln!("symplectic Euler at 24 ms: {out:?}");
     assert!(out.blow_up.is_none() && out.energy_gain < 0.001, "{out:?}");
+}
+
+#[test]
+fn forward_eulers_energy_runaway_is_detected_between_its_edge_and_the_speed_limit() {
+    // At 16 ms forward Euler is past its 11 ms edge but under 1.5 c until late: before the
+    // energy check nothing stopped it (energy +19 % … +548 % between 11 and 24 ms). Now the run
+    // stops with the energy cause as soon as KE + PE passes 10 % above its start.
+    let out = run_for(case1(Integrator::ForwardEuler, 0.016), DURATION);
+    eprintln!("forward Euler at 16 ms: {out:?}");
+    let e = out.blow_up.expect("the runaway is detected");
+    let BlowUpCause::EnergyGrowth { growth, limit } = e.cause else {
+        panic!("expected the energy cause, got {e}");
+    };
+    assert!(
+        (limit - 0.1).abs() < 1e-12,
+        "the scene's default limit: {limit}"
+    );
+    assert!(
+        growth > limit && growth < 1.0,
+        "stopped as it passed: {growth}"
+    );
+    let message = e.to_string();
+    assert!(
+        message.contains("energy grew by") && message.contains(&format!("step {}", e.step)),
+        "{message}"
+    );
+    // With the check off the same run goes on gaining energy (the detector, not the run, changed).
+    let mut unchecked = case1(Integrator::ForwardEuler, 0.016);
+    let mut config = unchecked.config().clone();
+    config.energy_growth_limit = None;
+    let setup = sph::scenes::load(repo_path("scenes/paper/case1_block.ron"))
+        .and_then(|s| s.build(&Default::default()))
+        .expect("bundled scene");
+    unchecked = Simulation::new(config, setup.positions, setup.velocities).expect("valid");
+    let free = run_for(unchecked, (e.time + 0.2).min(DURATION));
+    assert!(free.energy_gain > growth, "{free:?}");
 }
 
 #[test]

@@ -226,7 +226,10 @@ fn measure(scene: &LoadedScene, job: Job, data: &[(f64, f64)]) -> Result<Point> 
         - wall;
     let g = setup.config.gravity.length() as f64;
     let spacing = setup.spacing;
-    let mut sim = Simulation::new(setup.config, setup.positions, setup.velocities)?;
+    // The chart marks energy gains itself (hollow markers): the solver's energy stop is off.
+    let mut config = setup.config;
+    config.energy_growth_limit = None;
+    let mut sim = Simulation::new(config, setup.positions, setup.velocities)?;
     let energy = |s: &sph_solver::StepStats| s.kinetic_energy + s.potential_energy;
     let initial = energy(sim.last_stats());
     let (mut error_sum, mut iterations, mut steps, mut gain) = (0.0f64, 0.0f64, 0u64, 0.0f64);

@@ -517,10 +517,13 @@ fn run_cell(
     let config = &mut setup.config;
     config.time_step = dt;
     config.integrator = spec.integrator;
+    // The map classifies energy gains itself (ENERGY_GAIN_LIMIT), so the solver's own
+    // energy-growth stop is off: a cell that gains energy is "gains energy", not "blown up".
+    config.energy_growth_limit = None;
     if params.h_over_spacing.is_some() {
         config.support_radius = support;
         config.particle_mass =
-            sph_solver::rest_mass(spec.method, config.rest_density, setup.spacing, support);
+            sph_solver::rest_mass(config.kernel, config.rest_density, setup.spacing, support);
     }
     if let Some(k) = params.stiffness {
         config.eos = EquationOfState::Linear { stiffness: k };
@@ -560,6 +563,7 @@ fn run_cell(
                     sph_solver::BlowUpCause::NonFinite { .. } => "non_finite",
                     sph_solver::BlowUpCause::SpeedLimit { .. } => "speed_limit",
                     sph_solver::BlowUpCause::Escaped { .. } => "escaped",
+                    sph_solver::BlowUpCause::EnergyGrowth { .. } => "energy_growth",
                 };
                 blow_up = Some(Outcome::BlownUp {
                     step: e.step,

@@ -299,10 +299,61 @@ fn check(scene: &str, spacing: Option<f32>) -> Result<()> {
         config.time_step * flow_speed(&config, stats.max_speed) / config.support_radius,
         flow_speed(&config, stats.max_speed)
     );
+    // The step limits that keep WCSPH energy-consistent: the acoustic one (Monaghan 1992's
+    // 0.4 h/c with h the smoothing length, here half the support: 0.4 (h/2)/c), the advective
+    // 0.4 (h/2)/v and the viscous 0.125 (h/2)²/ν (Morris et al. 1997, eq. 34).
+    let flow = flow_speed(&config, stats.max_speed);
+    let smoothing = 0.5 * config.support_radius;
+    let acoustic = 0.4 * smoothing / sound;
+    let advective = 0.4 * smoothing / flow.max(f32::MIN_POSITIVE);
+    let nu = config.viscosity / config.rest_density;
+    let viscous = if nu > 0.0 {
+        0.125 * smoothing * smoothing / nu
+    } else {
+        f32::INFINITY
+    };
+    println!(
+        "Mach number      {:.3} (v/c; WCSPH's density error grows as Mach², ≲ 0.1 keeps it near 1 %)",
+        flow / sound
+    );
+    println!(
+        "step limits      acoustic 0.4(h/2)/c = {acoustic:.3e} s, advective 0.4(h/2)/v = {advective:.3e} s, viscous 0.125(h/2)²/ν = {viscous:.3e} s; kernels {}",
+        config.kernel.name()
+    );
+    let limit = if config.method == sph_solver::Method::Wcsph {
+        acoustic.min(advective).min(viscous)
+    } else {
+        advective.min(viscous)
+    };
+    if config.time_step > limit {
+        println!(
+            "warning          the time step {} s is above the {} limit {limit:.3e} s: expect energy gain or a blow-up",
+            config.time_step,
+            if limit == acoustic {
+                "acoustic"
+            } else if limit == advective {
+                "advective"
+            } else {
+                "viscous"
+            }
+        );
+    }
+    if !config.kernel.is_consistent() {
+        println!(
+            "note             the Müller kernel pair (poly6 density, spiky gradient) is not energy-consistent; `family: Cubic` is"
+        );
+    }
     println!(
         "output           a frame every {} steps",
         setup.output_every
     );
+    if let Some(limit) = config.energy_growth_limit {
+        println!(
+            "energy limit     the run stops when kinetic + potential energy grows {:.0} % above its start ({:.4e} J)",
+            limit * 100.0,
+            simulation.initial_energy()
+        );
+    }
     println!(
         "speed limit      {:.3e} m/s (a faster particle stops the run as blown up)",
         simulation.speed_limit()

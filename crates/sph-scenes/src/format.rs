@@ -44,6 +44,19 @@ pub struct Scene {
     /// Output cadence.
     #[serde(default)]
     pub output: OutputSettings,
+    /// Blow-up detection beyond non-finite values, the speed limit and escapes.
+    #[serde(default)]
+    pub blow_up: BlowUpSettings,
+}
+
+/// When a run counts as blown up (besides NaN, a speed over the limit or an escape).
+#[derive(Clone, Copy, Debug, Deserialize, PartialEq, Default)]
+#[serde(deny_unknown_fields)]
+pub struct BlowUpSettings {
+    /// Stop when kinetic + potential energy (potential from the container's lowest point)
+    /// grows above its initial value by this fraction of it; default 0.1 (10 %).
+    #[serde(default)]
+    pub energy_growth: Option<f64>,
 }
 
 fn default_gravity() -> Vector {
@@ -115,6 +128,26 @@ pub struct FluidBlock {
     /// Initial velocity of every particle of the block (m/s); default zero.
     #[serde(default)]
     pub velocity: Vector,
+    /// How the block starts: `Hydrostatic` (the default) compresses a block at rest under
+    /// gravity to the density its weight causes, `Rest` starts it uniformly at rest density.
+    #[serde(default)]
+    pub initial_density: InitialDensity,
+}
+
+/// The initial density of a fluid block.
+#[derive(Clone, Copy, Debug, Deserialize, PartialEq, Eq, Default)]
+pub enum InitialDensity {
+    /// For WCSPH (whose pressure comes from the density through the equation of state) a block
+    /// at rest under gravity starts at the hydrostatic profile: the density the EOS gives for
+    /// `ρ0 |g| depth` below the block's top, the layers moved closer together along gravity
+    /// (anchored at the block's bottom) so that the density summation finds it. This removes the
+    /// start-up acoustic transient of a column released at uniform density (DualSPHysics and
+    /// TrixiParticles do the same). Moving blocks, zero gravity and the incompressible methods
+    /// start at rest density.
+    #[default]
+    Hydrostatic,
+    /// Uniformly at rest density (the seed paper's start: its blocks fall freely).
+    Rest,
 }
 
 /// Particle sampling of the fluid.
@@ -183,6 +216,21 @@ fn default_exponent() -> f32 {
 pub struct KernelSettings {
     /// Support radius h (m): particles closer than h interact.
     pub support: f32,
+    /// Density and pressure-gradient kernels; default `Cubic`.
+    #[serde(default)]
+    pub family: KernelFamilyName,
+}
+
+/// Kernel families as written in scene files (see `sph_solver::KernelFamily`).
+#[derive(Clone, Copy, Debug, Deserialize, PartialEq, Eq, Default)]
+pub enum KernelFamilyName {
+    /// The cubic spline for density and pressure gradient (energy-consistent).
+    #[default]
+    Cubic,
+    /// Wendland C2 for density and pressure gradient (energy-consistent).
+    WendlandC2,
+    /// Müller et al. 2003: poly6 density, spiky gradient (the seed's; not energy-consistent).
+    Mueller,
 }
 
 /// Pressure solver names as written in scene files.
@@ -227,6 +275,9 @@ pub struct SolverSettings {
     /// PBF: XSPH viscosity c; default 0.01.
     #[serde(default)]
     pub xsph_viscosity: Option<f32>,
+    /// DFSPH: warm-start both solves from the last step's stiffness (default true).
+    #[serde(default)]
+    pub warm_start: Option<bool>,
 }
 
 /// Integrator names as written in scene files.

@@ -1,11 +1,14 @@
 //! Validation of a parsed scene and its conversion into a solver configuration and particles.
 
-use crate::format::{Eos, FluidBlock, IntegratorName, MethodName, Scene, Vector, WallsName};
+use crate::format::{
+    Eos, FluidBlock, InitialDensity, IntegratorName, KernelFamilyName, MethodName, Scene, Vector,
+    WallsName,
+};
 use crate::locate::{Segment, locate};
 use crate::{Location, SceneError};
 use glam::Vec3;
 use sph_solver::{
-    BoxContainer, EquationOfState, Integrator, Method, NeighborAlgorithm, Obstacle,
+    BoxContainer, EquationOfState, Integrator, KernelFamily, Method, NeighborAlgorithm, Obstacle,
     PressureSolverSettings, SolverConfig, TimeStepping, WallModel,
 };
 use std::path::{Path, PathBuf};
@@ -537,34 +540,60 @@ impl LoadedScene {
             }
         }
 
-        let mut positions = Vec::with_capacity(total as usize);
-        let mut velocities = Vec::with_capacity(total as usize);
-        for (block, c) in self.scene.fluid.iter().zip(&counts) {
-            sample_block(block, *c, spacing, container.as_ref(), &mut positions);
-            velocities.resize(positions.len(), vec3(block.velocity));
-        }
-
         let method = overrides.method.unwrap_or(match s.method {
             MethodName::Wcsph => Method::Wcsph,
             MethodName::Pcisph => Method::Pcisph,
             MethodName::Dfsph => Method::Dfsph,
             MethodName::Pbf => Method::Pbf,
         });
-        // Default mass: a lattice particle sits exactly at rest density with this method's
+        let kernel = match s.kernel.family {
+            KernelFamilyName::Cubic => KernelFamily::CubicSpline,
+            KernelFamilyName::WendlandC2 => KernelFamily::WendlandC2,
+            KernelFamilyName::Mueller => KernelFamily::Mueller,
+        };
+        let gravity = vec3(s.gravity);
+
+        let mut positions = Vec::with_capacity(total as usize);
+        let mut velocities = Vec::with_capacity(total as usize);
+        for (block, c) in self.scene.fluid.iter().zip(&counts) {
+            let first = positions.len();
+            sample_block(block, *c, spacing, container.as_ref(), &mut positions);
+            velocities.resize(positions.len(), vec3(block.velocity));
+            let at_rest = block.velocity == [0.0; 3];
+            if method == Method::Wcsph
+                && block.initial_density == InitialDensity::Hydrostatic
+                && at_rest
+                && gravity != Vec3::ZERO
+            {
+                compress_hydrostatically(
+                    &mut positions[first..],
+                    spacing,
+                    gravity,
+                    &eos,
+                    s.material.rest_density,
+                );
+            }
+        }
+
+        // Default mass: a lattice particle sits exactly at rest density with the family's
         // density kernel (ρ0 s³ up to the kernel's discretisation error, 1 % for poly6 at h = 2s).
         let rest_mass = sph_solver::rest_mass(
-            method,
+            kernel,
             s.material.rest_density,
             spacing,
             s.kernel.support * scale,
         );
         let particle_mass = s.particles.mass.map_or(rest_mass, |m| m * scale.powi(3));
-        let dt = s.time.dt;
+        // Every step limit of SPH (acoustic 0.4 h/c, advective 0.4 h/v, viscous h²/ν up to a
+        // scale) shrinks with h, and `--spacing` scales h: the scene's step scales with it, so
+        // that a refined run is exactly as stable as the scene file's (frames stay as far apart
+        // in time: `output.every` scales the other way).
+        let dt = s.time.dt * scale;
         let time_stepping = match s.time.cfl {
             None => TimeStepping::Fixed,
             Some(cfl) => {
                 self.positive_f32(&[Field("time"), Field("cfl")], cfl)?;
-                let min = s.time.min_dt.unwrap_or(dt / 1000.0);
+                let min = s.time.min_dt.map_or(dt / 1000.0, |m| m * scale);
                 self.positive_f32(&[Field("time"), Field("min_dt")], min)?;
                 if min > dt {
                     return Err(self.invalid(
@@ -590,6 +619,7 @@ impl LoadedScene {
                 .pbf_artificial_pressure
                 .unwrap_or(defaults.pbf_artificial_pressure),
             xsph_viscosity: given.xsph_viscosity.unwrap_or(defaults.xsph_viscosity),
+            warm_start: given.warm_start.unwrap_or(defaults.warm_start),
         };
         for (field, value) in [
             ("tolerance", solver.tolerance),
@@ -624,10 +654,22 @@ impl LoadedScene {
                 ));
             }
         }
-        let output_every = s
-            .output
-            .every
-            .unwrap_or_else(|| ((1.0 / 60.0) / dt as f64).round().max(1.0) as u32);
+        let output_every = s.output.every.map_or_else(
+            || ((1.0 / 60.0) / dt as f64).round().max(1.0) as u32,
+            |every| (every as f64 / scale as f64).round().max(1.0) as u32,
+        );
+        let energy_growth_limit = match s.blow_up.energy_growth {
+            None => Some(DEFAULT_ENERGY_GROWTH),
+            Some(limit) => {
+                if !(limit.is_finite() && limit > 0.0) {
+                    return Err(self.invalid(
+                        &[Field("blow_up"), Field("energy_growth")],
+                        format!("must be positive and finite (0.1 = 10 %), got {limit}"),
+                    ));
+                }
+                Some(limit)
+            }
+        };
         let config = SolverConfig {
             support_radius: s.kernel.support * scale,
             particle_mass,
@@ -635,7 +677,7 @@ impl LoadedScene {
             viscosity,
             eos,
             clamp_negative_pressure: s.material.clamp_negative_pressure,
-            gravity: vec3(s.gravity),
+            gravity,
             integrator: match s.integrator {
                 IntegratorName::ForwardEuler => Integrator::ForwardEuler,
                 IntegratorName::SymplecticEuler => Integrator::SymplecticEuler,
@@ -644,6 +686,8 @@ impl LoadedScene {
             time_step: dt,
             container,
             method,
+            kernel,
+            energy_growth_limit,
             time_stepping,
             solver,
             wall_model: match s.domain.as_ref().map(|d| d.walls) {
@@ -664,6 +708,53 @@ impl LoadedScene {
             duration: s.time.duration,
             output_every,
         })
+    }
+}
+
+/// The default [`sph_solver::SolverConfig::energy_growth_limit`] of a scene: 10 % above the
+/// initial kinetic + potential energy.
+pub const DEFAULT_ENERGY_GROWTH: f64 = 0.1;
+
+/// Moves a block's particles (a lattice of `spacing`, at rest density) closer together along
+/// `gravity` so that its density follows the hydrostatic profile `ρ(d) = EOS⁻¹(ρ0 |g| d)` at depth
+/// `d` below the block's top, anchored at the block's bottom: a layer of lattice thickness `du`
+/// at depth `d` becomes `du ρ0/ρ(d)` thick, so each layer keeps its mass.
+fn compress_hydrostatically(
+    positions: &mut [Vec3],
+    spacing: f32,
+    gravity: Vec3,
+    eos: &EquationOfState,
+    rest_density: f32,
+) {
+    if positions.is_empty() {
+        return;
+    }
+    let g = gravity.length() as f64;
+    let up = -gravity.normalize();
+    let heights: Vec<f64> = positions.iter().map(|x| up.dot(*x) as f64).collect();
+    let half = 0.5 * spacing as f64;
+    let bottom = heights.iter().copied().fold(f64::INFINITY, f64::min) - half;
+    let top = heights.iter().copied().fold(f64::NEG_INFINITY, f64::max) + half;
+    let rho0 = rest_density as f64;
+    let ratio_at = |u: f64| {
+        let depth = (top - u).max(0.0);
+        rho0 / eos.density_for_pressure((rho0 * g * depth) as f32, rest_density) as f64
+    };
+    // ∫ ρ0/ρ du from the bottom to each lattice height, by the midpoint rule on 1/16-spacing
+    // slices, tabulated once for the block.
+    let slices = (((top - bottom) / spacing as f64) * 16.0).ceil().max(1.0) as usize;
+    let du = (top - bottom) / slices as f64;
+    let mut integral = Vec::with_capacity(slices + 1);
+    integral.push(0.0);
+    for k in 0..slices {
+        let u = bottom + (k as f64 + 0.5) * du;
+        integral.push(integral[k] + ratio_at(u) * du);
+    }
+    for (x, &u) in positions.iter_mut().zip(&heights) {
+        let t = ((u - bottom) / du).clamp(0.0, slices as f64);
+        let k = (t.floor() as usize).min(slices - 1);
+        let compressed = integral[k] + (integral[k + 1] - integral[k]) * (t - k as f64);
+        *x += up * ((compressed - (u - bottom)) as f32);
     }
 }
 

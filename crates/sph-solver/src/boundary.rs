@@ -135,6 +135,15 @@ impl WallBoundary {
         (maps.is_some() || particles.is_some()).then_some(Self { maps, particles })
     }
 
+    /// The boundary the scene's pressure solver uses: [`WallBoundary::for_config`] with the
+    /// density kernel of `config.kernel` for both density and gradient (as every method builds
+    /// it), for tools that read the walls' action from outside the solver.
+    pub fn for_solver(config: &SolverConfig) -> Option<Self> {
+        crate::methods::with_kernels!(config.kernel, config.support_radius, |density, _g| {
+            Self::for_config(config, &density, &density)
+        })
+    }
+
     /// Density maps for the walls of `container` (no particles): density from
     /// `density_kernel`, pressure force from `gradient_kernel` (the pair a method uses for
     /// fluid–fluid interactions).

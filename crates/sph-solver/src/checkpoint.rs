@@ -9,7 +9,7 @@
 //! stored: the caller rebuilds it the way it built it the first time and passes it to
 //! [`Simulation::resume`].
 //!
-//! # Format (version 1, all integers and floats little-endian)
+//! # Format (version 2, all integers and floats little-endian)
 //!
 //! ```text
 //! magic    8 bytes  "SPHCKPT\n"
@@ -19,7 +19,7 @@
 //! payload:
 //!   metadata   u32 count, then per pair: key (u32 length + UTF-8), value (u64 length + UTF-8)
 //!   method     u32 length + UTF-8 (the solver's name)
-//!   steps u64, time f64, speed_limit f32
+//!   steps u64, time f64, speed_limit f32, initial_energy f64 (since version 2)
 //!   last stats step u64, time f64, dt f32, max_speed f32, cfl f32, density_error_mean f32,
 //!              density_error_max f32, kinetic_energy f64, potential_energy f64,
 //!              momentum 3 × f64, mean_neighbors f32, solver_iterations u32
@@ -36,7 +36,7 @@ use sph_kernels::MuellerKernels;
 use sph_neighbors::{BruteForce, NeighborLists, NeighborSearch, UniformGrid};
 
 /// The version of the checkpoint format this build writes and reads.
-pub const CHECKPOINT_VERSION: u32 = 1;
+pub const CHECKPOINT_VERSION: u32 = 2;
 
 const MAGIC: &[u8; 8] = b"SPHCKPT\n";
 const HEADER: usize = 8 + 4 + 8 + 8;
@@ -82,6 +82,8 @@ pub struct Checkpoint {
     pub time: f64,
     /// The blow-up speed limit in force (derived from the initial state, so it is kept).
     pub speed_limit: f32,
+    /// The initial kinetic + potential energy the energy-growth check compares with (J).
+    pub initial_energy: f64,
     /// Statistics of the last step (the adaptive step size is computed from them).
     pub last_stats: StepStats,
     /// The particles in storage order, with their ids.
@@ -222,6 +224,7 @@ impl Checkpoint {
         w.u64(self.steps);
         w.f64(self.time);
         w.f32(self.speed_limit);
+        w.f64(self.initial_energy);
         let s = &self.last_stats;
         w.u64(s.step);
         w.f64(s.time);
@@ -313,6 +316,7 @@ impl Checkpoint {
         let steps = r.u64("steps")?;
         let time = r.f64("time")?;
         let speed_limit = r.f32("speed limit")?;
+        let initial_energy = r.f64("initial energy")?;
         let last_stats = StepStats {
             step: r.u64("stats")?,
             time: r.f64("stats")?,
@@ -359,6 +363,7 @@ impl Checkpoint {
             steps,
             time,
             speed_limit,
+            initial_energy,
             last_stats,
             particles,
             method_state,
@@ -381,6 +386,7 @@ impl Simulation {
             steps: self.steps,
             time: self.time,
             speed_limit: self.speed_limit,
+            initial_energy: self.initial_energy,
             last_stats: self.last,
             particles: self.particles.clone(),
             method_state: self.solver.save_state(),
@@ -449,6 +455,7 @@ impl Simulation {
             steps: checkpoint.steps,
             time: checkpoint.time,
             speed_limit: checkpoint.speed_limit,
+            initial_energy: checkpoint.initial_energy,
             last: checkpoint.last_stats,
             timings: StageTimings::default(),
             order: Vec::new(),

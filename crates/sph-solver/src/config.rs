@@ -84,6 +84,9 @@ pub struct PressureSolverSettings {
     pub pbf_artificial_pressure: f32,
     /// PBF: XSPH viscosity coefficient c (eq. 17).
     pub xsph_viscosity: f32,
+    /// DFSPH: start each solve from half the last step's stiffness where the prediction is
+    /// compressed (see `methods/dfsph.rs`); `false` starts every solve from zero.
+    pub warm_start: bool,
 }
 
 impl Default for PressureSolverSettings {
@@ -97,7 +100,50 @@ impl Default for PressureSolverSettings {
             pbf_relaxation: 1e-2,
             pbf_artificial_pressure: 0.1,
             xsph_viscosity: 0.01,
+            warm_start: true,
         }
+    }
+}
+
+/// Which smoothing kernels the pressure solver uses for density and for the pressure gradient.
+///
+/// The symmetric pressure force conserves energy only when its gradient is the gradient of the
+/// density kernel (Monaghan 2005, §3.2; Price 2012, §3.3): then the work of pressure equals the
+/// change of the internal energy `Σ m p/ρ² dρ/dt`. The consistent families do that; Müller et
+/// al. 2003's pair (poly6 density, spiky gradient) does not, and leaks
+/// `Σ_i m p_i/ρ_i² Σ_j m (∇W_poly6 − ∇W_spiky)_ij · v_ij` of energy per unit time (+120 % on the
+/// Martin & Moyce dam break); it stays available for the seed paper's scenes.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Default)]
+pub enum KernelFamily {
+    /// Müller et al. 2003: poly6 for density, spiky for the pressure gradient (the seed's pair).
+    Mueller,
+    /// The cubic spline (Monaghan 1992) for both: energy-consistent, SPlisHSPlasH's choice.
+    #[default]
+    CubicSpline,
+    /// Wendland's C2 kernel for both: energy-consistent, no pairing instability.
+    WendlandC2,
+}
+
+impl KernelFamily {
+    /// Every family.
+    pub const ALL: [KernelFamily; 3] = [
+        KernelFamily::Mueller,
+        KernelFamily::CubicSpline,
+        KernelFamily::WendlandC2,
+    ];
+
+    /// The name used in reports.
+    pub fn name(self) -> &'static str {
+        match self {
+            KernelFamily::Mueller => "mueller",
+            KernelFamily::CubicSpline => "cubic",
+            KernelFamily::WendlandC2 => "wendland_c2",
+        }
+    }
+
+    /// Whether the pressure gradient is the density kernel's gradient (energy-consistent).
+    pub fn is_consistent(self) -> bool {
+        self != KernelFamily::Mueller
     }
 }
 
@@ -177,6 +223,13 @@ pub struct SolverConfig {
     pub wall_model: WallModel,
     /// Pressure solver.
     pub method: Method,
+    /// Density and pressure-gradient kernels of the pressure solver.
+    pub kernel: KernelFamily,
+    /// Stop the run when the total energy (kinetic + potential) exceeds its initial value by
+    /// more than this fraction of it (0.1 = 10 %); `None` never checks. Nothing in a scene adds
+    /// energy (gravity, static walls and viscosity only exchange or remove it), so growth beyond
+    /// this is a runaway of the scheme (forward Euler's above its step limit, for example).
+    pub energy_growth_limit: Option<f64>,
     /// Neighbour search.
     pub neighbor_search: NeighborAlgorithm,
     /// Reorder particles along a Z-order curve every this many steps (0 = never). Reordering
@@ -207,6 +260,8 @@ impl SolverConfig {
             container: None,
             wall_model: WallModel::Projection,
             method: Method::Wcsph,
+            kernel: KernelFamily::Mueller,
+            energy_growth_limit: None,
             neighbor_search: NeighborAlgorithm::Grid,
             reorder_every: 0,
             speed_limit: None,

@@ -26,3 +26,79 @@ pub fn surge_front(positions: &[Vec3], spacing: f32) -> Option<f64> {
     let index = ((xs.len() as f64 * SURGE_FRONT_PERCENTILE) as usize).min(xs.len() - 1);
     Some(xs[index] as f64 + spacing as f64 / 2.0)
 }
+
+/// The height of a resting column of `particles` of `mass` at `rest_density` over a floor of
+/// `floor_area`: where its free surface is when the fluid is incompressible.
+pub fn column_height(particles: usize, mass: f32, rest_density: f32, floor_area: f64) -> f64 {
+    particles as f64 * mass as f64 / (rest_density as f64 * floor_area)
+}
+
+/// A least-squares fit of the pressure against height in the interior of a resting column.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct HydrostaticFit {
+    /// `−dp/dy / (ρ0 |g|)`: 1 is exact hydrostatics.
+    pub slope_ratio: f64,
+    /// The height where the fitted pressure is zero (m): the free surface the pressure implies.
+    pub zero_pressure_height: f64,
+    /// Particles in the fit.
+    pub particles: usize,
+}
+
+/// Fits `p = a + b y` over the particles of a column resting on the floor of `container` (gravity
+/// along −y) that are farther than `margin` from every wall and more than `margin` below the
+/// free `surface`: the interior, where no boundary term acts on a particle's neighbourhood.
+/// `None` with fewer than 8 such particles.
+pub fn hydrostatic_fit(
+    positions: &[Vec3],
+    pressures: &[f32],
+    container: &crate::BoxContainer,
+    surface: f64,
+    margin: f32,
+    rest_density: f32,
+    gravity: f32,
+) -> Option<HydrostaticFit> {
+    let (lo, hi) = (container.min + margin, container.max - margin);
+    let (mut n, mut sy, mut sp, mut syy, mut syp) = (0usize, 0.0f64, 0.0f64, 0.0f64, 0.0f64);
+    for (x, &p) in positions.iter().zip(pressures) {
+        let inside = x.x > lo.x && x.x < hi.x && x.z > lo.z && x.z < hi.z && x.y > lo.y;
+        if inside && (x.y as f64) < surface - margin as f64 {
+            let (y, p) = (x.y as f64, p as f64);
+            n += 1;
+            sy += y;
+            sp += p;
+            syy += y * y;
+            syp += y * p;
+        }
+    }
+    if n < 8 {
+        return None;
+    }
+    let count = n as f64;
+    let slope = (count * syp - sy * sp) / (count * syy - sy * sy);
+    let intercept = (sp - slope * sy) / count;
+    Some(HydrostaticFit {
+        slope_ratio: -slope / (rest_density as f64 * gravity as f64),
+        zero_pressure_height: -intercept / slope,
+        particles: n,
+    })
+}
+
+/// The force the fluid's pressure exerts on the solids, `Σ_i m (p_i/ρ_i²) ∇ρ_b(x_i)` (N): the
+/// reaction of the wall pressure term every method applies (`−(p_i/ρ_i²) ∇ρ_b` per unit mass),
+/// read from the pressures and densities a method reports. On a fluid at rest it must balance
+/// the weight: a missing or doubled boundary term shows here. Summed in order in `f64`.
+pub fn wall_pressure_force(
+    positions: &[Vec3],
+    pressures: &[f32],
+    densities: &[f32],
+    mass: f32,
+    walls: &crate::WallBoundary,
+) -> glam::DVec3 {
+    positions.iter().zip(pressures).zip(densities).fold(
+        glam::DVec3::ZERO,
+        |sum, ((x, &p), &rho)| {
+            let gradient = walls.at(*x).1.as_dvec3();
+            sum + gradient * (mass as f64 * p as f64 / (rho as f64 * rho as f64))
+        },
+    )
+}

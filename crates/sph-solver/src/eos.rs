@@ -45,6 +45,18 @@ impl EquationOfState {
         if clamp_negative { p.max(0.0) } else { p }
     }
 
+    /// The density at which the (unclamped) law gives pressure `p`: its inverse, used to start a
+    /// column at the hydrostatic profile. `p` below the law's tension limit gives 0.
+    pub fn density_for_pressure(&self, p: f32, rest: f32) -> f32 {
+        match *self {
+            EquationOfState::Linear { stiffness } => (rest + p / stiffness).max(0.0),
+            EquationOfState::Tait {
+                stiffness,
+                exponent,
+            } => rest * (1.0 + p / stiffness).max(0.0).powf(1.0 / exponent),
+        }
+    }
+
     /// The speed of sound `c = √(dp/dρ)` at rest density.
     pub fn sound_speed(&self, rest: f32) -> f32 {
         match *self {
@@ -69,6 +81,27 @@ impl EquationOfState {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn density_for_pressure_inverts_the_law() {
+        for eos in [
+            EquationOfState::Linear { stiffness: 2000.0 },
+            EquationOfState::Tait {
+                stiffness: 2e5,
+                exponent: 7.0,
+            },
+        ] {
+            for p in [0.0f32, 10.0, 5886.0, 1e5] {
+                let rho = eos.density_for_pressure(p, 1000.0);
+                let back = eos.pressure(rho, 1000.0, false);
+                // f32 resolves ρ to ~1e-7 relative: B γ 1e-7 ≈ 0.15 Pa for Tait.
+                assert!(
+                    (back - p).abs() <= 1e-3 * p + 0.5,
+                    "{eos:?}: {p} → {rho} → {back}"
+                );
+            }
+        }
+    }
 
     #[test]
     fn pressure_vanishes_at_rest_and_grows_with_compression() {

@@ -128,6 +128,14 @@ pub enum BlowUpCause {
         /// Its position.
         position: Vec3,
     },
+    /// Kinetic + potential energy grew past [`crate::SolverConfig::energy_growth_limit`]:
+    /// nothing in a scene adds energy, so the scheme is running away.
+    EnergyGrowth {
+        /// The growth, as a fraction of the initial energy (0.12 = 12 %).
+        growth: f64,
+        /// The limit it passed, as a fraction.
+        limit: f64,
+    },
 }
 
 impl std::fmt::Display for BlowUpCause {
@@ -148,6 +156,13 @@ impl std::fmt::Display for BlowUpCause {
             BlowUpCause::Escaped { particle, position } => {
                 write!(f, "particle {particle} escaped the container to {position}")
             }
+            BlowUpCause::EnergyGrowth { growth, limit } => write!(
+                f,
+                "energy grew by {:.1} % (kinetic + potential, over the limit {:.1} %): the time \
+                 step is too large for this scheme, or the scheme gains energy",
+                growth * 100.0,
+                limit * 100.0
+            ),
         }
     }
 }

@@ -63,8 +63,8 @@ pub use boundary::{WallBoundary, boundary_samples};
 pub use boundary_particles::BoundaryParticles;
 pub use checkpoint::{CHECKPOINT_VERSION, Checkpoint, CheckpointError};
 pub use config::{
-    Integrator, Method, NeighborAlgorithm, PressureSolverSettings, SolverConfig, TimeStepping,
-    WallModel,
+    Integrator, KernelFamily, Method, NeighborAlgorithm, PressureSolverSettings, SolverConfig,
+    TimeStepping, WallModel,
 };
 pub use container::{BoxContainer, Contacts, Obstacle};
 pub use eos::EquationOfState;

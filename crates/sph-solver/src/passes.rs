@@ -6,7 +6,7 @@
 
 use glam::{DVec3, Vec3, Vec3A, Vec4};
 use rayon::prelude::*;
-use sph_kernels::{Kernel, KernelLaplacian, MuellerKernels, ViscosityKernel};
+use sph_kernels::{Kernel, KernelLaplacian, ViscosityKernel};
 use sph_neighbors::NeighborLists;
 
 /// Smallest number of particles a parallel task handles (below it, splitting costs more).
@@ -81,8 +81,8 @@ pub fn compute_densities_from_lists<K: Kernel>(
         });
 }
 
-/// Inputs of the WCSPH force pass.
-pub struct ForceInputs<'a> {
+/// Inputs of the WCSPH force pass, with `G` the pressure-gradient kernel.
+pub struct ForceInputs<'a, G: Kernel> {
     /// Positions.
     pub positions: &'a [Vec3],
     /// Velocities (used by viscosity).
@@ -93,8 +93,11 @@ pub struct ForceInputs<'a> {
     pub pressure_terms: &'a [f32],
     /// Neighbour lists of this step.
     pub neighbors: &'a NeighborLists,
-    /// The kernels.
-    pub kernels: &'a MuellerKernels,
+    /// The pressure-gradient kernel (the density kernel's own gradient for an
+    /// energy-consistent scheme, see [`crate::KernelFamily`]).
+    pub gradient_kernel: G,
+    /// The viscosity kernel (its Laplacian).
+    pub viscosity_kernel: ViscosityKernel,
     /// Particle mass.
     pub mass: f32,
     /// Dynamic viscosity μ.
@@ -122,7 +125,8 @@ impl ForceScratch {
 /// Pressure, viscosity and gravity accelerations of every particle.
 ///
 /// Pressure, the symmetric form of Monaghan 1992 (the seed's eq. 5 divided by `m_i`):
-/// `a_i^p = −Σ_j m (p_i/ρ_i² + p_j/ρ_j²) ∇W_spiky(x_ij)`.
+/// `a_i^p = −Σ_j m (p_i/ρ_i² + p_j/ρ_j²) ∇W(x_ij)`, with the gradient kernel of the scene's
+/// [`crate::KernelFamily`] (spiky in the seed's Müller pair).
 ///
 /// Viscosity, Müller et al. 2003 eq. 14 divided by `ρ_i` (their eq. 8 gives `a = f/ρ`):
 /// `a_i^v = (μ/ρ_i) Σ_j m (v_j − v_i)/ρ_j ∇²W_visc(r_ij)`.
@@ -131,8 +135,8 @@ impl ForceScratch {
 /// has a leading minus sign: with `∇²W_visc ≥ 0` that would *accelerate* relative motion and
 /// create energy; the sign here makes every pair's relative velocity decay. The seed's eq. 3
 /// (`a = f/ρ`) applies to force densities like eq. 14, not to the force of its eq. 5 (`a = F/m`).
-pub fn wcsph_accelerations(
-    inputs: &ForceInputs<'_>,
+pub fn wcsph_accelerations<G: Kernel>(
+    inputs: &ForceInputs<'_, G>,
     scratch: &mut ForceScratch,
     accelerations: &mut [Vec3],
 ) {
@@ -150,20 +154,21 @@ pub fn wcsph_accelerations(
             *b = inputs.velocities[i].extend(1.0 / inputs.densities[i]);
         });
     if inputs.viscosity != 0.0 {
-        accelerations_impl::<true>(inputs, scratch, accelerations);
+        accelerations_impl::<true, G>(inputs, scratch, accelerations);
     } else {
-        accelerations_impl::<false>(inputs, scratch, accelerations);
+        accelerations_impl::<false, G>(inputs, scratch, accelerations);
     }
 }
 
-fn accelerations_impl<const VISCOSITY: bool>(
-    inputs: &ForceInputs<'_>,
+fn accelerations_impl<const VISCOSITY: bool, G: Kernel>(
+    inputs: &ForceInputs<'_, G>,
     scratch: &ForceScratch,
     accelerations: &mut [Vec3],
 ) {
     let ForceInputs {
         neighbors,
-        kernels,
+        gradient_kernel,
+        viscosity_kernel: visc,
         mass,
         viscosity,
         gravity,
@@ -171,9 +176,7 @@ fn accelerations_impl<const VISCOSITY: bool>(
     } = *inputs;
     let (position_term, velocity_inv_density) =
         (&scratch.position_term, &scratch.velocity_inv_density);
-    let spiky = kernels.pressure;
-    let visc = kernels.viscosity;
-    let h = spiky.support();
+    let h = gradient_kernel.support();
     accelerations
         .par_iter_mut()
         .enumerate()
@@ -194,7 +197,7 @@ fn accelerations_impl<const VISCOSITY: bool>(
                 if r <= 0.0 || r >= h {
                     continue; // coincident particles exert no pressure force (direction undefined)
                 }
-                pressure += x_ij * ((term_i + other.w) * (spiky.derivative(r) / r));
+                pressure += x_ij * ((term_i + other.w) * (gradient_kernel.derivative(r) / r));
                 if VISCOSITY {
                     let v_j = velocity_inv_density[j];
                     friction += (Vec3A::from_vec4(v_j) - v_i) * (visc.laplacian(r) * v_j.w);

@@ -58,6 +58,9 @@ pub struct Simulation {
     pub(crate) time: f64,
     pub(crate) speed_limit: f32,
     pub(crate) last: StepStats,
+    /// Kinetic + potential energy at the start, potential measured from the energy datum (J);
+    /// the reference of the energy-growth check.
+    pub(crate) initial_energy: f64,
     pub(crate) timings: StageTimings,
     pub(crate) order: Vec<u32>,
 }
@@ -255,6 +258,7 @@ impl Simulation {
             time: 0.0,
             speed_limit,
             last: StepStats::default(),
+            initial_energy: 0.0,
             timings: StageTimings::default(),
             order: Vec::new(),
             config,
@@ -264,13 +268,18 @@ impl Simulation {
             simulation.config.support_radius,
             &mut simulation.neighbors,
         );
-        passes::compute_densities_from_lists(
-            &simulation.neighbors,
-            &simulation.kernels.density,
-            simulation.config.particle_mass,
-            &mut simulation.particles.densities,
+        crate::methods::with_kernels!(
+            simulation.config.kernel,
+            simulation.config.support_radius,
+            |density, _gradient| passes::compute_densities_from_lists(
+                &simulation.neighbors,
+                &density,
+                simulation.config.particle_mass,
+                &mut simulation.particles.densities,
+            )
         );
         simulation.last = simulation.statistics(0, simulation.config.time_step);
+        simulation.initial_energy = simulation.energy_above_datum(&simulation.last);
         Ok(simulation)
     }
 
@@ -317,10 +326,13 @@ impl Simulation {
         self.steps += 1;
         // The f32 step as its shortest decimal, so 125 steps of 0.008 make 1.0 s, not 1.0000005.
         self.time += f32_as_decimal_f64(dt);
-        let check = self.check_blow_up();
+        let mut check = self.check_blow_up();
         let mut stats = self.statistics(report.iterations, dt);
         if let Some(error) = report.density_error {
             stats.density_error_mean = error;
+        }
+        if check.is_none() {
+            check = self.check_energy_growth(&stats);
         }
         self.last = stats;
         self.timings.diagnostics += solved.elapsed();
@@ -436,6 +448,55 @@ impl Simulation {
                 position: x,
             }
         })
+    }
+
+    /// Kinetic + potential energy with the potential measured from the lowest point the fluid
+    /// can reach (the container's floor along gravity; without a container, the lowest
+    /// particle at the start), so that it is positive and a relative growth means something.
+    fn energy_above_datum(&self, stats: &StepStats) -> f64 {
+        let g = self.config.gravity.as_dvec3();
+        let datum = match &self.config.container {
+            Some(c) => {
+                let (lo, hi) = (c.min.as_dvec3(), c.max.as_dvec3());
+                // The corner lowest along gravity: the one maximising g·x.
+                glam::DVec3::new(
+                    if g.x > 0.0 { hi.x } else { lo.x },
+                    if g.y > 0.0 { hi.y } else { lo.y },
+                    if g.z > 0.0 { hi.z } else { lo.z },
+                )
+            }
+            None => {
+                let lowest = self
+                    .particles
+                    .positions
+                    .iter()
+                    .map(|x| -g.dot(x.as_dvec3()));
+                let height = lowest.fold(f64::INFINITY, f64::min);
+                if g == glam::DVec3::ZERO || !height.is_finite() {
+                    glam::DVec3::ZERO
+                } else {
+                    -g * (height / g.length_squared())
+                }
+            }
+        };
+        let mass = self.config.particle_mass as f64 * self.particles.len() as f64;
+        stats.kinetic_energy + stats.potential_energy + mass * g.dot(datum)
+    }
+
+    /// The energy-growth check of [`SolverConfig::energy_growth_limit`].
+    fn check_energy_growth(&self, stats: &StepStats) -> Option<BlowUpCause> {
+        let limit = self.config.energy_growth_limit?;
+        if self.initial_energy <= 0.0 {
+            return None;
+        }
+        let growth = self.energy_above_datum(stats) / self.initial_energy - 1.0;
+        (growth > limit).then_some(BlowUpCause::EnergyGrowth { growth, limit })
+    }
+
+    /// The initial kinetic + potential energy of the energy-growth check (potential from the
+    /// container's lowest point), J.
+    pub fn initial_energy(&self) -> f64 {
+        self.initial_energy
     }
 
     /// The configuration.

@@ -11,26 +11,36 @@
 //! `v_i −= Δt Σ_j m (κ_i/ρ_i + κ_j/ρ_j) ∇W_ij` (eq. 9). Kernel: the cubic spline for density and
 //! gradient.
 //!
-//! Where we differ from the paper: no warm start (§4 starts each solve by applying the last
-//! step's summed κ, halved as SPlisHSPlasH does). Because only compression is corrected, an
-//! over-correction carried over from the last step is never taken back, and it pushed energy
-//! into the flow: the 27,000-particle dam break gained 48 % of its energy in 0.3 s at Δt =
-//! 0.67 ms (more at smaller steps), and its front ran 2× too far. Without the warm start the
-//! same run loses 2.3 % (viscosity, walls), its front matches WCSPH and salva3d within 2 %, and
-//! the mean iteration count is unchanged (3.0 per step; measured with `cargo xtask bench-peers`,
-//! see docs/performance.md).
+//! Warm start (§4, in SPlisHSPlasH's form, clamped): each solve begins by applying half the
+//! stiffness it summed last step, but only where the prediction *before* the warm start is
+//! compressed (density solve: `ρ*_i > ρ0`; divergence solve: `Dρ_i/Dt > 0`), and never more than
+//! four times the first Jacobi increment that compression alone would give. The solve corrects
+//! only compression, so a push applied to a particle that is separating could never be taken
+//! back: the first warm start here applied half the last κ to every particle and gained 48 %
+//! energy in 0.3 s on the 27,000-particle dam break at Δt = 0.67 ms. SPlisHSPlasH's
+//! compressed-only form keeps the energy but shook the corners of the resting tank between
+//! particle walls (0.29 m/s at Δt = 4 ms, against 0.16 without warm start); the clamp, which
+//! bounds the push by the compression present, brings that to 0.10 m/s. Against no warm start
+//! the pressure no longer pulses (interior slope per frame 0.62–1.35 ρ0 g instead of 0.03–4.3)
+//! and the solves need fewer iterations (docs/validation.md). `κ` here is `p/ρ` (a pressure
+//! over density, independent of Δt), so an adaptive step needs no rescaling.
+//!
+//! The `pressures` written are the physical pressure of the step, `p_i = ρ_i (κ_i + κ^v_i)` with
+//! both solves' summed stiffnesses, warm start included (`p/ρ² = κ/ρ`: eq. 9 against the
+//! symmetric pressure force). Kernels: the scene's [`crate::KernelFamily`] (the cubic spline by
+//! default).
 
-use super::{PressureSolver, SolveReport, StepContext};
+use super::{PressureSolver, SolveReport, StepContext, with_kernels};
 use crate::WallBoundary;
 use crate::particles::permute_vec;
 use crate::passes::{self, MIN_PARTICLES_PER_TASK};
 use glam::Vec3;
 use rayon::prelude::*;
-use sph_kernels::{CubicSpline, Kernel};
+use sph_kernels::Kernel;
 use sph_neighbors::NeighborLists;
 
-/// The DFSPH method: factors, the summed stiffnesses of the last solves (for the reported
-/// pressure) and scratch arrays.
+/// The DFSPH method: factors, the summed stiffnesses of the last solves (the warm start and the
+/// reported pressure) and scratch arrays.
 #[derive(Debug, Default)]
 pub struct Dfsph {
     alpha: Vec<f32>,
@@ -106,9 +116,14 @@ impl Fluid<'_> {
     }
 }
 
+/// The warm start applies at most this many times the first Jacobi increment `κ = s α / Δt^k`
+/// of the particle's present compression `s` (see the module's doc).
+const WARM_START_CLAMP: f32 = 4.0;
+
 /// One solve's parameters.
 struct Solve {
     divergence: bool,
+    warm_start: bool,
     tolerance: f32,
     min_iterations: u32,
     max_iterations: u32,
@@ -125,14 +140,6 @@ impl Dfsph {
         solve: Solve,
     ) -> (u32, f32) {
         let n = fluid.positions.len();
-        let sums = if solve.divergence {
-            &mut self.kappa_sum_divergence
-        } else {
-            &mut self.kappa_sum_density
-        };
-        // Every solve starts from zero stiffness: no warm start (see the module's doc).
-        sums.clear();
-        sums.resize(n, 0.0);
         self.kappa.resize(n, 0.0);
         self.source.resize(n, 0.0);
         let scale = if solve.divergence {
@@ -140,6 +147,41 @@ impl Dfsph {
         } else {
             1.0 / (dt * dt)
         };
+        let sums = if solve.divergence {
+            &mut self.kappa_sum_divergence
+        } else {
+            &mut self.kappa_sum_density
+        };
+        if solve.warm_start && sums.len() == n {
+            // Warm start: half of last step's summed κ, where the prediction is compressed.
+            let velocities_now = &*velocities;
+            let alpha = &self.alpha;
+            sums.par_iter_mut()
+                .zip(self.kappa.par_iter_mut())
+                .enumerate()
+                .with_min_len(MIN_PARTICLES_PER_TASK)
+                .for_each(|(i, (sum, kappa))| {
+                    let rate = fluid.density_rate(i, velocities_now);
+                    let source = if solve.divergence {
+                        if fluid.neighbors.neighbors(i).len() < 12 {
+                            0.0
+                        } else {
+                            rate.max(0.0)
+                        }
+                    } else {
+                        (fluid.densities[i] + dt * rate - rest).max(0.0)
+                    };
+                    // Never more than WARM_START_CLAMP Jacobi increments for the compression
+                    // the particle has now (zero where it has none).
+                    let increment = source * scale * alpha[i];
+                    *kappa = (0.5 * *sum).min(WARM_START_CLAMP * increment);
+                    *sum = *kappa;
+                });
+            fluid.apply_kappa(&self.kappa, &mut self.kappa_over_density, dt, velocities);
+        } else {
+            sums.clear();
+            sums.resize(n, 0.0);
+        }
         let mut iterations = 0;
         let mut error = 0.0;
         while iterations < solve.max_iterations.max(1) {
@@ -187,10 +229,10 @@ impl Dfsph {
 
 /// `∇W_ij` for every entry of the neighbour lists, in parallel over blocks of particles (each
 /// block writes its own contiguous range of the flat array).
-fn cache_gradients(
+fn cache_gradients<G: Kernel>(
     positions: &[Vec3],
     neighbors: &NeighborLists,
-    kernel: &CubicSpline,
+    kernel: &G,
     gradients: &mut Vec<Vec3>,
 ) {
     const BLOCK: usize = 512;
@@ -224,6 +266,44 @@ impl PressureSolver for Dfsph {
     }
 
     fn step(&mut self, ctx: StepContext<'_>) -> SolveReport {
+        let (family, h) = (ctx.config.kernel, ctx.config.support_radius);
+        with_kernels!(family, h, |density, gradient| self
+            .step_with(ctx, &density, &gradient))
+    }
+
+    fn permute(&mut self, order: &[u32]) {
+        for sums in [&mut self.kappa_sum_density, &mut self.kappa_sum_divergence] {
+            if sums.len() == order.len() {
+                permute_vec(sums, order);
+            }
+        }
+    }
+
+    fn save_state(&self) -> Vec<Vec<f32>> {
+        // The summed stiffnesses of the last step's two solves: the warm start of the next.
+        vec![
+            self.kappa_sum_density.clone(),
+            self.kappa_sum_divergence.clone(),
+        ]
+    }
+
+    fn restore_state(&mut self, state: Vec<Vec<f32>>, n: usize) -> Result<(), String> {
+        super::check_state(self.name(), &state, 2, n, 1)?;
+        let mut state = state.into_iter();
+        self.kappa_sum_density = state.next().unwrap_or_default();
+        self.kappa_sum_divergence = state.next().unwrap_or_default();
+        Ok(())
+    }
+}
+
+impl Dfsph {
+    /// One step with `kernel` for densities and the walls, `gradient_kernel` for every `∇W_ij`.
+    fn step_with<K: Kernel, G: Kernel>(
+        &mut self,
+        ctx: StepContext<'_>,
+        kernel: &K,
+        gradient_kernel: &G,
+    ) -> SolveReport {
         let StepContext {
             particles,
             neighbors,
@@ -236,15 +316,14 @@ impl PressureSolver for Dfsph {
         let n = particles.len();
         let mass = config.particle_mass;
         let rest = config.rest_density;
-        let kernel = CubicSpline::new(config.support_radius);
         let settings = config.solver;
 
         // The walls' density and gradient are added together below (the gradient is kept).
-        passes::compute_densities_from_lists(neighbors, &kernel, mass, &mut particles.densities);
+        passes::compute_densities_from_lists(neighbors, kernel, mass, &mut particles.densities);
         self.wall_gradient.clear();
         if let Some(walls) = self
             .walls
-            .get_or_insert_with(|| WallBoundary::for_config(config, &kernel, &kernel))
+            .get_or_insert_with(|| WallBoundary::for_config(config, kernel, kernel))
         {
             passes::add_wall_density(
                 &particles.positions,
@@ -256,7 +335,7 @@ impl PressureSolver for Dfsph {
         cache_gradients(
             &particles.positions,
             neighbors,
-            &kernel,
+            gradient_kernel,
             &mut self.gradients,
         );
         self.alpha.resize(n, 0.0);
@@ -301,6 +380,7 @@ impl PressureSolver for Dfsph {
             };
             let divergence = Solve {
                 divergence: true,
+                warm_start: settings.warm_start,
                 tolerance: settings.divergence_tolerance,
                 min_iterations: 1,
                 max_iterations: settings.max_iterations,
@@ -327,6 +407,7 @@ impl PressureSolver for Dfsph {
 
             let density = Solve {
                 divergence: false,
+                warm_start: settings.warm_start,
                 tolerance: settings.tolerance,
                 min_iterations: settings.min_iterations,
                 max_iterations: settings.max_iterations,
@@ -352,7 +433,7 @@ impl PressureSolver for Dfsph {
                 }
             });
         // p/ρ² = κ/ρ (eq. 9 vs. the symmetric pressure force): report p = κ ρ, with κ the
-        // stiffness both solves applied this step (they act as one pressure impulse).
+        // stiffness both solves applied this step, warm starts included.
         particles
             .pressures
             .par_iter_mut()
@@ -365,30 +446,5 @@ impl PressureSolver for Dfsph {
             iterations: div_iterations + density_iterations,
             density_error: Some(error),
         }
-    }
-
-    fn permute(&mut self, order: &[u32]) {
-        for sums in [&mut self.kappa_sum_density, &mut self.kappa_sum_divergence] {
-            if sums.len() == order.len() {
-                permute_vec(sums, order);
-            }
-        }
-    }
-
-    fn save_state(&self) -> Vec<Vec<f32>> {
-        // The summed stiffnesses of the last step's two solves (the reported pressure; kept in
-        // the checkpoint format although each solve now starts from zero).
-        vec![
-            self.kappa_sum_density.clone(),
-            self.kappa_sum_divergence.clone(),
-        ]
-    }
-
-    fn restore_state(&mut self, state: Vec<Vec<f32>>, n: usize) -> Result<(), String> {
-        super::check_state(self.name(), &state, 2, n, 1)?;
-        let mut state = state.into_iter();
-        self.kappa_sum_density = state.next().unwrap_or_default();
-        self.kappa_sum_divergence = state.next().unwrap_or_default();
-        Ok(())
     }
 }

@@ -19,7 +19,7 @@ pub use pbf::Pbf;
 pub use pcisph::Pcisph;
 pub use wcsph::Wcsph;
 
-use crate::{Method, Particles, SolverConfig};
+use crate::{KernelFamily, Method, Particles, SolverConfig};
 use sph_kernels::MuellerKernels;
 use sph_neighbors::{NeighborLists, NeighborSearch};
 
@@ -120,20 +120,46 @@ pub fn new_solver(config: &SolverConfig) -> Box<dyn PressureSolver> {
     }
 }
 
+/// Runs `$body` with `$density` and `$gradient` bound to the kernels of `$family` for support
+/// `$h` (one monomorphised copy per family, so the hot loops see concrete kernel types).
+macro_rules! with_kernels {
+    ($family:expr, $h:expr, |$density:ident, $gradient:ident| $body:expr) => {
+        match $family {
+            $crate::KernelFamily::Mueller => {
+                let $density = <sph_kernels::Poly6 as sph_kernels::Kernel>::new($h);
+                let $gradient = <sph_kernels::Spiky as sph_kernels::Kernel>::new($h);
+                $body
+            }
+            $crate::KernelFamily::CubicSpline => {
+                let $density = <sph_kernels::CubicSpline as sph_kernels::Kernel>::new($h);
+                let $gradient = $density;
+                $body
+            }
+            $crate::KernelFamily::WendlandC2 => {
+                let $density = <sph_kernels::WendlandC2 as sph_kernels::Kernel>::new($h);
+                let $gradient = $density;
+                $body
+            }
+        }
+    };
+}
+pub(crate) use with_kernels;
+
 /// The particle mass that puts a particle inside a cubic lattice of spacing `spacing` exactly at
-/// `rest_density` with the density kernel `method` uses: `m = ρ0 / Σ_j W(x_ij)` over the lattice.
+/// `rest_density` with the density kernel of `family`: `m = ρ0 / Σ_j W(x_ij)` over the lattice.
 ///
 /// `ρ0 s³` is the continuum answer, but a kernel sum over a coarse lattice is not the integral
 /// (poly6 at h = 2 s over-estimates by 1 %): with `ρ0 s³` a WCSPH block would start 1 % compressed
 /// and release that elastic energy as a jolt on its first steps.
-pub fn rest_mass(method: Method, rest_density: f32, spacing: f32, support_radius: f32) -> f32 {
-    use sph_kernels::{CubicSpline, Kernel, Poly6};
-    let sum = match method {
-        Method::Wcsph | Method::Pbf => lattice_sums(&Poly6::new(support_radius), spacing).value,
-        Method::Pcisph | Method::Dfsph => {
-            lattice_sums(&CubicSpline::new(support_radius), spacing).value
-        }
-    };
+pub fn rest_mass(
+    family: KernelFamily,
+    rest_density: f32,
+    spacing: f32,
+    support_radius: f32,
+) -> f32 {
+    let sum = with_kernels!(family, support_radius, |density, _gradient| {
+        lattice_sums(&density, spacing).value
+    });
     (rest_density as f64 / sum) as f32
 }
 

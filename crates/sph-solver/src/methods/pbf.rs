@@ -6,24 +6,30 @@
 //! `λ_i = −C_i / (Σ_k |∇_k C_i|² + ε)` (eq. 11) and position corrections
 //! `Δx_i = (1/ρ0) Σ_j m (λ_i + λ_j + s_corr) ∇W_spiky(x_ij)` (eq. 12) with the artificial
 //! pressure `s_corr = −k (W(r)/W(0.2h))⁴` (eq. 13), the walls clamping positions → velocities
-//! from the position change → XSPH viscosity (eq. 17). PBF has no pressure: the `pressures`
-//! array holds `max(−λ_i, 0) · ρ0`, a proxy of how hard each constraint pushes.
+//! from the position change → XSPH viscosity (eq. 17).
+//!
+//! PBF has no pressure variable, but its corrections are the displacement a pressure would
+//! cause in one step: `Δx_i = −Δt² Σ_j m (p_i/ρ0² + p_j/ρ0²) ∇W_ij` matches eq. 12 term by term
+//! with `p_i = −ρ0 λ_i / Δt²`. The `pressures` array holds that, summed over the iterations (each
+//! iteration's λ is a further displacement): the physical pressure the step applied, in Pa.
 
-use super::{PressureSolver, SolveReport, StepContext};
+use super::{PressureSolver, SolveReport, StepContext, with_kernels};
 use crate::WallBoundary;
 use crate::passes::{self, MIN_PARTICLES_PER_TASK};
 use glam::Vec3;
 use rayon::prelude::*;
-use sph_kernels::{Kernel, Poly6, Spiky};
+use sph_kernels::Kernel;
 
 /// The PBF method and its scratch arrays.
 #[derive(Debug, Default)]
 pub struct Pbf {
     start_positions: Vec<Vec3>,
     lambda: Vec<f32>,
+    /// `Σ_iterations λ_i` of this step (the applied pressure, see the module's doc).
+    lambda_sum: Vec<f32>,
     corrections: Vec<Vec3>,
     xsph: Vec<Vec3>,
-    /// Density-map walls (poly6 density, spiky gradient), built on the first step if asked for.
+    /// The walls (density and gradient from the density kernel), built on the first step.
     walls: Option<Option<WallBoundary>>,
 }
 
@@ -33,6 +39,23 @@ impl PressureSolver for Pbf {
     }
 
     fn step(&mut self, ctx: StepContext<'_>) -> SolveReport {
+        let (family, h) = (ctx.config.kernel, ctx.config.support_radius);
+        with_kernels!(family, h, |density, gradient| self
+            .step_with(ctx, &density, &gradient))
+    }
+
+    fn permute(&mut self, _order: &[u32]) {}
+}
+
+impl Pbf {
+    /// One step with `poly6` as the density kernel and `spiky` as the constraint-gradient
+    /// kernel (Macklin & Müller's pair in the Müller family; one kernel in the others).
+    fn step_with<K: Kernel, G: Kernel>(
+        &mut self,
+        ctx: StepContext<'_>,
+        poly6: &K,
+        spiky: &G,
+    ) -> SolveReport {
         let StepContext {
             particles,
             neighbors,
@@ -46,8 +69,6 @@ impl PressureSolver for Pbf {
         let mass = config.particle_mass;
         let rest = config.rest_density;
         let settings = config.solver;
-        let poly6 = Poly6::new(h);
-        let spiky = Spiky::new(h);
         let container = config.container.as_ref();
         let clamp = |p: Vec3| match container {
             Some(c) => c.confine(p),
@@ -75,7 +96,7 @@ impl PressureSolver for Pbf {
         // as a pure number in their unit-mass, unit-free setting (taken literally in SI units it
         // would be 10⁴ times λ and explode the first step).
         let spacing = (mass / rest).cbrt();
-        let proto_sum_sq = super::lattice_sums(&spiky, spacing).gradient_squared;
+        let proto_sum_sq = super::lattice_sums(spiky, spacing).gradient_squared;
         let full_gradient_sq = proto_sum_sq * (mass / rest).powi(2);
         let epsilon = settings.pbf_relaxation * full_gradient_sq;
         let w_dq = poly6.value(0.2 * h);
@@ -83,17 +104,19 @@ impl PressureSolver for Pbf {
         let scale = mass / rest;
 
         self.lambda.resize(n, 0.0);
+        self.lambda_sum.clear();
+        self.lambda_sum.resize(n, 0.0);
         self.corrections.resize(n, Vec3::ZERO);
         let walls = self
             .walls
-            .get_or_insert_with(|| WallBoundary::for_config(config, &poly6, &spiky))
+            .get_or_insert_with(|| WallBoundary::for_config(config, poly6, poly6))
             .as_ref();
         let iterations = settings.pbf_iterations.max(1);
         for _ in 0..iterations {
             passes::compute_densities(
                 &particles.positions,
                 neighbors,
-                &poly6,
+                poly6,
                 mass,
                 walls,
                 &mut particles.densities,
@@ -154,11 +177,15 @@ impl PressureSolver for Pbf {
                 .par_iter_mut()
                 .zip(self.corrections.par_iter())
                 .for_each(|(x, dx)| *x = clamp(*x + *dx));
+            self.lambda_sum
+                .par_iter_mut()
+                .zip(self.lambda.par_iter())
+                .for_each(|(sum, l)| *sum += *l);
         }
         passes::compute_densities(
             &particles.positions,
             neighbors,
-            &poly6,
+            poly6,
             mass,
             walls,
             &mut particles.densities,
@@ -212,8 +239,8 @@ impl PressureSolver for Pbf {
         particles
             .pressures
             .par_iter_mut()
-            .zip(self.lambda.par_iter())
-            .for_each(|(p, l)| *p = (-l).max(0.0) * rest);
+            .zip(self.lambda_sum.par_iter())
+            .for_each(|(p, l)| *p = -l * rest / (dt * dt));
         particles
             .accelerations
             .iter_mut()
@@ -223,6 +250,4 @@ impl PressureSolver for Pbf {
             density_error: Some(error),
         }
     }
-
-    fn permute(&mut self, _order: &[u32]) {}
 }

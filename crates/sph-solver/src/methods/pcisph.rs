@@ -6,15 +6,16 @@
 //! density error (eq. 8; clamped at zero so that the solve never pulls particles together),
 //! recompute the pressure force } until the mean compression is below the tolerance → integrate
 //! with symplectic Euler. δ (eq. 8) is precomputed on a filled prototype neighbourhood and
-//! recomputed when Δt changes. Kernel: the cubic spline for density and gradient (a consistent
-//! pair, as SPlisHSPlasH), so the predicted density change matches the real one.
+//! recomputed when Δt changes. Kernels: the scene's [`crate::KernelFamily`] (by default the cubic
+//! spline for density and gradient, a consistent pair as in SPlisHSPlasH), so the predicted
+//! density change matches the real one.
 
-use super::{PressureSolver, SolveReport, StepContext};
+use super::{PressureSolver, SolveReport, StepContext, with_kernels};
 use crate::WallBoundary;
 use crate::passes::{self, MIN_PARTICLES_PER_TASK};
 use glam::Vec3;
 use rayon::prelude::*;
-use sph_kernels::{CubicSpline, Kernel};
+use sph_kernels::Kernel;
 
 /// The PCISPH method and its scratch arrays.
 #[derive(Debug, Default)]
@@ -30,7 +31,7 @@ pub struct Pcisph {
     walls: Option<Option<WallBoundary>>,
 }
 
-fn delta(kernel: &CubicSpline, dt: f32, mass: f32, rest_density: f32) -> f32 {
+fn delta<G: Kernel>(kernel: &G, dt: f32, mass: f32, rest_density: f32) -> f32 {
     // Solenthaler & Pajarola eq. 8: δ = −1 / (β (−Σ∇W · Σ∇W − Σ ∇W·∇W)), β = 2 (Δt m / ρ0)².
     let spacing = (mass / rest_density).cbrt();
     let super::LatticeSums {
@@ -48,6 +49,24 @@ impl PressureSolver for Pcisph {
     }
 
     fn step(&mut self, ctx: StepContext<'_>) -> SolveReport {
+        let (family, h) = (ctx.config.kernel, ctx.config.support_radius);
+        with_kernels!(family, h, |density, gradient| self
+            .step_with(ctx, &density, &gradient))
+    }
+
+    fn permute(&mut self, _order: &[u32]) {
+        // Nothing survives from one step to the next (pressures restart at zero).
+    }
+}
+
+impl Pcisph {
+    /// One step with `kernel` for densities and `gradient_kernel` for the pressure force.
+    fn step_with<K: Kernel, G: Kernel>(
+        &mut self,
+        ctx: StepContext<'_>,
+        kernel: &K,
+        gradient_kernel: &G,
+    ) -> SolveReport {
         let StepContext {
             particles,
             neighbors,
@@ -61,17 +80,16 @@ impl PressureSolver for Pcisph {
         let h = config.support_radius;
         let mass = config.particle_mass;
         let rest = config.rest_density;
-        let kernel = CubicSpline::new(h);
         let settings = config.solver;
 
         let walls = self
             .walls
-            .get_or_insert_with(|| WallBoundary::for_config(config, &kernel, &kernel))
+            .get_or_insert_with(|| WallBoundary::for_config(config, kernel, kernel))
             .as_ref();
         passes::compute_densities(
             &particles.positions,
             neighbors,
-            &kernel,
+            kernel,
             mass,
             walls,
             &mut particles.densities,
@@ -92,7 +110,7 @@ impl PressureSolver for Pcisph {
         let delta = match self.delta {
             Some((k, d)) if k == key => d,
             _ => {
-                let d = delta(&kernel, dt, mass, rest);
+                let d = delta(gradient_kernel, dt, mass, rest);
                 self.delta = Some((key, d));
                 d
             }
@@ -128,7 +146,7 @@ impl PressureSolver for Pcisph {
             passes::compute_densities(
                 &self.predicted_positions,
                 neighbors,
-                &kernel,
+                kernel,
                 mass,
                 walls,
                 &mut self.predicted_densities,
@@ -149,7 +167,7 @@ impl PressureSolver for Pcisph {
                 &particles.positions,
                 &self.pressure_terms,
                 neighbors,
-                &kernel,
+                gradient_kernel,
                 mass,
                 &mut self.pressure_acceleration,
             );
@@ -186,9 +204,5 @@ impl PressureSolver for Pcisph {
             iterations,
             density_error: Some(error),
         }
-    }
-
-    fn permute(&mut self, _order: &[u32]) {
-        // Nothing survives from one step to the next (pressures restart at zero).
     }
 }

@@ -2,16 +2,18 @@
 //! Interactive Applications" (SCA '03), as the seed paper implements it, with its equations put
 //! right (see [`crate::passes::wcsph_accelerations`]).
 //!
-//! One step: density by poly6 summation → pressure from the equation of state (linear `k(ρ − ρ0)`
+//! One step: density by kernel summation (poly6 in the seed's Müller pair; the cubic spline or
+//! Wendland C2 in the energy-consistent families, see [`crate::KernelFamily`]) → pressure from the equation of state (linear `k(ρ − ρ0)`
 //! or Tait) → pressure + viscosity + gravity accelerations → integration (forward Euler,
 //! symplectic Euler or leap-frog) → wall response. Nothing iterates; the time step must resolve
 //! sound waves (`Δt ≲ 0.4 h / c`), which is the method's cost.
 
-use super::{PressureSolver, SolveReport, StepContext};
+use super::{PressureSolver, SolveReport, StepContext, with_kernels};
 use crate::WallBoundary;
 use crate::integrator::IntegratorState;
 use crate::passes::{self, ForceInputs, MIN_PARTICLES_PER_TASK};
 use rayon::prelude::*;
+use sph_kernels::Kernel;
 
 /// The WCSPH method; it keeps `p/ρ²` per particle, the force pass's buffers and the
 /// integrator's state.
@@ -22,16 +24,19 @@ pub struct Wcsph {
     /// `∇ρ_b` of the walls at each particle, kept from the density pass for the wall pressure.
     wall_gradient: Vec<glam::Vec3>,
     integrator: IntegratorState,
-    /// Density-map walls (poly6 density, spiky gradient), built on the first step if asked for.
+    /// The walls (density and gradient from the density kernel), built on the first step.
     walls: Option<Option<WallBoundary>>,
 }
 
-impl PressureSolver for Wcsph {
-    fn name(&self) -> &'static str {
-        "wcsph"
-    }
-
-    fn step(&mut self, ctx: StepContext<'_>) -> SolveReport {
+impl Wcsph {
+    /// One step with `density_kernel` for the density sum and the walls, and `gradient_kernel`
+    /// for the pressure force (the same kernel for an energy-consistent family).
+    fn step_with<K: Kernel, G: Kernel>(
+        &mut self,
+        ctx: StepContext<'_>,
+        density_kernel: &K,
+        gradient_kernel: G,
+    ) -> SolveReport {
         let StepContext {
             particles,
             neighbors,
@@ -43,15 +48,16 @@ impl PressureSolver for Wcsph {
         let neighbors = &*neighbors;
         let n = particles.len();
 
+        // The walls' density and its gradient both come from the density kernel: the wall
+        // pressure force is then the exact gradient of the wall's share of the density (energy-
+        // consistent; a spiky slope table was 1.46× the true dρ_b/dd at the wall).
         let walls = self
             .walls
-            .get_or_insert_with(|| {
-                WallBoundary::for_config(config, &kernels.density, &kernels.pressure)
-            })
+            .get_or_insert_with(|| WallBoundary::for_config(config, density_kernel, density_kernel))
             .as_ref();
         passes::compute_densities_from_lists(
             neighbors,
-            &kernels.density,
+            density_kernel,
             config.particle_mass,
             &mut particles.densities,
         );
@@ -86,7 +92,8 @@ impl PressureSolver for Wcsph {
                 densities: &particles.densities,
                 pressure_terms: &self.pressure_terms,
                 neighbors,
-                kernels,
+                gradient_kernel,
+                viscosity_kernel: kernels.viscosity,
                 mass: config.particle_mass,
                 viscosity: config.viscosity,
                 gravity: config.gravity,
@@ -108,6 +115,18 @@ impl PressureSolver for Wcsph {
             iterations: 1,
             density_error: None,
         }
+    }
+}
+
+impl PressureSolver for Wcsph {
+    fn name(&self) -> &'static str {
+        "wcsph"
+    }
+
+    fn step(&mut self, ctx: StepContext<'_>) -> SolveReport {
+        let (family, h) = (ctx.config.kernel, ctx.config.support_radius);
+        with_kernels!(family, h, |density, gradient| self
+            .step_with(ctx, &density, gradient))
     }
 
     fn permute(&mut self, order: &[u32]) {

@@ -1,0 +1,64 @@
+//! The resting-tank table of docs/validation.md: every method and wall model at one spacing,
+//! the interior pressure slope against ρ0 g, the floor force against the weight, the rest speed.
+//!
+//! Run with `cargo run --release --example hydrostatic -- [SPACING] [DURATION] [WINDOW] [METHODS] [WALLS]`
+//! (defaults 0.04 m, 1.0 s, 0.3 s, `wcsph,pcisph,dfsph,pbf`, `DensityMap,Particles`); one
+//! markdown row per run.
+
+#[path = "../tests/common/hydrostatic.rs"]
+mod hydrostatic;
+
+use sph::solver::{Method, WallModel};
+
+fn main() {
+    let args: Vec<String> = std::env::args().skip(1).collect();
+    let spacing: f32 = args
+        .first()
+        .map_or(0.04, |s| s.parse().expect("spacing in m"));
+    let duration: f64 = args
+        .get(1)
+        .map_or(1.0, |s| s.parse().expect("duration in s"));
+    let window: f64 = args.get(2).map_or(0.3, |s| s.parse().expect("window in s"));
+    let methods: Vec<Method> = args.get(3).map_or(Method::ALL.to_vec(), |s| {
+        s.split(',')
+            .map(|m| Method::from_name(m).expect("wcsph|pcisph|dfsph|pbf"))
+            .collect()
+    });
+    let walls: Vec<WallModel> =
+        args.get(4)
+            .map_or(vec![WallModel::DensityMap, WallModel::Particles], |s| {
+                s.split(',')
+                    .map(|w| match w {
+                        "DensityMap" => WallModel::DensityMap,
+                        "Particles" => WallModel::Particles,
+                        other => panic!("unknown wall model {other}"),
+                    })
+                    .collect()
+            });
+    println!(
+        "| spacing | particles | method | walls | dt (ms) | slope / ρ0g mean [min–max] | floor force / weight | max speed / √(gH) | settled after (s) | compression | iterations/step | status |"
+    );
+    println!("|---|---|---|---|---|---|---|---|---|---|---|---|");
+    for &method in &methods {
+        for &wall in &walls {
+            let start = std::time::Instant::now();
+            let m = hydrostatic::measure(method, wall, spacing, duration, window);
+            let (lo, hi) = m.slope_range();
+            println!(
+                "| {spacing} | {} | {} | {wall:?} | {:.3} | {:.3} [{lo:.3}–{hi:.3}] | {:.4} | {:.4} | {} | {:.3} % | {:.1} | {} ({:.0} s) |",
+                m.particles,
+                method.name(),
+                m.dt * 1e3,
+                m.mean_slope(),
+                m.mean_floor_force(),
+                m.max_speed as f64 / m.natural_speed,
+                m.settled_after
+                    .map_or("never".to_owned(), |t| format!("{t:.2}")),
+                m.density_error * 100.0,
+                m.iterations,
+                m.failure.as_deref().unwrap_or("ok"),
+                start.elapsed().as_secs_f64(),
+            );
+        }
+    }
+}

@@ -1,0 +1,166 @@
+//! The resting-tank measurement shared by `tests/hydrostatic.rs` and `examples/hydrostatic.rs`:
+//! the column of `scenes/validation/hydrostatic_tank.ron`, run with a method, a wall model and a
+//! spacing, sampled every 10 ms, and read against ρ0 g (H − y).
+#![allow(dead_code)] // each includer reads its own subset
+
+use sph::scenes::Overrides;
+use sph::solver::diagnostics::{column_height, hydrostatic_fit, wall_pressure_force};
+use sph::solver::{Method, Simulation, WallBoundary, WallModel};
+use std::path::PathBuf;
+
+/// What one resting-tank run measured.
+#[derive(Clone, Debug)]
+pub struct Measurement {
+    pub particles: usize,
+    pub dt: f32,
+    /// Interior pressure slope / (ρ0 g), per sample of the averaging window.
+    pub slopes: Vec<f64>,
+    /// Vertical force of the fluid on the solids / the fluid's weight, per sample of the window.
+    pub floor_forces: Vec<f64>,
+    /// Highest particle speed over the window (m/s).
+    pub max_speed: f32,
+    /// The speed a sloshing column would have, √(g H) (m/s).
+    pub natural_speed: f64,
+    /// Time after which every sample's highest speed stayed below 2 % of √(g H) (s).
+    pub settled_after: Option<f64>,
+    /// Mean relative compression over the window.
+    pub density_error: f32,
+    /// Mean solver iterations per step over the window.
+    pub iterations: f64,
+    /// The run's blow-up, if any.
+    pub failure: Option<String>,
+}
+
+impl Measurement {
+    pub fn mean_slope(&self) -> f64 {
+        mean(&self.slopes)
+    }
+
+    pub fn mean_floor_force(&self) -> f64 {
+        mean(&self.floor_forces)
+    }
+
+    pub fn slope_range(&self) -> (f64, f64) {
+        let lo = self.slopes.iter().copied().fold(f64::INFINITY, f64::min);
+        let hi = self
+            .slopes
+            .iter()
+            .copied()
+            .fold(f64::NEG_INFINITY, f64::max);
+        (lo, hi)
+    }
+}
+
+fn mean(values: &[f64]) -> f64 {
+    values.iter().sum::<f64>() / values.len().max(1) as f64
+}
+
+/// The step each method takes on the bundled tank (spacing 0.04 m), scaled with the spacing.
+pub fn tank_time_step(method: Method, spacing: f32) -> f32 {
+    let at_bundled = match method {
+        Method::Wcsph => 0.0002,
+        Method::Pcisph | Method::Dfsph => 0.002,
+        Method::Pbf => 0.004,
+    };
+    at_bundled * spacing / 0.04
+}
+
+/// Runs the tank for `duration` s and averages over the last `window` s.
+pub fn measure(
+    method: Method,
+    walls: WallModel,
+    spacing: f32,
+    duration: f64,
+    window: f64,
+) -> Measurement {
+    let path =
+        PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("scenes/validation/hydrostatic_tank.ron");
+    let scene = sph::scenes::load(path).expect("bundled scene parses");
+    let mut setup = scene
+        .build(&Overrides {
+            spacing: Some(spacing),
+            method: Some(method),
+        })
+        .expect("bundled scene is valid");
+    setup.config.wall_model = walls;
+    setup.config.time_step = tank_time_step(method, spacing);
+    let dt = setup.config.time_step;
+    let config = setup.config.clone();
+    let container = config.container.clone().expect("the tank has walls");
+    let boundary = WallBoundary::for_solver(&config).expect("the tank's walls act on the fluid");
+    let n = setup.positions.len();
+    let floor_area =
+        ((container.max.x - container.min.x) * (container.max.z - container.min.z)) as f64;
+    let height = column_height(n, config.particle_mass, config.rest_density, floor_area);
+    let g = config.gravity.length();
+    let weight = n as f64 * config.particle_mass as f64 * g as f64;
+    let natural_speed = (g as f64 * height).sqrt();
+    let mut sim = Simulation::new(config.clone(), setup.positions, setup.velocities)
+        .expect("valid initial state");
+
+    let sample_every = ((0.01 / dt as f64).round() as u64).max(1);
+    let steps = (duration / dt as f64).round() as u64;
+    let window_start = duration - window;
+    let mut m = Measurement {
+        particles: n,
+        dt,
+        slopes: Vec::new(),
+        floor_forces: Vec::new(),
+        max_speed: 0.0,
+        natural_speed,
+        settled_after: Some(0.0),
+        density_error: 0.0,
+        iterations: 0.0,
+        failure: None,
+    };
+    let (mut error_sum, mut iteration_sum, mut window_steps) = (0.0f64, 0.0f64, 0u64);
+    for step in 1..=steps {
+        let stats = match sim.step() {
+            Ok(stats) => stats,
+            Err(e) => {
+                m.failure = Some(e.to_string());
+                m.settled_after = None;
+                return m;
+            }
+        };
+        let in_window = stats.time > window_start + 1e-9;
+        if in_window {
+            m.max_speed = m.max_speed.max(stats.max_speed);
+            error_sum += stats.density_error_mean as f64;
+            iteration_sum += stats.solver_iterations as f64;
+            window_steps += 1;
+        }
+        if step % sample_every == 0 {
+            if stats.max_speed as f64 >= 0.02 * natural_speed {
+                m.settled_after = None;
+            } else if m.settled_after.is_none() {
+                m.settled_after = Some(stats.time);
+            }
+            if in_window {
+                let p = sim.particles();
+                if let Some(fit) = hydrostatic_fit(
+                    &p.positions,
+                    &p.pressures,
+                    &container,
+                    height,
+                    config.support_radius,
+                    config.rest_density,
+                    g,
+                ) {
+                    m.slopes.push(fit.slope_ratio);
+                }
+                let force = wall_pressure_force(
+                    &p.positions,
+                    &p.pressures,
+                    &p.densities,
+                    config.particle_mass,
+                    &boundary,
+                );
+                m.floor_forces.push(-force.y / weight);
+            }
+        }
+    }
+    m.density_error = (error_sum / window_steps.max(1) as f64) as f32;
+    m.iterations = iteration_sum / window_steps.max(1) as f64;
+    m
+}

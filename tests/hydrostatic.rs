@@ -1,0 +1,90 @@
+//! Issue 14's hydrostatic acceptance checks on the resting tank
+//! (`scenes/validation/hydrostatic_tank.ron`, 0.6 m of water, h = 2 spacings), for every method
+//! and both wall models (`DensityMap`, `Particles`): the interior pressure written to the output
+//! against ρ0 g (H − y), the force of the fluid on the solids against its weight, and rest.
+//!
+//! Averages are over the last 0.3 s of a 1 s run, sampled every 10 ms (≥ 4 periods of the
+//! column's first acoustic mode 4H/c ≈ 0.065 s). `examples/hydrostatic.rs` prints the same
+//! table at any spacing (docs/validation.md has the finer resolutions, which are too slow here).
+//!
+//! What is met at the bundled resolution is asserted in the default run; the issue's targets that
+//! are not met yet (floor force within 1 %, max speed under 2 % of √(gH)) are the `#[ignore]`d
+//! test below, run with `cargo test --test hydrostatic -- --ignored`: they fail today, by the
+//! margins in docs/validation.md.
+
+#[path = "common/hydrostatic.rs"]
+mod hydrostatic;
+
+use hydrostatic::{Measurement, measure};
+use sph::solver::{Method, WallModel};
+
+const SPACING: f32 = 0.04;
+
+fn all_runs() -> Vec<(Method, WallModel, Measurement)> {
+    let mut runs = Vec::new();
+    for method in Method::ALL {
+        for walls in [WallModel::DensityMap, WallModel::Particles] {
+            let m = measure(method, walls, SPACING, 1.0, 0.3);
+            let (lo, hi) = m.slope_range();
+            eprintln!(
+                "{method:?} {walls:?}: slope {:.3} [{lo:.3}–{hi:.3}], floor force {:.4} × weight, max speed {:.3} √(gH), compression {:.3} %, {:?}",
+                m.mean_slope(),
+                m.mean_floor_force(),
+                m.max_speed as f64 / m.natural_speed,
+                m.density_error * 100.0,
+                m.failure
+            );
+            runs.push((method, walls, m));
+        }
+    }
+    runs
+}
+
+#[test]
+fn every_methods_pressure_is_hydrostatic_in_the_interior() {
+    // Issue 14's bound at the coarsest resolution: the mean interior slope within 5 % of ρ0 g.
+    // Before (today's commit at the start of the work, same fit): WCSPH +75 %, PCISPH +30 %,
+    // DFSPH −64 % (its pressure was one step's κ); now 0.99–1.04 for every method and wall.
+    // The floor force and the rest speed are held here to what keeps them physical while the
+    // issue's tighter targets (1 %, 2 % of √(gH)) are open: the ignored test below.
+    let mut failures = Vec::new();
+    for (method, walls, m) in all_runs() {
+        let name = format!("{method:?} {walls:?}");
+        if let Some(f) = &m.failure {
+            failures.push(format!("{name}: {f}"));
+            continue;
+        }
+        let slope = m.mean_slope();
+        if (slope - 1.0).abs() > 0.05 {
+            failures.push(format!("{name}: slope {slope:.3} ρ0 g"));
+        }
+        let force = m.mean_floor_force();
+        if (force - 1.0).abs() > 0.05 {
+            failures.push(format!("{name}: floor force {force:.4} × the weight"));
+        }
+        if m.max_speed as f64 > 0.2 * m.natural_speed {
+            failures.push(format!("{name}: moving at {} m/s", m.max_speed));
+        }
+    }
+    assert!(failures.is_empty(), "{failures:#?}");
+}
+
+#[test]
+#[ignore = "issue 14 targets not met yet: floor force within 1 %, rest under 2 % of √(gH); see docs/validation.md"]
+fn issue_14_targets_floor_force_within_one_percent_and_rest() {
+    let mut failures = Vec::new();
+    for (method, walls, m) in all_runs() {
+        let name = format!("{method:?} {walls:?}");
+        let force = m.mean_floor_force();
+        if (force - 1.0).abs() > 0.01 {
+            failures.push(format!("{name}: floor force {force:.4} × the weight"));
+        }
+        if m.max_speed as f64 > 0.02 * m.natural_speed {
+            failures.push(format!(
+                "{name}: max speed {:.3} √(gH)",
+                m.max_speed as f64 / m.natural_speed
+            ));
+        }
+    }
+    assert!(failures.is_empty(), "{failures:#?}");
+}
