@@ -4,34 +4,17 @@
 //! the density kernel's gradient, and does not for Müller's poly6/spiky pair (the energy leak
 //! that made WCSPH gain 57–126 % on the Martin & Moyce dam break).
 
+mod common;
+
 use glam::Vec3;
 use sph::kernels::{CubicSpline, Kernel, Poly6, Spiky, ViscosityKernel, WendlandC2};
 use sph::neighbors::{NeighborLists, NeighborSearch, UniformGrid};
 use sph::solver::EquationOfState;
 use sph::solver::passes::{ForceInputs, ForceScratch, compute_densities, wcsph_accelerations};
 
-/// A jittered, slightly compressed lattice block with pseudo-random velocities.
+/// A jittered lattice block (±15 % of a spacing) with pseudo-random velocities.
 fn random_block(spacing: f32) -> (Vec<Vec3>, Vec<Vec3>) {
-    let mut state = 987654321u64;
-    let mut rnd = move || {
-        state = state
-            .wrapping_mul(6364136223846793005)
-            .wrapping_add(1442695040888963407);
-        ((state >> 33) as f32 / (1u64 << 31) as f32) - 0.5
-    };
-    let mut positions = Vec::new();
-    let mut velocities = Vec::new();
-    for k in 0..10 {
-        for j in 0..10 {
-            for i in 0..10 {
-                let p = Vec3::new(i as f32, j as f32, k as f32) * spacing
-                    + Vec3::new(rnd(), rnd(), rnd()) * (0.3 * spacing);
-                positions.push(p);
-                velocities.push(Vec3::new(rnd(), rnd(), rnd()));
-            }
-        }
-    }
-    (positions, velocities)
+    common::jittered_block(987654321, 10, spacing, 0.3 * spacing)
 }
 
 /// `|Σ m v·a + Σ m (p/ρ²) dρ/dt| / Σ m |v·a|` for density kernel `K` and gradient kernel `G`.

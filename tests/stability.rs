@@ -190,14 +190,11 @@ fn forward_eulers_energy_runaway_is_detected_between_its_edge_and_the_speed_limi
         "{message}"
     );
     // With the check off the same run goes on gaining energy (the detector, not the run, changed).
-    let mut unchecked = case1(Integrator::ForwardEuler, 0.016);
-    let mut config = unchecked.config().clone();
-    config.energy_growth_limit = None;
-    let setup = sph::scenes::load(repo_path("scenes/paper/case1_block.ron"))
-        .and_then(|s| s.build(&Default::default()))
-        .expect("bundled scene");
-    unchecked = Simulation::new(config, setup.positions, setup.velocities).expect("valid");
-    let free = run_for(unchecked, (e.time + 0.2).min(DURATION));
+    let mut unchecked = setup(CASE1);
+    unchecked.config.integrator = Integrator::ForwardEuler;
+    unchecked.config.time_step = 0.016;
+    unchecked.config.energy_growth_limit = None;
+    let free = run_for(simulation(unchecked), (e.time + 0.2).min(DURATION));
     assert!(free.energy_gain > growth, "{free:?}");
 }
 

@@ -10,26 +10,7 @@ use sph::solver::passes::{ForceInputs, ForceScratch, compute_densities, wcsph_ac
 
 /// A jittered lattice block with pseudo-random velocities.
 fn random_block() -> (Vec<Vec3>, Vec<Vec3>) {
-    let mut state = 12345u64;
-    let mut rnd = move || {
-        state = state
-            .wrapping_mul(6364136223846793005)
-            .wrapping_add(1442695040888963407);
-        ((state >> 33) as f32 / (1u64 << 31) as f32) - 0.5
-    };
-    let mut positions = Vec::new();
-    let mut velocities = Vec::new();
-    for k in 0..12 {
-        for j in 0..12 {
-            for i in 0..12 {
-                let p = Vec3::new(i as f32, j as f32, k as f32) * 0.05
-                    + Vec3::new(rnd(), rnd(), rnd()) * 0.01;
-                positions.push(p);
-                velocities.push(Vec3::new(rnd(), rnd(), rnd()));
-            }
-        }
-    }
-    (positions, velocities)
+    jittered_block(12345, 12, 0.05, 0.01)
 }
 
 /// dE_kin/dt = Σ m v_i · a_i of the viscosity acceleration alone (no pressure, no gravity).

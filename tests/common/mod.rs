@@ -57,3 +57,34 @@ pub fn setup_with(name: &str, method: sph::solver::Method) -> Setup {
         })
         .expect("bundled scene is valid")
 }
+
+/// A cubic block of `per_axis`³ particles on a lattice of `spacing`, each moved by up to
+/// ±`jitter`/2 per axis, with velocities uniform in [−½, ½)³, from a fixed pseudo-random `seed`
+/// (the same block every run).
+pub fn jittered_block(
+    seed: u64,
+    per_axis: usize,
+    spacing: f32,
+    jitter: f32,
+) -> (Vec<Vec3>, Vec<Vec3>) {
+    let mut state = seed;
+    let mut rnd = move || {
+        state = state
+            .wrapping_mul(6364136223846793005)
+            .wrapping_add(1442695040888963407);
+        ((state >> 33) as f32 / (1u64 << 31) as f32) - 0.5
+    };
+    let mut positions = Vec::new();
+    let mut velocities = Vec::new();
+    for k in 0..per_axis {
+        for j in 0..per_axis {
+            for i in 0..per_axis {
+                let p = Vec3::new(i as f32, j as f32, k as f32) * spacing
+                    + Vec3::new(rnd(), rnd(), rnd()) * jitter;
+                positions.push(p);
+                velocities.push(Vec3::new(rnd(), rnd(), rnd()));
+            }
+        }
+    }
+    (positions, velocities)
+}

@@ -19,7 +19,8 @@
 //! payload:
 //!   metadata   u32 count, then per pair: key (u32 length + UTF-8), value (u64 length + UTF-8)
 //!   method     u32 length + UTF-8 (the solver's name)
-//!   steps u64, time f64, speed_limit f32, initial_energy f64 (since version 2)
+//!   steps u64, time f64, speed_limit f32, initial_energy f64, energy_datum_offset f64
+//!              (the last two since version 2)
 //!   last stats step u64, time f64, dt f32, max_speed f32, cfl f32, density_error_mean f32,
 //!              density_error_max f32, kinetic_energy f64, potential_energy f64,
 //!              momentum 3 × f64, mean_neighbors f32, solver_iterations u32
@@ -84,6 +85,8 @@ pub struct Checkpoint {
     pub speed_limit: f32,
     /// The initial kinetic + potential energy the energy-growth check compares with (J).
     pub initial_energy: f64,
+    /// `M g·x_datum` (J) of that check: potential energy from its datum (fixed at the start).
+    pub energy_datum_offset: f64,
     /// Statistics of the last step (the adaptive step size is computed from them).
     pub last_stats: StepStats,
     /// The particles in storage order, with their ids.
@@ -225,6 +228,7 @@ impl Checkpoint {
         w.f64(self.time);
         w.f32(self.speed_limit);
         w.f64(self.initial_energy);
+        w.f64(self.energy_datum_offset);
         let s = &self.last_stats;
         w.u64(s.step);
         w.f64(s.time);
@@ -317,6 +321,7 @@ impl Checkpoint {
         let time = r.f64("time")?;
         let speed_limit = r.f32("speed limit")?;
         let initial_energy = r.f64("initial energy")?;
+        let energy_datum_offset = r.f64("energy datum")?;
         let last_stats = StepStats {
             step: r.u64("stats")?,
             time: r.f64("stats")?,
@@ -364,6 +369,7 @@ impl Checkpoint {
             time,
             speed_limit,
             initial_energy,
+            energy_datum_offset,
             last_stats,
             particles,
             method_state,
@@ -387,6 +393,7 @@ impl Simulation {
             time: self.time,
             speed_limit: self.speed_limit,
             initial_energy: self.initial_energy,
+            energy_datum_offset: self.energy_datum_offset,
             last_stats: self.last,
             particles: self.particles.clone(),
             method_state: self.solver.save_state(),
@@ -456,6 +463,7 @@ impl Simulation {
             time: checkpoint.time,
             speed_limit: checkpoint.speed_limit,
             initial_energy: checkpoint.initial_energy,
+            energy_datum_offset: checkpoint.energy_datum_offset,
             last: checkpoint.last_stats,
             timings: StageTimings::default(),
             order: Vec::new(),

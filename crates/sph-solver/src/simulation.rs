@@ -61,6 +61,9 @@ pub struct Simulation {
     /// Kinetic + potential energy at the start, potential measured from the energy datum (J);
     /// the reference of the energy-growth check.
     pub(crate) initial_energy: f64,
+    /// `M g·x_datum` (J): added to [`StepStats::potential_energy`] (measured from the origin) it
+    /// measures the potential from the datum; fixed at the start.
+    pub(crate) energy_datum_offset: f64,
     pub(crate) timings: StageTimings,
     pub(crate) order: Vec<u32>,
 }
@@ -259,6 +262,7 @@ impl Simulation {
             speed_limit,
             last: StepStats::default(),
             initial_energy: 0.0,
+            energy_datum_offset: 0.0,
             timings: StageTimings::default(),
             order: Vec::new(),
             config,
@@ -279,6 +283,8 @@ impl Simulation {
             )
         );
         simulation.last = simulation.statistics(0, simulation.config.time_step);
+        simulation.energy_datum_offset =
+            energy_datum_offset(&simulation.config, &simulation.particles.positions);
         simulation.initial_energy = simulation.energy_above_datum(&simulation.last);
         Ok(simulation)
     }
@@ -450,37 +456,10 @@ impl Simulation {
         })
     }
 
-    /// Kinetic + potential energy with the potential measured from the lowest point the fluid
-    /// can reach (the container's floor along gravity; without a container, the lowest
-    /// particle at the start), so that it is positive and a relative growth means something.
+    /// Kinetic + potential energy with the potential measured from the energy datum (see
+    /// [`energy_datum_offset`]), so that it is positive and a relative growth means something.
     fn energy_above_datum(&self, stats: &StepStats) -> f64 {
-        let g = self.config.gravity.as_dvec3();
-        let datum = match &self.config.container {
-            Some(c) => {
-                let (lo, hi) = (c.min.as_dvec3(), c.max.as_dvec3());
-                // The corner lowest along gravity: the one maximising g·x.
-                glam::DVec3::new(
-                    if g.x > 0.0 { hi.x } else { lo.x },
-                    if g.y > 0.0 { hi.y } else { lo.y },
-                    if g.z > 0.0 { hi.z } else { lo.z },
-                )
-            }
-            None => {
-                let lowest = self
-                    .particles
-                    .positions
-                    .iter()
-                    .map(|x| -g.dot(x.as_dvec3()));
-                let height = lowest.fold(f64::INFINITY, f64::min);
-                if g == glam::DVec3::ZERO || !height.is_finite() {
-                    glam::DVec3::ZERO
-                } else {
-                    -g * (height / g.length_squared())
-                }
-            }
-        };
-        let mass = self.config.particle_mass as f64 * self.particles.len() as f64;
-        stats.kinetic_energy + stats.potential_energy + mass * g.dot(datum)
+        stats.kinetic_energy + stats.potential_energy + self.energy_datum_offset
     }
 
     /// The energy-growth check of [`SolverConfig::energy_growth_limit`].
@@ -576,6 +555,35 @@ impl Simulation {
     pub fn heap_bytes(&self) -> usize {
         self.particles.heap_bytes() + self.neighbors.heap_bytes()
     }
+}
+
+/// `M g·x_datum` (J) for the lowest point the fluid can reach: the container's corner lowest along
+/// gravity, or without a container the lowest of the initial `positions`.
+fn energy_datum_offset(config: &SolverConfig, positions: &[Vec3]) -> f64 {
+    let g = config.gravity.as_dvec3();
+    let datum = match &config.container {
+        Some(c) => {
+            let (lo, hi) = (c.min.as_dvec3(), c.max.as_dvec3());
+            // The corner lowest along gravity: the one maximising g·x.
+            glam::DVec3::new(
+                if g.x > 0.0 { hi.x } else { lo.x },
+                if g.y > 0.0 { hi.y } else { lo.y },
+                if g.z > 0.0 { hi.z } else { lo.z },
+            )
+        }
+        None => {
+            let height = positions
+                .iter()
+                .map(|x| -g.dot(x.as_dvec3()))
+                .fold(f64::INFINITY, f64::min);
+            if g == glam::DVec3::ZERO || !height.is_finite() {
+                glam::DVec3::ZERO
+            } else {
+                -g * (height / g.length_squared())
+            }
+        }
+    };
+    config.particle_mass as f64 * positions.len() as f64 * g.dot(datum)
 }
 
 fn derived_speed_limit(config: &SolverConfig, initial_speed: f32) -> f32 {

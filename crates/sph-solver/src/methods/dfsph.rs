@@ -84,6 +84,23 @@ impl Fluid<'_> {
         rate * self.mass + wall
     }
 
+    /// What a solve corrects at particle `i`: the divergence solve its rate of compression
+    /// `max(Dρ_i/Dt, 0)` (zero for particles with too few neighbours, which are not corrected),
+    /// the density solve its predicted compression `max(ρ_i + Δt Dρ_i/Dt − ρ0, 0)`.
+    #[inline]
+    fn source(&self, i: usize, velocities: &[Vec3], divergence: bool, rest: f32, dt: f32) -> f32 {
+        let rate = self.density_rate(i, velocities);
+        if divergence {
+            if self.neighbors.neighbors(i).len() < 12 {
+                0.0
+            } else {
+                rate.max(0.0)
+            }
+        } else {
+            (self.densities[i] + dt * rate - rest).max(0.0)
+        }
+    }
+
     /// The gradients `∇W_ij` of particle `i`'s neighbours.
     #[inline]
     fn gradients_of(&self, i: usize) -> &[Vec3] {
@@ -161,16 +178,7 @@ impl Dfsph {
                 .enumerate()
                 .with_min_len(MIN_PARTICLES_PER_TASK)
                 .for_each(|(i, (sum, kappa))| {
-                    let rate = fluid.density_rate(i, velocities_now);
-                    let source = if solve.divergence {
-                        if fluid.neighbors.neighbors(i).len() < 12 {
-                            0.0
-                        } else {
-                            rate.max(0.0)
-                        }
-                    } else {
-                        (fluid.densities[i] + dt * rate - rest).max(0.0)
-                    };
+                    let source = fluid.source(i, velocities_now, solve.divergence, rest, dt);
                     // Never more than WARM_START_CLAMP Jacobi increments for the compression
                     // the particle has now (zero where it has none).
                     let increment = source * scale * alpha[i];
@@ -194,17 +202,7 @@ impl Dfsph {
                 .enumerate()
                 .with_min_len(MIN_PARTICLES_PER_TASK)
                 .for_each(|(i, (kappa, source))| {
-                    let rate = fluid.density_rate(i, velocities_now);
-                    *source = if solve.divergence {
-                        // Only compression; particles with too few neighbours are not corrected.
-                        if fluid.neighbors.neighbors(i).len() < 12 {
-                            0.0
-                        } else {
-                            rate.max(0.0)
-                        }
-                    } else {
-                        (fluid.densities[i] + dt * rate - rest).max(0.0)
-                    };
+                    *source = fluid.source(i, velocities_now, solve.divergence, rest, dt);
                     *kappa = *source * scale * alpha[i];
                 });
             let sum: f64 = passes::deterministic_sum(n, |i| self.source[i] as f64);

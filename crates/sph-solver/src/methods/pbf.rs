@@ -1,10 +1,11 @@
 //! Position based fluids: Macklin & Müller 2013, "Position Based Fluids" (ACM TOG 32(4)).
 //!
 //! One step (Alg. 1): apply gravity and predict positions → search neighbours at the predicted
-//! positions → a fixed number of constraint iterations, each computing densities (poly6), the
+//! positions → a fixed number of constraint iterations, each computing densities (the family's
+//! density kernel; poly6 and spiky are Macklin & Müller's pair, the `Mueller` family), the
 //! density constraints `C_i = ρ_i/ρ0 − 1` (eq. 1; only compression, so surfaces do not clump),
 //! `λ_i = −C_i / (Σ_k |∇_k C_i|² + ε)` (eq. 11) and position corrections
-//! `Δx_i = (1/ρ0) Σ_j m (λ_i + λ_j + s_corr) ∇W_spiky(x_ij)` (eq. 12) with the artificial
+//! `Δx_i = (1/ρ0) Σ_j m (λ_i + λ_j + s_corr) ∇W(x_ij)` (eq. 12) with the artificial
 //! pressure `s_corr = −k (W(r)/W(0.2h))⁴` (eq. 13), the walls clamping positions → velocities
 //! from the position change → XSPH viscosity (eq. 17).
 //!
@@ -48,13 +49,14 @@ impl PressureSolver for Pbf {
 }
 
 impl Pbf {
-    /// One step with `poly6` as the density kernel and `spiky` as the constraint-gradient
-    /// kernel (Macklin & Müller's pair in the Müller family; one kernel in the others).
+    /// One step with `density_kernel` for densities and `gradient_kernel` for the constraint
+    /// gradients (Macklin & Müller's poly6/spiky pair in the Müller family; one kernel in the
+    /// others).
     fn step_with<K: Kernel, G: Kernel>(
         &mut self,
         ctx: StepContext<'_>,
-        poly6: &K,
-        spiky: &G,
+        density_kernel: &K,
+        gradient_kernel: &G,
     ) -> SolveReport {
         let StepContext {
             particles,
@@ -96,10 +98,10 @@ impl Pbf {
         // as a pure number in their unit-mass, unit-free setting (taken literally in SI units it
         // would be 10⁴ times λ and explode the first step).
         let spacing = (mass / rest).cbrt();
-        let proto_sum_sq = super::lattice_sums(spiky, spacing).gradient_squared;
+        let proto_sum_sq = super::lattice_sums(gradient_kernel, spacing).gradient_squared;
         let full_gradient_sq = proto_sum_sq * (mass / rest).powi(2);
         let epsilon = settings.pbf_relaxation * full_gradient_sq;
-        let w_dq = poly6.value(0.2 * h);
+        let w_dq = density_kernel.value(0.2 * h);
         let k_corr = settings.pbf_artificial_pressure / full_gradient_sq;
         let scale = mass / rest;
 
@@ -109,14 +111,14 @@ impl Pbf {
         self.corrections.resize(n, Vec3::ZERO);
         let walls = self
             .walls
-            .get_or_insert_with(|| WallBoundary::for_config(config, poly6, poly6))
+            .get_or_insert_with(|| WallBoundary::for_config(config, density_kernel, density_kernel))
             .as_ref();
         let iterations = settings.pbf_iterations.max(1);
         for _ in 0..iterations {
             passes::compute_densities(
                 &particles.positions,
                 neighbors,
-                poly6,
+                density_kernel,
                 mass,
                 walls,
                 &mut particles.densities,
@@ -139,7 +141,7 @@ impl Pbf {
                         let mut grad_i = walls.map_or(Vec3::ZERO, |w| w.at(x_i).1 / rest);
                         let mut sum_sq = 0.0;
                         for &j in neighbors.neighbors(i) {
-                            let g = spiky.gradient(x_i - positions[j as usize]) * scale;
+                            let g = gradient_kernel.gradient(x_i - positions[j as usize]) * scale;
                             grad_i += g;
                             sum_sq += g.length_squared();
                         }
@@ -160,13 +162,14 @@ impl Pbf {
                             let j = j as usize;
                             let x_ij = x_i - positions[j];
                             let s_corr = if k_corr > 0.0 {
-                                let ratio = poly6.value_r2(x_ij.length_squared()) / w_dq;
+                                let ratio = density_kernel.value_r2(x_ij.length_squared()) / w_dq;
                                 let r2 = ratio * ratio;
                                 -k_corr * r2 * r2
                             } else {
                                 0.0
                             };
-                            sum += spiky.gradient(x_ij) * (lambda[i] + lambda[j] + s_corr);
+                            sum +=
+                                gradient_kernel.gradient(x_ij) * (lambda[i] + lambda[j] + s_corr);
                         }
                         let wall = walls.map_or(Vec3::ZERO, |w| w.at(x_i).1 * (lambda[i] / rest));
                         *dx = sum * scale + wall;
@@ -185,7 +188,7 @@ impl Pbf {
         passes::compute_densities(
             &particles.positions,
             neighbors,
-            poly6,
+            density_kernel,
             mass,
             walls,
             &mut particles.densities,
@@ -217,7 +220,7 @@ impl Pbf {
                         let j = j as usize;
                         sum += (velocities[j] - v_i)
                             * (mass / densities[j]
-                                * poly6.value_r2((x_i - positions[j]).length_squared()));
+                                * density_kernel.value_r2((x_i - positions[j]).length_squared()));
                     }
                     *out = v_i + sum * c;
                 });
