@@ -347,6 +347,15 @@ fn check(scene: &str, spacing: Option<f32>) -> Result<()> {
         "output           a frame every {} steps",
         setup.output_every
     );
+    if !setup.probes.is_empty() {
+        let names: Vec<&str> = setup.probes.iter().map(|p| p.name.as_str()).collect();
+        println!(
+            "probes           {} every {} s, written to probes.csv: {}",
+            names.len(),
+            setup.probe_every_s,
+            names.join(", ")
+        );
+    }
     if let Some(limit) = config.energy_growth_limit {
         println!(
             "energy limit     the run stops when kinetic + potential energy grows {:.0} % above its start ({:.4e} J)",

@@ -74,6 +74,10 @@ pub struct RunSummary {
     pub frames_written: usize,
     /// Output directory (absent for `--format none`).
     pub output_dir: Option<String>,
+    /// The probe series (`DIR/probes.csv`), when the scene has probes.
+    pub probes_file: Option<String>,
+    /// Rows in the probe series (over a run and its resumes).
+    pub probe_samples: usize,
     /// Wall time per stage.
     pub stage_seconds: StageSeconds,
 }
@@ -93,6 +97,66 @@ impl Output {
                 densities: &snapshot.densities,
                 pressures: &snapshot.pressures,
             })?;
+        }
+        Ok(())
+    }
+}
+
+/// The scene's probes, read every `every` simulated seconds into `probes.csv`.
+struct ProbeRecorder {
+    probes: sph_solver::probes::ProbeSet,
+    writer: sph_io::ProbeWriter,
+    every: f64,
+    /// The next multiple of `every` to sample at (0 at the start: the first sample is after
+    /// the first step, the first state with pressures).
+    next: u64,
+}
+
+impl ProbeRecorder {
+    /// The recorder of `setup`'s probes (none without probes), writing into `dir`: a new series,
+    /// or, resuming at simulated time `resume_at`, the existing one cut back to that time.
+    fn open(
+        setup: &sph_scenes::Setup,
+        dir: &std::path::Path,
+        resume_at: Option<f64>,
+    ) -> Result<Option<Self>> {
+        if setup.probes.is_empty() {
+            return Ok(None);
+        }
+        let probes = sph_solver::probes::ProbeSet::new(&setup.config, setup.probes.clone())?;
+        let path = dir.join(sph_io::PROBES_FILE_NAME);
+        let columns = probes.columns();
+        let writer = match resume_at {
+            None => {
+                std::fs::create_dir_all(dir)
+                    .with_context(|| format!("cannot write the probes to {}", dir.display()))?;
+                sph_io::ProbeWriter::create(&path, &columns)?
+            }
+            Some(time) => sph_io::ProbeWriter::resume(&path, &columns, time)
+                .with_context(|| format!("cannot continue the probe series {}", path.display()))?,
+        };
+        let every = setup.probe_every_s;
+        Ok(Some(Self {
+            probes,
+            writer,
+            every,
+            next: resume_at.map_or(0, |t| Self::after(t, every)),
+        }))
+    }
+
+    /// The index of the first multiple of `every` after the sample taken at `time`.
+    fn after(time: f64, every: f64) -> u64 {
+        (time / every * (1.0 + 1e-9)).floor() as u64 + 1
+    }
+
+    /// Samples when the simulation has reached the next sampling time.
+    fn sample_if_due(&mut self, simulation: &Simulation) -> Result<()> {
+        let time = simulation.time();
+        if time >= self.next as f64 * self.every * (1.0 - 1e-9) {
+            self.writer
+                .write(time, &self.probes.read(simulation))
+                .context("cannot write the probe series")?;
+            self.next = Self::after(time, self.every);
         }
         Ok(())
     }
@@ -369,11 +433,20 @@ fn run_in_pool(args: &RunArgs, threads: usize) -> Result<ExitCode> {
     if let Output::Series(writer) = &output {
         write_boundary(&setup.config, writer)?;
     }
+    let probes = ProbeRecorder::open(&setup, &plan.out_dir, None)?;
     let name = setup.name.clone();
     let spacing = setup.spacing; // for `--preview`
     let simulation = Simulation::new(setup.config.clone(), setup.positions, setup.velocities)
         .with_context(|| format!("scene `{name}` cannot be simulated"))?;
-    execute(&plan, simulation, output, Totals::default(), &name, spacing)
+    execute(
+        &plan,
+        simulation,
+        output,
+        probes,
+        Totals::default(),
+        &name,
+        spacing,
+    )
 }
 
 /// Writes the boundary particles (walls made of particles, obstacles) once, as
@@ -458,10 +531,12 @@ pub(crate) fn resume(args: &ResumeArgs) -> Result<ExitCode> {
         };
         let simulation = Simulation::resume(setup.config.clone(), checkpoint)
             .with_context(|| format!("cannot resume from {}", path.display()))?;
+        let probes = ProbeRecorder::open(&setup, &plan.out_dir, Some(simulation.time()))?;
         execute(
             &plan,
             simulation,
             output,
+            probes,
             totals,
             &setup.name,
             setup.spacing,
@@ -480,6 +555,7 @@ fn execute(
     plan: &Plan,
     mut simulation: Simulation,
     mut output: Output,
+    mut probes: Option<ProbeRecorder>,
     mut totals: Totals,
     name: &str,
     spacing: f32,
@@ -545,6 +621,11 @@ fn execute(
                 totals.error_max = totals.error_max.max(stats.density_error_max as f64);
                 totals.neighbor_sum += stats.mean_neighbors as f64;
                 totals.max_speed = totals.max_speed.max(stats.max_speed as f64);
+                if let Some(probes) = &mut probes {
+                    let write_start = Instant::now();
+                    probes.sample_if_due(&simulation)?;
+                    totals.output_seconds += write_start.elapsed().as_secs_f64();
+                }
                 if step % every == 0 || step == steps {
                     let write_start = Instant::now();
                     output.write(&simulation.snapshot())?;
@@ -636,6 +717,10 @@ fn execute(
             Output::None => None,
             Output::Series(w) => Some(w.dir().display().to_string()),
         },
+        probes_file: probes
+            .as_ref()
+            .map(|p| p.writer.path().display().to_string()),
+        probe_samples: probes.as_ref().map_or(0, |p| p.writer.rows()),
         stage_seconds: StageSeconds {
             reorder: timings.reorder.as_secs_f64(),
             neighbor_search: timings.neighbor_search.as_secs_f64(),
@@ -749,6 +834,9 @@ fn print_summary(s: &RunSummary) {
     match &s.output_dir {
         Some(dir) => println!("output               {} frames in {dir}", s.frames_written),
         None => println!("output               none"),
+    }
+    if let Some(file) = &s.probes_file {
+        println!("probes               {} samples in {file}", s.probe_samples);
     }
 }
 

@@ -16,6 +16,9 @@
 //! frame, even if the process is killed mid-write. [`read_vtu`], [`read_csv`], [`read_pvd`] and
 //! [`read_series`] read the files back.
 //!
+//! - **Probes** ([`ProbeWriter`]): one `probes.csv` time series of gauges and sensors, `t_s` then
+//!   one column per probe value, appended row by row as a run goes; [`read_probes`] reads it.
+//!
 //! What it is not: it knows nothing about scenes, solvers or units, never decides *when* to write,
 //! and is not a general VTK library (it writes exactly one layout and reads that layout back).
 //! All failures are reported as [`IoError`] values naming the path involved; nothing panics on
@@ -56,6 +59,10 @@
 //! ```
 
 #![warn(missing_docs)]
+
+mod probes;
+
+pub use probes::{PROBES_FILE_NAME, ProbeSeries, ProbeWriter, read_probes};
 
 use std::fmt;
 use std::fs::{self, File};

@@ -47,6 +47,108 @@ pub struct Scene {
     /// Blow-up detection beyond non-finite values, the speed limit and escapes.
     #[serde(default)]
     pub blow_up: BlowUpSettings,
+    /// Gauges and sensors read during the run and written to `probes.csv`; default none.
+    #[serde(default)]
+    pub probes: Option<ProbeSettings>,
+}
+
+/// Probes: what a gauge or sensor in an experiment reads, sampled at a fixed interval of
+/// simulated time (independent of the frame output) and written as one CSV time series,
+/// `probes.csv`, beside the frames (see `sph_solver::probes` for how each is read).
+#[derive(Clone, Debug, Deserialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct ProbeSettings {
+    /// Sampling interval in simulated seconds; default 0.001 (1 kHz). A sample is taken at the
+    /// end of the first step that reaches each multiple of it, the first after the first step
+    /// (before it the solver has computed no pressures).
+    #[serde(default)]
+    pub every_s: Option<f64>,
+    /// The probes, each named (the CSV's columns start with the name).
+    pub list: Vec<ProbeSpec>,
+}
+
+/// One probe as written in a scene file.
+#[derive(Clone, Debug, Deserialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub enum ProbeSpec {
+    /// The fluid's pressure (Pa) at a point: a Shepard-corrected SPH interpolation over the
+    /// particles within the support (0 when none is in reach). On a solid's face it reads the
+    /// pressure on the face. Column `NAME_Pa`.
+    Pressure {
+        /// Column name.
+        name: String,
+        /// The point (m); inside the domain, not inside an obstacle.
+        at: Vector,
+    },
+    /// The free-surface height (m) along a line: the highest point where the fluid fraction
+    /// crosses 0.5, measured from the line's foot. Either `x` and `z` (a vertical line from the
+    /// floor of a domain with y up) or `at` (the foot) and `axis` (the line's direction; default
+    /// the one opposite gravity). The line runs to the domain's far wall. Column `NAME_m`.
+    Height {
+        /// Column name.
+        name: String,
+        /// The line's x (with `z`: a line along y from the domain's floor).
+        #[serde(default)]
+        x: Option<f32>,
+        /// The line's z (with `x`).
+        #[serde(default)]
+        z: Option<f32>,
+        /// The line's foot (instead of `x` and `z`).
+        #[serde(default)]
+        at: Option<Vector>,
+        /// The line's direction (with `at`): `X`, `Y` or `Z`; default the axis opposite gravity.
+        #[serde(default)]
+        axis: Option<AxisName>,
+    },
+    /// The fluid's velocity (m/s) at a point, interpolated like `Pressure`. Columns
+    /// `NAME_x_m_s`, `NAME_y_m_s`, `NAME_z_m_s`.
+    Velocity {
+        /// Column name.
+        name: String,
+        /// The point (m).
+        at: Vector,
+    },
+    /// The total force (N) of the fluid on one solid: an obstacle (`obstacle: k`, its index in
+    /// `domain.obstacles`) or a wall of the domain (`wall: MinY`…). Solids are free-slip, so the
+    /// force is the pressure force. Columns `NAME_x_N`, `NAME_y_N`, `NAME_z_N`.
+    Force {
+        /// Column name.
+        name: String,
+        /// The obstacle's index.
+        #[serde(default)]
+        obstacle: Option<usize>,
+        /// The wall.
+        #[serde(default)]
+        wall: Option<WallName>,
+    },
+}
+
+/// A coordinate axis.
+#[derive(Clone, Copy, Debug, Deserialize, PartialEq, Eq)]
+pub enum AxisName {
+    /// x.
+    X,
+    /// y.
+    Y,
+    /// z.
+    Z,
+}
+
+/// One wall of the domain box.
+#[derive(Clone, Copy, Debug, Deserialize, PartialEq, Eq)]
+pub enum WallName {
+    /// At `domain.min.x`.
+    MinX,
+    /// At `domain.max.x`.
+    MaxX,
+    /// At `domain.min.y` (the floor with y up).
+    MinY,
+    /// At `domain.max.y`.
+    MaxY,
+    /// At `domain.min.z` (the floor with z up).
+    MinZ,
+    /// At `domain.max.z`.
+    MaxZ,
 }
 
 /// When a run counts as blown up (besides NaN, a speed over the limit or an escape).

@@ -1,15 +1,16 @@
 //! Validation of a parsed scene and its conversion into a solver configuration and particles.
 
 use crate::format::{
-    Eos, FluidBlock, InitialDensity, IntegratorName, KernelFamilyName, MethodName, Scene, Vector,
-    WallsName,
+    AxisName, Eos, FluidBlock, InitialDensity, IntegratorName, KernelFamilyName, MethodName,
+    ProbeSpec, Scene, Vector, WallName, WallsName,
 };
 use crate::locate::{Segment, locate};
 use crate::{Location, SceneError};
 use glam::Vec3;
+use sph_solver::probes::{Probe, ProbeKind};
 use sph_solver::{
-    BoxContainer, EquationOfState, Integrator, KernelFamily, Method, NeighborAlgorithm, Obstacle,
-    PressureSolverSettings, SolverConfig, TimeStepping, WallModel,
+    BoxContainer, EquationOfState, Face, Integrator, KernelFamily, Method, NeighborAlgorithm,
+    Obstacle, PressureSolverSettings, Solid, SolverConfig, TimeStepping, WallModel,
 };
 use std::path::{Path, PathBuf};
 
@@ -53,7 +54,14 @@ pub struct Setup {
     pub duration: f64,
     /// Steps between output frames.
     pub output_every: u32,
+    /// The scene's probes (empty for none), ready for `sph_solver::probes::ProbeSet::new`.
+    pub probes: Vec<Probe>,
+    /// Probe sampling interval in simulated seconds.
+    pub probe_every_s: f64,
 }
+
+/// The default probe sampling interval (s): 1 kHz, the rate of SPHERIC Test 2's measurements.
+pub const DEFAULT_PROBE_INTERVAL: f64 = 0.001;
 
 /// A parsed scene together with its source text, so that errors can point into it.
 #[derive(Clone, Debug)]
@@ -699,6 +707,7 @@ impl LoadedScene {
             reorder_every: 25,
             speed_limit: None,
         };
+        let (probes, probe_every_s) = self.probes(&config)?;
         Ok(Setup {
             name: s.name.clone(),
             config,
@@ -707,7 +716,182 @@ impl LoadedScene {
             spacing,
             duration: s.time.duration,
             output_every,
+            probes,
+            probe_every_s,
         })
+    }
+
+    /// The `probes` section, validated against the domain: every point inside it and outside
+    /// the obstacles, names unique and usable as CSV columns, every solid present.
+    fn probes(&self, config: &SolverConfig) -> Result<(Vec<Probe>, f64), SceneError> {
+        use Segment::*;
+        let Some(settings) = &self.scene.probes else {
+            return Ok((Vec::new(), DEFAULT_PROBE_INTERVAL));
+        };
+        let every = settings.every_s.unwrap_or(DEFAULT_PROBE_INTERVAL);
+        self.positive(&[Field("probes"), Field("every_s")], every)?;
+        let container = config.container.as_ref();
+        let mut probes = Vec::with_capacity(settings.list.len());
+        for (i, spec) in settings.list.iter().enumerate() {
+            let path =
+                |field: &'static str| [Field("probes"), Field("list"), Index(i), Field(field)];
+            let name = match spec {
+                ProbeSpec::Pressure { name, .. }
+                | ProbeSpec::Height { name, .. }
+                | ProbeSpec::Velocity { name, .. }
+                | ProbeSpec::Force { name, .. } => name.clone(),
+            };
+            if name.is_empty()
+                || !name
+                    .chars()
+                    .all(|c| c.is_ascii_alphanumeric() || c == '_' || c == '-' || c == '.')
+            {
+                return Err(self.invalid(
+                    &path("name"),
+                    format!("{name:?} must be a non-empty column name of letters, digits, `_`, `-` and `.`"),
+                ));
+            }
+            if let Some(first) = probes.iter().position(|p: &Probe| p.name == name) {
+                return Err(self.invalid(
+                    &path("name"),
+                    format!(
+                        "{name:?} is already the name of probe {first}: the CSV columns must differ"
+                    ),
+                ));
+            }
+            // A point the probe reads from: inside the domain and not inside an obstacle (on an
+            // obstacle's face is where a pressure sensor sits).
+            let point = |field: &'static str, v: Vector| -> Result<Vec3, SceneError> {
+                self.finite_vector(&path(field), v)?;
+                let p = vec3(v);
+                if let Some(c) = container {
+                    let slack = 1e-4 * config.support_radius;
+                    if !(p.cmpge(c.min - slack).all() && p.cmple(c.max + slack).all()) {
+                        return Err(self.invalid(
+                            &path(field),
+                            format!("{p} is outside the domain {} to {}", c.min, c.max),
+                        ));
+                    }
+                    for (k, o) in c.obstacles.iter().enumerate() {
+                        let inner = Obstacle {
+                            min: o.min + slack,
+                            max: o.max - slack,
+                        };
+                        if inner.contains(p) {
+                            return Err(self.invalid(
+                                &path(field),
+                                format!("{p} is inside obstacle {k} (domain.obstacles[{k}]), where there is no fluid to read: put it on a face"),
+                            ));
+                        }
+                    }
+                }
+                Ok(p)
+            };
+            let kind = match spec {
+                ProbeSpec::Pressure { at, .. } => ProbeKind::Pressure {
+                    at: point("at", *at)?,
+                },
+                ProbeSpec::Velocity { at, .. } => ProbeKind::Velocity {
+                    at: point("at", *at)?,
+                },
+                ProbeSpec::Height { x, z, at, axis, .. } => {
+                    let Some(c) = container else {
+                        return Err(self.invalid(
+                            &[Field("probes"), Field("list"), Index(i)],
+                            "a height gauge needs a domain: its line runs to the domain's far wall",
+                        ));
+                    };
+                    let (foot, axis) = match (x, z, at) {
+                        (Some(x), Some(z), None) => {
+                            if axis.is_some() {
+                                return Err(self.invalid(
+                                    &path("axis"),
+                                    "goes with `at`: a gauge given by `x` and `z` runs along y",
+                                ));
+                            }
+                            (point("x", [*x, c.min.y, *z])?, 1)
+                        }
+                        (None, None, Some(at)) => {
+                            let axis = match axis {
+                                Some(AxisName::X) => 0,
+                                Some(AxisName::Y) => 1,
+                                Some(AxisName::Z) => 2,
+                                None => {
+                                    let g = config.gravity;
+                                    let axis = g.abs().max_position();
+                                    if g[axis] >= 0.0 {
+                                        return Err(self.invalid(
+                                            &path("at"),
+                                            "needs an `axis`: gravity does not point down an axis",
+                                        ));
+                                    }
+                                    axis
+                                }
+                            };
+                            (point("at", *at)?, axis)
+                        }
+                        _ => {
+                            return Err(self.invalid(
+                                &[Field("probes"), Field("list"), Index(i)],
+                                "a height gauge takes either `x` and `z`, or `at` (and `axis`)",
+                            ));
+                        }
+                    };
+                    ProbeKind::Height {
+                        foot,
+                        axis,
+                        length: c.max[axis] - foot[axis],
+                    }
+                }
+                ProbeSpec::Force { obstacle, wall, .. } => {
+                    let Some(c) = container else {
+                        return Err(self.invalid(
+                            &[Field("probes"), Field("list"), Index(i)],
+                            "a force probe needs a domain with the solid it measures",
+                        ));
+                    };
+                    let solid = match (obstacle, wall) {
+                        (Some(k), None) => {
+                            if *k >= c.obstacles.len() {
+                                return Err(self.invalid(
+                                    &path("obstacle"),
+                                    format!(
+                                        "is {k}, but the domain has {} obstacles (counted from 0)",
+                                        c.obstacles.len()
+                                    ),
+                                ));
+                            }
+                            Solid::Obstacle(*k)
+                        }
+                        (None, Some(w)) => {
+                            if config.wall_model == WallModel::Projection {
+                                return Err(self.invalid(
+                                    &path("wall"),
+                                    "cannot be measured: `walls: Projection` only puts particles back and exerts no pressure force (use DensityMap or Particles)",
+                                ));
+                            }
+                            Solid::Wall(match w {
+                                WallName::MinX => Face::MinX,
+                                WallName::MaxX => Face::MaxX,
+                                WallName::MinY => Face::MinY,
+                                WallName::MaxY => Face::MaxY,
+                                WallName::MinZ => Face::MinZ,
+                                WallName::MaxZ => Face::MaxZ,
+                            })
+                        }
+                        _ => {
+                            return Err(self.invalid(
+                                &[Field("probes"), Field("list"), Index(i)],
+                                "a force probe takes one of `obstacle: k` or `wall: MinY` (or another wall)",
+                            ));
+                        }
+                    };
+                    ProbeKind::Force { solid }
+                }
+            };
+            probes.push(Probe { name, kind });
+        }
+        Ok((probes, every))
     }
 }
 

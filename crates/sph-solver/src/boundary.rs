@@ -43,6 +43,61 @@ struct DensityMaps {
     density: Vec<f32>,
     /// Φ' of the gradient kernel at the same distances (≤ 0).
     slope: Vec<f32>,
+    /// Which walls' share of the gradient [`DensityMaps::at`] returns, in [`Face`] order (all
+    /// six for the solver; one for a force probe on one wall).
+    faces: [bool; 6],
+}
+
+/// One of the six walls of the container box.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Face {
+    /// The wall at `min.x`.
+    MinX,
+    /// The wall at `max.x`.
+    MaxX,
+    /// The wall at `min.y`.
+    MinY,
+    /// The wall at `max.y`.
+    MaxY,
+    /// The wall at `min.z`.
+    MinZ,
+    /// The wall at `max.z`.
+    MaxZ,
+}
+
+impl Face {
+    /// All six, in the order of their index.
+    pub const ALL: [Face; 6] = [
+        Face::MinX,
+        Face::MaxX,
+        Face::MinY,
+        Face::MaxY,
+        Face::MinZ,
+        Face::MaxZ,
+    ];
+
+    /// The axis the wall is normal to (0, 1, 2 for x, y, z).
+    pub fn axis(self) -> usize {
+        self.index() / 2
+    }
+
+    /// True for the wall at the box's upper corner on its axis.
+    pub fn is_upper(self) -> bool {
+        self.index() % 2 == 1
+    }
+
+    fn index(self) -> usize {
+        self as usize
+    }
+}
+
+/// A solid the fluid pushes on: one obstacle (by its index in the container's list) or one wall.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Solid {
+    /// `container.obstacles[k]`.
+    Obstacle(usize),
+    /// One wall of the container box.
+    Wall(Face),
 }
 
 /// `(Φ(d), Φ'(d))`: the density the wall gives a particle at distance `d` from it, and its
@@ -144,6 +199,71 @@ impl WallBoundary {
         })
     }
 
+    /// The part of the boundary the scene's solver uses (see [`WallBoundary::for_solver`]) that
+    /// belongs to one `solid`, for measuring the force on it: `Σ_i m (p_i/ρ_i²) ∇ρ_S(x_i)` with
+    /// this boundary's gradient is the pressure force on that solid alone, and the forces on all
+    /// solids add up to the whole boundary's. Boundary particles of a wall are those beyond its
+    /// plane (the edges' and corners' particles count for each wall they lie beyond); a density
+    /// map wall gives its share of the product-rule gradient of [`DensityMaps::at`].
+    ///
+    /// `None` when the solid does not exist or exerts no pressure force (walls that only
+    /// project).
+    pub fn for_solid(config: &SolverConfig, solid: Solid) -> Option<Self> {
+        let container = config.container.as_ref()?;
+        let (spacing, layers) = lattice(config);
+        crate::methods::with_kernels!(config.kernel, config.support_radius, |density, _g| {
+            let particles = |samples: Samples| {
+                (!samples.is_empty()).then(|| {
+                    BoundaryParticles::new(&samples, &density, &density, config.rest_density)
+                })
+            };
+            match solid {
+                Solid::Obstacle(k) => {
+                    let obstacle = container.obstacles.get(k)?;
+                    let particles = particles(sample_obstacle(obstacle, spacing, layers))?;
+                    Some(Self {
+                        maps: None,
+                        particles: Some(particles),
+                    })
+                }
+                Solid::Wall(face) => match config.wall_model {
+                    WallModel::Projection => None,
+                    WallModel::Particles => {
+                        let (axis, upper) = (face.axis(), face.is_upper());
+                        let beyond: Samples = sample_walls(container, spacing, layers)
+                            .into_iter()
+                            .filter(|(p, _)| {
+                                if upper {
+                                    p[axis] > container.max[axis]
+                                } else {
+                                    p[axis] < container.min[axis]
+                                }
+                            })
+                            .collect();
+                        Some(Self {
+                            maps: None,
+                            particles: Some(particles(beyond)?),
+                        })
+                    }
+                    WallModel::DensityMap => {
+                        let mut maps = DensityMaps::new(
+                            container,
+                            &density,
+                            &density,
+                            config.rest_density,
+                            config.particle_mass,
+                        );
+                        maps.faces = std::array::from_fn(|k| k == face.index());
+                        Some(Self {
+                            maps: Some(maps),
+                            particles: None,
+                        })
+                    }
+                },
+            }
+        })
+    }
+
     /// Density maps for the walls of `container` (no particles): density from
     /// `density_kernel`, pressure force from `gradient_kernel` (the pair a method uses for
     /// fluid–fluid interactions).
@@ -227,6 +347,7 @@ impl DensityMaps {
             inv_step: SAMPLES as f32 / h,
             density,
             slope,
+            faces: [true; 6],
         }
     }
 
@@ -247,7 +368,8 @@ impl DensityMaps {
     /// combined as `ρ_b = ρ0 (1 − Π_a (1 − f_a))`, which is exact for one wall, exact at an edge
     /// or corner itself (where the overlaps are a quarter and an eighth of the kernel by
     /// symmetry), and a close approximation in between (it would be exact everywhere for a
-    /// kernel that factors over the axes). The gradient takes the same product form.
+    /// kernel that factors over the axes). The gradient takes the same product form; with some
+    /// of `faces` off it is the share of the others (the density is always that of all six).
     #[inline]
     fn at(&self, x: Vec3) -> (f32, Vec3) {
         let mut outside = [0.0f32; 3]; // f_a
@@ -258,14 +380,18 @@ impl DensityMaps {
             if lower < self.support {
                 let (phi, s) = self.lookup(lower);
                 outside[axis] += phi;
-                slope[axis] += s;
+                if self.faces[2 * axis] {
+                    slope[axis] += s;
+                }
                 any = true;
             }
             let upper = self.max[axis] - x[axis];
             if upper < self.support {
                 let (phi, s) = self.lookup(upper);
                 outside[axis] += phi;
-                slope[axis] -= s;
+                if self.faces[2 * axis + 1] {
+                    slope[axis] -= s;
+                }
                 any = true;
             }
         }

@@ -56,10 +56,11 @@ pub mod integrator;
 pub mod methods;
 mod particles;
 pub mod passes;
+pub mod probes;
 mod simulation;
 mod stats;
 
-pub use boundary::{WallBoundary, boundary_samples};
+pub use boundary::{Face, Solid, WallBoundary, boundary_samples};
 pub use boundary_particles::BoundaryParticles;
 pub use checkpoint::{CHECKPOINT_VERSION, Checkpoint, CheckpointError};
 pub use config::{

@@ -1,0 +1,90 @@
+//! `probes.csv`: written by `sph run` beside the frames (and with `--format none`), one row per
+//! sampling interval, and continued by `sph resume` exactly as an uninterrupted run writes it.
+
+mod common;
+
+use common::{ok, sph, text};
+use std::path::Path;
+
+fn probes(dir: &Path) -> String {
+    std::fs::read_to_string(dir.join("probes.csv")).expect("probes.csv exists")
+}
+
+#[test]
+fn a_run_without_frames_writes_its_probes() {
+    let tmp = tempfile::tempdir().unwrap();
+    let out = tmp.path().join("tank");
+    let summary = tmp.path().join("summary.json");
+    // 500 steps of 0.2 ms: samples after the first step, then every 10 ms at t = 0.01, …, 0.1.
+    ok(&sph(&[
+        "run",
+        "hydrostatic_tank",
+        "--steps",
+        "500",
+        "--format",
+        "none",
+        "--quiet",
+        "--out",
+        out.to_str().unwrap(),
+        "--summary",
+        summary.to_str().unwrap(),
+    ]));
+    let csv = probes(&out);
+    let lines: Vec<&str> = csv.lines().collect();
+    assert_eq!(
+        lines[0],
+        "t_s,p_mid_Pa,p_floor_Pa,surface_m,v_mid_x_m_s,v_mid_y_m_s,v_mid_z_m_s,floor_x_N,floor_y_N,floor_z_N"
+    );
+    assert_eq!(lines.len(), 1 + 11, "{csv}");
+    let times: Vec<f64> = lines[1..]
+        .iter()
+        .map(|l| l.split(',').next().unwrap().parse().unwrap())
+        .collect();
+    assert_eq!(times[0], 0.0002);
+    for (k, t) in times.iter().enumerate().skip(1) {
+        assert!((t - 0.01 * k as f64).abs() < 1e-9, "sample {k} at {t}");
+    }
+    // After one step the column is at rest: pressure at mid-depth, the surface at 0.6 m.
+    let first: Vec<f64> = lines[1].split(',').map(|v| v.parse().unwrap()).collect();
+    assert!(first[1] > 1000.0 && first[1] < 5000.0, "{}", lines[1]);
+    assert!((first[3] - 0.6).abs() < 0.02, "{}", lines[1]);
+    assert!(
+        std::fs::read_dir(&out).unwrap().count() == 1,
+        "no frames besides probes.csv"
+    );
+    let json = std::fs::read_to_string(summary).unwrap();
+    assert!(json.contains("\"probe_samples\": 11"), "{json}");
+}
+
+#[test]
+fn a_resumed_run_continues_the_probes_as_an_uninterrupted_one_writes_them() {
+    let tmp = tempfile::tempdir().unwrap();
+    let (a, b) = (tmp.path().join("a"), tmp.path().join("b"));
+    let run = |out: &Path, extra: &[&str]| {
+        let mut args = vec![
+            "run",
+            "hydrostatic_tank",
+            "--format",
+            "none",
+            "--threads",
+            "2",
+            "--quiet",
+            "--out",
+            out.to_str().unwrap(),
+        ];
+        args.extend_from_slice(extra);
+        sph(&args)
+    };
+    ok(&run(&a, &["--steps", "400"]));
+    // B stops at step 230 with its last checkpoint at 175 (t = 0.035 s): the rows it wrote after
+    // that (t = 0.04) are dropped on resume and written again.
+    ok(&run(&b, &["--steps", "230", "--checkpoint-every", "175"]));
+    let stopped = probes(&b);
+    assert!(
+        stopped.lines().last().unwrap().starts_with("0.04,"),
+        "{stopped}"
+    );
+    let resumed = sph(&["resume", b.to_str().unwrap(), "--steps", "400", "--quiet"]);
+    ok(&resumed);
+    assert_eq!(probes(&a), probes(&b), "{}", text(&resumed.stderr));
+}
