@@ -12,6 +12,7 @@
 //! per error measure, the Pareto front of all methods marked) to the output folder, and prints a
 //! table and each front.
 
+use crate::harness::csv_field;
 use crate::machine::{BUSY_CORES, CpuSample, Machine, Quiet, load_average, today_utc};
 use crate::pareto_chart::{self, ChartPoint, ScatterPanel};
 use crate::stability::ENERGY_GAIN_LIMIT;
@@ -567,15 +568,6 @@ fn resolution_rank(points: &[Point], p: &Point) -> usize {
         .iter()
         .position(|&s| s == p.job.spacing)
         .unwrap_or(0)
-}
-
-/// Quotes a CSV field that needs it.
-fn csv_field(s: &str) -> String {
-    if s.contains([',', '"', '\n']) {
-        format!("\"{}\"", s.replace('"', "\"\""))
-    } else {
-        s.to_owned()
-    }
 }
 
 /// Every point as CSV, with whether it is on each panel's Pareto front.

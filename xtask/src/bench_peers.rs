@@ -21,6 +21,7 @@
 //! with `--quick`), and prints a table.
 
 use crate::chart::{self, FAMILY};
+use crate::harness::median;
 use crate::machine::{BUSY_CORES, CpuSample, Machine, Quiet, load_average, today_utc};
 use anyhow::{Context, Result, anyhow, bail};
 use plotters::coord::Shift;
@@ -745,18 +746,6 @@ fn build_peer(root: &Path) -> Result<(PathBuf, f64)> {
         .join("release")
         .join(format!("salva-peer{}", std::env::consts::EXE_SUFFIX));
     Ok((bin, started.elapsed().as_secs_f64()))
-}
-
-fn median(values: &mut [f64]) -> f64 {
-    values.sort_by(f64::total_cmp);
-    let n = values.len();
-    if n == 0 {
-        f64::NAN
-    } else if n % 2 == 1 {
-        values[n / 2]
-    } else {
-        0.5 * (values[n / 2 - 1] + values[n / 2])
-    }
 }
 
 /// The median row of one side's runs at one rung.

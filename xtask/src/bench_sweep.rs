@@ -14,6 +14,8 @@
 //! and prints a table.
 
 use crate::chart::{self, ChartSeries, PaperPoint};
+use crate::harness::csv_field;
+use crate::harness::median;
 use crate::machine::{BUSY_CORES, CpuSample, Machine, Quiet, load_average, today_utc};
 use anyhow::{Context, Result, bail};
 use indicatif::{ProgressBar, ProgressStyle};
@@ -465,16 +467,6 @@ fn measure(
     })
 }
 
-fn median(values: &mut [f64]) -> f64 {
-    values.sort_by(f64::total_cmp);
-    let n = values.len();
-    if n % 2 == 1 {
-        values[n / 2]
-    } else {
-        0.5 * (values[n / 2 - 1] + values[n / 2])
-    }
-}
-
 /// Predicted wall time of the next point from the last one (or two) of a series.
 fn predict_next(series: &[Point], config: &Config, next_particles: u64, plan: &Plan) -> f64 {
     let last = series.last().expect("a measured point");
@@ -767,14 +759,6 @@ fn dedup<T: PartialEq + Copy>(items: &[T]) -> Vec<T> {
         }
     }
     out
-}
-
-fn csv_field(s: &str) -> String {
-    if s.contains([',', '"', '\n']) {
-        format!("\"{}\"", s.replace('"', "\"\""))
-    } else {
-        s.to_owned()
-    }
 }
 
 /// The CSV of every point.
@@ -1123,11 +1107,5 @@ mod tests {
             let h_over_s = setup.config.support_radius / spacing;
             assert!((h_over_s - 1.0 / 0.2554).abs() < 1e-3, "{h_over_s}");
         }
-    }
-
-    #[test]
-    fn csv_quotes_fields_with_commas() {
-        assert_eq!(csv_field("a, b"), "\"a, b\"");
-        assert_eq!(csv_field("plain"), "plain");
     }
 }

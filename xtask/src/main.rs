@@ -8,10 +8,12 @@ mod accuracy;
 mod bench_peers;
 mod bench_sweep;
 mod chart;
+mod harness;
 mod heat_map;
 mod machine;
 mod pareto_chart;
 mod stability;
+mod validate;
 
 use anyhow::Context;
 use clap::{Parser, Subcommand};
@@ -43,6 +45,10 @@ enum Task {
     /// Moyce dam break and the resting tank: wall seconds per simulated second against density
     /// error and front error, with the Pareto front; CSV, scatter charts.
     Accuracy(accuracy::Args),
+    /// SPHERIC Test 2 (Kleefsman et al. 2005, the dam break onto a box) against the experiment:
+    /// each method at each spacing for 6 s; heights' RMS errors, P1's arrival, P1's and P2's
+    /// peaks, wall time; CSV, JSON, summary, charts of every probe.
+    Validate(validate::Args),
 }
 
 fn main() -> anyhow::Result<()> {
@@ -51,6 +57,7 @@ fn main() -> anyhow::Result<()> {
         Task::BenchPeers(args) => bench_peers::run(args),
         Task::Stability(args) => stability::run(args),
         Task::Accuracy(args) => accuracy::run(args),
+        Task::Validate(args) => validate::run(args),
     }
 }
 

@@ -27,6 +27,7 @@
 //! `summary.json` and one heat map per method (`<method>.svg`, `<method>.png`) to the output
 //! folder, and prints the maps as text.
 
+use crate::harness::csv_field;
 use crate::heat_map::{self, Class, Panel, PanelCell};
 use crate::machine::{Machine, today_utc};
 use anyhow::{Context, Result, bail};
@@ -947,15 +948,6 @@ fn panel(m: usize, spec: &MapSpec, cells: &[Cell], edges: &[Edge]) -> Panel {
                 upper.into_iter().chain(lower)
             })
             .collect(),
-    }
-}
-
-/// Quotes a CSV field that needs it.
-fn csv_field(s: &str) -> String {
-    if s.contains([',', '"', '\n']) {
-        format!("\"{}\"", s.replace('"', "\"\""))
-    } else {
-        s.to_owned()
     }
 }
 

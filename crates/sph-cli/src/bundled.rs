@@ -29,6 +29,7 @@ bundled! {
     "paper/case3_side_collision" => "scenes/paper/case3_side_collision.ron",
     "validation/hydrostatic_tank" => "scenes/validation/hydrostatic_tank.ron",
     "validation/martin_moyce" => "scenes/validation/martin_moyce.ron",
+    "validation/spheric_test2" => "scenes/validation/spheric_test2.ron",
 }
 
 /// The bundled scene with this short name (also accepted without its folder: `case1_block`).

@@ -221,7 +221,8 @@ pub struct FluidBlock {
     /// Lower corner of the block's volume (m). Particles sit at cell centres,
     /// `min + (i + ½) · spacing`, so the block's particles fill exactly `[min, max]`.
     pub min: Vector,
-    /// Upper corner (m); the count per axis is `round((max − min) / spacing)`.
+    /// Upper corner (m); the count per axis is `round((max − min) / spacing)`, one fewer where
+    /// rounding up would carry the block through the domain's wall.
     #[serde(default)]
     pub max: Option<Vector>,
     /// Particles per axis (instead of `max`).

@@ -297,8 +297,22 @@ impl LoadedScene {
                     Vec3::new(counts[0] as f32, counts[1] as f32, counts[2] as f32) * original
                 }
             };
-            let counts =
-                [0, 1, 2].map(|a| (extent[a] as f64 / spacing as f64).round().max(0.0) as u64);
+            // Rounded to whole particles; where rounding up would carry a block given by `max`
+            // through the domain's wall (`max` at or inside it), one particle fewer, so that a
+            // block filling a tank stays inside it at any `--spacing`.
+            let wall = self.scene.domain.as_ref().map(|d| d.max);
+            let counts = [0, 1, 2].map(|a| {
+                let n = (extent[a] as f64 / spacing as f64).round().max(0.0) as u64;
+                let top = block.min[a] as f64 + n as f64 * spacing as f64;
+                match (block.max, wall) {
+                    (Some(max), Some(wall))
+                        if max[a] <= wall[a] && top > wall[a] as f64 + 1e-3 * spacing as f64 =>
+                    {
+                        n.saturating_sub(1)
+                    }
+                    _ => n,
+                }
+            });
             if counts.contains(&0) {
                 return Err(self.invalid(
                     &[Field("fluid"), Index(b)],

@@ -12,7 +12,8 @@
 //!   it (`GaugeSwl`): the fluid fraction `φ(x) = Σ_j V_j W(x − x_j) + ρ_b(x)/ρ0` (the solids
 //!   count as the fluid at rest they model, so that a wet floor reads 0, not a half-empty kernel)
 //!   is sampled every quarter spacing along the line, and the height is the highest point where
-//!   it crosses 0.5, interpolated linearly, measured from the line's foot.
+//!   it crosses 0.5, interpolated linearly, measured from the line's foot. The line stops one
+//!   support short of its far end (where a wall would read as fluid).
 //! - [`ProbeKind::Force`]: the fluid's force on one solid, `F = Σ_i m (p_i/ρ_i²) ∇ρ_S(x_i)`
 //!   (the reaction of the boundary pressure term every method applies, Akinci et al. 2012
 //!   eq. 10, restricted to that solid by [`WallBoundary::for_solid`]). The solids are free-slip
@@ -277,6 +278,9 @@ fn height<K: Kernel>(
 ) -> f64 {
     let h = kernel.support();
     let spacing = (state.mass / state.rest_density).cbrt();
+    // The line stops a support short of its far end: a wall there (a tank's lid) would count as
+    // fluid in `φ` and put the surface on it. A gauge reads at most `length − h`.
+    let length = (length - h).max(0.0);
     // The particles within h of the line, with their coordinate along it.
     let near: Vec<(usize, f32)> = state
         .positions
@@ -385,6 +389,40 @@ mod tests {
         .unwrap();
         let height = probes.read(&sim)[0];
         assert!((height - 0.4).abs() < 0.5 * s as f64, "height {height}");
+    }
+
+    #[test]
+    fn a_height_gauge_on_a_dry_floor_under_a_lid_reads_zero() {
+        let s = 0.05;
+        for model in [WallModel::DensityMap, WallModel::Particles] {
+            let mut config = resting_config(s);
+            config.wall_model = model;
+            // Water in x < 0.25 only; the gauge at x = 0.4 stands on the dry floor, its line
+            // running up to the closed box's lid.
+            let positions = lattice_block(Vec3::ZERO, [5, 8, 10], s);
+            let n = positions.len();
+            let sim = Simulation::new(config.clone(), positions, vec![Vec3::ZERO; n]).unwrap();
+            let gauge = |x: f32| Probe {
+                name: format!("H{x}"),
+                kind: ProbeKind::Height {
+                    foot: Vec3::new(x, 0.0, 0.25),
+                    axis: 1,
+                    length: 1.0,
+                },
+            };
+            let probes = ProbeSet::new(&config, vec![gauge(0.4), gauge(0.1)]).unwrap();
+            let heights = probes.read(&sim);
+            assert!(
+                heights[0] < 0.5 * s as f64,
+                "{model:?}: dry floor reads {}",
+                heights[0]
+            );
+            assert!(
+                (heights[1] - 0.4).abs() < 0.5 * s as f64,
+                "{model:?}: {}",
+                heights[1]
+            );
+        }
     }
 
     #[test]

@@ -1,0 +1,715 @@
+//! `cargo xtask validate`: SPHERIC Test 2 (Kleefsman et al. 2005) against the experiment.
+//!
+//! Runs `scenes/validation/spheric_test2.ron` for the benchmark's 6 s with each method at each
+//! spacing, its 13 probes sampled at 1 kHz, and compares with the MARIN measurements in
+//! `tests/data/kleefsman_2005/`: the RMS error of each water height over the run, the first
+//! arrival at P1 (above 1 kPa) and the peaks of P1 and P2. Writes into the output folder
+//! (default `docs/validation/spheric_test2/`):
+//!
+//! - `runs/METHOD_SPACING.csv`: the probe series of each run (the `probes.csv` of `sph run`) and
+//!   `runs/METHOD_SPACING.json`: its particles, steps, wall time and status. With `--reuse`, a run
+//!   whose two files exist is read instead of run again (to add a resolution to a table).
+//! - `results.csv`, `results.json`, `summary.md`: one row per run, the targets and the verdicts.
+//! - `heights.svg/png` (H1–H4) and `pressures.svg/png` (P1–P8): every run against the experiment.
+
+use crate::chart::{FAMILY, header, save_svg_png};
+use crate::machine::{Machine, today_utc};
+use anyhow::{Context, Result, bail};
+use plotters::coord::Shift;
+use plotters::prelude::*;
+use sph_io::ProbeWriter;
+use sph_solver::Method;
+use sph_solver::probes::ProbeSet;
+use std::path::{Path, PathBuf};
+use std::time::Instant;
+
+crate::chart::plot_result!("validation chart");
+
+/// The scene, relative to the workspace root.
+pub const SCENE: &str = "scenes/validation/spheric_test2.ron";
+/// The experiment's data folder, relative to the workspace root.
+pub const DATA: &str = "tests/data/kleefsman_2005";
+/// The water's initial depth (m): heights' errors are also given as a share of it.
+const DEPTH: f64 = 0.55;
+/// P1's first arrival is the first sample above this (Pa).
+const ARRIVAL_THRESHOLD: f64 = 1000.0;
+/// The first impact's peaks are looked for before this time (s).
+const FIRST_IMPACT_END: f64 = 1.0;
+const HEIGHTS: [&str; 4] = ["H1", "H2", "H3", "H4"];
+const PRESSURES: [&str; 8] = ["P1", "P2", "P3", "P4", "P5", "P6", "P7", "P8"];
+
+/// Targets of issue 15 (what a good SPH code reaches).
+const TARGET_HEIGHT_RMS: f64 = 0.02;
+const TARGET_ARRIVAL: f64 = 0.010;
+const TARGET_P2_PEAK: f64 = 0.15;
+
+#[derive(clap::Args, Debug)]
+pub struct Args {
+    /// Particle spacings (m), coarse to fine: 0.04 ≈ 11k particles, 0.02 ≈ 85k, 0.01 ≈ 680k.
+    #[arg(long, value_delimiter = ',', default_value = "0.04,0.02")]
+    spacings: Vec<f32>,
+    /// Methods: wcsph, pcisph, dfsph, pbf.
+    #[arg(long, value_delimiter = ',', default_value = "wcsph,dfsph")]
+    methods: Vec<String>,
+    /// Simulated seconds (the benchmark's 6).
+    #[arg(long, default_value_t = 6.0)]
+    duration: f64,
+    /// Worker threads (default: all).
+    #[arg(long)]
+    threads: Option<usize>,
+    /// Output folder (default docs/validation/spheric_test2, or target/validate-quick with
+    /// --quick).
+    #[arg(long)]
+    out: Option<PathBuf>,
+    /// Read runs already in the output folder instead of running them again.
+    #[arg(long)]
+    reuse: bool,
+    /// A smoke run: WCSPH at 0.05 m for 0.6 s (the first impact), into target/validate-quick.
+    #[arg(long)]
+    quick: bool,
+}
+
+/// A time series of one run or of the experiment, with one column per probe name.
+#[derive(Clone, Debug)]
+struct Series {
+    times: Vec<f64>,
+    columns: Vec<String>,
+    values: Vec<Vec<f64>>,
+}
+
+impl Series {
+    fn column(&self, name: &str) -> Option<Vec<f64>> {
+        let k = self.columns.iter().position(|c| c == name)?;
+        Some(self.values.iter().map(|row| row[k]).collect())
+    }
+
+    /// The value of `column` at `t`, linearly interpolated (`None` outside the series).
+    fn at(&self, column: &[f64], t: f64) -> Option<f64> {
+        let k = self.times.partition_point(|&x| x < t);
+        if k == 0 {
+            return (self.times.first() == Some(&t)).then(|| column[0]);
+        }
+        if k == self.times.len() {
+            return None;
+        }
+        let (t0, t1) = (self.times[k - 1], self.times[k]);
+        let f = if t1 > t0 { (t - t0) / (t1 - t0) } else { 0.0 };
+        Some(column[k - 1] + f * (column[k] - column[k - 1]))
+    }
+}
+
+/// Reads a CSV of numbers with a header (the experiment's files, the runs' probe series).
+fn read_series(path: &Path) -> Result<Series> {
+    let text =
+        std::fs::read_to_string(path).with_context(|| format!("reading {}", path.display()))?;
+    let mut lines = text.lines();
+    let header: Vec<String> = lines
+        .next()
+        .unwrap_or_default()
+        .split(',')
+        .map(str::to_owned)
+        .collect();
+    let (mut times, mut values) = (Vec::new(), Vec::new());
+    for (k, line) in lines.enumerate() {
+        let row: Result<Vec<f64>, _> = line.split(',').map(|v| v.trim().parse()).collect();
+        let row = row.with_context(|| format!("{}:{}", path.display(), k + 2))?;
+        times.push(row[0]);
+        values.push(row[1..].to_vec());
+    }
+    Ok(Series {
+        times,
+        columns: header[1..].to_vec(),
+        values,
+    })
+}
+
+/// The experiment with columns named like the probes (`H1_m`, `P1_Pa`).
+fn experiment(root: &Path) -> Result<Series> {
+    let heights = read_series(&root.join(DATA).join("kleefsman_2005_heights.csv"))?;
+    let pressures = read_series(&root.join(DATA).join("kleefsman_2005_pressures.csv"))?;
+    if heights.times != pressures.times {
+        bail!("the experiment's height and pressure files have different times");
+    }
+    let mut columns = heights.columns.clone();
+    columns.extend(pressures.columns.iter().cloned());
+    let values = heights
+        .values
+        .iter()
+        .zip(&pressures.values)
+        .map(|(h, p)| h.iter().chain(p).copied().collect())
+        .collect();
+    Ok(Series {
+        times: heights.times,
+        columns,
+        values,
+    })
+}
+
+/// One run's record beside its probe series.
+#[derive(Clone, Debug)]
+struct RunRecord {
+    method: String,
+    spacing: f32,
+    particles: usize,
+    steps: u64,
+    simulated_s: f64,
+    wall_s: f64,
+    threads: usize,
+    status: String,
+}
+
+impl RunRecord {
+    fn to_json(&self) -> serde_json::Value {
+        serde_json::json!({
+            "method": self.method,
+            "spacing_m": self.spacing,
+            "particles": self.particles,
+            "steps": self.steps,
+            "simulated_s": self.simulated_s,
+            "wall_s": self.wall_s,
+            "threads": self.threads,
+            "status": self.status,
+        })
+    }
+
+    fn from_json(v: &serde_json::Value) -> Option<Self> {
+        Some(Self {
+            method: v["method"].as_str()?.to_owned(),
+            spacing: v["spacing_m"].as_f64()? as f32,
+            particles: v["particles"].as_u64()? as usize,
+            steps: v["steps"].as_u64()?,
+            simulated_s: v["simulated_s"].as_f64()?,
+            wall_s: v["wall_s"].as_f64()?,
+            threads: v["threads"].as_u64()? as usize,
+            status: v["status"].as_str()?.to_owned(),
+        })
+    }
+
+    fn label(&self) -> String {
+        format!("{} {} m", self.method, self.spacing)
+    }
+}
+
+fn method_of(name: &str) -> Result<Method> {
+    Method::ALL
+        .into_iter()
+        .find(|m| m.name() == name)
+        .with_context(|| format!("unknown method {name:?} (wcsph, pcisph, dfsph, pbf)"))
+}
+
+fn run_file(out: &Path, method: &str, spacing: f32, ext: &str) -> PathBuf {
+    out.join("runs").join(format!("{method}_{spacing}.{ext}"))
+}
+
+/// Runs the scene with `method` at `spacing` for `duration`, writing the probe series as it goes.
+fn simulate(
+    root: &Path,
+    out: &Path,
+    method: Method,
+    spacing: f32,
+    duration: f64,
+    threads: usize,
+) -> Result<RunRecord> {
+    let scene = sph_scenes::load(root.join(SCENE))?;
+    let setup = scene.build(&sph_scenes::Overrides {
+        spacing: Some(spacing),
+        method: Some(method),
+    })?;
+    let probes = ProbeSet::new(&setup.config, setup.probes.clone())?;
+    let path = run_file(out, method.name(), spacing, "csv");
+    std::fs::create_dir_all(path.parent().unwrap_or(out))?;
+    let mut writer = ProbeWriter::create(&path, &probes.columns())?;
+    let every = setup.probe_every_s;
+    let particles = setup.positions.len();
+    let mut sim = sph_solver::Simulation::new(setup.config, setup.positions, setup.velocities)?;
+    eprintln!(
+        "{} at {spacing} m: {particles} particles, {duration} s",
+        method.name()
+    );
+    let start = Instant::now();
+    let mut next = 0u64;
+    let mut status = "completed".to_owned();
+    let mut report_at = 0.5;
+    while sim.time() < duration - 1e-9 {
+        if let Err(e) = sim.step() {
+            status = format!("blew up: {e}");
+            eprintln!("  {status}");
+            break;
+        }
+        let t = sim.time();
+        if t >= next as f64 * every * (1.0 - 1e-9) {
+            writer.write(t, &probes.read(&sim))?;
+            next = (t / every * (1.0 + 1e-9)).floor() as u64 + 1;
+        }
+        if t >= report_at {
+            eprintln!(
+                "  t = {t:.2} s after {:.0} s ({} steps)",
+                start.elapsed().as_secs_f64(),
+                sim.steps()
+            );
+            report_at += 0.5;
+        }
+    }
+    let record = RunRecord {
+        method: method.name().to_owned(),
+        spacing,
+        particles,
+        steps: sim.steps(),
+        simulated_s: sim.time(),
+        wall_s: start.elapsed().as_secs_f64(),
+        threads,
+        status,
+    };
+    let json = serde_json::to_string_pretty(&record.to_json())?;
+    std::fs::write(run_file(out, method.name(), spacing, "json"), json)?;
+    Ok(record)
+}
+
+/// The figures of one run (or of the experiment) that the table compares.
+#[derive(Clone, Debug, Default)]
+struct Figures {
+    /// RMS height error (m) per gauge over the run's samples up to 6 s.
+    height_rms: [Option<f64>; 4],
+    /// P1 first above 1 kPa (s).
+    p1_arrival: Option<f64>,
+    /// (peak Pa, time s) of P1 and P2 in the first impact.
+    p1_peak: Option<(f64, f64)>,
+    p2_peak: Option<(f64, f64)>,
+}
+
+fn peak(series: &Series, column: &[f64]) -> Option<(f64, f64)> {
+    series
+        .times
+        .iter()
+        .zip(column)
+        .filter(|(t, _)| **t <= FIRST_IMPACT_END)
+        .map(|(t, v)| (*v, *t))
+        .max_by(|a, b| a.0.total_cmp(&b.0))
+}
+
+fn figures(run: &Series, experiment: &Series) -> Figures {
+    let mut f = Figures::default();
+    for (k, name) in HEIGHTS.iter().enumerate() {
+        let (Some(sim), Some(exp)) = (
+            run.column(&format!("{name}_m")),
+            experiment.column(&format!("{name}_m")),
+        ) else {
+            continue;
+        };
+        let (mut sum, mut n) = (0.0, 0usize);
+        for (t, v) in run.times.iter().zip(&sim) {
+            if let Some(e) = experiment.at(&exp, *t) {
+                sum += (v - e).powi(2);
+                n += 1;
+            }
+        }
+        f.height_rms[k] = (n > 0).then(|| (sum / n as f64).sqrt());
+    }
+    if let Some(p1) = run.column("P1_Pa") {
+        f.p1_arrival = run
+            .times
+            .iter()
+            .zip(&p1)
+            .find(|(_, v)| **v > ARRIVAL_THRESHOLD)
+            .map(|(t, _)| *t);
+        f.p1_peak = peak(run, &p1);
+    }
+    if let Some(p2) = run.column("P2_Pa") {
+        f.p2_peak = peak(run, &p2);
+    }
+    f
+}
+
+pub fn run(args: Args) -> Result<()> {
+    let root = crate::workspace_root();
+    let (spacings, methods, duration, default_out) = if args.quick {
+        (
+            vec![0.05],
+            vec!["wcsph".to_owned()],
+            0.6,
+            "target/validate-quick",
+        )
+    } else {
+        (
+            args.spacings.clone(),
+            args.methods.clone(),
+            args.duration,
+            "docs/validation/spheric_test2",
+        )
+    };
+    if spacings.iter().any(|s| !(s.is_finite() && *s > 0.0)) {
+        bail!("--spacings must be positive");
+    }
+    let methods: Vec<Method> = methods
+        .iter()
+        .map(|m| method_of(m))
+        .collect::<Result<_>>()?;
+    let out = crate::output_folder(args.out.as_deref(), default_out)?;
+    let threads = args
+        .threads
+        .unwrap_or_else(|| std::thread::available_parallelism().map_or(1, |n| n.get()));
+    let experiment = experiment(&root)?;
+    let pool = crate::thread_pool(threads)?;
+    let mut runs = Vec::new();
+    for &method in &methods {
+        for &spacing in &spacings {
+            let (csv, json) = (
+                run_file(&out, method.name(), spacing, "csv"),
+                run_file(&out, method.name(), spacing, "json"),
+            );
+            let record = if args.reuse && csv.exists() && json.exists() {
+                let text = std::fs::read_to_string(&json)?;
+                RunRecord::from_json(&serde_json::from_str(&text)?)
+                    .with_context(|| format!("{} is not a run record", json.display()))?
+            } else {
+                pool.install(|| simulate(&root, &out, method, spacing, duration, threads))?
+            };
+            let series = read_series(&csv)?;
+            runs.push((record, series));
+        }
+    }
+    let experiment_figures = figures(&experiment, &experiment);
+    let rows: Vec<(RunRecord, Figures)> = runs
+        .iter()
+        .map(|(r, s)| (r.clone(), figures(s, &experiment)))
+        .collect();
+    let machine = Machine::probe();
+    write_tables(&out, &rows, &experiment_figures, &machine)?;
+    let caption = format!(
+        "SPHERIC Test 2 (Kleefsman et al. 2005): probes of {SCENE} against the MARIN experiment (black). {}; {}. Rerun: {}",
+        machine.describe(),
+        today_utc(),
+        crate::command_line()
+    );
+    let labelled: Vec<(String, &Series)> = runs.iter().map(|(r, s)| (r.label(), s)).collect();
+    draw_panels(
+        &out.join("heights.svg"),
+        &out.join("heights.png"),
+        "Water heights H1–H4 (m) against time (s)",
+        &caption,
+        &HEIGHTS.map(|h| format!("{h}_m")),
+        (2, 2),
+        &experiment,
+        &labelled,
+    )?;
+    draw_panels(
+        &out.join("pressures.svg"),
+        &out.join("pressures.png"),
+        "Pressures P1–P8 on the box (kPa) against time (s)",
+        &caption,
+        &PRESSURES.map(|p| format!("{p}_Pa")),
+        (4, 2),
+        &experiment,
+        &labelled,
+    )?;
+    println!("wrote {}", out.display());
+    Ok(())
+}
+
+fn opt(v: Option<f64>, digits: usize) -> String {
+    v.map_or(String::new(), |v| format!("{v:.digits$}"))
+}
+
+fn write_tables(
+    out: &Path,
+    rows: &[(RunRecord, Figures)],
+    experiment: &Figures,
+    machine: &Machine,
+) -> Result<()> {
+    let mut csv = String::from(
+        "method,spacing_m,particles,threads,status,steps,wall_s,H1_rms_m,H2_rms_m,H3_rms_m,H4_rms_m,\
+         H_rms_mean_m,P1_arrival_s,P1_peak_Pa,P1_peak_t_s,P2_peak_Pa,P2_peak_t_s\n",
+    );
+    let mut json = Vec::new();
+    let mean_rms = |f: &Figures| {
+        let v: Vec<f64> = f.height_rms.iter().flatten().copied().collect();
+        (!v.is_empty()).then(|| v.iter().sum::<f64>() / v.len() as f64)
+    };
+    for (r, f) in rows {
+        csv.push_str(&format!(
+            "{},{},{},{},{},{},{:.1},{},{},{},{},{},{},{},{},{},{}\n",
+            r.method,
+            r.spacing,
+            r.particles,
+            r.threads,
+            crate::harness::csv_field(&r.status),
+            r.steps,
+            r.wall_s,
+            opt(f.height_rms[0], 4),
+            opt(f.height_rms[1], 4),
+            opt(f.height_rms[2], 4),
+            opt(f.height_rms[3], 4),
+            opt(mean_rms(f), 4),
+            opt(f.p1_arrival, 4),
+            opt(f.p1_peak.map(|p| p.0), 0),
+            opt(f.p1_peak.map(|p| p.1), 4),
+            opt(f.p2_peak.map(|p| p.0), 0),
+            opt(f.p2_peak.map(|p| p.1), 4),
+        ));
+        let mut record = r.to_json();
+        record["height_rms_m"] = serde_json::json!(f.height_rms);
+        record["p1_arrival_s"] = serde_json::json!(f.p1_arrival);
+        record["p1_peak_pa"] = serde_json::json!(f.p1_peak.map(|p| p.0));
+        record["p1_peak_t_s"] = serde_json::json!(f.p1_peak.map(|p| p.1));
+        record["p2_peak_pa"] = serde_json::json!(f.p2_peak.map(|p| p.0));
+        record["p2_peak_t_s"] = serde_json::json!(f.p2_peak.map(|p| p.1));
+        json.push(record);
+    }
+    std::fs::write(out.join("results.csv"), csv)?;
+    std::fs::write(
+        out.join("results.json"),
+        serde_json::to_string_pretty(&serde_json::json!({
+            "machine": machine.describe(),
+            "date": today_utc(),
+            "command": crate::command_line(),
+            "runs": json,
+        }))?,
+    )?;
+
+    let (exp_arrival, exp_p1, exp_p2) = (
+        experiment.p1_arrival.unwrap_or(f64::NAN),
+        experiment.p1_peak.unwrap_or((f64::NAN, f64::NAN)),
+        experiment.p2_peak.unwrap_or((f64::NAN, f64::NAN)),
+    );
+    let mut md = format!(
+        "# SPHERIC Test 2: measured\n\n`{}` on {} ({}). Experiment: P1 above 1 kPa at {exp_arrival:.3} s, \
+         P1 peak {:.2} kPa at {:.3} s, P2 peak {:.2} kPa at {:.3} s.\n\n\
+         | run | particles | wall s | H1–H4 RMS (m) | mean RMS (m, % of 0.55 m) | P1 arrival (s, error ms) | P1 peak (kPa, error) | P2 peak (kPa, error) | status |\n\
+         |---|---|---|---|---|---|---|---|---|\n",
+        crate::command_line(),
+        machine.describe(),
+        today_utc(),
+        exp_p1.0 / 1e3,
+        exp_p1.1,
+        exp_p2.0 / 1e3,
+        exp_p2.1,
+    );
+    for (r, f) in rows {
+        let rms: Vec<String> = f.height_rms.iter().map(|v| opt(*v, 3)).collect();
+        let mean = mean_rms(f);
+        md.push_str(&format!(
+            "| {} | {} | {:.0} | {} | {} | {} | {} | {} | {} |\n",
+            r.label(),
+            r.particles,
+            r.wall_s,
+            rms.join(" / "),
+            mean.map_or(String::new(), |m| format!(
+                "{m:.3} ({:.1} %)",
+                100.0 * m / DEPTH
+            )),
+            f.p1_arrival.map_or("never".into(), |t| format!(
+                "{t:.3} ({:+.0})",
+                1e3 * (t - exp_arrival)
+            )),
+            f.p1_peak.map_or(String::new(), |(p, _)| format!(
+                "{:.2} ({:+.0} %)",
+                p / 1e3,
+                100.0 * (p / exp_p1.0 - 1.0)
+            )),
+            f.p2_peak.map_or(String::new(), |(p, _)| format!(
+                "{:.2} ({:+.0} %)",
+                p / 1e3,
+                100.0 * (p / exp_p2.0 - 1.0)
+            )),
+            r.status,
+        ));
+    }
+    md.push_str(&format!(
+        "\nTargets (issue 15): every height's RMS ≤ {TARGET_HEIGHT_RMS} m at the finest run; P1 arrival within \
+         {:.0} ms; P2 peak within {:.0} %; results converge as the spacing halves.\n\n",
+        TARGET_ARRIVAL * 1e3,
+        TARGET_P2_PEAK * 100.0
+    ));
+    for (r, f) in rows {
+        let heights_ok = f
+            .height_rms
+            .iter()
+            .all(|v| v.is_some_and(|v| v <= TARGET_HEIGHT_RMS));
+        let arrival_ok = f
+            .p1_arrival
+            .is_some_and(|t| (t - exp_arrival).abs() <= TARGET_ARRIVAL);
+        let p2_ok = f
+            .p2_peak
+            .is_some_and(|(p, _)| (p / exp_p2.0 - 1.0).abs() <= TARGET_P2_PEAK);
+        let verdict = |ok: bool| if ok { "met" } else { "not met" };
+        md.push_str(&format!(
+            "- {}: heights {}, P1 arrival {}, P2 peak {}\n",
+            r.label(),
+            verdict(heights_ok),
+            verdict(arrival_ok),
+            verdict(p2_ok)
+        ));
+    }
+    std::fs::write(out.join("summary.md"), &md)?;
+    print!("{md}");
+    Ok(())
+}
+
+const RUN_COLORS: [RGBColor; 6] = [
+    RGBColor(31, 119, 180),
+    RGBColor(230, 120, 0),
+    RGBColor(44, 160, 44),
+    RGBColor(214, 39, 40),
+    RGBColor(148, 103, 189),
+    RGBColor(140, 86, 75),
+];
+
+/// `(t, v)` decimated to the minimum and maximum of every 10 ms (peaks survive, files stay small).
+fn decimate(times: &[f64], values: &[f64], scale: f64) -> Vec<(f64, f64)> {
+    let bin = 0.01;
+    let mut out = Vec::new();
+    let mut k = 0;
+    while k < times.len() {
+        let end_time = (times[k] / bin).floor() * bin + bin;
+        let mut j = k;
+        let (mut lo, mut hi) = ((times[k], values[k]), (times[k], values[k]));
+        while j < times.len() && times[j] < end_time {
+            if values[j] < lo.1 {
+                lo = (times[j], values[j]);
+            }
+            if values[j] > hi.1 {
+                hi = (times[j], values[j]);
+            }
+            j += 1;
+        }
+        let (a, b) = if lo.0 <= hi.0 { (lo, hi) } else { (hi, lo) };
+        out.push((a.0, a.1 * scale));
+        if b != a {
+            out.push((b.0, b.1 * scale));
+        }
+        k = j.max(k + 1);
+    }
+    out
+}
+
+#[allow(clippy::too_many_arguments)]
+fn draw_panels(
+    svg: &Path,
+    png: &Path,
+    title: &str,
+    caption: &str,
+    columns: &[String],
+    grid: (usize, usize),
+    experiment: &Series,
+    runs: &[(String, &Series)],
+) -> Result<()> {
+    let size = (1600, 380 * grid.0 as u32 + 120);
+    save_svg_png(
+        svg,
+        png,
+        size,
+        "validation chart",
+        |root| render_panels(root, title, caption, columns, grid, experiment, runs),
+        |root| render_panels(root, title, caption, columns, grid, experiment, runs),
+    )
+}
+
+fn render_panels<DB: DrawingBackend>(
+    root: &DrawingArea<DB, Shift>,
+    title: &str,
+    caption: &str,
+    columns: &[String],
+    grid: (usize, usize),
+    experiment: &Series,
+    runs: &[(String, &Series)],
+) -> Result<()> {
+    root.fill(&WHITE).plot()?;
+    header(root, (title, 30), (caption, 15))?;
+    let (_, body) = root.split_vertically(100);
+    let panels = body.split_evenly(grid);
+    let end = runs
+        .iter()
+        .filter_map(|(_, s)| s.times.last().copied())
+        .fold(0.0f64, f64::max)
+        .clamp(0.5, 6.0);
+    for (panel, column) in panels.iter().zip(columns) {
+        let pressure = column.ends_with("_Pa");
+        let scale = if pressure { 1e-3 } else { 1.0 };
+        let name = column.split('_').next().unwrap_or(column);
+        let exp = experiment.column(column).unwrap_or_default();
+        let exp_points = decimate(&experiment.times, &exp, scale);
+        let mut y_max = exp_points
+            .iter()
+            .filter(|p| p.0 <= end)
+            .fold(0.0f64, |m, p| m.max(p.1));
+        let run_points: Vec<(usize, &String, Vec<(f64, f64)>)> = runs
+            .iter()
+            .enumerate()
+            .filter_map(|(k, (label, s))| {
+                s.column(column)
+                    .map(|v| (k, label, decimate(&s.times, &v, scale)))
+            })
+            .collect();
+        for (_, _, points) in &run_points {
+            y_max = points.iter().fold(y_max, |m, p| m.max(p.1));
+        }
+        let y_max = (y_max * 1.1).max(if pressure { 1.0 } else { 0.1 });
+        let y_min = if pressure { -0.1 * y_max } else { 0.0 };
+        let mut chart = ChartBuilder::on(panel)
+            .margin(12)
+            .caption(name, (FAMILY, 20))
+            .x_label_area_size(30)
+            .y_label_area_size(55)
+            .build_cartesian_2d(0.0..end, y_min..y_max)
+            .plot()?;
+        chart
+            .configure_mesh()
+            .label_style((FAMILY, 13))
+            .light_line_style(RGBColor(235, 235, 235))
+            .draw()
+            .plot()?;
+        chart
+            .draw_series(LineSeries::new(
+                exp_points.into_iter().filter(|p| p.0 <= end),
+                BLACK.stroke_width(1),
+            ))
+            .plot()?
+            .label("experiment")
+            .legend(|(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], BLACK));
+        for (k, label, points) in run_points {
+            let color = RUN_COLORS[k % RUN_COLORS.len()];
+            chart
+                .draw_series(LineSeries::new(points, color.stroke_width(2)))
+                .plot()?
+                .label(label.clone())
+                .legend(move |(x, y)| {
+                    PathElement::new(vec![(x, y), (x + 20, y)], color.stroke_width(2))
+                });
+        }
+        chart
+            .configure_series_labels()
+            .label_font((FAMILY, 13))
+            .background_style(WHITE.mix(0.8))
+            .border_style(RGBColor(180, 180, 180))
+            .position(SeriesLabelPosition::UpperRight)
+            .draw()
+            .plot()?;
+    }
+    Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_experiments_landmarks_are_those_its_readme_gives() {
+        let e = experiment(&crate::workspace_root()).unwrap();
+        let f = figures(&e, &e);
+        assert!((f.p1_arrival.unwrap() - 0.394).abs() < 0.001);
+        let (p1, t1) = f.p1_peak.unwrap();
+        assert!((p1 - 11240.0).abs() < 10.0 && (t1 - 0.415).abs() < 0.001);
+        let (p2, t2) = f.p2_peak.unwrap();
+        assert!((p2 - 8130.0).abs() < 10.0 && (t2 - 0.426).abs() < 0.001);
+        assert!(f.height_rms.iter().all(|v| *v == Some(0.0)));
+    }
+
+    #[test]
+    fn decimation_keeps_the_extremes_of_every_bin() {
+        let times: Vec<f64> = (0..100).map(|k| k as f64 * 0.001).collect();
+        let values: Vec<f64> = (0..100).map(|k| if k == 37 { 5.0 } else { 0.0 }).collect();
+        let points = decimate(&times, &values, 1.0);
+        assert!(points.contains(&(0.037, 5.0)));
+        assert!(points.len() <= 20);
+    }
+}
