@@ -171,10 +171,10 @@ fn probes_read_the_particles_they_sample_and_the_floor_carries_the_weight() {
 
 /// The physical targets (issues 14 and 15): the mid-depth pressure within 2 % of the weight of the
 /// water above it, and the free surface where the column's mass at rest density puts it (within
-/// half a spacing). Not met at this resolution (see docs/validation.md, "Probes"): WCSPH's column
-/// still rings acoustically and DFSPH's per-particle pressure is noisy, and every method's surface
-/// layer, short of neighbours and held by no (clamped) negative pressure, packs down by about
-/// a spacing.
+/// half a spacing). Not met (see docs/validation.md, "Probes"): the mid-depth pressure is 3–7 %
+/// low, and the column stands about a spacing lower, much of it because the bottom layer sinks
+/// into the wall's range (the walls' single `p_i/ρ_i²` term supports it only there; Adami et al.
+/// 2012's extrapolated wall pressure is the fix).
 #[test]
 #[ignore = "issue 14/15 targets, not met yet: run with --ignored to see the table"]
 fn issue_targets_mid_depth_pressure_is_hydrostatic_and_the_surface_is_where_the_mass_puts_it() {

@@ -382,26 +382,32 @@ pub fn run(args: Args) -> Result<()> {
         crate::command_line()
     );
     let labelled: Vec<(String, &Series)> = runs.iter().map(|(r, s)| (r.label(), s)).collect();
-    draw_panels(
-        &out.join("heights.svg"),
-        &out.join("heights.png"),
-        "Water heights H1–H4 (m) against time (s)",
-        &caption,
-        &HEIGHTS.map(|h| format!("{h}_m")),
-        (2, 2),
-        &experiment,
-        &labelled,
-    )?;
-    draw_panels(
-        &out.join("pressures.svg"),
-        &out.join("pressures.png"),
-        "Pressures P1–P8 on the box (kPa) against time (s)",
-        &caption,
-        &PRESSURES.map(|p| format!("{p}_Pa")),
-        (4, 2),
-        &experiment,
-        &labelled,
-    )?;
+    let charts: [(&str, &str, Vec<String>, (usize, usize)); 2] = [
+        (
+            "heights",
+            "Water heights H1–H4 (m) against time (s)",
+            HEIGHTS.iter().map(|h| format!("{h}_m")).collect(),
+            (2, 2),
+        ),
+        (
+            "pressures",
+            "Pressures P1–P8 on the box (kPa) against time (s)",
+            PRESSURES.iter().map(|p| format!("{p}_Pa")).collect(),
+            (4, 2),
+        ),
+    ];
+    for (file, title, columns, grid) in charts {
+        draw_panels(
+            &out.join(format!("{file}.svg")),
+            &out.join(format!("{file}.png")),
+            title,
+            &caption,
+            &columns,
+            grid,
+            &experiment,
+            &labelled,
+        )?;
+    }
     println!("wrote {}", out.display());
     Ok(())
 }
