@@ -382,17 +382,20 @@ pub fn run(args: Args) -> Result<()> {
         crate::command_line()
     );
     let labelled: Vec<(String, &Series)> = runs.iter().map(|(r, s)| (r.label(), s)).collect();
-    let charts: [(&str, &str, Vec<String>, (usize, usize)); 2] = [
+    let charts = [
         (
             "heights",
             "Water heights H1–H4 (m) against time (s)",
-            HEIGHTS.iter().map(|h| format!("{h}_m")).collect(),
+            HEIGHTS.iter().map(|h| format!("{h}_m")).collect::<Vec<_>>(),
             (2, 2),
         ),
         (
             "pressures",
             "Pressures P1–P8 on the box (kPa) against time (s)",
-            PRESSURES.iter().map(|p| format!("{p}_Pa")).collect(),
+            PRESSURES
+                .iter()
+                .map(|p| format!("{p}_Pa"))
+                .collect::<Vec<_>>(),
             (4, 2),
         ),
     ];
@@ -610,6 +613,9 @@ fn draw_panels(
     )
 }
 
+/// A run's index (its colour), label and decimated points in one panel.
+type RunPoints<'a> = (usize, &'a String, Vec<(f64, f64)>);
+
 fn render_panels<DB: DrawingBackend>(
     root: &DrawingArea<DB, Shift>,
     title: &str,
@@ -638,7 +644,7 @@ fn render_panels<DB: DrawingBackend>(
             .iter()
             .filter(|p| p.0 <= end)
             .fold(0.0f64, |m, p| m.max(p.1));
-        let run_points: Vec<(usize, &String, Vec<(f64, f64)>)> = runs
+        let run_points: Vec<RunPoints> = runs
             .iter()
             .enumerate()
             .filter_map(|(k, (label, s))| {
