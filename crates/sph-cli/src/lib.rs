@@ -20,10 +20,12 @@
 #![warn(missing_docs)]
 
 mod bundled;
+mod mesh; // `sph mesh`
 mod render; // `sph render` and `sph run --preview`
 mod run;
 
 pub use bundled::{BUNDLED, BundledScene};
+pub use mesh::{MeshArgs, MeshFormatArg, SurfaceParameters, particle_spacing, reconstruct}; // `sph mesh`
 pub use render::{ColorBy, RenderArgs, View}; // `sph render`
 pub use run::{CHECKPOINT_FILE_NAME, RunOptions, RunSummary};
 
@@ -97,6 +99,9 @@ pub enum Command {
     Scenes,
     /// Draw the frames of a series to PNG images (and an animated GIF).
     Render(RenderArgs),
+    /// Reconstruct the water surface of every frame of a series as a triangle mesh
+    /// (`.vtu` + `surface.pvd` for ParaView, `.obj` or `.ply` for Blender), with splashsurf.
+    Mesh(MeshArgs),
     /// Continue a stopped or killed run from the `checkpoint.bin` in its output directory.
     Resume(ResumeArgs),
 }
@@ -214,6 +219,7 @@ where
         Command::Run(args) => run::run(&args),
         Command::Resume(args) => run::resume(&args),
         Command::Render(args) => render::render(&args),
+        Command::Mesh(args) => mesh::mesh(&args),
         Command::Check { scene, spacing } => check(&scene, spacing).map(|()| ExitCode::SUCCESS),
         Command::Scenes => {
             println!("{:<30} {:<40} description", "name", "file");

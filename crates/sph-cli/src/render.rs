@@ -107,14 +107,14 @@ pub struct RenderArgs {
 
 /// One frame file of the input series.
 #[derive(Clone, Debug)]
-struct Source {
-    path: PathBuf,
+pub(crate) struct Source {
+    pub(crate) path: PathBuf,
     /// Simulated time, when the series records it (VTK `.pvd`).
-    time: Option<f64>,
+    pub(crate) time: Option<f64>,
 }
 
 impl Source {
-    fn read(&self) -> Result<OwnedFrame> {
+    pub(crate) fn read(&self) -> Result<OwnedFrame> {
         let frame = match self.path.extension().and_then(|e| e.to_str()) {
             Some("csv") => sph_io::read_csv(&self.path)?,
             _ => sph_io::read_vtu(&self.path)?,
@@ -125,7 +125,7 @@ impl Source {
 
 /// Finds the frames of `input`: a `.pvd` file, or a directory with `series.pvd`, `frame_*.csv`
 /// or `frame_*.vtu`. Returns the frames and the directory they were found in.
-fn discover(input: &Path) -> Result<(Vec<Source>, PathBuf)> {
+pub(crate) fn discover(input: &Path) -> Result<(Vec<Source>, PathBuf)> {
     if !input.exists() {
         bail!("{} does not exist", input.display());
     }

@@ -19,6 +19,8 @@
 //! - **Probes** ([`ProbeWriter`]): one `probes.csv` time series of gauges and sensors, `t_s` then
 //!   one column per probe value, appended row by row as a run goes; [`read_probes`] reads it.
 //!
+//! - **Surfaces** ([`SurfaceMesh`], [`write_mesh`]): triangle meshes as `.vtu`, `.obj` or `.ply`.
+//!
 //! What it is not: it knows nothing about scenes, solvers or units, never decides *when* to write,
 //! and is not a general VTK library (it writes exactly one layout and reads that layout back).
 //! All failures are reported as [`IoError`] values naming the path involved; nothing panics on
@@ -61,8 +63,10 @@
 #![warn(missing_docs)]
 
 mod probes;
+mod surface;
 
 pub use probes::{PROBES_FILE_NAME, ProbeSeries, ProbeWriter, read_probes};
+pub use surface::{MeshFormat, SurfaceMesh, read_surface, write_mesh};
 
 use std::fmt;
 use std::fs::{self, File};
@@ -602,8 +606,8 @@ pub fn write_csv(path: impl AsRef<Path>, frame: &Frame<'_>) -> Result<(), IoErro
 }
 
 /// Writes a ParaView `.pvd` collection listing `entries` (`(time, file name relative to the
-/// collection)`), atomically.
-fn write_pvd(path: &Path, entries: &[(f64, String)]) -> Result<(), IoError> {
+/// collection)`), atomically: the series file of any set of frames (particles or surfaces).
+pub fn write_pvd(path: &Path, entries: &[(f64, String)]) -> Result<(), IoError> {
     let mut text = String::from(
         "<?xml version=\"1.0\"?>\n\
          <VTKFile type=\"Collection\" version=\"0.1\" byte_order=\"LittleEndian\">\n\
