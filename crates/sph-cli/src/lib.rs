@@ -177,6 +177,10 @@ pub struct RunArgs {
     /// At the end, draw the last state to preview.png in the output directory.
     #[arg(long)]
     pub preview: bool,
+    /// Also reconstruct the water surface of every frame written (as `sph mesh` does with its
+    /// defaults) into DIR/surface: `surface_NNNNNN.vtu` and `surface.pvd`.
+    #[arg(long)]
+    pub mesh: bool,
     /// Write `checkpoint.bin` into the output directory every K steps and after the last step
     /// (atomically: an old checkpoint stays intact until the new one is complete), so that
     /// `sph resume DIR` can continue the run bit for bit after it was stopped or killed.

@@ -183,6 +183,53 @@ pub fn reconstruct(positions: &[Vec3], parameters: &SurfaceParameters) -> Result
     })
 }
 
+/// The surfaces `sph run --mesh` writes beside the frames: one `.vtu` per frame in
+/// `DIR/surface`, listed in `surface.pvd`.
+pub(crate) struct SurfaceSeries {
+    dir: PathBuf,
+    parameters: SurfaceParameters,
+    entries: Vec<(f64, String)>,
+}
+
+impl SurfaceSeries {
+    /// Surfaces into `dir` with the defaults of `sph mesh` for particles of `spacing`, continuing
+    /// after the first `frames` entries of an existing `surface.pvd` (a resumed run).
+    pub(crate) fn open(dir: PathBuf, spacing: f32, frames: usize) -> Result<Self> {
+        std::fs::create_dir_all(&dir)
+            .with_context(|| format!("cannot create the output directory {}", dir.display()))?;
+        let pvd = dir.join("surface.pvd");
+        let mut entries: Vec<(f64, String)> = if frames > 0 && pvd.is_file() {
+            sph_io::read_pvd(&pvd)?
+                .into_iter()
+                .map(|(t, path)| {
+                    let name = path.file_name().map(|n| n.to_string_lossy().into_owned());
+                    (t, name.unwrap_or_default())
+                })
+                .collect()
+        } else {
+            Vec::new()
+        };
+        entries.truncate(frames);
+        Ok(Self {
+            dir,
+            parameters: SurfaceParameters::new(0.5 * spacing, 2.0, 0.75, 0.6)?,
+            entries,
+        })
+    }
+
+    /// Meshes one frame and lists it.
+    pub(crate) fn write(&mut self, time: f64, positions: &[Vec3]) -> Result<()> {
+        let mesh = reconstruct(positions, &self.parameters)?;
+        let name = mesh_file_name(self.entries.len(), MeshFormat::Vtu);
+        let path = self.dir.join(&name);
+        sph_io::write_mesh(&path, &mesh, MeshFormat::Vtu)
+            .with_context(|| format!("cannot write {}", path.display()))?;
+        self.entries.push((time, name));
+        sph_io::write_pvd(&self.dir.join("surface.pvd"), &self.entries)?;
+        Ok(())
+    }
+}
+
 /// The mesh file of frame `k` in `format`.
 pub fn mesh_file_name(k: usize, format: MeshFormat) -> String {
     format!("surface_{k:06}.{}", format.extension())

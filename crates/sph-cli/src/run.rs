@@ -84,12 +84,13 @@ pub struct RunSummary {
 
 enum Output {
     None,
-    Series(SeriesWriter),
+    /// The frames, and with `--mesh` their surfaces.
+    Series(SeriesWriter, Option<crate::mesh::SurfaceSeries>),
 }
 
 impl Output {
     fn write(&mut self, snapshot: &Snapshot) -> Result<()> {
-        if let Output::Series(writer) = self {
+        if let Output::Series(writer, surfaces) = self {
             writer.write_frame(&Frame {
                 time: snapshot.time,
                 positions: &snapshot.positions,
@@ -97,8 +98,27 @@ impl Output {
                 densities: &snapshot.densities,
                 pressures: &snapshot.pressures,
             })?;
+            if let Some(surfaces) = surfaces {
+                surfaces.write(snapshot.time, &snapshot.positions)?;
+            }
         }
         Ok(())
+    }
+
+    /// Adds the surfaces of `sph run --mesh` to a series (nothing without frames).
+    fn with_surfaces(self, mesh: bool, spacing: f32) -> Result<Self> {
+        Ok(match self {
+            Output::Series(writer, None) if mesh => {
+                let frames = writer.frames_written();
+                let surfaces = crate::mesh::SurfaceSeries::open(
+                    writer.dir().join("surface"),
+                    spacing,
+                    frames,
+                )?;
+                Output::Series(writer, Some(surfaces))
+            }
+            other => other,
+        })
     }
 }
 
@@ -200,6 +220,7 @@ struct Plan {
     profile: bool,
     quiet: bool,
     preview: bool,
+    mesh: bool,
 }
 
 /// Running sums for the summary (carried across a resume).
@@ -254,6 +275,7 @@ impl Plan {
             ),
             ("profile", self.profile.to_string()),
             ("preview", self.preview.to_string()),
+            ("mesh", self.mesh.to_string()),
             ("frames_written", frames.to_string()),
             ("error_sum", totals.error_sum.to_string()),
             ("error_max", totals.error_max.to_string()),
@@ -315,6 +337,8 @@ impl Plan {
             profile: parse("profile", get("profile")?)?,
             quiet: false,
             preview: parse("preview", get("preview")?)?,
+            // Checkpoints written before `--mesh` existed have no entry.
+            mesh: checkpoint.metadata("mesh").is_some_and(|v| v == "true"),
         };
         let totals = Totals {
             error_sum: float("error_sum")?,
@@ -402,6 +426,7 @@ fn run_in_pool(args: &RunArgs, threads: usize) -> Result<ExitCode> {
         profile: args.profile,
         quiet: args.quiet,
         preview: args.preview,
+        mesh: args.mesh,
     };
     let setup = plan.build()?;
     plan.every = match args.every {
@@ -424,13 +449,17 @@ fn run_in_pool(args: &RunArgs, threads: usize) -> Result<ExitCode> {
     // The output directory is checked before the (possibly long) set-up and the first step.
     let output = match plan.format {
         OutputFormat::None => Output::None,
-        OutputFormat::Vtk => Output::Series(create_series(&plan.out_dir, Format::Vtk)?),
-        OutputFormat::Csv => Output::Series(create_series(&plan.out_dir, Format::Csv)?),
-    };
+        OutputFormat::Vtk => Output::Series(create_series(&plan.out_dir, Format::Vtk)?, None),
+        OutputFormat::Csv => Output::Series(create_series(&plan.out_dir, Format::Csv)?, None),
+    }
+    .with_surfaces(plan.mesh, setup.spacing)?;
+    if plan.mesh && plan.format == OutputFormat::None {
+        anyhow::bail!("--mesh meshes the frames written: it needs --format vtk or csv");
+    }
     if plan.format == OutputFormat::None && plan.checkpoint_every.is_some() {
         create_series(&plan.out_dir, Format::Csv)?; // only to check the directory for checkpoints
     }
-    if let Output::Series(writer) = &output {
+    if let Output::Series(writer, _) = &output {
         write_boundary(&setup.config, writer)?;
     }
     let probes = ProbeRecorder::open(&setup, &plan.out_dir, None)?;
@@ -526,9 +555,11 @@ pub(crate) fn resume(args: &ResumeArgs) -> Result<ExitCode> {
                     SeriesWriter::resume(&plan.out_dir, format, frames).with_context(|| {
                         format!("cannot continue the series in {}", plan.out_dir.display())
                     })?,
+                    None,
                 )
             }
-        };
+        }
+        .with_surfaces(plan.mesh, setup.spacing)?;
         let simulation = Simulation::resume(setup.config.clone(), checkpoint)
             .with_context(|| format!("cannot resume from {}", path.display()))?;
         let probes = ProbeRecorder::open(&setup, &plan.out_dir, Some(simulation.time()))?;
@@ -597,7 +628,7 @@ fn execute(
     };
     let frames = |output: &Output| match output {
         Output::None => 0,
-        Output::Series(w) => w.frames_written(),
+        Output::Series(w, _) => w.frames_written(),
     };
     // The steps whose state is on disk as a frame and as a checkpoint (a resumed run's
     // starting state is its checkpoint).
@@ -715,7 +746,7 @@ fn execute(
         frames_written: frames(&output),
         output_dir: match &output {
             Output::None => None,
-            Output::Series(w) => Some(w.dir().display().to_string()),
+            Output::Series(w, _) => Some(w.dir().display().to_string()),
         },
         probes_file: probes
             .as_ref()

@@ -141,3 +141,51 @@ fn bad_mesh_settings_are_refused() {
         text(&o.stderr)
     );
 }
+
+#[test]
+fn run_with_mesh_writes_a_surface_beside_every_frame() {
+    let tmp = tempfile::tempdir().unwrap();
+    let out = tmp.path().join("dam");
+    ok(&sph(&[
+        "run",
+        "dam_break",
+        "--steps",
+        "200",
+        "--every",
+        "100",
+        "--mesh",
+        "--quiet",
+        "--out",
+        out.to_str().unwrap(),
+    ]));
+    let frames = sph_io::read_pvd(out.join("series.pvd")).unwrap();
+    let surfaces = sph_io::read_pvd(out.join("surface/surface.pvd")).unwrap();
+    assert_eq!(frames.len(), 3);
+    assert_eq!(
+        frames.iter().map(|f| f.0).collect::<Vec<_>>(),
+        surfaces.iter().map(|s| s.0).collect::<Vec<_>>(),
+        "one surface per frame, at its time"
+    );
+    for (_, path) in surfaces {
+        assert!(
+            sph_io::read_surface(&path).unwrap().is_closed(),
+            "{}",
+            path.display()
+        );
+    }
+    let o = sph(&[
+        "run",
+        "dam_break",
+        "--steps",
+        "1",
+        "--format",
+        "none",
+        "--mesh",
+    ]);
+    assert_eq!(o.status.code(), Some(1));
+    assert!(
+        text(&o.stderr).contains("--mesh meshes the frames written"),
+        "{}",
+        text(&o.stderr)
+    );
+}
