@@ -57,7 +57,9 @@ fn the_scene_puts_tank_water_box_and_probes_where_the_benchmark_does() {
     };
     for (name, x) in expected_heights {
         match probe(name) {
-            ProbeKind::Height { foot, axis, length } => {
+            ProbeKind::Height {
+                foot, axis, length, ..
+            } => {
                 assert_eq!(foot.to_array(), [x, 0.5, 0.0], "{name}");
                 assert_eq!(
                     (axis, length),

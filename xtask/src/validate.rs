@@ -268,8 +268,10 @@ fn simulate(
 /// The figures of one run (or of the experiment) that the table compares.
 #[derive(Clone, Debug, Default)]
 struct Figures {
-    /// RMS height error (m) per gauge over the run's samples up to 6 s.
+    /// RMS height error (m) per gauge over the run's samples up to 6 s: the highest crossing
+    /// (H1–H4) and the water connected to the floor (H1_wire–H4_wire, as a wave probe reads).
     height_rms: [Option<f64>; 4],
+    wire_rms: [Option<f64>; 4],
     /// P1 first above 1 kPa (s).
     p1_arrival: Option<f64>,
     /// (peak Pa, time s) of P1 and P2 in the first impact.
@@ -289,13 +291,11 @@ fn peak(series: &Series, column: &[f64]) -> Option<(f64, f64)> {
 
 fn figures(run: &Series, experiment: &Series) -> Figures {
     let mut f = Figures::default();
-    for (k, name) in HEIGHTS.iter().enumerate() {
-        let (Some(sim), Some(exp)) = (
-            run.column(&format!("{name}_m")),
-            experiment.column(&format!("{name}_m")),
-        ) else {
-            continue;
-        };
+    let rms = |column: &str, gauge: &str| -> Option<f64> {
+        let (sim, exp) = (
+            run.column(column)?,
+            experiment.column(&format!("{gauge}_m"))?,
+        );
         let (mut sum, mut n) = (0.0, 0usize);
         for (t, v) in run.times.iter().zip(&sim) {
             if let Some(e) = experiment.at(&exp, *t) {
@@ -303,7 +303,13 @@ fn figures(run: &Series, experiment: &Series) -> Figures {
                 n += 1;
             }
         }
-        f.height_rms[k] = (n > 0).then(|| (sum / n as f64).sqrt());
+        (n > 0).then(|| (sum / n as f64).sqrt())
+    };
+    for (k, name) in HEIGHTS.iter().enumerate() {
+        f.height_rms[k] = rms(&format!("{name}_m"), name);
+        // The experiment's own reading serves as both (it has one per gauge).
+        f.wire_rms[k] = rms(&format!("{name}_wire_m"), name)
+            .or_else(|| std::ptr::eq(run, experiment).then_some(0.0));
     }
     if let Some(p1) = run.column("P1_Pa") {
         f.p1_arrival = run
@@ -427,16 +433,19 @@ fn write_tables(
 ) -> Result<()> {
     let mut csv = String::from(
         "method,spacing_m,particles,threads,status,steps,wall_s,H1_rms_m,H2_rms_m,H3_rms_m,H4_rms_m,\
-         H_rms_mean_m,P1_arrival_s,P1_peak_Pa,P1_peak_t_s,P2_peak_Pa,P2_peak_t_s\n",
+         H_rms_mean_m,H1_wire_rms_m,H2_wire_rms_m,H3_wire_rms_m,H4_wire_rms_m,H_wire_rms_mean_m,\
+         P1_arrival_s,P1_peak_Pa,P1_peak_t_s,P2_peak_Pa,P2_peak_t_s\n",
     );
     let mut json = Vec::new();
-    let mean_rms = |f: &Figures| {
-        let v: Vec<f64> = f.height_rms.iter().flatten().copied().collect();
+    let mean = |values: &[Option<f64>; 4]| {
+        let v: Vec<f64> = values.iter().flatten().copied().collect();
         (!v.is_empty()).then(|| v.iter().sum::<f64>() / v.len() as f64)
     };
+    let mean_rms = |f: &Figures| mean(&f.height_rms);
+    let mean_wire = |f: &Figures| mean(&f.wire_rms);
     for (r, f) in rows {
         csv.push_str(&format!(
-            "{},{},{},{},{},{},{:.1},{},{},{},{},{},{},{},{},{},{}\n",
+            "{},{},{},{},{},{},{:.1},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{}\n",
             r.method,
             r.spacing,
             r.particles,
@@ -449,6 +458,11 @@ fn write_tables(
             opt(f.height_rms[2], 4),
             opt(f.height_rms[3], 4),
             opt(mean_rms(f), 4),
+            opt(f.wire_rms[0], 4),
+            opt(f.wire_rms[1], 4),
+            opt(f.wire_rms[2], 4),
+            opt(f.wire_rms[3], 4),
+            opt(mean_wire(f), 4),
             opt(f.p1_arrival, 4),
             opt(f.p1_peak.map(|p| p.0), 0),
             opt(f.p1_peak.map(|p| p.1), 4),
@@ -457,6 +471,7 @@ fn write_tables(
         ));
         let mut record = r.to_json();
         record["height_rms_m"] = serde_json::json!(f.height_rms);
+        record["wire_height_rms_m"] = serde_json::json!(f.wire_rms);
         record["p1_arrival_s"] = serde_json::json!(f.p1_arrival);
         record["p1_peak_pa"] = serde_json::json!(f.p1_peak.map(|p| p.0));
         record["p1_peak_t_s"] = serde_json::json!(f.p1_peak.map(|p| p.1));
@@ -483,8 +498,10 @@ fn write_tables(
     let mut md = format!(
         "# SPHERIC Test 2: measured\n\n`{}` on {} ({}). Experiment: P1 above 1 kPa at {exp_arrival:.3} s, \
          P1 peak {:.2} kPa at {:.3} s, P2 peak {:.2} kPa at {:.3} s.\n\n\
-         | run | particles | wall s | H1–H4 RMS (m) | mean RMS (m, % of 0.55 m) | P1 arrival (s, error ms) | P1 peak (kPa, error) | P2 peak (kPa, error) | status |\n\
-         |---|---|---|---|---|---|---|---|---|\n",
+         Heights: the RMS of each gauge against the experiment over the run, read as the highest crossing of the \
+         fluid fraction 0.5 (DualSPHysics) and as the water connected to the floor (\"wire\", as a wave probe reads it).\n\n\
+         | run | particles | wall s | H1–H4 RMS (m) | mean (m, % of 0.55 m) | wire H1–H4 RMS (m) | wire mean (m, %) | P1 arrival (s, error ms) | P1 peak (kPa, error) | P2 peak (kPa, error) | status |\n\
+         |---|---|---|---|---|---|---|---|---|---|---|\n",
         crate::command_line(),
         machine.describe(),
         today_utc(),
@@ -494,18 +511,27 @@ fn write_tables(
         exp_p2.1,
     );
     for (r, f) in rows {
-        let rms: Vec<String> = f.height_rms.iter().map(|v| opt(*v, 3)).collect();
-        let mean = mean_rms(f);
+        let list = |values: &[Option<f64>; 4]| {
+            values
+                .iter()
+                .map(|v| opt(*v, 3))
+                .collect::<Vec<_>>()
+                .join(" / ")
+        };
+        let share = |m: Option<f64>| {
+            m.map_or(String::new(), |m| {
+                format!("{m:.3} ({:.1} %)", 100.0 * m / DEPTH)
+            })
+        };
         md.push_str(&format!(
-            "| {} | {} | {:.0} | {} | {} | {} | {} | {} | {} |\n",
+            "| {} | {} | {:.0} | {} | {} | {} | {} | {} | {} | {} | {} |\n",
             r.label(),
             r.particles,
             r.wall_s,
-            rms.join(" / "),
-            mean.map_or(String::new(), |m| format!(
-                "{m:.3} ({:.1} %)",
-                100.0 * m / DEPTH
-            )),
+            list(&f.height_rms),
+            share(mean_rms(f)),
+            list(&f.wire_rms),
+            share(mean_wire(f)),
             f.p1_arrival.map_or("never".into(), |t| format!(
                 "{t:.3} ({:+.0})",
                 1e3 * (t - exp_arrival)
@@ -530,10 +556,12 @@ fn write_tables(
         TARGET_P2_PEAK * 100.0
     ));
     for (r, f) in rows {
-        let heights_ok = f
-            .height_rms
-            .iter()
-            .all(|v| v.is_some_and(|v| v <= TARGET_HEIGHT_RMS));
+        let within = |values: &[Option<f64>; 4]| {
+            values
+                .iter()
+                .all(|v| v.is_some_and(|v| v <= TARGET_HEIGHT_RMS))
+        };
+        let (heights_ok, wire_ok) = (within(&f.height_rms), within(&f.wire_rms));
         let arrival_ok = f
             .p1_arrival
             .is_some_and(|t| (t - exp_arrival).abs() <= TARGET_ARRIVAL);
@@ -542,9 +570,10 @@ fn write_tables(
             .is_some_and(|(p, _)| (p / exp_p2.0 - 1.0).abs() <= TARGET_P2_PEAK);
         let verdict = |ok: bool| if ok { "met" } else { "not met" };
         md.push_str(&format!(
-            "- {}: heights {}, P1 arrival {}, P2 peak {}\n",
+            "- {}: heights {} (wire reading {}), P1 arrival {}, P2 peak {}\n",
             r.label(),
             verdict(heights_ok),
+            verdict(wire_ok),
             verdict(arrival_ok),
             verdict(p2_ok)
         ));
@@ -714,6 +743,7 @@ mod tests {
         let (p2, t2) = f.p2_peak.unwrap();
         assert!((p2 - 8130.0).abs() < 10.0 && (t2 - 0.426).abs() < 0.001);
         assert!(f.height_rms.iter().all(|v| *v == Some(0.0)));
+        assert!(f.wire_rms.iter().all(|v| *v == Some(0.0)));
     }
 
     #[test]

@@ -99,6 +99,11 @@ pub enum ProbeSpec {
         /// The line's direction (with `at`): `X`, `Y` or `Z`; default the axis opposite gravity.
         #[serde(default)]
         axis: Option<AxisName>,
+        /// Which crossing is the surface: `Highest` (default; DualSPHysics' gauges: a jet passing
+        /// above counts) or `Connected` (the top of the water touching the line's foot, as a
+        /// wave probe's wire reads it).
+        #[serde(default)]
+        surface: Option<SurfaceName>,
     },
     /// The fluid's velocity (m/s) at a point, interpolated like `Pressure`. Columns
     /// `NAME_x_m_s`, `NAME_y_m_s`, `NAME_z_m_s`.
@@ -121,6 +126,15 @@ pub enum ProbeSpec {
         #[serde(default)]
         wall: Option<WallName>,
     },
+}
+
+/// How a height gauge reads the surface (see `sph_solver::probes::SurfaceRule`).
+#[derive(Clone, Copy, Debug, Deserialize, PartialEq, Eq)]
+pub enum SurfaceName {
+    /// The highest crossing of the fluid fraction 0.5.
+    Highest,
+    /// The first crossing going up from the foot.
+    Connected,
 }
 
 /// A coordinate axis.

@@ -2,12 +2,12 @@
 
 use crate::format::{
     AxisName, Eos, FluidBlock, InitialDensity, IntegratorName, KernelFamilyName, MethodName,
-    ProbeSpec, Scene, Vector, WallName, WallsName,
+    ProbeSpec, Scene, SurfaceName, Vector, WallName, WallsName,
 };
 use crate::locate::{Segment, locate};
 use crate::{Location, SceneError};
 use glam::Vec3;
-use sph_solver::probes::{Probe, ProbeKind};
+use sph_solver::probes::{Probe, ProbeKind, SurfaceRule};
 use sph_solver::{
     BoxContainer, EquationOfState, Face, Integrator, KernelFamily, Method, NeighborAlgorithm,
     Obstacle, PressureSolverSettings, Solid, SolverConfig, TimeStepping, WallModel,
@@ -808,7 +808,14 @@ impl LoadedScene {
                 ProbeSpec::Velocity { at, .. } => ProbeKind::Velocity {
                     at: point("at", *at)?,
                 },
-                ProbeSpec::Height { x, z, at, axis, .. } => {
+                ProbeSpec::Height {
+                    x,
+                    z,
+                    at,
+                    axis,
+                    surface,
+                    ..
+                } => {
                     let Some(c) = container else {
                         return Err(self.invalid(
                             &[Field("probes"), Field("list"), Index(i)],
@@ -855,6 +862,10 @@ impl LoadedScene {
                         foot,
                         axis,
                         length: c.max[axis] - foot[axis],
+                        surface: match surface {
+                            None | Some(SurfaceName::Highest) => SurfaceRule::Highest,
+                            Some(SurfaceName::Connected) => SurfaceRule::Connected,
+                        },
                     }
                 }
                 ProbeSpec::Force { obstacle, wall, .. } => {

@@ -12,8 +12,10 @@
 //!   it (`GaugeSwl`): the fluid fraction `φ(x) = Σ_j V_j W(x − x_j) + ρ_b(x)/ρ0` (the solids
 //!   count as the fluid at rest they model, so that a wet floor reads 0, not a half-empty kernel)
 //!   is sampled every quarter spacing along the line, and the height is the highest point where
-//!   it crosses 0.5, interpolated linearly, measured from the line's foot. The line stops one
-//!   support short of its far end (where a wall would read as fluid).
+//!   it crosses 0.5 ([`SurfaceRule::Highest`]; or the first crossing going up,
+//!   [`SurfaceRule::Connected`], as a wave probe's wire reads it), interpolated linearly,
+//!   measured from the line's foot. The line stops one support short of its far end (where a
+//!   wall would read as fluid).
 //! - [`ProbeKind::Force`]: the fluid's force on one solid, `F = Σ_i m (p_i/ρ_i²) ∇ρ_S(x_i)`
 //!   (the reaction of the boundary pressure term every method applies, Akinci et al. 2012
 //!   eq. 10, restricted to that solid by [`WallBoundary::for_solid`]). The solids are free-slip
@@ -47,6 +49,8 @@ pub enum ProbeKind {
         axis: usize,
         /// How far the line reaches (m).
         length: f32,
+        /// Which crossing of the fluid fraction is the surface.
+        surface: SurfaceRule,
     },
     /// Velocity (m/s, three components) at a point.
     Velocity {
@@ -58,6 +62,18 @@ pub enum ProbeKind {
         /// The solid.
         solid: Solid,
     },
+}
+
+/// Which crossing of the fluid fraction along a height gauge's line is the free surface.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub enum SurfaceRule {
+    /// The highest crossing (DualSPHysics' `GaugeSwl`): a jet or a sheet of spray passing above
+    /// the water reads as the surface.
+    #[default]
+    Highest,
+    /// The top of the water connected to the line's foot: the first crossing going up, as a
+    /// wave probe's wire (wetted from the bottom) reads it; water detached above does not count.
+    Connected,
 }
 
 /// A named probe.
@@ -207,13 +223,17 @@ impl ProbeSet {
                         .map(|c| shepard(kernel, state, at, |j| state.velocities[j][c] as f64));
                     out.extend(v);
                 }
-                ProbeKind::Height { foot, axis, length } => out.push(height(
-                    kernel,
-                    state,
-                    self.walls.as_ref(),
+                ProbeKind::Height {
                     foot,
                     axis,
                     length,
+                    surface,
+                } => out.push(height(
+                    kernel,
+                    state,
+                    self.walls.as_ref(),
+                    (foot, axis, length),
+                    surface,
                 )),
                 ProbeKind::Force { .. } => {
                     let force = solid
@@ -267,14 +287,13 @@ fn shepard<K: Kernel>(kernel: &K, state: &State, at: Vec3, f: impl Fn(usize) -> 
     }
 }
 
-/// The free-surface height along the gauge line (see the module doc).
+/// The free-surface height along the gauge line `(foot, axis, length)` (see the module doc).
 fn height<K: Kernel>(
     kernel: &K,
     state: &State,
     walls: Option<&WallBoundary>,
-    foot: Vec3,
-    axis: usize,
-    length: f32,
+    (foot, axis, length): (Vec3, usize, f32),
+    surface: SurfaceRule,
 ) -> f64 {
     let h = kernel.support();
     let spacing = (state.mass / state.rest_density).cbrt();
@@ -297,34 +316,44 @@ fn height<K: Kernel>(
     let samples = (length / step).ceil().max(1.0) as usize;
     let mut direction = Vec3::ZERO;
     direction[axis] = 1.0;
-    let fraction = |k: usize| -> f64 {
-        let t = (k as f32 * step).min(length);
-        let x = foot + direction * t;
-        let mut phi = walls.map_or(0.0, |w| w.density(x) as f64 / state.rest_density as f64);
-        for &(j, along) in &near {
-            if (along - t).abs() < h {
-                let r = (x - state.positions[j]).length();
-                if r < h {
-                    phi += state.volume(j) * kernel.value(r) as f64;
+    let at = |k: usize| (k as f32 * step).min(length);
+    let phi: Vec<f64> = (0..=samples)
+        .map(|k| {
+            let x = foot + direction * at(k);
+            let mut phi = walls.map_or(0.0, |w| w.density(x) as f64 / state.rest_density as f64);
+            for &(j, along) in &near {
+                if (along - at(k)).abs() < h {
+                    let r = (x - state.positions[j]).length();
+                    if r < h {
+                        phi += state.volume(j) * kernel.value(r) as f64;
+                    }
                 }
             }
-        }
-        phi
+            phi
+        })
+        .collect();
+    // The crossing between samples k (wet) and k + 1 (dry), interpolated linearly.
+    let crossing = |k: usize| {
+        let (t0, t1) = (at(k) as f64, at(k + 1) as f64);
+        t0 + (phi[k] - SURFACE_FRACTION) / (phi[k] - phi[k + 1]) * (t1 - t0)
     };
-    let mut above = fraction(samples);
-    if above >= SURFACE_FRACTION {
-        return length as f64;
-    }
-    for k in (0..samples).rev() {
-        let phi = fraction(k);
-        if phi >= SURFACE_FRACTION {
-            let t0 = k as f64 * step as f64;
-            let t1 = ((k + 1) as f64 * step as f64).min(length as f64);
-            return t0 + (phi - SURFACE_FRACTION) / (phi - above) * (t1 - t0);
+    let wet = |k: usize| phi[k] >= SURFACE_FRACTION;
+    match surface {
+        SurfaceRule::Highest => {
+            if wet(samples) {
+                return length as f64;
+            }
+            (0..samples).rev().find(|&k| wet(k)).map_or(0.0, crossing)
         }
-        above = phi;
+        SurfaceRule::Connected => {
+            if !wet(0) {
+                return 0.0;
+            }
+            (0..samples)
+                .find(|&k| !wet(k + 1))
+                .map_or(length as f64, crossing)
+        }
     }
-    0.0
 }
 
 /// `Σ_i m (p_i/ρ_i²) ∇ρ_S(x_i)`: the pressure force of the fluid on the solid `S`.
@@ -383,6 +412,7 @@ mod tests {
                     foot: Vec3::new(0.25, 0.0, 0.25),
                     axis: 1,
                     length: 1.0,
+                    surface: SurfaceRule::Highest,
                 },
             }],
         )
@@ -408,6 +438,7 @@ mod tests {
                     foot: Vec3::new(x, 0.0, 0.25),
                     axis: 1,
                     length: 1.0,
+                    surface: SurfaceRule::Highest,
                 },
             };
             let probes = ProbeSet::new(&config, vec![gauge(0.4), gauge(0.1)]).unwrap();
@@ -423,6 +454,37 @@ mod tests {
                 heights[1]
             );
         }
+    }
+
+    #[test]
+    fn a_connected_gauge_ignores_water_above_that_does_not_touch_the_water_below() {
+        let s = 0.05;
+        let config = resting_config(s);
+        // A 0.2 m layer on the floor and a 0.1 m slab floating from 0.5 to 0.6 m.
+        let mut positions = lattice_block(Vec3::ZERO, [10, 4, 10], s);
+        positions.extend(lattice_block(Vec3::new(0.0, 0.5, 0.0), [10, 2, 10], s));
+        let n = positions.len();
+        let sim = Simulation::new(config.clone(), positions, vec![Vec3::ZERO; n]).unwrap();
+        let gauge = |name: &str, surface| Probe {
+            name: name.into(),
+            kind: ProbeKind::Height {
+                foot: Vec3::new(0.25, 0.0, 0.25),
+                axis: 1,
+                length: 1.0,
+                surface,
+            },
+        };
+        let probes = ProbeSet::new(
+            &config,
+            vec![
+                gauge("highest", SurfaceRule::Highest),
+                gauge("connected", SurfaceRule::Connected),
+            ],
+        )
+        .unwrap();
+        let h = probes.read(&sim);
+        assert!((h[0] - 0.6).abs() < 0.5 * s as f64, "highest: {}", h[0]);
+        assert!((h[1] - 0.2).abs() < 0.5 * s as f64, "connected: {}", h[1]);
     }
 
     #[test]
