@@ -8,7 +8,8 @@
 //!
 //! - `runs/METHOD_SPACING.csv`: the probe series of each run (the `probes.csv` of `sph run`) and
 //!   `runs/METHOD_SPACING.json`: its particles, steps, wall time and status. With `--reuse`, a run
-//!   whose two files exist is read instead of run again (to add a resolution to a table).
+//!   whose two files exist is read instead of run again (to add a resolution to a table); with
+//!   `--skip-missing` too, absent runs are left out instead of run.
 //! - `results.csv`, `results.json`, `summary.md`: one row per run, the targets and the verdicts.
 //! - `heights.svg/png` (H1–H4) and `pressures.svg/png` (P1–P8): every run against the experiment.
 
@@ -64,6 +65,10 @@ pub struct Args {
     /// Read runs already in the output folder instead of running them again.
     #[arg(long)]
     reuse: bool,
+    /// With --reuse: leave the runs that are not in the output folder out of the table instead
+    /// of running them (to table runs made by several invocations).
+    #[arg(long, requires = "reuse")]
+    skip_missing: bool,
     /// A smoke run: WCSPH at 0.05 m for 0.6 s (the first impact), into target/validate-quick.
     #[arg(long)]
     quick: bool,
@@ -363,7 +368,16 @@ pub fn run(args: Args) -> Result<()> {
                 run_file(&out, method.name(), spacing, "csv"),
                 run_file(&out, method.name(), spacing, "json"),
             );
-            let record = if args.reuse && csv.exists() && json.exists() {
+            let present = csv.exists() && json.exists();
+            if args.skip_missing && !present {
+                eprintln!(
+                    "{} at {spacing} m: not in {}, left out",
+                    method.name(),
+                    out.display()
+                );
+                continue;
+            }
+            let record = if args.reuse && present {
                 let text = std::fs::read_to_string(&json)?;
                 RunRecord::from_json(&serde_json::from_str(&text)?)
                     .with_context(|| format!("{} is not a run record", json.display()))?

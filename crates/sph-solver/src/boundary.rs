@@ -204,7 +204,7 @@ impl WallBoundary {
     /// this boundary's gradient is the pressure force on that solid alone, and the forces on all
     /// solids add up to the whole boundary's. Boundary particles of a wall are those beyond its
     /// plane (the edges' and corners' particles count for each wall they lie beyond); a density
-    /// map wall gives its share of the product-rule gradient of [`DensityMaps::at`].
+    /// map wall gives its share of the product-rule gradient of the density maps (`DensityMaps::at`).
     ///
     /// `None` when the solid does not exist or exerts no pressure force (walls that only
     /// project).
