@@ -36,6 +36,8 @@ const DEPTH: f64 = 0.55;
 const ARRIVAL_THRESHOLD: f64 = 1000.0;
 /// The first impact's peaks are looked for before this time (s).
 const FIRST_IMPACT_END: f64 = 1.0;
+/// The window (s) after the first impact over which P1–P4's mean levels are compared.
+const MEAN_WINDOW: (f64, f64) = (0.6, 3.0);
 const HEIGHTS: [&str; 4] = ["H1", "H2", "H3", "H4"];
 const PRESSURES: [&str; 8] = ["P1", "P2", "P3", "P4", "P5", "P6", "P7", "P8"];
 
@@ -279,6 +281,9 @@ struct Figures {
     wire_rms: [Option<f64>; 4],
     /// P1 first above 1 kPa (s).
     p1_arrival: Option<f64>,
+    /// P1–P4's mean over [`MEAN_WINDOW`] over the experiment's (the level after the impact,
+    /// without its spikes).
+    face_ratio: [Option<f64>; 4],
     /// (peak Pa, time s) of P1 and P2 in the first impact.
     p1_peak: Option<(f64, f64)>,
     p2_peak: Option<(f64, f64)>,
@@ -315,6 +320,28 @@ fn figures(run: &Series, experiment: &Series) -> Figures {
         // The experiment's own reading serves as both (it has one per gauge).
         f.wire_rms[k] = rms(&format!("{name}_wire_m"), name)
             .or_else(|| std::ptr::eq(run, experiment).then_some(0.0));
+    }
+    let window_mean = |series: &Series, column: &[f64]| {
+        let values: Vec<f64> = series
+            .times
+            .iter()
+            .zip(column)
+            .filter(|(t, _)| (MEAN_WINDOW.0..MEAN_WINDOW.1).contains(*t))
+            .map(|(_, v)| *v)
+            .collect();
+        let covers = series
+            .times
+            .last()
+            .is_some_and(|t| *t >= MEAN_WINDOW.1 - 0.01);
+        (covers && !values.is_empty()).then(|| values.iter().sum::<f64>() / values.len() as f64)
+    };
+    for (k, name) in PRESSURES[..4].iter().enumerate() {
+        let column = format!("{name}_Pa");
+        if let (Some(sim), Some(exp)) = (run.column(&column), experiment.column(&column)) {
+            f.face_ratio[k] = window_mean(run, &sim)
+                .zip(window_mean(experiment, &exp))
+                .map(|(s, e)| s / e);
+        }
     }
     if let Some(p1) = run.column("P1_Pa") {
         f.p1_arrival = run
@@ -448,7 +475,8 @@ fn write_tables(
     let mut csv = String::from(
         "method,spacing_m,particles,threads,status,steps,wall_s,H1_rms_m,H2_rms_m,H3_rms_m,H4_rms_m,\
          H_rms_mean_m,H1_wire_rms_m,H2_wire_rms_m,H3_wire_rms_m,H4_wire_rms_m,H_wire_rms_mean_m,\
-         P1_arrival_s,P1_peak_Pa,P1_peak_t_s,P2_peak_Pa,P2_peak_t_s\n",
+         P1_arrival_s,P1_peak_Pa,P1_peak_t_s,P2_peak_Pa,P2_peak_t_s,P1_mean_ratio,P2_mean_ratio,\
+         P3_mean_ratio,P4_mean_ratio\n",
     );
     let mut json = Vec::new();
     let mean = |values: &[Option<f64>; 4]| {
@@ -459,7 +487,7 @@ fn write_tables(
     let mean_wire = |f: &Figures| mean(&f.wire_rms);
     for (r, f) in rows {
         csv.push_str(&format!(
-            "{},{},{},{},{},{},{:.1},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{}\n",
+            "{},{},{},{},{},{},{:.1},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{}\n",
             r.method,
             r.spacing,
             r.particles,
@@ -482,10 +510,15 @@ fn write_tables(
             opt(f.p1_peak.map(|p| p.1), 4),
             opt(f.p2_peak.map(|p| p.0), 0),
             opt(f.p2_peak.map(|p| p.1), 4),
+            opt(f.face_ratio[0], 3),
+            opt(f.face_ratio[1], 3),
+            opt(f.face_ratio[2], 3),
+            opt(f.face_ratio[3], 3),
         ));
         let mut record = r.to_json();
         record["height_rms_m"] = serde_json::json!(f.height_rms);
         record["wire_height_rms_m"] = serde_json::json!(f.wire_rms);
+        record["p1_p4_mean_ratio"] = serde_json::json!(f.face_ratio);
         record["p1_arrival_s"] = serde_json::json!(f.p1_arrival);
         record["p1_peak_pa"] = serde_json::json!(f.p1_peak.map(|p| p.0));
         record["p1_peak_t_s"] = serde_json::json!(f.p1_peak.map(|p| p.1));
@@ -514,8 +547,8 @@ fn write_tables(
          P1 peak {:.2} kPa at {:.3} s, P2 peak {:.2} kPa at {:.3} s.\n\n\
          Heights: the RMS of each gauge against the experiment over the run, read as the highest crossing of the \
          fluid fraction 0.5 (DualSPHysics) and as the water connected to the floor (\"wire\", as a wave probe reads it).\n\n\
-         | run | particles | wall s | H1–H4 RMS (m) | mean (m, % of 0.55 m) | wire H1–H4 RMS (m) | wire mean (m, %) | P1 arrival (s, error ms) | P1 peak (kPa, error) | P2 peak (kPa, error) | status |\n\
-         |---|---|---|---|---|---|---|---|---|---|---|\n",
+         | run | particles | wall s | H1–H4 RMS (m) | mean (m, % of 0.55 m) | wire H1–H4 RMS (m) | wire mean (m, %) | P1 arrival (s, error ms) | P1 peak (kPa, error) | P2 peak (kPa, error) | P1–P4 mean 0.6–3 s / experiment | status |\n\
+         |---|---|---|---|---|---|---|---|---|---|---|---|\n",
         crate::command_line(),
         machine.describe(),
         today_utc(),
@@ -538,7 +571,7 @@ fn write_tables(
             })
         };
         md.push_str(&format!(
-            "| {} | {} | {:.0} | {} | {} | {} | {} | {} | {} | {} | {} |\n",
+            "| {} | {} | {:.0} | {} | {} | {} | {} | {} | {} | {} | {} | {} |\n",
             r.label(),
             r.particles,
             r.wall_s,
@@ -560,6 +593,11 @@ fn write_tables(
                 p / 1e3,
                 100.0 * (p / exp_p2.0 - 1.0)
             )),
+            f.face_ratio
+                .iter()
+                .map(|v| opt(*v, 2))
+                .collect::<Vec<_>>()
+                .join(" / "),
             r.status,
         ));
     }
@@ -758,6 +796,7 @@ mod tests {
         assert!((p2 - 8130.0).abs() < 10.0 && (t2 - 0.426).abs() < 0.001);
         assert!(f.height_rms.iter().all(|v| *v == Some(0.0)));
         assert!(f.wire_rms.iter().all(|v| *v == Some(0.0)));
+        assert!(f.face_ratio.iter().all(|v| *v == Some(1.0)));
     }
 
     #[test]
