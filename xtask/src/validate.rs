@@ -450,12 +450,14 @@ pub fn run(args: Args) -> Result<()> {
         draw_panels(
             &out.join(format!("{file}.svg")),
             &out.join(format!("{file}.png")),
-            title,
-            &caption,
-            &columns,
-            grid,
-            &experiment,
-            &labelled,
+            &Panels {
+                title,
+                caption: &caption,
+                columns: &columns,
+                grid,
+                experiment: &experiment,
+                runs: &labelled,
+            },
         )?;
     }
     println!("wrote {}", out.display());
@@ -672,25 +674,26 @@ fn decimate(times: &[f64], values: &[f64], scale: f64) -> Vec<(f64, f64)> {
     out
 }
 
-#[allow(clippy::too_many_arguments)]
-fn draw_panels(
-    svg: &Path,
-    png: &Path,
-    title: &str,
-    caption: &str,
-    columns: &[String],
+/// One chart: a panel per probe column, every run over the experiment.
+struct Panels<'a> {
+    title: &'a str,
+    caption: &'a str,
+    columns: &'a [String],
+    /// Panel rows and columns.
     grid: (usize, usize),
-    experiment: &Series,
-    runs: &[(String, &Series)],
-) -> Result<()> {
-    let size = (1600, 380 * grid.0 as u32 + 120);
+    experiment: &'a Series,
+    runs: &'a [(String, &'a Series)],
+}
+
+fn draw_panels(svg: &Path, png: &Path, chart: &Panels<'_>) -> Result<()> {
+    let size = (1600, 380 * chart.grid.0 as u32 + 120);
     save_svg_png(
         svg,
         png,
         size,
         "validation chart",
-        |root| render_panels(root, title, caption, columns, grid, experiment, runs),
-        |root| render_panels(root, title, caption, columns, grid, experiment, runs),
+        |root| render_panels(root, chart),
+        |root| render_panels(root, chart),
     )
 }
 
@@ -699,13 +702,16 @@ type RunPoints<'a> = (usize, &'a String, Vec<(f64, f64)>);
 
 fn render_panels<DB: DrawingBackend>(
     root: &DrawingArea<DB, Shift>,
-    title: &str,
-    caption: &str,
-    columns: &[String],
-    grid: (usize, usize),
-    experiment: &Series,
-    runs: &[(String, &Series)],
+    chart: &Panels<'_>,
 ) -> Result<()> {
+    let Panels {
+        title,
+        caption,
+        columns,
+        grid,
+        experiment,
+        runs,
+    } = *chart;
     root.fill(&WHITE).plot()?;
     header(root, (title, 30), (caption, 15))?;
     let (_, body) = root.split_vertically(100);
