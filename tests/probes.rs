@@ -5,6 +5,8 @@
 //! none` too), which `sph resume` continues row for row.
 
 mod common;
+#[path = "common/hydrostatic.rs"]
+mod hydrostatic;
 
 use sph::scenes::Overrides;
 use sph::solver::Method;
@@ -40,11 +42,7 @@ fn rest_in_tank(method: Method, duration: f64, window: f64) -> Readings {
             ..Overrides::default()
         })
         .expect("bundled scene is valid");
-    setup.config.time_step = match method {
-        Method::Wcsph => 0.0002,
-        Method::Pcisph | Method::Dfsph => 0.002,
-        Method::Pbf => 0.004,
-    };
+    setup.config.time_step = hydrostatic::tank_time_step(method, setup.spacing);
     let config = setup.config.clone();
     let probes = ProbeSet::new(&config, setup.probes.clone()).expect("the tank's probes");
     let columns = probes.columns();

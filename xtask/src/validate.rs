@@ -18,9 +18,9 @@ use crate::machine::{Machine, today_utc};
 use anyhow::{Context, Result, bail};
 use plotters::coord::Shift;
 use plotters::prelude::*;
-use sph_io::ProbeWriter;
+use sph_io::{ProbeSeries, ProbeWriter, read_probes};
 use sph_solver::Method;
-use sph_solver::probes::ProbeSet;
+use sph_solver::probes::{ProbeSchedule, ProbeSet};
 use std::path::{Path, PathBuf};
 use std::time::Instant;
 
@@ -76,64 +76,29 @@ pub struct Args {
     quick: bool,
 }
 
-/// A time series of one run or of the experiment, with one column per probe name.
-#[derive(Clone, Debug)]
-struct Series {
-    times: Vec<f64>,
-    columns: Vec<String>,
-    values: Vec<Vec<f64>>,
-}
+/// A time series of one run or of the experiment: `t_s` then one column per probe (the layout of
+/// `probes.csv`, which the experiment's files share).
+type Series = ProbeSeries;
 
-impl Series {
-    fn column(&self, name: &str) -> Option<Vec<f64>> {
-        let k = self.columns.iter().position(|c| c == name)?;
-        Some(self.values.iter().map(|row| row[k]).collect())
+/// The value of `column` of `series` at `t`, linearly interpolated (`None` outside the series).
+fn value_at(series: &Series, column: &[f64], t: f64) -> Option<f64> {
+    let times = &series.times;
+    let k = times.partition_point(|&x| x < t);
+    if k == 0 {
+        return (times.first() == Some(&t)).then(|| column[0]);
     }
-
-    /// The value of `column` at `t`, linearly interpolated (`None` outside the series).
-    fn at(&self, column: &[f64], t: f64) -> Option<f64> {
-        let k = self.times.partition_point(|&x| x < t);
-        if k == 0 {
-            return (self.times.first() == Some(&t)).then(|| column[0]);
-        }
-        if k == self.times.len() {
-            return None;
-        }
-        let (t0, t1) = (self.times[k - 1], self.times[k]);
-        let f = if t1 > t0 { (t - t0) / (t1 - t0) } else { 0.0 };
-        Some(column[k - 1] + f * (column[k] - column[k - 1]))
+    if k == times.len() {
+        return None;
     }
-}
-
-/// Reads a CSV of numbers with a header (the experiment's files, the runs' probe series).
-fn read_series(path: &Path) -> Result<Series> {
-    let text =
-        std::fs::read_to_string(path).with_context(|| format!("reading {}", path.display()))?;
-    let mut lines = text.lines();
-    let header: Vec<String> = lines
-        .next()
-        .unwrap_or_default()
-        .split(',')
-        .map(str::to_owned)
-        .collect();
-    let (mut times, mut values) = (Vec::new(), Vec::new());
-    for (k, line) in lines.enumerate() {
-        let row: Result<Vec<f64>, _> = line.split(',').map(|v| v.trim().parse()).collect();
-        let row = row.with_context(|| format!("{}:{}", path.display(), k + 2))?;
-        times.push(row[0]);
-        values.push(row[1..].to_vec());
-    }
-    Ok(Series {
-        times,
-        columns: header[1..].to_vec(),
-        values,
-    })
+    let (t0, t1) = (times[k - 1], times[k]);
+    let f = if t1 > t0 { (t - t0) / (t1 - t0) } else { 0.0 };
+    Some(column[k - 1] + f * (column[k] - column[k - 1]))
 }
 
 /// The experiment with columns named like the probes (`H1_m`, `P1_Pa`).
 fn experiment(root: &Path) -> Result<Series> {
-    let heights = read_series(&root.join(DATA).join("kleefsman_2005_heights.csv"))?;
-    let pressures = read_series(&root.join(DATA).join("kleefsman_2005_pressures.csv"))?;
+    let heights = read_probes(root.join(DATA).join("kleefsman_2005_heights.csv"))?;
+    let pressures = read_probes(root.join(DATA).join("kleefsman_2005_pressures.csv"))?;
     if heights.times != pressures.times {
         bail!("the experiment's height and pressure files have different times");
     }
@@ -198,9 +163,7 @@ impl RunRecord {
 }
 
 fn method_of(name: &str) -> Result<Method> {
-    Method::ALL
-        .into_iter()
-        .find(|m| m.name() == name)
+    Method::from_name(name)
         .with_context(|| format!("unknown method {name:?} (wcsph, pcisph, dfsph, pbf)"))
 }
 
@@ -234,7 +197,7 @@ fn simulate(
         method.name()
     );
     let start = Instant::now();
-    let mut next = 0u64;
+    let mut schedule = ProbeSchedule::new(every);
     let mut status = "completed".to_owned();
     let mut report_at = 0.5;
     while sim.time() < duration - 1e-9 {
@@ -244,9 +207,8 @@ fn simulate(
             break;
         }
         let t = sim.time();
-        if t >= next as f64 * every * (1.0 - 1e-9) {
+        if schedule.due(t) {
             writer.write(t, &probes.read(&sim))?;
-            next = (t / every * (1.0 + 1e-9)).floor() as u64 + 1;
         }
         if t >= report_at {
             eprintln!(
@@ -308,7 +270,7 @@ fn figures(run: &Series, experiment: &Series) -> Figures {
         );
         let (mut sum, mut n) = (0.0, 0usize);
         for (t, v) in run.times.iter().zip(&sim) {
-            if let Some(e) = experiment.at(&exp, *t) {
+            if let Some(e) = value_at(experiment, &exp, *t) {
                 sum += (v - e).powi(2);
                 n += 1;
             }
@@ -411,7 +373,7 @@ pub fn run(args: Args) -> Result<()> {
             } else {
                 pool.install(|| simulate(&root, &out, method, spacing, duration, threads))?
             };
-            let series = read_series(&csv)?;
+            let series = read_probes(&csv)?;
             runs.push((record, series));
         }
     }

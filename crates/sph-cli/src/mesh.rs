@@ -183,22 +183,38 @@ pub fn reconstruct(positions: &[Vec3], parameters: &SurfaceParameters) -> Result
     })
 }
 
-/// The surfaces `sph run --mesh` writes beside the frames: one `.vtu` per frame in
-/// `DIR/surface`, listed in `surface.pvd`.
+/// A series of surfaces: one mesh file per frame in `dir`, listed with its time in
+/// `surface.pvd` for `.vtu` (written by `sph mesh` and by `sph run --mesh`).
 pub(crate) struct SurfaceSeries {
     dir: PathBuf,
     parameters: SurfaceParameters,
+    format: MeshFormat,
     entries: Vec<(f64, String)>,
+    triangles: usize,
 }
 
 impl SurfaceSeries {
-    /// Surfaces into `dir` with the defaults of `sph mesh` for particles of `spacing`, continuing
-    /// after the first `frames` entries of an existing `surface.pvd` (a resumed run).
-    pub(crate) fn open(dir: PathBuf, spacing: f32, frames: usize) -> Result<Self> {
+    /// A new series in `dir` (created).
+    fn create(dir: PathBuf, parameters: SurfaceParameters, format: MeshFormat) -> Result<Self> {
         std::fs::create_dir_all(&dir)
             .with_context(|| format!("cannot create the output directory {}", dir.display()))?;
+        Ok(Self {
+            dir,
+            parameters,
+            format,
+            entries: Vec::new(),
+            triangles: 0,
+        })
+    }
+
+    /// `.vtu` surfaces into `dir` with the defaults of `sph mesh` for particles of `spacing`,
+    /// continuing after the first `frames` entries of an existing `surface.pvd` (a resumed run).
+    pub(crate) fn open(dir: PathBuf, spacing: f32, frames: usize) -> Result<Self> {
+        let parameters = SurfaceParameters::new(0.5 * spacing, 2.0, 0.75, 0.6)?;
+        let mut series = Self::create(dir, parameters, MeshFormat::Vtu)?;
+        let dir = &series.dir;
         let pvd = dir.join("surface.pvd");
-        let mut entries: Vec<(f64, String)> = if frames > 0 && pvd.is_file() {
+        series.entries = if frames > 0 && pvd.is_file() {
             sph_io::read_pvd(&pvd)?
                 .into_iter()
                 .map(|(t, path)| {
@@ -209,23 +225,22 @@ impl SurfaceSeries {
         } else {
             Vec::new()
         };
-        entries.truncate(frames);
-        Ok(Self {
-            dir,
-            parameters: SurfaceParameters::new(0.5 * spacing, 2.0, 0.75, 0.6)?,
-            entries,
-        })
+        series.entries.truncate(frames);
+        Ok(series)
     }
 
-    /// Meshes one frame and lists it.
+    /// Meshes one frame and writes it (and, for `.vtu`, lists it in `surface.pvd`).
     pub(crate) fn write(&mut self, time: f64, positions: &[Vec3]) -> Result<()> {
         let mesh = reconstruct(positions, &self.parameters)?;
-        let name = mesh_file_name(self.entries.len(), MeshFormat::Vtu);
+        self.triangles += mesh.triangles.len();
+        let name = mesh_file_name(self.entries.len(), self.format);
         let path = self.dir.join(&name);
-        sph_io::write_mesh(&path, &mesh, MeshFormat::Vtu)
+        sph_io::write_mesh(&path, &mesh, self.format)
             .with_context(|| format!("cannot write {}", path.display()))?;
         self.entries.push((time, name));
-        sph_io::write_pvd(&self.dir.join("surface.pvd"), &self.entries)?;
+        if self.format == MeshFormat::Vtu {
+            sph_io::write_pvd(&self.dir.join("surface.pvd"), &self.entries)?;
+        }
         Ok(())
     }
 }
@@ -241,17 +256,13 @@ pub(crate) fn mesh(args: &MeshArgs) -> Result<ExitCode> {
         bail!("{} holds no frames", args.input.display());
     }
     let out = args.out.clone().unwrap_or_else(|| dir.join("surface"));
-    std::fs::create_dir_all(&out)
-        .with_context(|| format!("cannot create the output directory {}", out.display()))?;
     let format: MeshFormat = args.format.into();
-    let mut parameters = None;
-    let mut entries = Vec::new();
+    let mut series: Option<SurfaceSeries> = None;
     let start = Instant::now();
-    let mut triangles = 0usize;
     for (k, source) in sources.iter().enumerate() {
         let frame = source.read()?;
-        let params = match parameters {
-            Some(p) => p,
+        let series = match &mut series {
+            Some(series) => series,
             None => {
                 let radius = match args.radius {
                     Some(r) => r,
@@ -270,29 +281,21 @@ pub(crate) fn mesh(args: &MeshArgs) -> Result<ExitCode> {
                     args.cube_size,
                     args.iso,
                 )?;
-                parameters = Some(p);
-                p
+                series.insert(SurfaceSeries::create(out.clone(), p, format)?)
             }
         };
-        let mesh = reconstruct(&frame.positions, &params)
+        series
+            .write(source.time.unwrap_or(k as f64), &frame.positions)
             .with_context(|| format!("meshing {}", source.path.display()))?;
-        triangles += mesh.triangles.len();
-        let name = mesh_file_name(k, format);
-        let path = out.join(&name);
-        sph_io::write_mesh(&path, &mesh, format)
-            .with_context(|| format!("cannot write {}", path.display()))?;
-        if format == MeshFormat::Vtu {
-            entries.push((source.time.unwrap_or(k as f64), name));
-            sph_io::write_pvd(&out.join("surface.pvd"), &entries)?;
-        }
     }
+    let series = series.expect("at least one frame");
     if !args.quiet {
-        let p = parameters.expect("at least one frame");
+        let p = series.parameters;
         println!(
             "meshed {} frames in {:.2} s: {} triangles per frame on average, into {}",
             sources.len(),
             start.elapsed().as_secs_f64(),
-            triangles / sources.len(),
+            series.triangles / sources.len(),
             out.display()
         );
         println!(

@@ -126,10 +126,7 @@ impl Output {
 struct ProbeRecorder {
     probes: sph_solver::probes::ProbeSet,
     writer: sph_io::ProbeWriter,
-    every: f64,
-    /// The next multiple of `every` to sample at (0 at the start: the first sample is after
-    /// the first step, the first state with pressures).
-    next: u64,
+    schedule: sph_solver::probes::ProbeSchedule,
 }
 
 impl ProbeRecorder {
@@ -156,27 +153,24 @@ impl ProbeRecorder {
                 .with_context(|| format!("cannot continue the probe series {}", path.display()))?,
         };
         let every = setup.probe_every_s;
+        let schedule = match resume_at {
+            None => sph_solver::probes::ProbeSchedule::new(every),
+            Some(time) => sph_solver::probes::ProbeSchedule::resumed(every, time),
+        };
         Ok(Some(Self {
             probes,
             writer,
-            every,
-            next: resume_at.map_or(0, |t| Self::after(t, every)),
+            schedule,
         }))
-    }
-
-    /// The index of the first multiple of `every` after the sample taken at `time`.
-    fn after(time: f64, every: f64) -> u64 {
-        (time / every * (1.0 + 1e-9)).floor() as u64 + 1
     }
 
     /// Samples when the simulation has reached the next sampling time.
     fn sample_if_due(&mut self, simulation: &Simulation) -> Result<()> {
         let time = simulation.time();
-        if time >= self.next as f64 * self.every * (1.0 - 1e-9) {
+        if self.schedule.due(time) {
             self.writer
                 .write(time, &self.probes.read(simulation))
                 .context("cannot write the probe series")?;
-            self.next = Self::after(time, self.every);
         }
         Ok(())
     }
@@ -240,13 +234,6 @@ fn format_name(f: OutputFormat) -> &'static str {
         OutputFormat::Csv => "csv",
         OutputFormat::None => "none",
     }
-}
-
-fn method_of(name: &str) -> Option<sph_solver::Method> {
-    use sph_solver::Method::*;
-    [Wcsph, Pcisph, Dfsph, Pbf]
-        .into_iter()
-        .find(|m| m.name() == name)
 }
 
 impl Plan {
@@ -317,7 +304,10 @@ impl Plan {
                 .transpose()?,
             method: match optional("method")? {
                 None => None,
-                Some(m) => Some(method_of(&m).with_context(|| format!("unknown method {m:?}"))?),
+                Some(m) => Some(
+                    sph_solver::Method::from_name(&m)
+                        .with_context(|| format!("unknown method {m:?}"))?,
+                ),
             },
             dt: optional("dt")?.map(|v| parse("dt", &v)).transpose()?,
             format: match get("format")? {

@@ -101,6 +101,46 @@ impl Probe {
     }
 }
 
+/// When probes are read: at the end of the first step that reaches each multiple of `every`
+/// simulated seconds (the first multiple being 0: the first step). One rule for `sph run` and
+/// every tool, so that their series have the same rows, and for a resumed run, which continues
+/// the schedule from the checkpoint's time.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct ProbeSchedule {
+    every: f64,
+    /// The next multiple of `every` to sample at.
+    next: u64,
+}
+
+impl ProbeSchedule {
+    /// A schedule from the start of a run.
+    pub fn new(every: f64) -> Self {
+        Self { every, next: 0 }
+    }
+
+    /// The schedule of a run resumed at `time` (which was, or was not, a sampling time).
+    pub fn resumed(every: f64, time: f64) -> Self {
+        Self {
+            every,
+            next: Self::after(time, every),
+        }
+    }
+
+    /// The index of the first multiple of `every` after a sample taken at `time`.
+    fn after(time: f64, every: f64) -> u64 {
+        (time / every * (1.0 + 1e-9)).floor() as u64 + 1
+    }
+
+    /// Whether a step that ended at `time` is read; when it is, the schedule moves on.
+    pub fn due(&mut self, time: f64) -> bool {
+        let due = time >= self.next as f64 * self.every * (1.0 - 1e-9);
+        if due {
+            self.next = Self::after(time, self.every);
+        }
+        due
+    }
+}
+
 /// Why a probe cannot be set up.
 #[derive(Clone, Debug, PartialEq, Eq, thiserror::Error)]
 pub enum ProbeError {
@@ -485,6 +525,19 @@ mod tests {
         let h = probes.read(&sim);
         assert!((h[0] - 0.6).abs() < 0.5 * s as f64, "highest: {}", h[0]);
         assert!((h[1] - 0.2).abs() < 0.5 * s as f64, "connected: {}", h[1]);
+    }
+
+    #[test]
+    fn the_schedule_reads_each_interval_once_and_resumes_where_it_was() {
+        let mut schedule = ProbeSchedule::new(0.01);
+        let dt = 0.0015;
+        let due: Vec<u32> = (1..=20).filter(|&k| schedule.due(k as f64 * dt)).collect();
+        // After the first step, then the first step past 0.01, 0.02, ...
+        assert_eq!(due, vec![1, 7, 14, 20]);
+        // A run resumed at step 10 (t = 0.015) reads at the same steps as the whole run.
+        let mut resumed = ProbeSchedule::resumed(0.01, 10.0 * dt);
+        let due: Vec<u32> = (11..=20).filter(|&k| resumed.due(k as f64 * dt)).collect();
+        assert_eq!(due, vec![14, 20]);
     }
 
     #[test]
