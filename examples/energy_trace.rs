@@ -5,8 +5,18 @@ use sph::solver::{Integrator, Simulation};
 fn main() {
     let args: Vec<String> = std::env::args().collect();
     let name = args.get(1).map_or("paper/case1_block", String::as_str);
-    let path = format!("{}/scenes/{name}.ron", env!("CARGO_MANIFEST_DIR"));
-    let setup = sph::scenes::load(&path).and_then(|s| s.build(&Default::default()));
+    let path = if name.ends_with(".ron") {
+        name.to_owned()
+    } else {
+        format!("{}/scenes/{name}.ron", env!("CARGO_MANIFEST_DIR"))
+    };
+    let overrides = sph::scenes::Overrides {
+        spacing: std::env::var("SPACING").ok().and_then(|v| v.parse().ok()),
+        method: std::env::var("METHOD")
+            .ok()
+            .and_then(|m| sph::solver::Method::from_name(&m)),
+    };
+    let setup = sph::scenes::load(&path).and_then(|s| s.build(&overrides));
     let mut setup = match setup {
         Ok(s) => s,
         Err(e) => {
@@ -14,7 +24,11 @@ fn main() {
             std::process::exit(1);
         }
     };
-    if let Some(i) = args.get(2) {
+    setup.config.energy_growth_limit = None;
+    if let Some(d) = std::env::var("DURATION").ok().and_then(|v| v.parse().ok()) {
+        setup.duration = d;
+    }
+    if let Some(i) = args.get(2).filter(|i| i.as_str() != "-") {
         setup.config.integrator = match i.as_str() {
             "symplectic_euler" => Integrator::SymplecticEuler,
             "leap_frog" => Integrator::LeapFrog,
@@ -32,7 +46,12 @@ fn main() {
         "{:>8} {:>12} {:>12} {:>12} {:>9}",
         "t", "kinetic", "potential", "total-E0", "v_max"
     );
-    let every = ((0.25 / dt as f64).round() as u64).max(1);
+    let every_s: f64 = std::env::var("EVERY_S")
+        .ok()
+        .and_then(|v| v.parse().ok())
+        .unwrap_or(0.05);
+    let every = ((every_s / dt as f64).round() as u64).max(1);
+    let mut peak = 0.0f64;
     while sim.time() < setup.duration - 1e-9 {
         match sim.step() {
             Ok(s) if s.step % every == 0 => println!(
@@ -43,11 +62,15 @@ fn main() {
                 s.kinetic_energy + s.potential_energy - e0,
                 s.max_speed
             ),
-            Ok(_) => {}
+            Ok(s) => peak = peak.max(s.kinetic_energy + s.potential_energy - e0),
             Err(e) => {
                 println!("{e}");
                 return;
             }
         }
     }
+    println!(
+        "E0 {e0:.3}, peak gain {peak:.4} ({:.3} %)",
+        100.0 * peak / e0
+    );
 }

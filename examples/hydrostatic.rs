@@ -1,14 +1,15 @@
 //! The resting-tank table of docs/validation.md: every method and wall model at one spacing,
 //! the interior pressure slope against ρ0 g, the floor force against the weight, the rest speed.
 //!
-//! Run with `cargo run --release --example hydrostatic -- [SPACING] [DURATION] [WINDOW] [METHODS] [WALLS]`
-//! (defaults 0.04 m, 1.0 s, 0.3 s, `wcsph,pcisph,dfsph,pbf`, `DensityMap,Particles`); one
-//! markdown row per run.
+//! Run with `cargo run --release --example hydrostatic -- [SPACING] [DURATION] [WINDOW] [METHODS]
+//! [WALLS] [WALL_PRESSURE]` (defaults 0.04 m, 1.0 s, 0.3 s, `wcsph,pcisph,dfsph,pbf`,
+//! `DensityMap,Particles`, the scene's wall pressure; `Akinci` or `Extrapolated[:FILTER_S]`);
+//! one markdown row per run.
 
 #[path = "../tests/common/hydrostatic.rs"]
 mod hydrostatic;
 
-use sph::solver::{Method, WallModel};
+use sph::solver::{Method, WallModel, WallPressure};
 
 fn main() {
     let args: Vec<String> = std::env::args().skip(1).collect();
@@ -35,17 +36,27 @@ fn main() {
                     })
                     .collect()
             });
+    let wall_pressure = match args.get(5).map(String::as_str) {
+        None => None,
+        Some("Akinci") => Some(WallPressure::Akinci),
+        Some(other) if other.starts_with("Extrapolated") => Some(WallPressure::Extrapolated {
+            filter_time: other
+                .strip_prefix("Extrapolated:")
+                .map_or(0.2, |t| t.parse().expect("filter time in s")),
+        }),
+        Some(other) => panic!("unknown wall pressure {other}"),
+    };
     println!(
-        "| spacing | particles | method | walls | dt (ms) | slope / ρ0g mean [min–max] | floor force / weight | max speed / √(gH) | settled after (s) | compression | iterations/step | status |"
+        "| spacing | particles | method | walls | dt (ms) | slope / ρ0g mean [min–max] | floor force / weight | max speed / √(gH) | settled after (s) | compression | iterations/step | lowest / s | status |"
     );
-    println!("|---|---|---|---|---|---|---|---|---|---|---|---|");
+    println!("|---|---|---|---|---|---|---|---|---|---|---|---|---|");
     for &method in &methods {
         for &wall in &walls {
             let start = std::time::Instant::now();
-            let m = hydrostatic::measure(method, wall, spacing, duration, window);
+            let m = hydrostatic::measure(method, wall, wall_pressure, spacing, duration, window);
             let (lo, hi) = m.slope_range();
             println!(
-                "| {spacing} | {} | {} | {wall:?} | {:.3} | {:.3} [{lo:.3}–{hi:.3}] | {:.4} | {:.4} | {} | {:.3} % | {:.1} | {} ({:.0} s) |",
+                "| {spacing} | {} | {} | {wall:?} | {:.3} | {:.3} [{lo:.3}–{hi:.3}] | {:.4} | {:.4} | {} | {:.3} % | {:.1} | {:.2} | {} ({:.0} s) |",
                 m.particles,
                 method.name(),
                 m.dt * 1e3,
@@ -56,6 +67,7 @@ fn main() {
                     .map_or("never".to_owned(), |t| format!("{t:.2}")),
                 m.density_error * 100.0,
                 m.iterations,
+                m.lowest,
                 m.failure.as_deref().unwrap_or("ok"),
                 start.elapsed().as_secs_f64(),
             );

@@ -16,7 +16,7 @@
 mod hydrostatic;
 
 use hydrostatic::{Measurement, measure};
-use sph::solver::{Method, WallModel};
+use sph::solver::{Method, WallModel, WallPressure};
 
 const SPACING: f32 = 0.04;
 
@@ -24,7 +24,7 @@ fn all_runs() -> Vec<(Method, WallModel, Measurement)> {
     let mut runs = Vec::new();
     for method in Method::ALL {
         for walls in [WallModel::DensityMap, WallModel::Particles] {
-            let m = measure(method, walls, SPACING, 1.0, 0.3);
+            let m = measure(method, walls, None, SPACING, 1.0, 0.3);
             let (lo, hi) = m.slope_range();
             eprintln!(
                 "{method:?} {walls:?}: slope {:.3} [{lo:.3}–{hi:.3}], floor force {:.4} × weight, max speed {:.3} √(gH), compression {:.3} %, {:?}",
@@ -84,6 +84,63 @@ fn issue_14_targets_floor_force_within_one_percent_and_rest() {
                 "{name}: max speed {:.3} √(gH)",
                 m.max_speed as f64 / m.natural_speed
             ));
+        }
+    }
+    assert!(failures.is_empty(), "{failures:#?}");
+}
+
+#[test]
+fn the_extrapolated_wall_pressure_holds_the_bottom_layer_and_steadies_wcsph() {
+    // Adami et al. 2012's wall pressure from the filtered pressure (docs/validation.md,
+    // "Extrapolated wall pressure"): on the 1500-particle tank WCSPH's bottom layer stays near
+    // its lattice height s/2 (Akinci's term alone lets it sink to 0.08–0.10 s), the interior
+    // slope holds in every frame (measured 0.961–1.049 maps, 0.887–1.087 particles; 0.74–1.28
+    // with Akinci) and the walls carry the weight (1.010–1.012).
+    let extrapolated = WallPressure::Extrapolated { filter_time: 0.2 };
+    let mut failures = Vec::new();
+    for walls in [WallModel::DensityMap, WallModel::Particles] {
+        let akinci = measure(
+            Method::Wcsph,
+            walls,
+            Some(WallPressure::Akinci),
+            SPACING,
+            1.0,
+            0.3,
+        );
+        let m = measure(Method::Wcsph, walls, Some(extrapolated), SPACING, 1.0, 0.3);
+        let (lo, hi) = m.slope_range();
+        eprintln!(
+            "WCSPH {walls:?}: lowest {:.2} s (Akinci {:.2} s), slope {:.3} [{lo:.3}–{hi:.3}], floor force {:.4}, max speed {:.3} √(gH)",
+            m.lowest,
+            akinci.lowest,
+            m.mean_slope(),
+            m.mean_floor_force(),
+            m.max_speed as f64 / m.natural_speed
+        );
+        if let Some(f) = &m.failure {
+            failures.push(format!("{walls:?}: {f}"));
+            continue;
+        }
+        if m.lowest < 0.3 || akinci.lowest > 0.2 {
+            failures.push(format!(
+                "{walls:?}: lowest particle {:.2} s extrapolated, {:.2} s Akinci",
+                m.lowest, akinci.lowest
+            ));
+        }
+        if (m.mean_slope() - 1.0).abs() > 0.02 || lo < 0.85 || hi > 1.15 {
+            failures.push(format!(
+                "{walls:?}: slope {:.3} [{lo:.3}–{hi:.3}]",
+                m.mean_slope()
+            ));
+        }
+        if (m.mean_floor_force() - 1.0).abs() > 0.02 {
+            failures.push(format!(
+                "{walls:?}: floor force {:.4}",
+                m.mean_floor_force()
+            ));
+        }
+        if m.max_speed as f64 > 0.1 * m.natural_speed {
+            failures.push(format!("{walls:?}: moving at {} m/s", m.max_speed));
         }
     }
     assert!(failures.is_empty(), "{failures:#?}");

@@ -1,14 +1,12 @@
 //! Accuracy against physics: hydrostatic pressure in a resting tank, and SPH consistency on a
 //! lattice. (Issue 6's Martin & Moyce dam-break comparison and the stability maps come later.)
 
-mod common;
+#[path = "common/martin_moyce.rs"]
+mod martin_moyce;
 
-use common::*;
 use glam::Vec3;
 use sph::kernels::{CubicSpline, Kernel, Poly6};
 use sph::solver::Method;
-
-const G: f64 = 9.81;
 
 // The hydrostatic checks (interior slope, force on the floor, rest) are `tests/hydrostatic.rs`:
 // averaged over the last 0.3 s of the run, as issue 14 asks, rather than read off one frame.
@@ -84,52 +82,14 @@ fn sph_interpolation_of_constant_and_linear_fields_on_a_lattice() {
     }
 }
 
-/// The tabulated Martin & Moyce (1952) surge front: (T, Z).
-fn martin_moyce_tabulated() -> Vec<(f64, f64)> {
-    let text =
-        std::fs::read_to_string(repo_path("tests/data/martin_moyce_1952.csv")).expect("data file");
-    text.lines()
-        .filter(|l| l.starts_with("tabulated,"))
-        .map(|l| {
-            let mut f = l
-                .split(',')
-                .skip(1)
-                .map(|v| v.parse::<f64>().expect("number"));
-            (f.next().unwrap(), f.next().unwrap())
-        })
-        .collect()
-}
-
-/// Runs the Martin & Moyce scene and returns the relative RMS deviation of the surge front from
-/// the tabulated experiment, the front read by `sph::solver::diagnostics::surge_front` (the
-/// 99.8th percentile of x, so spray does not count, plus half a spacing: the particle centre lies
-/// half a spacing inside the fluid's edge; `cargo xtask accuracy` reads it the same way).
+/// The relative RMS deviation of the Martin & Moyce front (`tests/common/martin_moyce.rs`) for
+/// `method` at `spacing` with the step `dt`.
 fn martin_moyce_rms(method: Method, spacing: f32, dt: f32) -> f64 {
-    let a = 0.2f64;
-    let overrides = sph::scenes::Overrides {
-        spacing: Some(spacing),
-        method: Some(method),
-    };
-    let mut setup = scene("validation/martin_moyce").build(&overrides).unwrap();
+    let mut setup = martin_moyce::setup(method, spacing);
     setup.config.time_step = dt;
-    let mut sim = simulation(setup);
-    let time_scale = (2.0 * G / a).sqrt();
-    let data = martin_moyce_tabulated();
-    let mut squared = 0.0;
-    for &(t_nondim, z_exp) in &data {
-        let t = t_nondim / time_scale;
-        while sim.time() < t - 1e-12 {
-            sim.step().expect("stable");
-        }
-        let front = sph::solver::diagnostics::surge_front(&sim.particles().positions, spacing)
-            .expect("particles");
-        let z = front / a;
-        eprintln!(
-            "  {method:?} s = {spacing}: T = {t_nondim:.2}  Z = {z:.3}  experiment {z_exp:.2}"
-        );
-        squared += ((z - z_exp) / z_exp).powi(2);
-    }
-    (squared / data.len() as f64).sqrt()
+    let (rms, fronts) = martin_moyce::front_rms(setup).expect("stable");
+    eprintln!("  {method:?} s = {spacing}: Z = {fronts:.3?}, RMS {rms:.4}");
+    rms
 }
 
 #[test]

@@ -4,7 +4,7 @@ mod common;
 
 use common::*;
 use glam::Vec3;
-use sph::kernels::MuellerKernels;
+use sph::kernels::{Kernel, MuellerKernels};
 use sph::neighbors::{NeighborLists, NeighborSearch, UniformGrid};
 use sph::solver::passes::{ForceInputs, ForceScratch, compute_densities, wcsph_accelerations};
 
@@ -84,4 +84,99 @@ fn the_same_scene_gives_bit_identical_results_on_any_thread_count() {
     assert_eq!(stats_a, stats_b);
     assert_eq!(a, c, "one thread gives the same state as two");
     assert_eq!(stats_a, stats_c);
+}
+
+/// The viscosity acceleration of `model` on every particle of `positions` with `velocities`
+/// (cubic spline, h = 2 s, water), from the shared pass.
+fn viscosity_accelerations(
+    model: sph::solver::ViscosityModel,
+    positions: &[Vec3],
+    velocities: &[Vec3],
+    spacing: f32,
+    nu: f32,
+) -> Vec<Vec3> {
+    use sph::solver::{KernelFamily, rest_mass};
+    let h = 2.0 * spacing;
+    let kernel = sph::kernels::CubicSpline::new(h);
+    let mass = rest_mass(KernelFamily::CubicSpline, 1000.0, spacing, h);
+    let mut lists = NeighborLists::new();
+    UniformGrid::new().search(positions, h, &mut lists);
+    let mut densities = vec![0.0; positions.len()];
+    compute_densities(positions, &lists, &kernel, mass, None, &mut densities);
+    let mut accelerations = vec![Vec3::ZERO; positions.len()];
+    sph::solver::passes::add_viscosity(
+        model,
+        positions,
+        velocities,
+        &densities,
+        &lists,
+        &kernel,
+        mass,
+        nu * 1000.0,
+        20.0,
+        &mut accelerations,
+    );
+    accelerations
+}
+
+#[test]
+fn the_laminar_term_is_nu_times_the_laplacian_and_the_artificial_one_dissipates() {
+    use sph::solver::ViscosityModel;
+    // A shear wave v_x = U sin(2π y / L) on a lattice: Morris et al. 1997's term must give
+    // ν ∇²v = −ν (2π/L)² v_x in the bulk, with water's ν.
+    let s = 0.02f32;
+    let n = 24;
+    let (length, nu) = (n as f32 * s, 1.0e-6f32);
+    let k = 2.0 * std::f32::consts::PI / length;
+    let mut positions = Vec::new();
+    for i in 0..n {
+        for j in 0..n {
+            for l in 0..n {
+                positions.push((Vec3::new(i as f32, j as f32, l as f32) + 0.5) * s);
+            }
+        }
+    }
+    let velocities: Vec<Vec3> = positions
+        .iter()
+        .map(|p| Vec3::new((k * p.y).sin(), 0.0, 0.0))
+        .collect();
+    let a = viscosity_accelerations(ViscosityModel::Laminar, &positions, &velocities, s, nu);
+    let centre = (n / 2) as f32 * s;
+    let mut worst = 0.0f32;
+    for (x, (a, v)) in positions.iter().zip(a.iter().zip(&velocities)) {
+        let interior = [x.x, x.z].iter().all(|c| (c - centre).abs() < 3.0 * s)
+            && (x.y - centre).abs() < 4.0 * s;
+        if interior && v.x.abs() > 0.5 {
+            let expected = -nu * k * k * v.x;
+            worst = worst.max((a.x / expected - 1.0).abs());
+            assert!(a.y.abs() < 1e-3 * expected.abs(), "no cross-flow: {a}");
+        }
+    }
+    eprintln!("laminar: worst relative error against ν∇²v = {worst:.4}");
+    assert!(worst < 0.05, "Morris's term vs ν ∇²v: {worst}");
+
+    // Both new models remove kinetic energy and conserve momentum on random motion.
+    let (positions, velocities) = random_block();
+    for model in [
+        ViscosityModel::Laminar,
+        ViscosityModel::Artificial { alpha: 0.05 },
+    ] {
+        let a = viscosity_accelerations(model, &positions, &velocities, 0.05, 1.0e-3);
+        let power: f64 = velocities
+            .iter()
+            .zip(&a)
+            .map(|(v, a)| v.dot(*a) as f64)
+            .sum();
+        let momentum: Vec3 = a.iter().copied().sum();
+        let scale: f32 = a.iter().map(|a| a.length()).sum();
+        eprintln!(
+            "{model:?}: Σ v·a = {power:.4e}, |Σ a| = {:.2e} of Σ|a| = {scale:.2e}",
+            momentum.length()
+        );
+        assert!(power < 0.0, "{model:?} must dissipate, got Σ v·a = {power}");
+        assert!(
+            momentum.length() < 1e-4 * scale,
+            "{model:?} must conserve momentum"
+        );
+    }
 }

@@ -5,7 +5,7 @@
 
 use sph::scenes::Overrides;
 use sph::solver::diagnostics::{column_height, hydrostatic_fit, wall_pressure_force};
-use sph::solver::{Method, Simulation, WallBoundary, WallModel};
+use sph::solver::{Method, Simulation, WallBoundary, WallModel, WallPressure};
 use std::path::PathBuf;
 
 /// What one resting-tank run measured.
@@ -27,6 +27,9 @@ pub struct Measurement {
     pub density_error: f32,
     /// Mean solver iterations per step over the window.
     pub iterations: f64,
+    /// The lowest particle's height above the floor at the end, over the spacing (0.5 on the
+    /// rest lattice).
+    pub lowest: f64,
     /// The run's blow-up, if any.
     pub failure: Option<String>,
 }
@@ -65,10 +68,12 @@ pub fn tank_time_step(method: Method, spacing: f32) -> f32 {
     at_bundled * spacing / 0.04
 }
 
-/// Runs the tank for `duration` s and averages over the last `window` s.
+/// Runs the tank for `duration` s and averages over the last `window` s (`wall_pressure`:
+/// the scene's own when `None`).
 pub fn measure(
     method: Method,
     walls: WallModel,
+    wall_pressure: Option<WallPressure>,
     spacing: f32,
     duration: f64,
     window: f64,
@@ -83,6 +88,9 @@ pub fn measure(
         })
         .expect("bundled scene is valid");
     setup.config.wall_model = walls;
+    if let Some(wall_pressure) = wall_pressure {
+        setup.config.wall_pressure = wall_pressure;
+    }
     setup.config.time_step = tank_time_step(method, spacing);
     let dt = setup.config.time_step;
     let config = setup.config.clone();
@@ -111,6 +119,7 @@ pub fn measure(
         settled_after: Some(0.0),
         density_error: 0.0,
         iterations: 0.0,
+        lowest: 0.0,
         failure: None,
     };
     let (mut error_sum, mut iteration_sum, mut window_steps) = (0.0f64, 0.0f64, 0u64);
@@ -152,6 +161,7 @@ pub fn measure(
                 let force = wall_pressure_force(
                     &p.positions,
                     &p.pressures,
+                    sim.filtered_wall_pressures(),
                     &p.densities,
                     config.particle_mass,
                     &boundary,
@@ -160,6 +170,14 @@ pub fn measure(
             }
         }
     }
+    let floor = container.min.y;
+    let lowest = sim
+        .particles()
+        .positions
+        .iter()
+        .map(|x| x.y - floor)
+        .fold(f32::INFINITY, f32::min);
+    m.lowest = lowest as f64 / spacing as f64;
     m.density_error = (error_sum / window_steps.max(1) as f64) as f32;
     m.iterations = iteration_sum / window_steps.max(1) as f64;
     m

@@ -316,7 +316,26 @@ fn check(scene: &str, spacing: Option<f32>) -> Result<()> {
     let smoothing = 0.5 * config.support_radius;
     let acoustic = 0.4 * smoothing / sound;
     let advective = 0.4 * smoothing / flow.max(f32::MIN_POSITIVE);
-    let nu = config.viscosity / config.rest_density;
+    let nu = match config
+        .viscosity_model
+        .equivalent_kinematic_viscosity(config.support_radius, sound)
+    {
+        Some(equivalent) => {
+            println!(
+                "viscosity        artificial (Monaghan 1992), equivalent ν = α (h/2) c / 10 = {equivalent:.3e} m²/s"
+            );
+            equivalent
+        }
+        None => {
+            let nu = config.viscosity / config.rest_density;
+            let name = match config.viscosity_model {
+                sph_solver::ViscosityModel::Laminar => "laminar (Morris et al. 1997)",
+                _ => "Müller et al. 2003's Laplacian",
+            };
+            println!("viscosity        {name}, ν = {nu:.3e} m²/s");
+            nu
+        }
+    };
     let viscous = if nu > 0.0 {
         0.125 * smoothing * smoothing / nu
     } else {
@@ -352,6 +371,21 @@ fn check(scene: &str, spacing: Option<f32>) -> Result<()> {
         println!(
             "note             the Müller kernel pair (poly6 density, spiky gradient) is not energy-consistent; `family: Cubic` is"
         );
+    }
+    if let sph_solver::WallPressure::Extrapolated { filter_time } = config.wall_pressure {
+        if config.wall_model == sph_solver::WallModel::Projection && !has_obstacles(&config) {
+            println!(
+                "note             wall_pressure: Extrapolated has no solid to act on (walls: Projection, no obstacles)"
+            );
+        } else if config.method == sph_solver::Method::Pbf {
+            println!(
+                "note             PBF's walls act in its position constraint: wall_pressure: Extrapolated is ignored"
+            );
+        } else {
+            println!(
+                "wall pressure    extrapolated from each particle's pressure filtered over {filter_time} s (Adami et al. 2012); it holds resting water at hydrostatic pressure next to the walls, and gains energy in fast flows (+2 % on the Martin & Moyce dam break with WCSPH)"
+            );
+        }
     }
     println!(
         "output           a frame every {} steps",
@@ -395,6 +429,14 @@ fn lattice_neighbours(ratio: f32) -> f32 {
         }
     }
     count as f32
+}
+
+/// True when the scene's box holds obstacles (solids that act even with projection walls).
+fn has_obstacles(config: &sph_solver::SolverConfig) -> bool {
+    config
+        .container
+        .as_ref()
+        .is_some_and(|c| !c.obstacles.is_empty())
 }
 
 fn flow_speed(config: &sph_solver::SolverConfig, initial: f32) -> f32 {

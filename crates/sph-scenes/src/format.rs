@@ -198,6 +198,13 @@ pub struct Domain {
     /// `Projection` (the seed paper's: particles are only put back inside).
     #[serde(default)]
     pub walls: WallsName,
+    /// The pressure the solids (walls and obstacles) are given in the fluid's pressure force:
+    /// `Akinci` (default: the particle's own `p_i/ρ_i²` alone, energy-consistent) or
+    /// `Extrapolated(filter_s: 0.2)` (Adami et al. 2012: the particle's pressure, filtered over
+    /// `filter_s`, plus the hydrostatic difference to each boundary sample, which carries a
+    /// resting layer next to a wall at its true pressure).
+    #[serde(default)]
+    pub wall_pressure: WallPressureName,
     /// Solid boxes inside the domain, made of boundary particles whatever `walls` says; default
     /// none. Each must lie inside the domain and no fluid block may overlap one.
     #[serde(default)]
@@ -215,6 +222,40 @@ pub enum WallsName {
     /// Walls made of static boundary particles (Akinci et al. 2012, see
     /// `sph_solver::BoundaryParticles`): exact at edges and corners, dearer than density maps.
     Particles,
+}
+
+/// Viscosity operators as written in scene files (see `sph_solver::ViscosityModel`).
+#[derive(Clone, Copy, Debug, Deserialize, PartialEq, Default)]
+pub enum ViscosityModelName {
+    /// Müller et al. 2003's viscosity-kernel Laplacian.
+    #[default]
+    Laplacian,
+    /// Morris, Fox & Zhu 1997's laminar term.
+    Laminar,
+    /// Monaghan 1992's artificial viscosity with its α.
+    Artificial {
+        /// α (0 < α ≤ 1; 0.01–0.1 usual).
+        alpha: f32,
+    },
+}
+
+/// Wall pressure models as written in scene files (see `sph_solver::WallPressure`).
+#[derive(Clone, Copy, Debug, Deserialize, PartialEq, Default)]
+pub enum WallPressureName {
+    /// The particle's own pressure term alone (Akinci et al. 2012, eq. 10).
+    #[default]
+    Akinci,
+    /// The particle's time-filtered pressure extrapolated hydrostatically onto the solid (Adami
+    /// et al. 2012): `Extrapolated(filter_s: 0.2)`, or `Extrapolated()` for the default filter.
+    Extrapolated {
+        /// The filter time τ (s) of the pressure the walls carry; default 0.2 s.
+        #[serde(default = "default_wall_filter_s")]
+        filter_s: f32,
+    },
+}
+
+fn default_wall_filter_s() -> f32 {
+    0.2
 }
 
 /// A solid box inside the domain that the fluid flows around.
@@ -293,6 +334,11 @@ pub struct Material {
     /// Kinematic viscosity ν = μ/ρ0 (m²/s), instead of `viscosity`.
     #[serde(default)]
     pub kinematic_viscosity: Option<f32>,
+    /// The viscosity operator: `Laplacian` (default, Müller et al. 2003's kernel Laplacian),
+    /// `Laminar` (Morris et al. 1997, for a physical ν) or `Artificial(alpha: 0.02)` (Monaghan
+    /// 1992; needs no `viscosity`).
+    #[serde(default)]
+    pub viscosity_model: ViscosityModelName,
     /// Equation of state (for WCSPH).
     pub eos: Eos,
     /// Cut negative pressures to zero (no tension at free surfaces); default true.

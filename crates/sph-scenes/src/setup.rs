@@ -2,7 +2,8 @@
 
 use crate::format::{
     AxisName, Eos, FluidBlock, InitialDensity, IntegratorName, KernelFamilyName, MethodName,
-    ProbeSpec, Scene, SurfaceName, Vector, WallName, WallsName,
+    ProbeSpec, Scene, SurfaceName, Vector, ViscosityModelName, WallName, WallPressureName,
+    WallsName,
 };
 use crate::locate::{Segment, locate};
 use crate::{Location, SceneError};
@@ -10,7 +11,8 @@ use glam::Vec3;
 use sph_solver::probes::{Probe, ProbeKind, SurfaceRule};
 use sph_solver::{
     BoxContainer, EquationOfState, Face, Integrator, KernelFamily, Method, NeighborAlgorithm,
-    Obstacle, PressureSolverSettings, Solid, SolverConfig, TimeStepping, WallModel,
+    Obstacle, PressureSolverSettings, Solid, SolverConfig, TimeStepping, ViscosityModel, WallModel,
+    WallPressure,
 };
 use std::path::{Path, PathBuf};
 
@@ -412,6 +414,19 @@ impl LoadedScene {
             }
             (None, None) => 0.0,
         };
+        let viscosity_model = match s.material.viscosity_model {
+            ViscosityModelName::Laplacian => ViscosityModel::MuellerLaplacian,
+            ViscosityModelName::Laminar => ViscosityModel::Laminar,
+            ViscosityModelName::Artificial { alpha } => {
+                if !(alpha.is_finite() && alpha > 0.0 && alpha <= 1.0) {
+                    return Err(self.invalid(
+                        &[Field("material"), Field("viscosity_model"), Field("alpha")],
+                        format!("must lie in (0, 1], got {alpha}"),
+                    ));
+                }
+                ViscosityModel::Artificial { alpha }
+            }
+        };
         let eos = match s.material.eos {
             Eos::Linear { stiffness } => {
                 self.positive_f32(
@@ -441,6 +456,12 @@ impl LoadedScene {
         let container = match &s.domain {
             None => None,
             Some(d) => {
+                if let WallPressureName::Extrapolated { filter_s } = d.wall_pressure {
+                    self.positive_f32(
+                        &[Field("domain"), Field("wall_pressure"), Field("filter_s")],
+                        filter_s,
+                    )?;
+                }
                 self.finite_vector(&[Field("domain"), Field("min")], d.min)?;
                 self.finite_vector(&[Field("domain"), Field("max")], d.max)?;
                 self.resolvable(&[Field("domain"), Field("min")], d.min, spacing)?;
@@ -697,6 +718,7 @@ impl LoadedScene {
             particle_mass,
             rest_density: s.material.rest_density,
             viscosity,
+            viscosity_model,
             eos,
             clamp_negative_pressure: s.material.clamp_negative_pressure,
             gravity,
@@ -716,6 +738,12 @@ impl LoadedScene {
                 Some(WallsName::DensityMap) => WallModel::DensityMap,
                 Some(WallsName::Particles) => WallModel::Particles,
                 Some(WallsName::Projection) | None => WallModel::Projection,
+            },
+            wall_pressure: match s.domain.as_ref().map(|d| d.wall_pressure) {
+                Some(WallPressureName::Extrapolated { filter_s }) => WallPressure::Extrapolated {
+                    filter_time: filter_s,
+                },
+                Some(WallPressureName::Akinci) | None => WallPressure::Akinci,
             },
             neighbor_search: NeighborAlgorithm::Grid,
             reorder_every: 25,

@@ -262,19 +262,36 @@ impl BoundaryParticles {
     /// solid), Akinci et al. 2012 eqs. 6 and 10.
     #[inline]
     pub fn at(&self, x: Vec3) -> (f32, Vec3) {
+        let (density, gradient, _) = self.sums(x, None);
+        (density, gradient)
+    }
+
+    /// [`BoundaryParticles::at`] and the hydrostatic moment `Σ_b Ψ_b (g·(x_b − x)) ∇W(x − x_b)`
+    /// for `gravity` g: with it, wall pressures extrapolated as `p_b = p + ρ0 g·(x_b − x)` give
+    /// the pressure force `−(2p ∇ρ_b + ρ0 moment)/ρ²` (Adami et al. 2012, see
+    /// [`crate::WallPressure::Extrapolated`]).
+    #[inline]
+    pub fn with_moment(&self, x: Vec3, gravity: Vec3) -> (f32, Vec3, Vec3) {
+        self.sums(x, Some(gravity))
+    }
+
+    #[inline]
+    fn sums(&self, x: Vec3, gravity: Option<Vec3>) -> (f32, Vec3, Vec3) {
+        let nothing = (0.0, Vec3::ZERO, Vec3::ZERO);
         let local = (x - self.origin) * self.inv_cell;
         let c = local.floor().as_ivec3();
         if c.cmplt(IVec3::ZERO).any() || c.cmpge(self.dims).any() {
-            return (0.0, Vec3::ZERO);
+            return nothing;
         }
         if !self.near[(c.x + self.dims.x * (c.y + self.dims.y * c.z)) as usize] {
-            return (0.0, Vec3::ZERO);
+            return nothing;
         }
         let h2 = self.support * self.support;
         let lo = (c - 1).max(IVec3::ZERO);
         let hi = (c + 1).min(self.dims - 1);
         let mut density = 0.0;
         let mut gradient = Vec3::ZERO;
+        let mut moment = Vec3::ZERO;
         for z in lo.z..=hi.z {
             for y in lo.y..=hi.y {
                 // The cells of one x-row are contiguous in storage.
@@ -295,12 +312,17 @@ impl BoundaryParticles {
                     let psi = self.psi[b];
                     density += psi * lerp(&self.value_table);
                     if r > 0.0 {
-                        gradient += d * (psi * lerp(&self.slope_table) / r);
+                        let term = d * (psi * lerp(&self.slope_table) / r);
+                        gradient += term;
+                        if let Some(g) = gravity {
+                            // x_b − x = −d.
+                            moment -= term * g.dot(d);
+                        }
                     }
                 }
             }
         }
-        (density, gradient)
+        (density, gradient, moment)
     }
 }
 

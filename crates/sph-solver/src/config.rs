@@ -181,6 +181,78 @@ pub enum WallModel {
     Particles,
 }
 
+/// The pressure a solid is given in a fluid particle's pressure force (the walls of
+/// [`WallModel::DensityMap`] and [`WallModel::Particles`], and obstacles).
+#[derive(Clone, Copy, Debug, PartialEq, Default)]
+pub enum WallPressure {
+    /// Akinci et al. 2012, eq. 10: `a_i = −(p_i/ρ_i²) ∇ρ_b`, the solid's half of the symmetric
+    /// pair term alone. It is the exact gradient of the wall's share of the density (energy-
+    /// consistent), but it lacks the pressure of the missing half of the neighbourhood: a layer
+    /// next to a wall is pushed into it with twice the force the wall returns, and sinks until
+    /// a steeper `∇ρ_b` makes up the difference (the bottom layer of a resting column carries
+    /// 1.6–2 ρ0 g H).
+    #[default]
+    Akinci,
+    /// Adami, Hu & Adams 2012, eq. 27, with the wall pressure extrapolated from the particle's
+    /// time-filtered pressure p̄: `p_b = p̄ + ρ0 g·(x_b − x_i)` on every boundary sample, added
+    /// to Akinci's term (see [`crate::WallBoundary::load_acceleration`]). The filter (time
+    /// `filter_time`, s) keeps the extra term from pumping energy into acoustic oscillations.
+    /// WCSPH, PCISPH and DFSPH apply it; PBF, whose walls act in its position constraint,
+    /// ignores it (as an external force it lifted the tank's bottom layer but shook the column:
+    /// 0.20 instead of 0.14 √(gH)).
+    Extrapolated {
+        /// τ of `p̄ += (Δt/τ)(p − p̄)` (s): much longer than the acoustic period h/c, shorter
+        /// than the time over which the load on the walls changes.
+        filter_time: f32,
+    },
+}
+
+/// The viscosity term: which discrete operator turns `viscosity` (μ) into accelerations.
+#[derive(Clone, Copy, Debug, PartialEq, Default)]
+pub enum ViscosityModel {
+    /// Müller et al. 2003, eq. 14: `a_i = (μ/ρ_i) Σ_j m (v_j − v_i)/ρ_j ∇²W_visc(r_ij)` with their
+    /// viscosity kernel's Laplacian (the seed's; shear and compression damped alike, no bulk
+    /// part).
+    #[default]
+    MuellerLaplacian,
+    /// Morris, Fox & Zhu 1997, eq. 8: `a_i = Σ_j m (μ_i + μ_j)/(ρ_i ρ_j) (x_ij·∇W_ij)/(r² + η²)
+    /// v_ij`, η = 0.1 h_s, the laminar viscous term that converges to `ν ∇²v` with the scene's
+    /// physical μ (water: 1e-3 Pa·s).
+    Laminar,
+    /// Monaghan 1992's artificial viscosity: for approaching pairs (`v_ij·x_ij < 0`),
+    /// `a_i = −Σ_j m Π_ij ∇W_ij` with `Π_ij = −α c h_s (v_ij·x_ij) / (ρ̄_ij (r² + η²))`, c the
+    /// equation of state's speed of sound and h_s the smoothing length (half the support). Its
+    /// shear viscosity is `ν = α h_s c / 10` in 3D (Monaghan 2005, §4.2: α h c / (2(d + 2)));
+    /// `viscosity` (μ) is not used.
+    Artificial {
+        /// α, typically 0.01–0.1.
+        alpha: f32,
+    },
+}
+
+impl ViscosityModel {
+    /// The μ the passes with Müller's Laplacian fused in should use: `viscosity` for
+    /// [`ViscosityModel::MuellerLaplacian`], zero for the models with their own pass.
+    pub fn mueller_viscosity(self, viscosity: f32) -> f32 {
+        if self == ViscosityModel::MuellerLaplacian {
+            viscosity
+        } else {
+            0.0
+        }
+    }
+
+    /// The kinematic viscosity the artificial term amounts to, `α h_s c / 10` (m²/s), for a
+    /// support radius `support` (h_s = support/2) and sound speed `c`; `None` for the others.
+    pub fn equivalent_kinematic_viscosity(self, support: f32, sound_speed: f32) -> Option<f32> {
+        match self {
+            ViscosityModel::Artificial { alpha } => {
+                Some(alpha * 0.5 * support * sound_speed / 10.0)
+            }
+            _ => None,
+        }
+    }
+}
+
 /// Which neighbour search the simulation uses.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Default)]
 pub enum NeighborAlgorithm {
@@ -203,6 +275,8 @@ pub struct SolverConfig {
     pub rest_density: f32,
     /// Dynamic viscosity `μ` of Müller et al. 2003, eq. 14 (Pa·s); zero turns the pass off.
     pub viscosity: f32,
+    /// The discrete viscosity operator (`viscosity` is its μ; the artificial one has its own α).
+    pub viscosity_model: ViscosityModel,
     /// Equation of state for WCSPH.
     pub eos: EquationOfState,
     /// Cut negative pressures to zero (see [`EquationOfState::pressure`]).
@@ -221,6 +295,8 @@ pub struct SolverConfig {
     pub container: Option<BoxContainer>,
     /// How the walls act (when there is a container).
     pub wall_model: WallModel,
+    /// The pressure solids are given in the fluid's pressure force.
+    pub wall_pressure: WallPressure,
     /// Pressure solver.
     pub method: Method,
     /// Density and pressure-gradient kernels of the pressure solver.
@@ -250,6 +326,7 @@ impl SolverConfig {
             particle_mass: 0.25,
             rest_density: 15.0,
             viscosity: 1.0,
+            viscosity_model: ViscosityModel::MuellerLaplacian,
             eos: EquationOfState::Linear { stiffness: 2000.0 },
             clamp_negative_pressure: false,
             gravity: Vec3::new(0.0, -9.81, 0.0),
@@ -259,6 +336,7 @@ impl SolverConfig {
             solver: PressureSolverSettings::default(),
             container: None,
             wall_model: WallModel::Projection,
+            wall_pressure: WallPressure::Akinci,
             method: Method::Wcsph,
             kernel: KernelFamily::Mueller,
             energy_growth_limit: None,

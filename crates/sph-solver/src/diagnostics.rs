@@ -83,22 +83,31 @@ pub fn hydrostatic_fit(
     })
 }
 
-/// The force the fluid's pressure exerts on the solids, `Σ_i m (p_i/ρ_i²) ∇ρ_b(x_i)` (N): the
-/// reaction of the wall pressure term every method applies (`−(p_i/ρ_i²) ∇ρ_b` per unit mass),
-/// read from the pressures and densities a method reports. On a fluid at rest it must balance
-/// the weight: a missing or doubled boundary term shows here. Summed in order in `f64`.
+/// The force the fluid's pressure exerts on the solids: the reaction `−Σ_i m a_i` of the wall
+/// pressure acceleration every method applies ([`crate::WallBoundary::pressure_acceleration`],
+/// `−(p_i/ρ_i²) ∇ρ_b` per unit mass, plus [`crate::WallBoundary::load_acceleration`] when the
+/// walls extrapolate their pressure) (N), read from the pressures and densities a method
+/// reports. On a fluid at rest it must balance the weight: a missing or doubled boundary term
+/// shows here. The wall load reads `filtered` (the method's [`crate::Simulation::filtered_wall_pressures`],
+/// in the same order), or the reported pressure in its place when `None`. Summed in order in `f64`.
 pub fn wall_pressure_force(
     positions: &[Vec3],
     pressures: &[f32],
+    filtered: Option<&[f32]>,
     densities: &[f32],
     mass: f32,
     walls: &crate::WallBoundary,
 ) -> glam::DVec3 {
-    positions.iter().zip(pressures).zip(densities).fold(
-        glam::DVec3::ZERO,
-        |sum, ((x, &p), &rho)| {
-            let gradient = walls.at(*x).1.as_dvec3();
-            sum + gradient * (mass as f64 * p as f64 / (rho as f64 * rho as f64))
-        },
-    )
+    positions
+        .iter()
+        .zip(pressures)
+        .zip(densities)
+        .enumerate()
+        .fold(glam::DVec3::ZERO, |sum, (i, ((x, &p), &rho))| {
+            let sample = walls.sample(*x);
+            let load = filtered.map_or(p, |f| f[i]);
+            let acceleration = walls.pressure_acceleration(&sample, p, rho)
+                + walls.load_acceleration(&sample, load, rho);
+            sum - acceleration.as_dvec3() * mass as f64
+        })
 }

@@ -60,12 +60,12 @@ pub mod probes;
 mod simulation;
 mod stats;
 
-pub use boundary::{Face, Solid, WallBoundary, boundary_samples};
+pub use boundary::{Face, Solid, WallBoundary, WallPressureFilter, WallSample, boundary_samples};
 pub use boundary_particles::BoundaryParticles;
 pub use checkpoint::{CHECKPOINT_VERSION, Checkpoint, CheckpointError};
 pub use config::{
     Integrator, KernelFamily, Method, NeighborAlgorithm, PressureSolverSettings, SolverConfig,
-    TimeStepping, WallModel,
+    TimeStepping, ViscosityModel, WallModel, WallPressure,
 };
 pub use container::{BoxContainer, Contacts, Obstacle};
 pub use eos::EquationOfState;

@@ -321,6 +321,73 @@ pub fn non_pressure_accelerations(
         });
 }
 
+/// Adds the viscosity of `model` when it is not [`crate::ViscosityModel::MuellerLaplacian`]
+/// (which the force passes fuse into their own loops): Morris et al. 1997's laminar term or
+/// Monaghan 1992's artificial viscosity (see [`crate::ViscosityModel`]), with `gradient_kernel`
+/// for `∇W_ij` and the pair distances from the lists' stored r² (so the particles must still be
+/// at the positions the lists were built from). Every pair term is antisymmetric in `i, j` and
+/// removes relative velocity along the pair, so momentum is conserved and energy only lost.
+#[allow(clippy::too_many_arguments)]
+pub fn add_viscosity<G: Kernel>(
+    model: crate::ViscosityModel,
+    positions: &[Vec3],
+    velocities: &[Vec3],
+    densities: &[f32],
+    neighbors: &NeighborLists,
+    gradient_kernel: &G,
+    mass: f32,
+    viscosity: f32,
+    sound_speed: f32,
+    accelerations: &mut [Vec3],
+) {
+    let smoothing = 0.5 * gradient_kernel.support();
+    let eta2 = 0.01 * smoothing * smoothing;
+    let pair = match model {
+        crate::ViscosityModel::MuellerLaplacian => return,
+        crate::ViscosityModel::Laminar if viscosity == 0.0 => return,
+        // (μ_i + μ_j) = 2μ; the sum is over m (x_ij·∇W)/(ρ_i ρ_j (r² + η²)) v_ij.
+        crate::ViscosityModel::Laminar => 2.0 * viscosity,
+        // α c h_s: Π_ij = −(α c h_s) (v_ij·x_ij) / (ρ̄ (r² + η²)).
+        crate::ViscosityModel::Artificial { alpha } => alpha * sound_speed * smoothing,
+    };
+    let laminar = matches!(model, crate::ViscosityModel::Laminar);
+    accelerations
+        .par_iter_mut()
+        .enumerate()
+        .with_min_len(MIN_PARTICLES_PER_TASK)
+        .for_each(|(i, acceleration)| {
+            let (x_i, v_i, rho_i) = (positions[i], velocities[i], densities[i]);
+            let mut sum = Vec3::ZERO;
+            for (&j, &r2) in neighbors
+                .neighbors(i)
+                .iter()
+                .zip(neighbors.distances_squared(i))
+            {
+                let j = j as usize;
+                let x_ij = x_i - positions[j];
+                let v_ij = v_i - velocities[j];
+                let r = r2.sqrt();
+                if r <= 0.0 {
+                    continue;
+                }
+                // ∇W_ij = W'(r) x_ij / r.
+                let slope = gradient_kernel.derivative(r) / r;
+                if laminar {
+                    // m (μ_i + μ_j)/(ρ_i ρ_j) (x_ij·∇W_ij)/(r² + η²) v_ij, x_ij·∇W = W' r.
+                    sum += v_ij * (slope * r2 / (rho_i * densities[j] * (r2 + eta2)));
+                } else {
+                    let approach = v_ij.dot(x_ij);
+                    if approach < 0.0 {
+                        // −m Π_ij ∇W_ij with Π_ij = −(α c h_s) approach / (ρ̄ (r² + η²)).
+                        let mean_density = 0.5 * (rho_i + densities[j]);
+                        sum += x_ij * (slope * approach / (mean_density * (r2 + eta2)));
+                    }
+                }
+            }
+            *acceleration += sum * (mass * pair);
+        });
+}
+
 /// Symmetric pressure accelerations `a_i = −Σ_j m (p_i/ρ_i² + p_j/ρ_j²) ∇W_ij` from the
 /// per-particle terms `p/ρ²` (Monaghan 1992), for any gradient kernel.
 pub fn pressure_accelerations<K: Kernel>(
@@ -359,62 +426,68 @@ pub fn mean_compression(densities: &[f32], rest_density: f32) -> f32 {
     (sum / (densities.len() as f64 * rest_density as f64)) as f32
 }
 
-/// Adds the walls' density `ρ_b(x_i)` to every particle's density and keeps `∇ρ_b(x_i)` in
-/// `gradients`, for passes at the same positions (one boundary query per particle and step).
+/// Adds the walls' density `ρ_b(x_i)` to every particle's density and keeps the walls'
+/// [`crate::WallSample`] at `x_i` (`∇ρ_b`, and the hydrostatic moment when the walls extrapolate
+/// their pressure) in `samples`, for passes at the same positions (one boundary query per
+/// particle and step).
 pub fn add_wall_density(
     positions: &[Vec3],
     walls: &crate::WallBoundary,
     densities: &mut [f32],
-    gradients: &mut Vec<Vec3>,
+    samples: &mut Vec<crate::WallSample>,
 ) {
-    gradients.resize(positions.len(), Vec3::ZERO);
+    samples.resize(positions.len(), crate::WallSample::default());
     densities
         .par_iter_mut()
-        .zip(gradients.par_iter_mut())
+        .zip(samples.par_iter_mut())
         .zip(positions.par_iter())
         .with_min_len(MIN_PARTICLES_PER_TASK)
-        .for_each(|((rho, g), &x)| {
-            let (wall_density, wall_gradient) = walls.at(x);
-            *rho += wall_density;
-            *g = wall_gradient;
+        .for_each(|((rho, sample), &x)| {
+            *sample = walls.sample(x);
+            *rho += sample.density;
         });
 }
 
-/// Adds the walls' pressure force `−(p_i/ρ_i²) ∇ρ_b(x_i)` from gradients kept by
-/// [`add_wall_density`] at the current positions.
+/// Adds the walls' pressure force ([`crate::WallBoundary::pressure_acceleration`]) from the
+/// samples kept by [`add_wall_density`] at the current positions.
 pub fn add_kept_wall_pressure(
-    wall_gradients: &[Vec3],
-    pressure_terms: &[f32],
+    walls: &crate::WallBoundary,
+    samples: &[crate::WallSample],
+    pressures: &[f32],
+    densities: &[f32],
     accelerations: &mut [Vec3],
 ) {
     accelerations
         .par_iter_mut()
-        .zip(wall_gradients.par_iter())
-        .zip(pressure_terms.par_iter())
+        .zip(samples.par_iter())
+        .zip(pressures.par_iter().zip(densities.par_iter()))
         .with_min_len(MIN_PARTICLES_PER_TASK)
-        .for_each(|((a, g), &term)| {
-            if term != 0.0 {
-                *a -= *g * term;
+        .for_each(|((a, sample), (&p, &rho))| {
+            if p != 0.0 {
+                *a += walls.pressure_acceleration(sample, p, rho);
             }
         });
 }
 
-/// Adds the walls' pressure force `−(p_i/ρ_i²) ∇ρ_b(x_i)` (Akinci et al. 2012, eq. 10, with
-/// the boundary particles integrated out) to every particle's acceleration.
+/// Adds the walls' pressure force ([`crate::WallBoundary::pressure_acceleration`], Akinci et
+/// al. 2012, eq. 10, or Adami et al. 2012's extrapolated form, with the boundary particles
+/// integrated out) to every particle's acceleration, every particle's density taken as
+/// `density` (PCISPH's ρ0 in the denominators).
 pub fn add_wall_pressure(
     positions: &[Vec3],
-    pressure_terms: &[f32],
+    pressures: &[f32],
+    density: f32,
     walls: &crate::WallBoundary,
     accelerations: &mut [Vec3],
 ) {
     accelerations
         .par_iter_mut()
         .zip(positions.par_iter())
-        .zip(pressure_terms.par_iter())
+        .zip(pressures.par_iter())
         .with_min_len(MIN_PARTICLES_PER_TASK)
-        .for_each(|((a, &x), &term)| {
-            if term != 0.0 {
-                *a -= walls.at(x).1 * term;
+        .for_each(|((a, &x), &p)| {
+            if p != 0.0 {
+                *a += walls.pressure_acceleration(&walls.sample(x), p, density);
             }
         });
 }

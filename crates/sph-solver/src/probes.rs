@@ -243,6 +243,7 @@ impl ProbeSet {
             velocities: &particles.velocities,
             densities: &particles.densities,
             pressures: &particles.pressures,
+            filtered: simulation.filtered_wall_pressures(),
             mass: config.particle_mass,
             rest_density: config.rest_density,
         };
@@ -293,6 +294,8 @@ struct State<'a> {
     velocities: &'a [Vec3],
     densities: &'a [f32],
     pressures: &'a [f32],
+    /// The walls' filtered pressure ([`Simulation::filtered_wall_pressures`]), if any.
+    filtered: Option<&'a [f32]>,
     mass: f32,
     rest_density: f32,
 }
@@ -401,6 +404,7 @@ fn force_on(state: &State, solid: &WallBoundary) -> DVec3 {
     crate::diagnostics::wall_pressure_force(
         state.positions,
         state.pressures,
+        state.filtered,
         state.densities,
         state.mass,
         solid,
@@ -551,6 +555,7 @@ mod tests {
             velocities: &vec![Vec3::ZERO; n],
             densities: &vec![1000.0; n],
             pressures: &positions.iter().map(|p| 100.0 * p.y).collect::<Vec<_>>(),
+            filtered: None,
             mass: config.particle_mass,
             rest_density: 1000.0,
         };
@@ -594,10 +599,18 @@ mod tests {
 
     #[test]
     fn the_walls_forces_add_up_to_the_whole_boundarys() {
-        for model in [WallModel::DensityMap, WallModel::Particles] {
+        let pressures_models = [
+            crate::WallPressure::Akinci,
+            crate::WallPressure::Extrapolated { filter_time: 0.2 },
+        ];
+        for (model, wall_pressure) in [WallModel::DensityMap, WallModel::Particles]
+            .into_iter()
+            .flat_map(|m| pressures_models.map(|p| (m, p)))
+        {
             let s = 0.05;
             let mut config = resting_config(s);
             config.wall_model = model;
+            config.wall_pressure = wall_pressure;
             // Particles near the floor, a side wall and a corner, with pressures.
             let positions = vec![
                 Vec3::new(0.25, 0.02, 0.25),
@@ -610,6 +623,7 @@ mod tests {
             let total = crate::diagnostics::wall_pressure_force(
                 &positions,
                 &pressures,
+                None,
                 &densities,
                 config.particle_mass,
                 &whole,
@@ -619,6 +633,7 @@ mod tests {
                 sum + crate::diagnostics::wall_pressure_force(
                     &positions,
                     &pressures,
+                    None,
                     &densities,
                     config.particle_mass,
                     &part,
@@ -638,6 +653,7 @@ mod tests {
                     crate::diagnostics::wall_pressure_force(
                         &positions[..1],
                         &pressures[..1],
+                        None,
                         &densities[..1],
                         config.particle_mass,
                         b,

@@ -483,6 +483,13 @@ impl Simulation {
         &self.config
     }
 
+    /// The time-filtered pressure the walls carry per particle, in the storage order of
+    /// [`Simulation::particles`], when the scene extrapolates the wall pressure
+    /// ([`crate::WallPressure::Extrapolated`]); `None` otherwise.
+    pub fn filtered_wall_pressures(&self) -> Option<&[f32]> {
+        self.solver.wall_pressures()
+    }
+
     /// The particles in storage order (which reordering may change; see [`Particles::ids`]).
     pub fn particles(&self) -> &Particles {
         &self.particles

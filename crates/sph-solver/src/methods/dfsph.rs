@@ -31,9 +31,9 @@
 //! default).
 
 use super::{PressureSolver, SolveReport, StepContext, with_kernels};
-use crate::WallBoundary;
 use crate::particles::permute_vec;
 use crate::passes::{self, MIN_PARTICLES_PER_TASK};
+use crate::{WallBoundary, WallSample};
 use glam::Vec3;
 use rayon::prelude::*;
 use sph_kernels::Kernel;
@@ -51,8 +51,10 @@ pub struct Dfsph {
     /// `κ_j/ρ_j` of the stiffnesses being applied (one division per particle, not per pair).
     kappa_over_density: Vec<f32>,
     accelerations: Vec<Vec3>,
-    /// `∇ρ_b` of the density-map walls at each particle (empty without them).
-    wall_gradient: Vec<Vec3>,
+    /// The walls at each particle (empty without them).
+    wall_samples: Vec<WallSample>,
+    /// `p̄` of the extrapolated wall pressure (empty unless the scene asks for it).
+    wall_filter: crate::WallPressureFilter,
     /// `∇W_ij` for every entry of the neighbour lists, computed once per step: positions do not
     /// change during the solves, and every iteration needs each gradient twice.
     gradients: Vec<Vec3>,
@@ -67,8 +69,8 @@ struct Fluid<'a> {
     /// `∇W_ij`, in the order of the neighbour lists.
     gradients: &'a [Vec3],
     mass: f32,
-    /// Empty, or `∇ρ_b` per particle: the walls act as static neighbours.
-    wall_gradient: &'a [Vec3],
+    /// Empty, or the walls per particle: they act as static neighbours.
+    wall_samples: &'a [WallSample],
 }
 
 impl Fluid<'_> {
@@ -80,7 +82,10 @@ impl Fluid<'_> {
         for (&j, g) in self.neighbors.neighbors(i).iter().zip(self.gradients_of(i)) {
             rate += (v_i - velocities[j as usize]).dot(*g);
         }
-        let wall = self.wall_gradient.get(i).map_or(0.0, |g| v_i.dot(*g));
+        let wall = self
+            .wall_samples
+            .get(i)
+            .map_or(0.0, |w| v_i.dot(w.gradient));
         rate * self.mass + wall
     }
 
@@ -127,7 +132,10 @@ impl Fluid<'_> {
                 for (&j, g) in self.neighbors.neighbors(i).iter().zip(self.gradients_of(i)) {
                     sum += *g * (k_i + scaled[j as usize]);
                 }
-                let wall = self.wall_gradient.get(i).map_or(Vec3::ZERO, |g| *g * k_i);
+                let wall = self
+                    .wall_samples
+                    .get(i)
+                    .map_or(Vec3::ZERO, |w| w.gradient * k_i);
                 *v -= (sum * self.mass + wall) * dt;
             });
     }
@@ -269,27 +277,40 @@ impl PressureSolver for Dfsph {
             .step_with(ctx, &density, &gradient))
     }
 
+    fn wall_pressures(&self) -> Option<&[f32]> {
+        let values = self.wall_filter.values();
+        (!values.is_empty()).then_some(values)
+    }
+
     fn permute(&mut self, order: &[u32]) {
         for sums in [&mut self.kappa_sum_density, &mut self.kappa_sum_divergence] {
             if sums.len() == order.len() {
                 permute_vec(sums, order);
             }
         }
+        self.wall_filter.permute(order);
     }
 
     fn save_state(&self) -> Vec<Vec<f32>> {
         // The summed stiffnesses of the last step's two solves: the warm start of the next.
+        // And the extrapolated wall pressure's filtered pressure.
         vec![
             self.kappa_sum_density.clone(),
             self.kappa_sum_divergence.clone(),
+            self.wall_filter.save(),
         ]
     }
 
-    fn restore_state(&mut self, state: Vec<Vec<f32>>, n: usize) -> Result<(), String> {
-        super::check_state(self.name(), &state, 2, n, 1)?;
+    fn restore_state(&mut self, mut state: Vec<Vec<f32>>, n: usize) -> Result<(), String> {
+        // Checkpoints written before the wall filter existed hold the two sums alone.
+        if state.len() == 2 {
+            state.push(Vec::new());
+        }
+        super::check_state(self.name(), &state, 3, n, 1)?;
         let mut state = state.into_iter();
         self.kappa_sum_density = state.next().unwrap_or_default();
         self.kappa_sum_divergence = state.next().unwrap_or_default();
+        self.wall_filter.restore(state.next().unwrap_or_default());
         Ok(())
     }
 }
@@ -318,16 +339,19 @@ impl Dfsph {
 
         // The walls' density and gradient are added together below (the gradient is kept).
         passes::compute_densities_from_lists(neighbors, kernel, mass, &mut particles.densities);
-        self.wall_gradient.clear();
-        if let Some(walls) = self
+        self.wall_samples.clear();
+        // Taken out for the step (the solves borrow `self`), put back at its end.
+        let walls_kept = self
             .walls
-            .get_or_insert_with(|| WallBoundary::for_config(config, kernel, kernel))
-        {
+            .take()
+            .unwrap_or_else(|| WallBoundary::for_config(config, kernel, kernel));
+        let walls = walls_kept.as_ref();
+        if let Some(walls) = walls {
             passes::add_wall_density(
                 &particles.positions,
                 walls,
                 &mut particles.densities,
-                &mut self.wall_gradient,
+                &mut self.wall_samples,
             );
         }
         cache_gradients(
@@ -339,7 +363,7 @@ impl Dfsph {
         self.alpha.resize(n, 0.0);
         {
             let densities = &particles.densities;
-            let wall_gradient = &self.wall_gradient;
+            let wall_samples = &self.wall_samples;
             let gradients = &self.gradients;
             let offsets = neighbors.offsets();
             self.alpha
@@ -347,7 +371,7 @@ impl Dfsph {
                 .enumerate()
                 .with_min_len(MIN_PARTICLES_PER_TASK)
                 .for_each(|(i, alpha)| {
-                    let mut sum = wall_gradient.get(i).copied().unwrap_or(Vec3::ZERO);
+                    let mut sum = wall_samples.get(i).map_or(Vec3::ZERO, |w| w.gradient);
                     let mut sum_sq = 0.0;
                     let mine = &gradients[offsets[i] as usize..offsets[i + 1] as usize];
                     for g in mine {
@@ -365,7 +389,7 @@ impl Dfsph {
                 });
         }
 
-        let wall_gradient = std::mem::take(&mut self.wall_gradient);
+        let wall_samples = std::mem::take(&mut self.wall_samples);
         let gradients = std::mem::take(&mut self.gradients);
         let (div_iterations, density_iterations, error) = {
             let fluid = Fluid {
@@ -374,7 +398,7 @@ impl Dfsph {
                 neighbors,
                 gradients: &gradients,
                 mass,
-                wall_gradient: &wall_gradient,
+                wall_samples: &wall_samples,
             };
             let divergence = Solve {
                 divergence: true,
@@ -393,10 +417,32 @@ impl Dfsph {
                 neighbors,
                 &kernels.viscosity,
                 mass,
-                config.viscosity,
+                config.viscosity_model.mueller_viscosity(config.viscosity),
                 config.gravity,
                 &mut self.accelerations,
             );
+            passes::add_viscosity(
+                config.viscosity_model,
+                fluid.positions,
+                &particles.velocities,
+                fluid.densities,
+                neighbors,
+                gradient_kernel,
+                mass,
+                config.viscosity,
+                config.eos.sound_speed(rest),
+                &mut self.accelerations,
+            );
+            if let Some(walls) = walls {
+                // The extrapolated wall pressure's load reads the filtered pressure of the
+                // steps before: it does not depend on this step's κ, a force like gravity.
+                self.wall_filter.add_accelerations(
+                    walls,
+                    &wall_samples,
+                    fluid.densities,
+                    &mut self.accelerations,
+                );
+            }
             particles
                 .velocities
                 .par_iter_mut()
@@ -414,7 +460,7 @@ impl Dfsph {
                 self.solve(&fluid, &mut particles.velocities, rest, dt, density);
             (div_iterations, density_iterations, error)
         };
-        self.wall_gradient = wall_gradient;
+        self.wall_samples = wall_samples;
         self.gradients = gradients;
 
         // Positions from the divergence-free, density-corrected velocities; then the walls.
@@ -439,6 +485,11 @@ impl Dfsph {
             .zip(self.kappa_sum_divergence.par_iter())
             .zip(particles.densities.par_iter())
             .for_each(|(((p, k), k_v), rho)| *p = (k + k_v) * rho);
+        if let Some(filter_time) = walls_kept.as_ref().and_then(WallBoundary::filter_time) {
+            self.wall_filter
+                .update(&particles.pressures, dt, filter_time);
+        }
+        self.walls = Some(walls_kept);
         particles.accelerations.copy_from_slice(&self.accelerations);
         SolveReport {
             iterations: div_iterations + density_iterations,

@@ -61,6 +61,13 @@ pub trait PressureSolver: Send {
     /// Reorders any per-particle state the method keeps, as [`Particles::permute`] does.
     fn permute(&mut self, order: &[u32]);
 
+    /// The time-filtered pressure the walls carry with [`crate::WallPressure::Extrapolated`]
+    /// ([`crate::WallPressureFilter`]), per particle in storage order; `None` when the method
+    /// keeps none. Default: none.
+    fn wall_pressures(&self) -> Option<&[f32]> {
+        None
+    }
+
     /// The per-particle state the method carries from one step to the next (in storage order),
     /// as flat `f32` arrays, for a checkpoint ([`crate::Checkpoint`]). Scratch arrays recomputed
     /// every step are not part of it. Default: none.

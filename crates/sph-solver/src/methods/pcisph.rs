@@ -29,6 +29,10 @@ pub struct Pcisph {
     delta: Option<((f32, f32, f32, f32), f32)>,
     /// Density-map walls (cubic spline), built on the first step if asked for.
     walls: Option<Option<WallBoundary>>,
+    /// The walls at each particle's position at the start of the step (for the wall load).
+    wall_samples: Vec<crate::WallSample>,
+    /// `p̄` of the extrapolated wall pressure (empty unless the scene asks for it).
+    wall_filter: crate::WallPressureFilter,
 }
 
 fn delta<G: Kernel>(kernel: &G, dt: f32, mass: f32, rest_density: f32) -> f32 {
@@ -54,8 +58,28 @@ impl PressureSolver for Pcisph {
             .step_with(ctx, &density, &gradient))
     }
 
-    fn permute(&mut self, _order: &[u32]) {
-        // Nothing survives from one step to the next (pressures restart at zero).
+    fn wall_pressures(&self) -> Option<&[f32]> {
+        let values = self.wall_filter.values();
+        (!values.is_empty()).then_some(values)
+    }
+
+    fn permute(&mut self, order: &[u32]) {
+        // Pressures restart at zero every step; only the wall filter remembers.
+        self.wall_filter.permute(order);
+    }
+
+    fn save_state(&self) -> Vec<Vec<f32>> {
+        vec![self.wall_filter.save()]
+    }
+
+    fn restore_state(&mut self, mut state: Vec<Vec<f32>>, n: usize) -> Result<(), String> {
+        // Checkpoints written before the wall filter existed hold nothing.
+        if state.is_empty() {
+            state.push(Vec::new());
+        }
+        super::check_state(self.name(), &state, 1, n, 1)?;
+        self.wall_filter.restore(state.pop().unwrap_or_default());
+        Ok(())
     }
 }
 
@@ -101,10 +125,40 @@ impl Pcisph {
             neighbors,
             &kernels.viscosity,
             mass,
-            config.viscosity,
+            config.viscosity_model.mueller_viscosity(config.viscosity),
             config.gravity,
             &mut self.non_pressure,
         );
+        passes::add_viscosity(
+            config.viscosity_model,
+            &particles.positions,
+            &particles.velocities,
+            &particles.densities,
+            neighbors,
+            gradient_kernel,
+            mass,
+            config.viscosity,
+            config.eos.sound_speed(rest),
+            &mut self.non_pressure,
+        );
+        if let Some(walls) = walls.filter(|w| w.filter_time().is_some()) {
+            // The extrapolated wall pressure's load reads the filtered pressure of the steps
+            // before: it does not change during the iterations, a force like gravity.
+            self.wall_samples.resize(n, crate::WallSample::default());
+            self.wall_samples
+                .par_iter_mut()
+                .zip(particles.positions.par_iter())
+                .with_min_len(MIN_PARTICLES_PER_TASK)
+                .for_each(|(sample, &x)| *sample = walls.sample(x));
+            // PCISPH's pressure force has ρ0 in its denominators (§3).
+            let rest_densities = vec![rest; n];
+            self.wall_filter.add_accelerations(
+                walls,
+                &self.wall_samples,
+                &rest_densities,
+                &mut self.non_pressure,
+            );
+        }
 
         let key = (dt, h, mass, rest);
         let delta = match self.delta {
@@ -174,7 +228,8 @@ impl Pcisph {
             if let Some(walls) = walls {
                 passes::add_wall_pressure(
                     &particles.positions,
-                    &self.pressure_terms,
+                    &particles.pressures,
+                    rest,
                     walls,
                     &mut self.pressure_acceleration,
                 );
@@ -200,6 +255,10 @@ impl Pcisph {
             .densities
             .copy_from_slice(&self.predicted_densities);
         crate::integrator::symplectic_euler(particles, dt, container);
+        if let Some(filter_time) = walls.and_then(WallBoundary::filter_time) {
+            self.wall_filter
+                .update(&particles.pressures, dt, filter_time);
+        }
         SolveReport {
             iterations,
             density_error: Some(error),

@@ -21,8 +21,10 @@ use sph_kernels::Kernel;
 pub struct Wcsph {
     pressure_terms: Vec<f32>,
     force_scratch: passes::ForceScratch,
-    /// `∇ρ_b` of the walls at each particle, kept from the density pass for the wall pressure.
-    wall_gradient: Vec<glam::Vec3>,
+    /// The walls at each particle, kept from the density pass for the wall pressure.
+    wall_samples: Vec<crate::WallSample>,
+    /// `p̄` of the extrapolated wall pressure (empty unless the scene asks for it).
+    wall_filter: crate::WallPressureFilter,
     integrator: IntegratorState,
     /// The walls (density and gradient from the density kernel), built on the first step.
     walls: Option<Option<WallBoundary>>,
@@ -66,7 +68,7 @@ impl Wcsph {
                 &particles.positions,
                 walls,
                 &mut particles.densities,
-                &mut self.wall_gradient,
+                &mut self.wall_samples,
             );
         }
 
@@ -95,18 +97,44 @@ impl Wcsph {
                 gradient_kernel,
                 viscosity_kernel: kernels.viscosity,
                 mass: config.particle_mass,
-                viscosity: config.viscosity,
+                // The fused loop computes Müller's Laplacian only; other models add their own pass.
+                viscosity: config.viscosity_model.mueller_viscosity(config.viscosity),
                 gravity: config.gravity,
             },
             &mut self.force_scratch,
             &mut particles.accelerations,
         );
-        if walls.is_some() {
+        passes::add_viscosity(
+            config.viscosity_model,
+            &particles.positions,
+            &particles.velocities,
+            &particles.densities,
+            neighbors,
+            &gradient_kernel,
+            config.particle_mass,
+            config.viscosity,
+            config.eos.sound_speed(rest),
+            &mut particles.accelerations,
+        );
+        if let Some(walls) = walls {
             passes::add_kept_wall_pressure(
-                &self.wall_gradient,
-                &self.pressure_terms,
+                walls,
+                &self.wall_samples,
+                &particles.pressures,
+                &particles.densities,
                 &mut particles.accelerations,
             );
+            if let Some(filter_time) = walls.filter_time() {
+                // This step's pressure is known before the force: filter it in first.
+                self.wall_filter
+                    .update(&particles.pressures, dt, filter_time);
+                self.wall_filter.add_accelerations(
+                    walls,
+                    &self.wall_samples,
+                    &particles.densities,
+                    &mut particles.accelerations,
+                );
+            }
         }
 
         self.integrator
@@ -129,18 +157,31 @@ impl PressureSolver for Wcsph {
             .step_with(ctx, &density, gradient))
     }
 
+    fn wall_pressures(&self) -> Option<&[f32]> {
+        let values = self.wall_filter.values();
+        (!values.is_empty()).then_some(values)
+    }
+
     fn permute(&mut self, order: &[u32]) {
-        // pressure_terms is recomputed every step; only the integrator remembers anything.
+        // pressure_terms is recomputed every step; the integrator and the wall filter remember.
         self.integrator.permute(order);
+        self.wall_filter.permute(order);
     }
 
     fn save_state(&self) -> Vec<Vec<f32>> {
-        vec![self.integrator.save()]
+        vec![self.integrator.save(), self.wall_filter.save()]
     }
 
-    fn restore_state(&mut self, state: Vec<Vec<f32>>, n: usize) -> Result<(), String> {
-        super::check_state(self.name(), &state, 1, n, 3)?;
-        self.integrator.restore(&state[0]);
+    fn restore_state(&mut self, mut state: Vec<Vec<f32>>, n: usize) -> Result<(), String> {
+        // Checkpoints written before the wall filter existed hold the integrator alone.
+        if state.len() == 1 {
+            state.push(Vec::new());
+        }
+        super::check_state(self.name(), &state[..1], 1, n, 3)?;
+        super::check_state(self.name(), &state[1..], 1, n, 1)?;
+        let mut state = state.into_iter();
+        self.integrator.restore(&state.next().unwrap_or_default());
+        self.wall_filter.restore(state.next().unwrap_or_default());
         Ok(())
     }
 }
