@@ -486,7 +486,19 @@ mod tests {
     use crate::{BoxContainer, Integrator, Method};
 
     fn simulation(method: Method, integrator: Integrator) -> Simulation {
+        simulation_with(method, integrator, crate::WallPressure::Akinci)
+    }
+
+    fn simulation_with(
+        method: Method,
+        integrator: Integrator,
+        wall_pressure: crate::WallPressure,
+    ) -> Simulation {
         let mut config = SolverConfig::paper();
+        if wall_pressure != crate::WallPressure::Akinci {
+            config.wall_model = crate::WallModel::DensityMap;
+            config.wall_pressure = wall_pressure;
+        }
         config.clamp_negative_pressure = true;
         config.method = method;
         config.integrator = integrator;
@@ -510,14 +522,26 @@ mod tests {
 
     #[test]
     fn resumed_simulations_continue_bit_for_bit() {
-        for (method, integrator) in [
+        for (method, integrator, wall_pressure) in [
             (Method::Wcsph, Integrator::LeapFrog),
             (Method::Wcsph, Integrator::ForwardEuler),
             (Method::Dfsph, Integrator::SymplecticEuler),
             (Method::Pcisph, Integrator::SymplecticEuler),
             (Method::Pbf, Integrator::SymplecticEuler),
-        ] {
-            let mut a = simulation(method, integrator);
+        ]
+        .into_iter()
+        .map(|(m, i)| (m, i, crate::WallPressure::Akinci))
+        .chain(
+            // The extrapolated wall pressure's filtered pressure is method state too.
+            [Method::Wcsph, Method::Pcisph, Method::Dfsph].map(|m| {
+                (
+                    m,
+                    Integrator::SymplecticEuler,
+                    crate::WallPressure::Extrapolated { filter_time: 0.05 },
+                )
+            }),
+        ) {
+            let mut a = simulation_with(method, integrator, wall_pressure);
             for _ in 0..10 {
                 let _ = a.step();
             }
@@ -527,12 +551,19 @@ mod tests {
             let read = Checkpoint::from_bytes(&bytes).unwrap();
             assert_eq!(read.metadata("scene"), Some("a\nb"));
             assert_eq!(read.particles, checkpoint.particles);
+            let extrapolated = wall_pressure != crate::WallPressure::Akinci;
+            assert_eq!(a.filtered_wall_pressures().is_some(), extrapolated);
             let mut b = Simulation::resume(a.config().clone(), read).unwrap();
             for _ in 0..12 {
                 let (sa, sb) = (a.step(), b.step());
-                assert_eq!(sa, sb, "{method:?} {integrator:?}");
+                assert_eq!(sa, sb, "{method:?} {integrator:?} {wall_pressure:?}");
             }
-            assert_eq!(a.particles(), b.particles(), "{method:?} {integrator:?}");
+            assert_eq!(
+                a.particles(),
+                b.particles(),
+                "{method:?} {integrator:?} {wall_pressure:?}"
+            );
+            assert_eq!(a.filtered_wall_pressures(), b.filtered_wall_pressures());
             assert_eq!(a.time().to_bits(), b.time().to_bits());
         }
     }
