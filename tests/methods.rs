@@ -152,13 +152,10 @@ fn every_method_runs_every_bundled_scene() {
         "validation/hydrostatic_tank",
     ] {
         for method in Method::ALL {
-            let mut setup = setup_with(scene, method);
-            if method == Method::Pbf {
-                // PBF gains energy at steps below ~3 ms (its corrections become velocities
-                // ∝ 1/Δt; docs/validation.md): at the dam break's 0.25 ms the energy check stops
-                // it on step 6 (+12 %). This test is about running every scene at all.
-                setup.config.energy_growth_limit = None;
-            }
+            // Every method with the energy check on: PBF too, since its artificial pressure is
+            // off by default (at the dam break's 0.25 ms it stopped the run on step 6, +12 %).
+            let setup = setup_with(scene, method);
+            assert!(setup.config.energy_growth_limit.is_some());
             let mut sim = simulation(setup);
             let stats = run(&mut sim, 20).unwrap_or_else(|e| panic!("{method:?} on {scene}: {e}"));
             assert!(stats.iter().all(|s| s.max_speed.is_finite()));

@@ -432,7 +432,8 @@ pub struct SolverSettings {
     /// PBF: relaxation ε relative to a full neighbourhood; default 0.01.
     #[serde(default)]
     pub pbf_relaxation: Option<f32>,
-    /// PBF: artificial pressure k; default 0.1.
+    /// PBF: artificial pressure k (Macklin & Müller's 0.1); default 0, off (it injects energy
+    /// as 1/Δt², see `sph_solver::PressureSolverSettings::pbf_artificial_pressure`).
     #[serde(default)]
     pub pbf_artificial_pressure: Option<f32>,
     /// PBF: XSPH viscosity c; default 0.01.

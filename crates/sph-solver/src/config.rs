@@ -80,7 +80,11 @@ pub struct PressureSolverSettings {
     pub pbf_iterations: u32,
     /// PBF: constraint relaxation ε (eq. 11), in units of `(1/ρ0 · m · |∇W|)²`, i.e. relative.
     pub pbf_relaxation: f32,
-    /// PBF: artificial pressure strength k (eq. 13; 0 turns it off).
+    /// PBF: artificial pressure strength k (eq. 13; 0, the default, turns it off). Its
+    /// correction is a fixed displacement per step, so the velocity it makes grows as 1/Δt and
+    /// its energy as 1/Δt²: at Δt = 0.25 ms it added 248 % of the dam break's energy in 0.5 s
+    /// (0 without it). Our constraint counts only compression (`C_i = max(ρ_i/ρ0 − 1, 0)`), so
+    /// there is no tension for it to cure.
     pub pbf_artificial_pressure: f32,
     /// PBF: XSPH viscosity coefficient c (eq. 17).
     pub xsph_viscosity: f32,
@@ -98,7 +102,7 @@ impl Default for PressureSolverSettings {
             max_iterations: 100,
             pbf_iterations: 4,
             pbf_relaxation: 1e-2,
-            pbf_artificial_pressure: 0.1,
+            pbf_artificial_pressure: 0.0,
             xsph_viscosity: 0.01,
             warm_start: true,
         }

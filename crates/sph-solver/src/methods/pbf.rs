@@ -6,8 +6,9 @@
 //! density constraints `C_i = ρ_i/ρ0 − 1` (eq. 1; only compression, so surfaces do not clump),
 //! `λ_i = −C_i / (Σ_k |∇_k C_i|² + ε)` (eq. 11) and position corrections
 //! `Δx_i = (1/ρ0) Σ_j m (λ_i + λ_j + s_corr) ∇W(x_ij)` (eq. 12) with the artificial
-//! pressure `s_corr = −k (W(r)/W(0.2h))⁴` (eq. 13), the walls clamping positions → velocities
-//! from the position change → XSPH viscosity (eq. 17).
+//! pressure `s_corr = −k (W(r)/W(0.2h))⁴` (eq. 13, off by default: a fixed displacement per
+//! step, it adds energy as 1/Δt², see [`crate::PressureSolverSettings::pbf_artificial_pressure`]),
+//! the walls clamping positions → velocities from the position change → XSPH viscosity (eq. 17).
 //!
 //! PBF has no pressure variable, but its corrections are the displacement a pressure would
 //! cause in one step: `Δx_i = −Δt² Σ_j m (p_i/ρ0² + p_j/ρ0²) ∇W_ij` matches eq. 12 term by term
