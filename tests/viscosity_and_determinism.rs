@@ -104,16 +104,25 @@ fn viscosity_accelerations(
     let mut densities = vec![0.0; positions.len()];
     compute_densities(positions, &lists, &kernel, mass, None, &mut densities);
     let mut accelerations = vec![Vec3::ZERO; positions.len()];
+    // Tait with γ = 7 and B = ρ0 c²/7: the artificial term's c = 20 m/s.
+    let config = sph::solver::SolverConfig {
+        particle_mass: mass,
+        rest_density: 1000.0,
+        viscosity: nu * 1000.0,
+        viscosity_model: model,
+        eos: sph::solver::EquationOfState::Tait {
+            stiffness: 1000.0 * 400.0 / 7.0,
+            exponent: 7.0,
+        },
+        ..sph::solver::SolverConfig::paper()
+    };
     sph::solver::passes::add_viscosity(
-        model,
+        &config,
         positions,
         velocities,
         &densities,
         &lists,
         &kernel,
-        mass,
-        nu * 1000.0,
-        20.0,
         &mut accelerations,
     );
     accelerations

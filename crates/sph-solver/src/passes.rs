@@ -321,25 +321,30 @@ pub fn non_pressure_accelerations(
         });
 }
 
-/// Adds the viscosity of `model` when it is not [`crate::ViscosityModel::MuellerLaplacian`]
+/// Adds the viscosity of `config.viscosity_model` when it is not
+/// [`crate::ViscosityModel::MuellerLaplacian`]
 /// (which the force passes fuse into their own loops): Morris et al. 1997's laminar term or
 /// Monaghan 1992's artificial viscosity (see [`crate::ViscosityModel`]), with `gradient_kernel`
 /// for `∇W_ij` and the pair distances from the lists' stored r² (so the particles must still be
 /// at the positions the lists were built from). Every pair term is antisymmetric in `i, j` and
 /// removes relative velocity along the pair, so momentum is conserved and energy only lost.
-#[allow(clippy::too_many_arguments)]
+/// The scene's μ, particle mass and (for the artificial term) the equation of state's speed of
+/// sound come from `config`.
 pub fn add_viscosity<G: Kernel>(
-    model: crate::ViscosityModel,
+    config: &crate::SolverConfig,
     positions: &[Vec3],
     velocities: &[Vec3],
     densities: &[f32],
     neighbors: &NeighborLists,
     gradient_kernel: &G,
-    mass: f32,
-    viscosity: f32,
-    sound_speed: f32,
     accelerations: &mut [Vec3],
 ) {
+    let (model, mass, viscosity) = (
+        config.viscosity_model,
+        config.particle_mass,
+        config.viscosity,
+    );
+    let sound_speed = config.eos.sound_speed(config.rest_density);
     let smoothing = 0.5 * gradient_kernel.support();
     let eta2 = 0.01 * smoothing * smoothing;
     let pair = match model {

@@ -422,15 +422,12 @@ impl Dfsph {
                 &mut self.accelerations,
             );
             passes::add_viscosity(
-                config.viscosity_model,
+                config,
                 fluid.positions,
                 &particles.velocities,
                 fluid.densities,
                 neighbors,
                 gradient_kernel,
-                mass,
-                config.viscosity,
-                config.eos.sound_speed(rest),
                 &mut self.accelerations,
             );
             if let Some(walls) = walls {

@@ -130,15 +130,12 @@ impl Pcisph {
             &mut self.non_pressure,
         );
         passes::add_viscosity(
-            config.viscosity_model,
+            config,
             &particles.positions,
             &particles.velocities,
             &particles.densities,
             neighbors,
             gradient_kernel,
-            mass,
-            config.viscosity,
-            config.eos.sound_speed(rest),
             &mut self.non_pressure,
         );
         if let Some(walls) = walls.filter(|w| w.filter_time().is_some()) {

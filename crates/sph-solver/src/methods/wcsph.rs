@@ -105,15 +105,12 @@ impl Wcsph {
             &mut particles.accelerations,
         );
         passes::add_viscosity(
-            config.viscosity_model,
+            config,
             &particles.positions,
             &particles.velocities,
             &particles.densities,
             neighbors,
             &gradient_kernel,
-            config.particle_mass,
-            config.viscosity,
-            config.eos.sound_speed(rest),
             &mut particles.accelerations,
         );
         if let Some(walls) = walls {
