@@ -79,6 +79,7 @@ fn water_flows_around_an_obstacle_without_entering_it_or_gaining_energy() {
         (Method::Wcsph, 0.0005),
         (Method::Pcisph, 0.002),
         (Method::Dfsph, 0.002),
+        (Method::Pbf, 0.004),
     ] {
         let (sim, closest, gain) = obstacle_run(method, 0.1, dt, 0.8);
         let beyond = sim
@@ -93,8 +94,8 @@ fn water_flows_around_an_obstacle_without_entering_it_or_gaining_energy() {
         // about 4.9 kJ; the bound is issue 14's 0.5 % of it. WCSPH now starts at the
         // hydrostatic profile, whose elastic energy ρ g² H³ A / (6 c²) ≈ 12 J (not counted in
         // KE + PE) the collapse releases into the flow: measured 6.2 J for WCSPH (0 from a
-        // uniform start before), 0 and about 2 J for PCISPH and DFSPH. PBF is left out: its
-        // position projection gained 1.1 kJ here (see docs/validation.md).
+        // uniform start before), 0 and about 2 J for PCISPH and DFSPH. PBF gained 1.1 kJ here
+        // with its artificial pressure on; off (the default now), it gains nothing measurable.
         assert!(gain < 0.005 * 4.9e3, "{method:?}: energy grew by {gain} J");
     }
 }
