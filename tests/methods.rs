@@ -193,3 +193,27 @@ fn adaptive_steps_follow_the_courant_condition() {
     let total: f64 = stats.iter().map(|s| s.dt as f64).sum();
     assert!((sim.time() - total).abs() < 1e-6 * total);
 }
+
+#[test]
+fn every_viscosity_model_runs_in_every_method_and_removes_energy() {
+    use sph::solver::ViscosityModel;
+    for model in [
+        ViscosityModel::Laminar,
+        ViscosityModel::Artificial { alpha: 0.05 },
+    ] {
+        for method in [Method::Wcsph, Method::Pcisph, Method::Dfsph] {
+            let mut setup = setup_with("validation/hydrostatic_tank", method);
+            setup.config.viscosity_model = model;
+            setup.config.viscosity = 1.0e-3;
+            let mut sim = simulation(setup);
+            let start = sim.last_stats().kinetic_energy + sim.last_stats().potential_energy;
+            let stats = run(&mut sim, 50).unwrap_or_else(|e| panic!("{method:?} {model:?}: {e}"));
+            let end = stats.last().unwrap();
+            let gain = end.kinetic_energy + end.potential_energy - start;
+            assert!(
+                gain < 1e-3 * start,
+                "{method:?} {model:?}: energy grew by {gain} J of {start} J"
+            );
+        }
+    }
+}
