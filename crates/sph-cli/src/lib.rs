@@ -23,11 +23,13 @@ mod bundled;
 mod mesh; // `sph mesh`
 mod render; // `sph render` and `sph run --preview`
 mod run;
+pub mod view; // `sph view`
 
 pub use bundled::{BUNDLED, BundledScene};
 pub use mesh::{MeshArgs, MeshFormatArg, SurfaceParameters, particle_spacing, reconstruct}; // `sph mesh`
 pub use render::{ColorBy, RenderArgs, View}; // `sph render`
 pub use run::{CHECKPOINT_FILE_NAME, RunOptions, RunSummary};
+pub use view::ViewArgs; // `sph view`
 
 use anyhow::{Context, Result, bail};
 use clap::{Parser, Subcommand, ValueEnum};
@@ -104,6 +106,9 @@ pub enum Command {
     Mesh(MeshArgs),
     /// Continue a stopped or killed run from the `checkpoint.bin` in its output directory.
     Resume(ResumeArgs),
+    /// Watch a scene simulate live in the browser, or play back a written series: serves a
+    /// page on 127.0.0.1 (the URL is printed) and streams the particles to it.
+    View(ViewArgs),
 }
 
 /// Arguments of `sph resume`.
@@ -224,6 +229,7 @@ where
         Command::Resume(args) => run::resume(&args),
         Command::Render(args) => render::render(&args),
         Command::Mesh(args) => mesh::mesh(&args),
+        Command::View(args) => view::view(&args),
         Command::Check { scene, spacing } => check(&scene, spacing).map(|()| ExitCode::SUCCESS),
         Command::Scenes => {
             println!("{:<30} {:<40} description", "name", "file");

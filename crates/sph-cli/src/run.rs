@@ -366,7 +366,7 @@ impl Plan {
     }
 }
 
-fn pool(threads: usize) -> Result<rayon::ThreadPool> {
+pub(crate) fn pool(threads: usize) -> Result<rayon::ThreadPool> {
     if threads == 0 {
         anyhow::bail!("--threads must be at least 1");
     }
@@ -376,8 +376,13 @@ fn pool(threads: usize) -> Result<rayon::ThreadPool> {
         .context("cannot start the worker threads")
 }
 
+/// Whether Ctrl-C was pressed since [`catch_interrupts`].
+pub(crate) fn interrupted() -> bool {
+    INTERRUPTED.load(Ordering::SeqCst)
+}
+
 /// Catches Ctrl-C from here on (before the set-up, which may take long for large scenes).
-fn catch_interrupts() {
+pub(crate) fn catch_interrupts() {
     INTERRUPTED.store(false, Ordering::SeqCst);
     install_interrupt_handler();
 }
