@@ -20,7 +20,7 @@ use sph_solver::Simulation;
 use std::net::{IpAddr, Ipv4Addr, SocketAddr, TcpListener};
 use std::path::Path;
 use std::process::ExitCode;
-use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
+use std::sync::atomic::{AtomicBool, AtomicU64, AtomicUsize, Ordering};
 use std::sync::mpsc::{Receiver, RecvTimeoutError};
 use std::sync::{Arc, Condvar, Mutex};
 use std::time::{Duration, Instant};
@@ -106,6 +106,8 @@ pub(crate) struct Shared {
     pub(crate) series: Vec<Source>,
     /// Bytes sent to pages, for the closing line.
     pub(crate) bytes_sent: AtomicU64,
+    /// Open pages: with none the solver publishes nothing.
+    pub(crate) pages: AtomicUsize,
 }
 
 impl Shared {
@@ -227,7 +229,7 @@ pub(crate) fn view(args: &ViewArgs) -> Result<ExitCode> {
             blew_up,
         } => {
             println!(
-                "sph view: {steps} steps in {seconds:.2} s of solving ({:.1} steps/s), {sent:.1} MB sent to pages",
+                "sph view: {steps} steps in {seconds:.2} s ({:.1} steps/s, frames published included), {sent:.1} MB sent to pages",
                 steps as f64 / seconds.max(1e-9)
             );
             if let Some(message) = blew_up
@@ -249,7 +251,8 @@ pub(crate) fn view(args: &ViewArgs) -> Result<ExitCode> {
 enum Outcome {
     /// Playback: nothing simulated.
     Served,
-    /// Steps taken since the last (re)start, seconds spent in them, and a blow-up.
+    /// Steps taken since the last (re)start, wall seconds spent in them (publishing frames to
+    /// the pages included, pauses excluded), and a blow-up.
     Ran {
         steps: u64,
         seconds: f64,
@@ -286,6 +289,7 @@ fn shared(hello: Hello, controls: std::sync::mpsc::Sender<Control>, series: Vec<
         controls: Mutex::new(controls),
         series,
         bytes_sent: AtomicU64::new(0),
+        pages: AtomicUsize::new(0),
     }
 }
 
@@ -445,6 +449,8 @@ impl Live {
             if shared.stop.load(Ordering::SeqCst) || crate::run::interrupted() {
                 break;
             }
+            let iteration = Instant::now();
+            let mut stepped = false;
             let mut single = false;
             let mut restarted = false;
             let mut apply = |control: Control, this: &mut Live| match control {
@@ -479,10 +485,8 @@ impl Live {
             }
             let done = blew_up.is_some() || self.finished(&simulation);
             if !done && (!self.paused || single) {
-                let started = Instant::now();
-                let stepped = self.pool.install(|| simulation.step());
-                solving += started.elapsed();
-                if let Err(e) = stepped {
+                stepped = true;
+                if let Err(e) = self.pool.install(|| simulation.step()) {
                     let message = format!("the simulation blew up: {e}");
                     eprintln!("sph view: {message}");
                     shared.set_status(message.clone());
@@ -500,7 +504,10 @@ impl Live {
                 ));
                 publish_now = true;
             }
-            if publish_now || last_publish.is_none_or(|t| t.elapsed() >= self.frame_interval) {
+            let watched = shared.pages.load(Ordering::SeqCst) > 0;
+            if watched
+                && (publish_now || last_publish.is_none_or(|t| t.elapsed() >= self.frame_interval))
+            {
                 if let Some(at) = last_publish {
                     let seconds = at.elapsed().as_secs_f32();
                     let taken = simulation.steps().saturating_sub(steps_at_publish) as f32;
@@ -524,6 +531,10 @@ impl Live {
                     | ((done && blew_up.is_none()) as u32 * FINISHED)
                     | (blew_up.is_some() as u32 * BLEW_UP);
                 shared.publish(frame);
+            }
+            if stepped {
+                // The step and the publishing after it: what the page costs the solver shows.
+                solving += iteration.elapsed();
             }
             if done && self.exit_at_end {
                 shared.stop.store(true, Ordering::SeqCst);

@@ -9,7 +9,6 @@
 //! `u32` reserved. The page (`viewer.js`) reads the same layout.
 
 use glam::Vec3;
-use rayon::prelude::*;
 
 /// The first four bytes of every frame.
 pub const MAGIC: [u8; 4] = *b"SPHF";
@@ -96,7 +95,7 @@ impl RawFrame {
             time,
             step,
             positions: positions.to_vec(),
-            speeds: velocities.par_iter().map(|v| v.length()).collect(),
+            speeds: velocities.iter().map(|v| v.length()).collect(),
             pressures: pressures.to_vec(),
             densities: densities.to_vec(),
             ..Self::default()
@@ -134,27 +133,18 @@ impl RawFrame {
         bytes.extend_from_slice(&self.flags.to_le_bytes());
         bytes.extend_from_slice(&0u32.to_le_bytes());
         debug_assert_eq!(bytes.len(), HEADER_BYTES);
+        // Sequential on purpose: this runs on a connection's thread, and rayon's global pool
+        // would spin up workers that compete with the solver's for the cores.
         let extent = (hi - lo).max(Vec3::splat(f32::MIN_POSITIVE));
-        let quantised: Vec<[u16; 3]> = self
-            .positions
-            .par_iter()
-            .map(|p| {
-                let q = (*p - lo) / extent;
-                [quantise(q.x), quantise(q.y), quantise(q.z)]
-            })
-            .collect();
-        for q in &quantised {
-            for c in q {
-                bytes.extend_from_slice(&c.to_le_bytes());
+        for p in &self.positions {
+            let q = (*p - lo) / extent;
+            for c in [q.x, q.y, q.z] {
+                bytes.extend_from_slice(&quantise(c).to_le_bytes());
             }
         }
         let span = (vmax - vmin).max(f32::MIN_POSITIVE);
-        let scalars: Vec<u16> = values
-            .par_iter()
-            .map(|v| quantise((v - vmin) / span))
-            .collect();
-        for s in scalars {
-            bytes.extend_from_slice(&s.to_le_bytes());
+        for v in values {
+            bytes.extend_from_slice(&quantise((v - vmin) / span).to_le_bytes());
         }
         bytes
     }

@@ -9,7 +9,7 @@ use anyhow::{Context, Result};
 use std::io::{ErrorKind, Read, Write};
 use std::net::{TcpListener, TcpStream};
 use std::sync::Arc;
-use std::sync::atomic::{AtomicUsize, Ordering};
+use std::sync::atomic::Ordering;
 use std::time::{Duration, Instant};
 use tungstenite::{Message, WebSocket};
 
@@ -27,17 +27,15 @@ pub(crate) fn serve(listener: TcpListener, shared: Arc<Shared>) -> Result<()> {
     listener
         .set_nonblocking(true)
         .context("cannot configure the server socket")?;
-    let pages = Arc::new(AtomicUsize::new(0));
     while !shared.stop.load(Ordering::SeqCst) && !crate::run::interrupted() {
         match listener.accept() {
             Ok((stream, _)) => {
                 let shared = shared.clone();
-                let pages = pages.clone();
                 let spawned = std::thread::Builder::new()
                     .name("sph-view-connection".into())
                     .spawn(move || {
                         // A failing connection (a closed tab, a bad request) ends only itself.
-                        let _ = connection(stream, &shared, &pages);
+                        let _ = connection(stream, &shared);
                     });
                 if let Err(e) = spawned {
                     eprintln!("sph view: cannot serve a connection: {e}");
@@ -115,7 +113,8 @@ fn respond(stream: &mut TcpStream, status: &str, kind: &str, body: &[u8]) -> std
     stream.flush()
 }
 
-fn connection(mut stream: TcpStream, shared: &Shared, pages: &AtomicUsize) -> Result<()> {
+fn connection(mut stream: TcpStream, shared: &Shared) -> Result<()> {
+    let pages = &shared.pages;
     stream.set_nonblocking(false)?;
     stream.set_read_timeout(Some(Duration::from_secs(5)))?;
     stream.set_write_timeout(Some(Duration::from_secs(10)))?;
@@ -204,9 +203,6 @@ fn is_timeout(e: &tungstenite::Error) -> bool {
 /// One open tab: the hello, then frames as the page asks for them, until it closes.
 fn page(stream: TcpStream, shared: &Shared) -> Result<()> {
     let mut socket = tungstenite::accept(stream).map_err(|e| anyhow::anyhow!("{e}"))?;
-    socket
-        .get_mut()
-        .set_read_timeout(Some(Duration::from_millis(10)))?;
     let hello = serde_json::to_string(&shared.hello)?;
     send(&mut socket, shared, Message::text(hello))?;
     let live = shared.series.is_empty();
@@ -217,6 +213,13 @@ fn page(stream: TcpStream, shared: &Shared) -> Result<()> {
     let mut wanted: Option<usize> = None; // playback: the frame asked for
     let mut current: Option<usize> = None; // playback: the frame last sent
     while !shared.stop.load(Ordering::SeqCst) && !crate::run::interrupted() {
+        // Few wake-ups: a page that is drawing is waited for on its socket, a page that is
+        // ready on the next published state (below); either way ~20 times a second at most
+        // beyond the frames themselves.
+        let wait = if ready && live { 1 } else { 50 };
+        socket
+            .get_mut()
+            .set_read_timeout(Some(Duration::from_millis(wait)))?;
         match socket.read() {
             Ok(Message::Text(text)) => match serde_json::from_str::<Command>(text.as_str()) {
                 Ok(command) => match command.cmd.as_str() {
@@ -254,7 +257,7 @@ fn page(stream: TcpStream, shared: &Shared) -> Result<()> {
             continue;
         }
         if live {
-            if let Some((number, frame)) = shared.newer_than(sent, Duration::from_millis(5)) {
+            if let Some((number, frame)) = shared.newer_than(sent, Duration::from_millis(50)) {
                 send(&mut socket, shared, Message::binary(frame.encode(field)))?;
                 sent = number;
                 ready = false;

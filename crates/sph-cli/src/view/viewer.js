@@ -19,6 +19,7 @@ const UNITS = { speed: "m/s", pressure: "Pa", density: "kg/m³" };
 const FIELDS = ["speed", "pressure", "density"];
 
 const $ = (id) => document.getElementById(id);
+let dirty = true; // redraw at the next display frame (see draw())
 const canvas = $("gl");
 const gl = canvas.getContext("webgl2", { antialias: true });
 
@@ -162,8 +163,9 @@ canvas.addEventListener("pointermove", (e) => {
     camera.yaw -= dx * 0.008;
     camera.pitch = Math.max(-1.5, Math.min(1.5, camera.pitch + dy * 0.008));
   }
+  dirty = true;
 });
-canvas.addEventListener("wheel", (e) => { e.preventDefault(); camera.distance *= Math.exp(e.deltaY * 0.001); }, { passive: false });
+canvas.addEventListener("wheel", (e) => { e.preventDefault(); camera.distance *= Math.exp(e.deltaY * 0.001); dirty = true; }, { passive: false });
 
 // ---- Scene state.
 let hello = null;
@@ -228,6 +230,7 @@ function onHello(m) {
   camera.target = [0, 1, 2].map((k) => 0.5 * (lo[k] + hi[k]));
   camera.distance = 1.3 * Math.hypot(hi[0] - lo[0], hi[1] - lo[1], hi[2] - lo[2]) + 1e-6;
   outline(lo, hi);
+  dirty = true;
   const playback = m.mode === "playback";
   $("step").hidden = playback;
   $("restart").hidden = playback;
@@ -262,6 +265,7 @@ function onFrame(buffer) {
   gl.bindBuffer(gl.ARRAY_BUFFER, valueBuffer);
   gl.bufferData(gl.ARRAY_BUFFER, new Uint16Array(buffer, HEADER_BYTES + 6 * n, n), gl.DYNAMIC_DRAW);
   particles = { count: n, boxMin, boxExtent: sub(boxMax, boxMin) };
+  dirty = true;
   state.frames++;
   state.time = time;
   state.step = step;
@@ -346,11 +350,16 @@ window.addEventListener("keydown", (e) => {
   else if (e.key === "r") $("restart").click();
 });
 
-// ---- Drawing, every display frame.
+// ---- Drawing, at the display rate but only when something changed (a frame arrived, the
+// camera moved, the window was resized): an idle page costs nothing, and where WebGL runs on
+// the CPU (no GPU) it takes no more of it from the solver than needed.
 function draw() {
+  requestAnimationFrame(draw);
   const dpr = window.devicePixelRatio || 1;
   const w = Math.round(canvas.clientWidth * dpr), h = Math.round(canvas.clientHeight * dpr);
-  if (canvas.width !== w || canvas.height !== h) { canvas.width = w; canvas.height = h; }
+  if (canvas.width !== w || canvas.height !== h) { canvas.width = w; canvas.height = h; dirty = true; }
+  if (!dirty) return;
+  dirty = false;
   gl.viewport(0, 0, w, h);
   gl.clearColor(0.082, 0.094, 0.114, 1);
   gl.clear(gl.COLOR_BUFFER_BIT | gl.DEPTH_BUFFER_BIT);
@@ -374,7 +383,6 @@ function draw() {
     state.drawn++;
   }
   gl.bindVertexArray(null);
-  requestAnimationFrame(draw);
 }
 
 if (!gl) {
