@@ -15,6 +15,10 @@
 //!   percentile over all frames (`--range` overrides it); the bar's end labels say ≤ or ≥ when
 //!   values lie beyond them.
 //!
+//! With `--surface` each frame is drawn as its water surface instead: the triangle mesh of
+//! `sph mesh` (read from `DIR/surface`) or one reconstructed here, smooth-shaded with a depth
+//! buffer in the same camera, without the colour bar.
+//!
 //! Frames are read twice (a scan for the framing and the range, then the drawing) unless they
 //! fit a memory budget; both passes run in parallel across frames with rayon.
 
@@ -97,6 +101,11 @@ pub struct RenderArgs {
     /// Colour range MIN,MAX [default: from the data, fixed over all frames].
     #[arg(long, allow_hyphen_values = true)]
     pub range: Option<String>,
+    /// Draw the water surface as a shaded mesh instead of the particles: the meshes of
+    /// `sph mesh` / `sph run --mesh` in INPUT_DIR/surface when they cover the series, else
+    /// reconstructed here with `sph mesh`'s defaults (the radius from the first frame).
+    #[arg(long)]
+    pub surface: bool,
     /// Frames per second of the GIF.
     #[arg(long, default_value_t = 20)]
     pub fps: u32,
@@ -343,6 +352,8 @@ struct Renderer {
     range: (f32, f32),
     /// Background, box and colour bar, drawn once.
     base: RgbImage,
+    /// Surfaces instead of particles (no colour bar).
+    surface: bool,
 }
 
 impl Renderer {
@@ -355,6 +366,7 @@ impl Renderer {
         spacing: f32,
         range: (f32, f32),
         clipped: (bool, bool),
+        surface: bool,
     ) -> Renderer {
         let layout = Layout::new(size.0, size.1);
         let camera = Camera::new(view, bounds.0, bounds.1, spacing, &layout);
@@ -363,18 +375,20 @@ impl Renderer {
         let font = draw::font();
         let mut base = draw::background(size.0, size.1);
         draw::draw_box(&mut base, &camera);
-        draw::draw_color_bar(
-            &mut base,
-            &font,
-            &layout,
-            &lut,
-            &ColorBar {
-                name: color.name(),
-                unit: color.unit(),
-                range,
-                clipped,
-            },
-        );
+        if !surface {
+            draw::draw_color_bar(
+                &mut base,
+                &font,
+                &layout,
+                &lut,
+                &ColorBar {
+                    name: color.name(),
+                    unit: color.unit(),
+                    range,
+                    clipped,
+                },
+            );
+        }
         Renderer {
             layout,
             camera,
@@ -383,6 +397,7 @@ impl Renderer {
             font,
             range,
             base,
+            surface,
         }
     }
 
@@ -395,6 +410,14 @@ impl Renderer {
         for i in (0..pixels).step_by((pixels / 16384).max(1)) {
             out.extend_from_slice(&[raw[3 * i], raw[3 * i + 1], raw[3 * i + 2], 255]);
         }
+        if self.surface {
+            for _ in 0..3 {
+                for c in draw::surface_shades() {
+                    out.extend_from_slice(&[c[0], c[1], c[2], 255]);
+                }
+            }
+            return out;
+        }
         let shades = self.sprite.shades();
         let step = (shades.len() / 48).max(1);
         for _ in 0..3 {
@@ -406,6 +429,21 @@ impl Renderer {
             }
         }
         out
+    }
+
+    /// A frame's water surface, shaded, with its time label.
+    fn draw_mesh(&self, mesh: &sph_io::SurfaceMesh, label: &str) -> RgbImage {
+        let mut img = self.base.clone();
+        draw::draw_surface(&mut img, &self.camera, mesh);
+        self.label(&mut img, label);
+        img
+    }
+
+    fn label(&self, img: &mut RgbImage, label: &str) {
+        let size = self.layout.font_px;
+        let pad = (size * 0.6).round();
+        let baseline = pad + draw::ascent(&self.font, size);
+        draw::draw_text(img, &self.font, size, pad, baseline.round(), label);
     }
 
     fn draw(&self, positions: &[Vec3], values: &[f32], label: &str) -> RgbImage {
@@ -430,10 +468,7 @@ impl Renderer {
             positions,
             &colors,
         );
-        let size = self.layout.font_px;
-        let pad = (size * 0.6).round();
-        let baseline = pad + draw::ascent(&self.font, size);
-        draw::draw_text(&mut img, &self.font, size, pad, baseline.round(), label);
+        self.label(&mut img, label);
         img
     }
 }
@@ -452,6 +487,61 @@ fn time_label(time: Option<f64>, index: usize) -> String {
     match time {
         Some(t) if t.is_finite() => format!("t = {t:.3} s"),
         _ => format!("frame {index}"),
+    }
+}
+
+/// Where `--surface` takes each frame's mesh from.
+enum Surfaces {
+    /// The meshes `sph mesh` or `sph run --mesh` wrote (one per frame, in order).
+    Stored(Vec<PathBuf>),
+    /// None stored: reconstructed from the particles with `sph mesh`'s defaults.
+    Reconstructed(crate::mesh::SurfaceParameters),
+}
+
+impl Surfaces {
+    fn find(dir: &Path, frames: usize, first: &[Vec3]) -> Result<Self> {
+        let pvd = dir.join("surface").join("surface.pvd");
+        if pvd.is_file() {
+            let entries = sph_io::read_pvd(&pvd)?;
+            if entries.len() == frames {
+                return Ok(Surfaces::Stored(
+                    entries.into_iter().map(|(_, p)| p).collect(),
+                ));
+            }
+            eprintln!(
+                "note: {} lists {} surfaces for {frames} frames: reconstructing them instead",
+                pvd.display(),
+                entries.len()
+            );
+        }
+        let spacing = crate::mesh::particle_spacing(first).context(
+            "cannot tell the particle spacing of the first frame (fewer than 2 particles)",
+        )?;
+        Ok(Surfaces::Reconstructed(
+            crate::mesh::SurfaceParameters::new(0.5 * spacing, 2.0, 0.75, 0.6)?,
+        ))
+    }
+
+    fn mesh(&self, frame: usize, positions: &[Vec3]) -> Result<sph_io::SurfaceMesh> {
+        match self {
+            Surfaces::Stored(paths) => sph_io::read_surface(&paths[frame])
+                .with_context(|| format!("cannot read the surface {}", paths[frame].display())),
+            Surfaces::Reconstructed(parameters) => crate::mesh::reconstruct(positions, parameters),
+        }
+    }
+
+    fn describe(&self) -> String {
+        match self {
+            Surfaces::Stored(paths) => format!(
+                "{} meshes from {}",
+                paths.len(),
+                paths[0].parent().unwrap_or(Path::new(".")).display()
+            ),
+            Surfaces::Reconstructed(p) => format!(
+                "reconstructed with splashsurf (radius {} m, support {} m, cubes {} m, iso {})",
+                p.radius, p.support, p.cube_size, p.iso
+            ),
+        }
     }
 }
 
@@ -478,6 +568,11 @@ pub(crate) fn render(args: &RenderArgs) -> Result<ExitCode> {
     // Pass 1: bounds, value range, spacing (and the data, if it fits the budget).
     let first = sources[0].read()?;
     let spacing = estimate_spacing(&first.positions);
+    let surfaces = if args.surface {
+        Some(Surfaces::find(&dir, sources.len(), &first.positions)?)
+    } else {
+        None
+    };
     let budget_per_frame = CACHE_BUDGET / sources.len();
     let keep = first.len() * 16 <= budget_per_frame;
     drop(first);
@@ -525,6 +620,7 @@ pub(crate) fn render(args: &RenderArgs) -> Result<ExitCode> {
         spacing,
         range,
         clipped,
+        args.surface,
     );
 
     // Pass 2: draw, write the PNGs, quantise the GIF frames; in chunks, so that the GIF can be
@@ -558,7 +654,10 @@ pub(crate) fn render(args: &RenderArgs) -> Result<ExitCode> {
                     }
                 };
                 let label = time_label(sources[i].time, i);
-                let img = renderer.draw(&positions, &values, &label);
+                let img = match &surfaces {
+                    Some(surfaces) => renderer.draw_mesh(&surfaces.mesh(i, &positions)?, &label),
+                    None => renderer.draw(&positions, &values, &label),
+                };
                 write_png(&img, &out_dir.join(format!("frame_{i:06}.png")))?;
                 Ok(gif.as_ref().map(|g| g.quantise(&img)))
             })
@@ -588,6 +687,9 @@ pub(crate) fn render(args: &RenderArgs) -> Result<ExitCode> {
             out_dir.display(),
             sources.len() as f64 / seconds,
         );
+        if let Some(surfaces) = &surfaces {
+            println!("surfaces             {}", surfaces.describe());
+        }
         if let Some(path) = &args.gif {
             println!("animation            {}", path.display());
         }
@@ -624,6 +726,7 @@ pub(crate) fn write_preview(
         spacing,
         range,
         clipped,
+        false,
     );
     let img = renderer.draw(frame.positions, &values, &time_label(Some(frame.time), 0));
     if let Some(parent) = path.parent().filter(|p| !p.as_os_str().is_empty()) {

@@ -189,3 +189,71 @@ fn run_with_mesh_writes_a_surface_beside_every_frame() {
         text(&o.stderr)
     );
 }
+
+/// The pixels of `img` that show the shaded water of `sph render --surface` (blue, not grey).
+fn water_pixels(img: &image::RgbImage) -> Vec<(u32, u32)> {
+    img.enumerate_pixels()
+        .filter(|(_, _, p)| {
+            let [r, g, b] = p.0.map(i32::from);
+            b > r + 50 && b > g + 20
+        })
+        .map(|(x, y, _)| (x, y))
+        .collect()
+}
+
+#[test]
+fn render_surface_draws_the_blocks_mesh_where_the_block_is() {
+    let tmp = tempfile::tempdir().unwrap();
+    let series = tmp.path().join("block");
+    let s = 0.02;
+    block_series(&series, [25, 15, 20], s); // 0.5 × 0.3 × 0.4 m
+    let render = |out: &str| {
+        let o = sph(&[
+            "render",
+            series.to_str().unwrap(),
+            "--surface",
+            "--view",
+            "front",
+            "--size",
+            "800x450",
+            "--out",
+            tmp.path().join(out).to_str().unwrap(),
+        ]);
+        ok(&o);
+        let img = image::open(tmp.path().join(out).join("frame_000000.png"))
+            .expect("a PNG")
+            .to_rgb8();
+        (text(&o.stdout), img)
+    };
+    // No meshes stored yet: reconstructed on the fly.
+    let (stdout, img) = render("reconstructed");
+    assert!(stdout.contains("reconstructed with splashsurf"), "{stdout}");
+    let water = water_pixels(&img);
+    assert!(water.len() > 10_000, "{} water pixels", water.len());
+    // Seen from the front the block is 0.5 m wide and 0.3 m tall: so is its picture.
+    let (x0, x1) = (
+        water.iter().map(|p| p.0).min(),
+        water.iter().map(|p| p.0).max(),
+    );
+    let (y0, y1) = (
+        water.iter().map(|p| p.1).min(),
+        water.iter().map(|p| p.1).max(),
+    );
+    let width = (x1.unwrap() - x0.unwrap()) as f32;
+    let height = (y1.unwrap() - y0.unwrap()) as f32;
+    let aspect = width / height;
+    assert!(
+        (aspect - 0.5 / 0.3).abs() < 0.1 * 0.5 / 0.3,
+        "the surface spans {width} × {height} px"
+    );
+    // With the meshes of `sph mesh` beside the series, those are drawn: the same surface.
+    ok(&sph(&["mesh", series.to_str().unwrap(), "--quiet"]));
+    let (stdout, stored) = render("stored");
+    assert!(stdout.contains("meshes from"), "{stdout}");
+    let again = water_pixels(&stored).len() as f64;
+    assert!(
+        (again / water.len() as f64 - 1.0).abs() < 0.01,
+        "{again} water pixels from the stored mesh, {} reconstructed",
+        water.len()
+    );
+}

@@ -503,3 +503,106 @@ pub(crate) fn draw_particles(
         }
     }
 }
+
+/// The colour of water in `--surface` images (before shading).
+pub(crate) const WATER: [f32; 3] = [62.0, 139.0, 214.0];
+
+/// The shade (diffuse, with ambient) and specular highlight of a surface whose normal, in the
+/// camera's frame (right, up, toward the viewer), is `n`: the light of the particle sprites.
+fn surface_shade(n: Vec3) -> (f32, f32) {
+    let light = Vec3::new(-0.45, 0.55, 0.70).normalize();
+    let half = (light + Vec3::Z).normalize();
+    let diffuse = n.dot(light).max(0.0);
+    let specular = n.dot(half).max(0.0).powi(40) * 0.45;
+    (0.28 + 0.72 * diffuse, specular)
+}
+
+/// Shades `WATER` would take on a surface, for the GIF palette.
+pub(crate) fn surface_shades() -> Vec<[u8; 3]> {
+    let mut out = Vec::new();
+    for i in 0..=40 {
+        for j in 0..=8 {
+            let shade = 0.28 + 0.72 * i as f32 / 40.0;
+            out.push(shaded(WATER, shade, 0.45 * j as f32 / 8.0));
+        }
+    }
+    out
+}
+
+/// Draws a triangle mesh as a smooth-shaded surface with a depth buffer (`sph render
+/// --surface`): vertex normals are the area-weighted means of the faces around each vertex,
+/// turned toward the viewer (the surface is lit from the front whichever way a triangle winds),
+/// interpolated across each triangle.
+pub(crate) fn draw_surface(img: &mut RgbImage, camera: &Camera, mesh: &sph_io::SurfaceMesh) {
+    let (w, h) = (img.width() as usize, img.height() as usize);
+    let vertices = &mesh.vertices;
+    let mut normals = vec![Vec3::ZERO; vertices.len()];
+    let valid = |t: &[u32; 3]| t.iter().all(|&k| (k as usize) < vertices.len());
+    for t in mesh.triangles.iter().filter(|t| valid(t)) {
+        let [a, b, c] = t.map(|k| vertices[k as usize]);
+        let face = (b - a).cross(c - a); // length: twice the area
+        for &k in t {
+            normals[k as usize] += face;
+        }
+    }
+    // Screen position, depth and camera-frame normal of every vertex.
+    let projected: Vec<(f32, f32, f32, Vec3)> = vertices
+        .iter()
+        .zip(&normals)
+        .map(|(p, n)| {
+            let (x, y, depth) = camera.project(*p);
+            let n = n.normalize_or_zero();
+            let n = Vec3::new(n.dot(camera.right), n.dot(camera.up), n.dot(camera.toward));
+            (x, y, depth, n)
+        })
+        .collect();
+    let mut depth_buffer = vec![f32::NEG_INFINITY; w * h];
+    let stride = w * 3;
+    let buffer: &mut [u8] = img.as_mut();
+    for t in mesh.triangles.iter().filter(|t| valid(t)) {
+        let [a, b, c] = t.map(|k| projected[k as usize]);
+        if ![a, b, c]
+            .iter()
+            .all(|v| v.0.is_finite() && v.1.is_finite() && v.2.is_finite())
+        {
+            continue;
+        }
+        let area = (b.0 - a.0) * (c.1 - a.1) - (b.1 - a.1) * (c.0 - a.0);
+        if area.abs() < 1e-12 {
+            continue;
+        }
+        let x0 = a.0.min(b.0).min(c.0).floor().max(0.0) as usize;
+        let x1 = (a.0.max(b.0).max(c.0).ceil() as isize).min(w as isize - 1);
+        let y0 = a.1.min(b.1).min(c.1).floor().max(0.0) as usize;
+        let y1 = (a.1.max(b.1).max(c.1).ceil() as isize).min(h as isize - 1);
+        if x1 < 0 || y1 < 0 {
+            continue;
+        }
+        for y in y0..=y1 as usize {
+            let py = y as f32 + 0.5;
+            for x in x0..=x1 as usize {
+                let px = x as f32 + 0.5;
+                // Barycentric weights by edge functions (either winding).
+                let wa = ((b.0 - px) * (c.1 - py) - (b.1 - py) * (c.0 - px)) / area;
+                let wb = ((c.0 - px) * (a.1 - py) - (c.1 - py) * (a.0 - px)) / area;
+                let wc = 1.0 - wa - wb;
+                if wa < -1e-4 || wb < -1e-4 || wc < -1e-4 {
+                    continue;
+                }
+                let depth = wa * a.2 + wb * b.2 + wc * c.2;
+                let slot = &mut depth_buffer[y * w + x];
+                if depth <= *slot {
+                    continue;
+                }
+                *slot = depth;
+                let mut n = (a.3 * wa + b.3 * wb + c.3 * wc).normalize_or_zero();
+                if n.z < 0.0 {
+                    n = -n;
+                }
+                let (shade, spec) = surface_shade(n);
+                let o = y * stride + x * 3;
+                buffer[o..o + 3].copy_from_slice(&shaded(WATER, shade, spec));
+            }
+        }
+    }
+}
