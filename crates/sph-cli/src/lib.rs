@@ -138,26 +138,15 @@ pub struct ResumeArgs {
     pub quiet: bool,
 }
 
-/// Arguments of `sph run`.
-#[derive(Debug, clap::Args)]
-pub struct RunArgs {
-    /// Scene file (.ron) or bundled scene name (see `sph scenes`).
-    pub scene: String,
-    /// Output directory [default: out/SCENE_NAME].
-    #[arg(long)]
-    pub out: Option<PathBuf>,
-    /// Output format.
-    #[arg(long, value_enum, default_value_t = OutputFormat::Vtk)]
-    pub format: OutputFormat,
+/// The flags of `sph run` and `sph view` that change what a scene simulates and for how long.
+#[derive(Clone, Debug, Default, clap::Args)]
+pub struct SimulationArgs {
     /// Number of steps to run (instead of the scene's duration).
     #[arg(long, conflicts_with = "duration")]
     pub steps: Option<u64>,
     /// Simulated seconds to run (instead of the scene's duration).
     #[arg(long)]
     pub duration: Option<f64>,
-    /// Write a frame every K steps (overrides the scene's output cadence).
-    #[arg(long)]
-    pub every: Option<u32>,
     /// Worker threads [default: all cores].
     #[arg(long)]
     pub threads: Option<usize>,
@@ -170,6 +159,57 @@ pub struct RunArgs {
     /// Pressure solver, overriding the scene's.
     #[arg(long, value_enum)]
     pub method: Option<MethodArg>,
+}
+
+impl SimulationArgs {
+    /// Worker threads: `--threads`, or one per core.
+    pub(crate) fn threads(&self) -> usize {
+        self.threads
+            .unwrap_or_else(|| std::thread::available_parallelism().map_or(1, |n| n.get()))
+    }
+
+    /// Refuses a non-positive `--dt`.
+    pub(crate) fn check_dt(&self) -> Result<()> {
+        if let Some(dt) = self.dt
+            && !(dt.is_finite() && dt > 0.0)
+        {
+            bail!("--dt must be positive and finite, got {dt}");
+        }
+        Ok(())
+    }
+
+    /// The scene built with `--spacing`, `--method` and `--dt`.
+    pub(crate) fn build(&self, loaded: &sph_scenes::LoadedScene) -> Result<sph_scenes::Setup> {
+        self.check_dt()?;
+        let mut setup = loaded.build(&sph_scenes::Overrides {
+            spacing: self.spacing,
+            method: self.method.map(Into::into),
+        })?;
+        if let Some(dt) = self.dt {
+            setup.config.time_step = dt;
+            setup.config.time_stepping = sph_solver::TimeStepping::Fixed;
+        }
+        Ok(setup)
+    }
+}
+
+/// Arguments of `sph run`.
+#[derive(Debug, clap::Args)]
+pub struct RunArgs {
+    /// Scene file (.ron) or bundled scene name (see `sph scenes`).
+    pub scene: String,
+    /// Output directory [default: out/SCENE_NAME].
+    #[arg(long)]
+    pub out: Option<PathBuf>,
+    /// Output format.
+    #[arg(long, value_enum, default_value_t = OutputFormat::Vtk)]
+    pub format: OutputFormat,
+    /// Write a frame every K steps (overrides the scene's output cadence).
+    #[arg(long)]
+    pub every: Option<u32>,
+    /// How long, how fine, with which solver and how many threads.
+    #[command(flatten)]
+    pub simulation: SimulationArgs,
     /// Write the run summary as JSON to this file.
     #[arg(long)]
     pub summary: Option<PathBuf>,

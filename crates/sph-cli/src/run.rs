@@ -389,28 +389,22 @@ pub(crate) fn catch_interrupts() {
 
 pub(crate) fn run(args: &RunArgs) -> Result<ExitCode> {
     catch_interrupts();
-    let threads = args
-        .threads
-        .unwrap_or_else(|| std::thread::available_parallelism().map_or(1, |n| n.get()));
+    let threads = args.simulation.threads();
     pool(threads)?.install(|| run_in_pool(args, threads))
 }
 
 fn run_in_pool(args: &RunArgs, threads: usize) -> Result<ExitCode> {
     let loaded = load_scene(&args.scene)?;
-    if let Some(dt) = args.dt
-        && !(dt.is_finite() && dt > 0.0)
-    {
-        anyhow::bail!("--dt must be positive and finite, got {dt}");
-    }
+    args.simulation.check_dt()?;
     if args.checkpoint_every == Some(0) {
         anyhow::bail!("--checkpoint-every must be at least 1");
     }
     let mut plan = Plan {
         scene_source: loaded.source().to_owned(),
         scene_file: loaded.file().map(PathBuf::from),
-        spacing: args.spacing,
-        method: args.method.map(Into::into),
-        dt: args.dt,
+        spacing: args.simulation.spacing,
+        method: args.simulation.method.map(Into::into),
+        dt: args.simulation.dt,
         format: args.format,
         every: 0,
         target_steps: 0,
@@ -431,7 +425,7 @@ fn run_in_pool(args: &RunArgs, threads: usize) -> Result<ExitCode> {
     } as u64;
     // The f32 step as the shortest decimal (0.008, not 0.00800000037997961).
     let dt = decimal(setup.config.time_step);
-    plan.target_steps = match (args.steps, args.duration) {
+    plan.target_steps = match (args.simulation.steps, args.simulation.duration) {
         (Some(n), _) => n,
         (None, Some(d)) if d.is_finite() && d > 0.0 => (d / dt).round() as u64,
         (None, Some(d)) => anyhow::bail!("--duration must be positive and finite, got {d}"),

@@ -13,7 +13,6 @@ mod server;
 
 pub use frame::{BLEW_UP, FINISHED, Field, FrameHeader, HEADER_BYTES, PAUSED, RawFrame};
 
-use crate::MethodArg;
 use crate::render::Source;
 use anyhow::{Context, Result, bail};
 use sph_solver::Simulation;
@@ -44,24 +43,9 @@ pub struct ViewArgs {
     /// Most frames per second sent to a page (the solver runs flat out regardless).
     #[arg(long, default_value_t = 30.0)]
     pub fps: f32,
-    /// Live: simulated seconds to run [default: the scene's duration].
-    #[arg(long, conflicts_with = "steps")]
-    pub duration: Option<f64>,
-    /// Live: steps to run (instead of a duration).
-    #[arg(long)]
-    pub steps: Option<u64>,
-    /// Live: particle spacing (m), as for `sph run`.
-    #[arg(long)]
-    pub spacing: Option<f32>,
-    /// Live: time step (s), overriding the scene's (and making it fixed).
-    #[arg(long)]
-    pub dt: Option<f32>,
-    /// Live: pressure solver, overriding the scene's.
-    #[arg(long, value_enum)]
-    pub method: Option<MethodArg>,
-    /// Live: solver threads [default: all cores].
-    #[arg(long)]
-    pub threads: Option<usize>,
+    /// Live: how long, how fine, with which solver and how many threads (as for `sph run`).
+    #[command(flatten)]
+    pub simulation: crate::SimulationArgs,
     /// Live: start paused.
     #[arg(long)]
     pub paused: bool,
@@ -162,7 +146,8 @@ pub(crate) fn view(args: &ViewArgs) -> Result<ExitCode> {
     let is_series = path.is_dir() || path.extension().is_some_and(|e| e == "pvd");
     let (controls, commands) = std::sync::mpsc::channel();
     let (shared, live) = if is_series {
-        if args.steps.is_some() || args.duration.is_some() || args.spacing.is_some() {
+        let s = &args.simulation;
+        if s.steps.is_some() || s.duration.is_some() || s.spacing.is_some() {
             bail!("--steps, --duration and --spacing are for a live scene, not a series");
         }
         (playback(path, controls)?, None)
@@ -362,29 +347,14 @@ enum End {
 
 fn live(args: &ViewArgs, controls: std::sync::mpsc::Sender<Control>) -> Result<(Shared, Live)> {
     let loaded = crate::load_scene(&args.source)?;
-    if let Some(dt) = args.dt
-        && !(dt.is_finite() && dt > 0.0)
-    {
-        bail!("--dt must be positive and finite, got {dt}");
-    }
-    let mut setup = loaded.build(&sph_scenes::Overrides {
-        spacing: args.spacing,
-        method: args.method.map(Into::into),
-    })?;
-    if let Some(dt) = args.dt {
-        setup.config.time_step = dt;
-        setup.config.time_stepping = sph_solver::TimeStepping::Fixed;
-    }
-    let end = match (args.steps, args.duration) {
+    let setup = args.simulation.build(&loaded)?;
+    let end = match (args.simulation.steps, args.simulation.duration) {
         (Some(n), _) => End::Steps(n),
         (None, Some(d)) if d.is_finite() && d > 0.0 => End::Time(d),
         (None, Some(d)) => bail!("--duration must be positive and finite, got {d}"),
         (None, None) => End::Time(setup.duration),
     };
-    let threads = args
-        .threads
-        .unwrap_or_else(|| std::thread::available_parallelism().map_or(1, |n| n.get()));
-    let pool = crate::run::pool(threads)?;
+    let pool = crate::run::pool(args.simulation.threads())?;
     let (lo, hi) = match &setup.config.container {
         Some(c) => (c.min, c.max),
         None => setup.positions.iter().fold(
