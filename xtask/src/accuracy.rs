@@ -56,7 +56,44 @@ pub struct Args {
     /// cores busy, up to this many seconds in all.
     #[arg(long, value_name = "S", default_value_t = 0.0)]
     pub wait_quiet: f64,
+    /// Also run salva3d 0.11's DFSPH (the peer project of `cargo xtask bench-peers`, built on
+    /// demand) on the Martin & Moyce ladder. The quoted SPlisHSPlasH points are always drawn.
+    #[arg(long)]
+    pub peers: bool,
 }
+
+/// Who computed a point: sph, or a peer.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Solver {
+    /// This project.
+    Sph,
+    /// salva3d 0.11's DFSPH, run here (`xtask/peers/salva/`).
+    Salva,
+    /// SPlisHSPlasH 2.16, quoted from `../shared/ANCHORS.md` (measured on this kind of machine,
+    /// not in this run): drawn, but kept off the Pareto fronts.
+    SplishSplashQuoted,
+}
+
+impl Solver {
+    /// Name in the CSV.
+    pub fn name(self) -> &'static str {
+        match self {
+            Solver::Sph => "sph",
+            Solver::Salva => "salva3d 0.11",
+            Solver::SplishSplashQuoted => "SPlisHSPlasH 2.16 (quoted)",
+        }
+    }
+}
+
+/// SPlisHSPlasH 2.16 on Martin & Moyce (n² = 2, a = 0.25 m, 36k fluid particles, volume-map
+/// walls, ν = 0.01 m²/s, 0.45 s simulated), from `../shared/ANCHORS.md`: (method, particles,
+/// wall seconds, front RMS).
+const SPLISHSPLASH_MARTIN_MOYCE: [(Method, usize, f64, f64); 2] = [
+    (Method::Dfsph, 36_000, 39.0, 0.043),
+    (Method::Wcsph, 36_000, 195.0, 0.032),
+];
+/// Simulated seconds of the quoted SPlisHSPlasH runs.
+const SPLISHSPLASH_SIMULATED_S: f64 = 0.45;
 
 /// Which scene a point ran.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -122,6 +159,8 @@ pub struct Point {
     pub energy_gain: f64,
     /// Cores other processes kept busy during the point (`None` under half a second).
     pub other_cores: Option<f64>,
+    /// Who computed it.
+    pub solver: Solver,
 }
 
 impl Point {
@@ -129,6 +168,10 @@ impl Point {
     /// (nothing in either scene adds energy): only such runs compete for the Pareto front.
     pub fn valid(&self) -> bool {
         self.blow_up.is_none() && self.energy_gain <= ENERGY_GAIN_LIMIT
+    }
+    /// Whether it competes for the Pareto fronts: valid and measured in this run.
+    fn on_chart_front(&self) -> bool {
+        self.valid() && self.solver != Solver::SplishSplashQuoted
     }
     /// Wall seconds per simulated second: the cost axis.
     pub fn cost(&self) -> f64 {
@@ -299,7 +342,146 @@ fn measure(scene: &LoadedScene, job: Job, data: &[(f64, f64)]) -> Result<Point> 
         blow_up,
         energy_gain: gain,
         other_cores: None,
+        solver: Solver::Sph,
     })
+}
+
+/// The salva3d peer on the Martin & Moyce scene at `job`'s spacing and step: the same lattice,
+/// tank, mass, kernel support, viscosity and DFSPH tolerances as sph's DFSPH there, the front
+/// read at the tabulated times by sph's rule.
+fn measure_salva(
+    peer: &Path,
+    scene: &LoadedScene,
+    job: Job,
+    data: &[(f64, f64)],
+    threads: usize,
+) -> Result<Point> {
+    let mut setup = scene.build(&Overrides {
+        spacing: Some(job.spacing),
+        method: Some(Method::Dfsph),
+    })?;
+    setup.config.time_step = job.dt;
+    let c = &setup.config;
+    let container = c
+        .container
+        .as_ref()
+        .context("the Martin & Moyce scene has no tank")?;
+    let spacing = setup.spacing;
+    let (mut lo, mut hi) = ([f32::MAX; 3], [f32::MIN; 3]);
+    for p in &setup.positions {
+        for a in 0..3 {
+            lo[a] = lo[a].min(p[a] - 0.5 * spacing);
+            hi[a] = hi[a].max(p[a] + 0.5 * spacing);
+        }
+    }
+    let wall = f64::from(container.min.x);
+    let a = f64::from(hi[0]) - wall;
+    let time_scale = (2.0 * f64::from(c.gravity.length()) / a).sqrt();
+    let times: Vec<f64> = data.iter().map(|&(t, _)| t / time_scale).collect();
+    let last = times.last().copied().unwrap_or(0.0);
+    let steps = ((last / f64::from(job.dt)) - 1e-9).ceil().max(1.0) as usize;
+    let s = &c.solver;
+    let vec_arg = crate::bench_peers::vec_arg;
+    let args: Vec<String> = [
+        ("domain-min", vec_arg(container.min.to_array())),
+        ("domain-max", vec_arg(container.max.to_array())),
+        ("block-min", vec_arg(lo)),
+        ("block-max", vec_arg(hi)),
+        ("spacing", spacing.to_string()),
+        ("rest-density", c.rest_density.to_string()),
+        ("mass", c.particle_mass.to_string()),
+        ("support", c.support_radius.to_string()),
+        (
+            "kinematic-viscosity",
+            (c.viscosity / c.rest_density).to_string(),
+        ),
+        ("gravity", vec_arg(c.gravity.to_array())),
+        ("dt", job.dt.to_string()),
+        ("steps", steps.to_string()),
+        ("tolerance", s.tolerance.to_string()),
+        ("divergence-tolerance", s.divergence_tolerance.to_string()),
+        ("min-iterations", s.min_iterations.to_string()),
+        ("max-iterations", s.max_iterations.to_string()),
+        ("threads", threads.to_string()),
+        (
+            "front-times",
+            times
+                .iter()
+                .map(f64::to_string)
+                .collect::<Vec<_>>()
+                .join(","),
+        ),
+    ]
+    .into_iter()
+    .flat_map(|(k, v)| [format!("--{k}"), v])
+    .collect();
+    let mut command = std::process::Command::new(peer);
+    command.args(&args);
+    let (json, other_cores) = crate::bench_peers::run_child(command, "the salva3d peer")?;
+    let number = |k: &str| json.get(k).and_then(serde_json::Value::as_f64);
+    let list = |k: &str| -> Vec<f64> {
+        json.get(k)
+            .and_then(serde_json::Value::as_array)
+            .map(|v| v.iter().map(|x| x.as_f64().unwrap_or(f64::NAN)).collect())
+            .unwrap_or_default()
+    };
+    let fronts = list("fronts");
+    let front_error =
+        (fronts.len() == data.len() && fronts.iter().all(|f| f.is_finite())).then(|| {
+            let squared: f64 = fronts
+                .iter()
+                .zip(data)
+                .map(|(front, &(_, z))| (((front - wall) / a - z) / z).powi(2))
+                .sum();
+            (squared / data.len() as f64).sqrt()
+        });
+    let initial = number("initial_energy_j").unwrap_or(f64::NAN);
+    let gain = list("energies_j")
+        .into_iter()
+        .chain(number("final_energy_j"))
+        .map(|e| (e - initial) / initial.abs().max(f64::MIN_POSITIVE))
+        .fold(0.0, f64::max);
+    let outside = number("outside").unwrap_or(0.0);
+    Ok(Point {
+        job,
+        particles: setup.positions.len(),
+        steps: steps as u64,
+        simulated_s: steps as f64 * f64::from(job.dt),
+        wall_s: number("wall_s").unwrap_or(f64::NAN),
+        density_error: f64::NAN, // salva does not report it
+        front_error,
+        mean_iterations: f64::NAN,
+        blow_up: (outside > 0.0).then(|| format!("{outside} particles left the tank")),
+        energy_gain: gain,
+        other_cores,
+        solver: Solver::Salva,
+    })
+}
+
+/// The quoted SPlisHSPlasH points (see [`SPLISHSPLASH_MARTIN_MOYCE`]).
+fn quoted_points() -> Vec<Point> {
+    SPLISHSPLASH_MARTIN_MOYCE
+        .iter()
+        .map(|&(method, particles, wall_s, front)| Point {
+            job: Job {
+                case: Case::DamBreak,
+                method,
+                spacing: f32::NAN,
+                dt: f32::NAN,
+            },
+            particles,
+            steps: 0,
+            simulated_s: SPLISHSPLASH_SIMULATED_S,
+            wall_s,
+            density_error: f64::NAN,
+            front_error: Some(front),
+            mean_iterations: f64::NAN,
+            blow_up: None,
+            energy_gain: 0.0,
+            other_cores: None,
+            solver: Solver::SplishSplashQuoted,
+        })
+        .collect()
 }
 
 /// Indices of the points on the Pareto front of (cost, error), both minimised: no other point
@@ -357,6 +539,9 @@ impl Measure {
         if p.blow_up.is_some() {
             return None;
         }
+        if p.solver != Solver::Sph && self != Measure::Front {
+            return None; // the peers report no density error
+        }
         match (self, p.job.case) {
             (Measure::Front, Case::DamBreak) => p.front_error.map(|e| e * 100.0),
             (Measure::DamDensity, Case::DamBreak) | (Measure::TankDensity, Case::Tank) => {
@@ -371,7 +556,7 @@ impl Measure {
 /// points (see [`Point::valid`]).
 fn front_of(measure: Measure, points: &[Point]) -> Vec<usize> {
     let idx: Vec<usize> = (0..points.len())
-        .filter(|&i| points[i].valid() && measure.value(&points[i]).is_some())
+        .filter(|&i| points[i].on_chart_front() && measure.value(&points[i]).is_some())
         .collect();
     let xy: Vec<(f64, f64)> = idx
         .iter()
@@ -456,6 +641,40 @@ pub fn run(args: Args) -> Result<()> {
         );
         points.push(point);
     }
+    if args.peers {
+        let (peer, build_s) = crate::bench_peers::build_peer(&root)?;
+        eprintln!("accuracy: the salva3d peer is built ({build_s:.1} s)");
+        let salva_jobs: Vec<Job> = jobs
+            .iter()
+            .filter(|j| j.case == Case::DamBreak && j.method == Method::Dfsph)
+            .filter(|j| args.quick || j.dt * 0.02 / j.spacing >= 0.99e-3)
+            .copied()
+            .collect();
+        for (k, &job) in salva_jobs.iter().enumerate() {
+            quiet.wait(|_, _| {});
+            let point = measure_salva(&peer, &dam, job, &data, threads)?;
+            eprintln!(
+                "[salva {}/{}] {:>5} particles dt {:>7.4} ms: {:>8.2} wall s/sim s{}, energy {:+.2} %{}",
+                k + 1,
+                salva_jobs.len(),
+                point.particles,
+                job.dt as f64 * 1e3,
+                point.cost(),
+                point
+                    .front_error
+                    .map(|e| format!(", front {:.1} %", e * 100.0))
+                    .unwrap_or_default(),
+                point.energy_gain * 100.0,
+                point
+                    .blow_up
+                    .as_ref()
+                    .map(|b| format!(" FAILED: {b}"))
+                    .unwrap_or_default(),
+            );
+            points.push(point);
+        }
+    }
+    points.extend(quoted_points());
     let wall = started.elapsed().as_secs_f64();
     let load_after = load_average();
     let disturbed = points
@@ -536,13 +755,34 @@ fn scatter_panel(measure: Measure, points: &[Point]) -> ScatterPanel {
             if let Some(rank) = front_points.iter().position(|&f| f == i) {
                 front.push((rank, chart_points.len()));
             }
+            let (series, resolution, label) = match p.solver {
+                Solver::Sph => (
+                    method_index(p.job.method),
+                    resolution_rank(points, p),
+                    format!("{}", (p.job.dt as f64 * 1e3 * 1e4).round() / 1e4),
+                ),
+                Solver::Salva => (
+                    pareto_chart::SALVA_SERIES,
+                    resolution_rank(points, p),
+                    format!("{}", (p.job.dt as f64 * 1e3 * 1e4).round() / 1e4),
+                ),
+                Solver::SplishSplashQuoted => (
+                    pareto_chart::SPLISHSPLASH_SERIES,
+                    2,
+                    format!(
+                        "{} {}k, quoted",
+                        p.job.method.name().to_uppercase(),
+                        p.particles / 1000
+                    ),
+                ),
+            };
             chart_points.push(ChartPoint {
                 cost: p.cost(),
                 error: v,
-                series: method_index(p.job.method),
-                resolution: resolution_rank(points, p),
+                series,
+                resolution,
                 valid: p.valid(),
-                label: format!("{}", (p.job.dt as f64 * 1e3 * 1e4).round() / 1e4),
+                label,
             });
         }
     }
@@ -559,7 +799,7 @@ fn scatter_panel(measure: Measure, points: &[Point]) -> ScatterPanel {
 fn resolution_rank(points: &[Point], p: &Point) -> usize {
     let mut spacings: Vec<f32> = points
         .iter()
-        .filter(|q| q.job.case == p.job.case)
+        .filter(|q| q.job.case == p.job.case && q.solver != Solver::SplishSplashQuoted)
         .map(|q| q.job.spacing)
         .collect();
     spacings.sort_by(|a, b| b.total_cmp(a));
@@ -584,7 +824,7 @@ fn points_csv(points: &[Point], measures: &[Measure]) -> String {
         .collect();
     let mut s = String::from(
         "scene,method,spacing,particles,dt_ms,steps,simulated_s,wall_s,wall_s_per_simulated_s,\
-         density_error_mean,front_error_rms,mean_iterations,energy_gain,valid,other_cores_busy,blow_up",
+         density_error_mean,front_error_rms,mean_iterations,energy_gain,valid,other_cores_busy,blow_up,solver",
     );
     for m in measures {
         let _ = write!(s, ",pareto_{}", m.key());
@@ -611,6 +851,7 @@ fn points_csv(points: &[Point], measures: &[Measure]) -> String {
             p.other_cores.map(|c| format!("{c:.2}")).unwrap_or_default(),
             csv_field(p.blow_up.as_deref().unwrap_or("")),
         );
+        let _ = write!(s, ",{}", csv_field(p.solver.name()));
         for flags in &on_front {
             let _ = write!(s, ",{}", flags[i]);
         }

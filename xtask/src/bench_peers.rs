@@ -589,7 +589,7 @@ fn children_ticks() -> Option<u64> {
 /// Runs a child to completion and parses the last line of its stdout as JSON (adding
 /// `cpu_cores_used`, the child's CPU time over its wall time); returns it with the cores other
 /// processes kept busy meanwhile.
-fn run_child(mut cmd: Command, what: &str) -> Result<(Value, Option<f64>)> {
+pub(crate) fn run_child(mut cmd: Command, what: &str) -> Result<(Value, Option<f64>)> {
     let before = CpuSample::now();
     let children_before = children_ticks();
     let started = Instant::now();
@@ -646,7 +646,7 @@ fn spacing_for(scene: &LoadedScene, target: u64) -> Result<(f32, u64)> {
     best.ok_or_else(|| anyhow!("no spacing tried"))
 }
 
-fn vec_arg(v: [f32; 3]) -> String {
+pub(crate) fn vec_arg(v: [f32; 3]) -> String {
     format!("{},{},{}", v[0], v[1], v[2])
 }
 
@@ -726,7 +726,7 @@ fn cargo() -> String {
 
 /// Builds the salva3d peer (its own lock file, its own target folder); returns its binary and
 /// the build's wall time.
-fn build_peer(root: &Path) -> Result<(PathBuf, f64)> {
+pub(crate) fn build_peer(root: &Path) -> Result<(PathBuf, f64)> {
     let target_dir = root.join("target").join("peers");
     let started = Instant::now();
     let status = Command::new(cargo())

@@ -10,19 +10,33 @@ use plotters::prelude::*;
 use plotters::style::FontStyle;
 use std::path::Path;
 
-// Layout (pixels) and the method colours (the order of `Method::ALL`).
+// Layout (pixels) and the series colours: the methods in the order of `Method::ALL`, then the
+// peers.
 const PANEL_W: u32 = 620;
 const PANEL_H: u32 = 620;
 const HEADER: u32 = 86;
 const LEGEND: u32 = 110;
 
-const METHOD_COLORS: [RGBColor; 4] = [
+const METHOD_COLORS: [RGBColor; 6] = [
     RGBColor(31, 119, 180),
     RGBColor(230, 120, 0),
     RGBColor(44, 160, 44),
     RGBColor(148, 60, 189),
+    RGBColor(140, 86, 75),
+    RGBColor(60, 60, 60),
 ];
-const METHOD_NAMES: [&str; 4] = ["WCSPH", "PCISPH", "DFSPH", "PBF"];
+const METHOD_NAMES: [&str; 6] = [
+    "WCSPH",
+    "PCISPH",
+    "DFSPH",
+    "PBF",
+    "salva3d 0.11 DFSPH",
+    "SPlisHSPlasH 2.16 (quoted)",
+];
+/// The series of salva3d's points (run by `cargo xtask accuracy --peers`).
+pub const SALVA_SERIES: usize = 4;
+/// The series of SPlisHSPlasH's quoted points.
+pub const SPLISHSPLASH_SERIES: usize = 5;
 
 /// One measured point.
 #[derive(Clone, Debug)]
@@ -269,13 +283,10 @@ fn legend<DB: DrawingBackend>(
         let color = METHOD_COLORS[m % METHOD_COLORS.len()];
         area.draw(&Circle::new((x + 8, y + 8), 7, color.filled()))
             .plot()?;
-        area.draw(&Text::new(
-            METHOD_NAMES.get(m).copied().unwrap_or("method").to_owned(),
-            (x + 22, y),
-            text.clone(),
-        ))
-        .plot()?;
-        x += 130;
+        let name = METHOD_NAMES.get(m).copied().unwrap_or("method");
+        area.draw(&Text::new(name.to_owned(), (x + 22, y), text.clone()))
+            .plot()?;
+        x += 50 + 9 * name.len() as i32;
     }
     let grey = RGBColor(80, 80, 80);
     x += 30;

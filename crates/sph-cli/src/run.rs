@@ -68,6 +68,9 @@ pub struct RunSummary {
     pub neighbor_search: String,
     /// Mean neighbours per particle over the run.
     pub mean_neighbors: f64,
+    /// Pressure-solver iterations per step over the run (1 for WCSPH; DFSPH: its density and
+    /// divergence solves together).
+    pub solver_iterations_mean: f64,
     /// Largest speed seen (m/s).
     pub max_speed: f64,
     /// Frames written.
@@ -223,6 +226,7 @@ struct Totals {
     error_sum: f64,
     error_max: f64,
     neighbor_sum: f64,
+    iteration_sum: f64,
     max_speed: f64,
     wall_time: f64,
     output_seconds: f64,
@@ -267,6 +271,7 @@ impl Plan {
             ("error_sum", totals.error_sum.to_string()),
             ("error_max", totals.error_max.to_string()),
             ("neighbor_sum", totals.neighbor_sum.to_string()),
+            ("iteration_sum", totals.iteration_sum.to_string()),
             ("max_speed", totals.max_speed.to_string()),
             ("wall_time", totals.wall_time.to_string()),
             ("output_seconds", totals.output_seconds.to_string()),
@@ -334,6 +339,11 @@ impl Plan {
             error_sum: float("error_sum")?,
             error_max: float("error_max")?,
             neighbor_sum: float("neighbor_sum")?,
+            // Checkpoints written before the summary had iterations have no entry.
+            iteration_sum: checkpoint
+                .metadata("iteration_sum")
+                .and_then(|v| v.parse().ok())
+                .unwrap_or(0.0),
             max_speed: float("max_speed")?,
             wall_time: float("wall_time")?,
             output_seconds: float("output_seconds")?,
@@ -640,6 +650,7 @@ fn execute(
                 totals.error_sum += stats.density_error_mean as f64;
                 totals.error_max = totals.error_max.max(stats.density_error_max as f64);
                 totals.neighbor_sum += stats.mean_neighbors as f64;
+                totals.iteration_sum += stats.solver_iterations as f64;
                 totals.max_speed = totals.max_speed.max(stats.max_speed as f64);
                 if let Some(probes) = &mut probes {
                     let write_start = Instant::now();
@@ -730,6 +741,11 @@ fn execute(
             totals.neighbor_sum / good_steps as f64
         } else {
             simulation.last_stats().mean_neighbors as f64
+        },
+        solver_iterations_mean: if good_steps > 0 {
+            totals.iteration_sum / good_steps as f64
+        } else {
+            0.0
         },
         max_speed: totals.max_speed,
         frames_written: frames(&output),
@@ -850,6 +866,10 @@ fn print_summary(s: &RunSummary) {
     println!(
         "neighbours           {:.1} mean ({})",
         s.mean_neighbors, s.neighbor_search
+    );
+    println!(
+        "solver iterations    {:.2} per step",
+        s.solver_iterations_mean
     );
     match &s.output_dir {
         Some(dir) => println!("output               {} frames in {dir}", s.frames_written),

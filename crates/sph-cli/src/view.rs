@@ -1,7 +1,7 @@
 //! `sph view`: the simulation live in a web page, or a written series played back.
 //!
 //! One process serves a page (embedded: HTML, hand-written WebGL2, the font) on
-//! 127.0.0.1 and streams [`frame`]s over a WebSocket. Live, the solver runs flat out on the
+//! 127.0.0.1 and streams frames (see [`FrameHeader`]) over a WebSocket. Live, the solver runs flat out on the
 //! rayon pool in its own thread and publishes its state at most `--fps` times a second (a copy
 //! of four arrays); each browser tab has a thread of its own that sends the newest published
 //! state when the page asks for one (`ready`, sent after it drew the last), so a slow browser

@@ -62,6 +62,8 @@ fn run_writes_a_pvd_series_and_a_json_summary() {
     assert_eq!(json["threads"], 2);
     assert_eq!(json["status"], "completed");
     assert!(json["particle_steps_per_s"].as_f64().unwrap() > 0.0);
+    // WCSPH solves once per step.
+    assert_eq!(json["solver_iterations_mean"], 1.0);
     assert!(text(&o.stdout).contains("particle-steps/s"));
 }
 

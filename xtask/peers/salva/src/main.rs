@@ -50,6 +50,8 @@ struct Params {
     /// Distance of the boundary layer outside each wall, in spacings; `None`: calibrated (see
     /// [`calibrated_wall_offset`]).
     wall_offset: Option<f32>,
+    /// Simulated times at which to read the surge front (ascending).
+    front_times: Vec<f64>,
 }
 
 fn parse_args() -> Result<Params, String> {
@@ -108,6 +110,7 @@ fn parse_args() -> Result<Params, String> {
         "max-iterations",
         "threads",
         "wall-offset",
+        "front-times",
     ];
     if let Some(unknown) = map.keys().find(|k| !known.contains(&k.as_str())) {
         return Err(format!("unknown flag --{unknown}"));
@@ -133,6 +136,14 @@ fn parse_args() -> Result<Params, String> {
         wall_offset: match map.get("wall-offset").map(String::as_str) {
             None | Some("auto") => None,
             Some(_) => Some(num("wall-offset")?),
+        },
+        front_times: match map.get("front-times") {
+            None => Vec::new(),
+            Some(list) => list
+                .split(',')
+                .map(|t| t.trim().parse::<f64>())
+                .collect::<Result<_, _>>()
+                .map_err(|_| format!("--front-times: expected t1,t2,…, got {list:?}"))?,
         },
     };
     for (name, v) in [
@@ -272,6 +283,18 @@ fn quantile(values: &mut [f32], q: f64) -> f32 {
     values[i.min(values.len() - 1)]
 }
 
+/// The surge front by sph's rule (`sph_solver::diagnostics::surge_front`): the x of the
+/// ⌊0.998 n⌋-th particle in x order, plus half a spacing.
+fn surge_front(fluid: &Fluid, spacing: f32) -> f64 {
+    let mut xs: Vec<f32> = fluid.positions.iter().map(|x| x.x).collect();
+    if xs.is_empty() {
+        return f64::NAN;
+    }
+    xs.sort_by(f32::total_cmp);
+    let index = ((xs.len() as f64 * 0.998) as usize).min(xs.len() - 1);
+    f64::from(xs[index]) + f64::from(spacing) / 2.0
+}
+
 fn front(fluid: &Fluid) -> f32 {
     let mut xs: Vec<f32> = fluid.positions.iter().map(|x| x.x).collect();
     quantile(&mut xs, 0.998)
@@ -369,16 +392,27 @@ fn run(p: &Params) -> Result<String, String> {
     let initial_energy = energy(&world.fluids()[fluid_handle], &gravity);
     let mut step_s = Vec::with_capacity(p.steps);
     let mut half_front = f32::NAN;
-    let started = Instant::now();
+    let (mut fronts, mut energies) = (Vec::new(), Vec::new());
+    let mut reading = 0;
+    let mut wall_s = 0.0;
     for step in 0..p.steps {
         let t = Instant::now();
         world.step(p.dt, &gravity);
-        step_s.push(t.elapsed().as_secs_f64());
+        let elapsed = t.elapsed().as_secs_f64();
+        step_s.push(elapsed);
+        wall_s += elapsed; // the step loop only: the readings below are not salva's cost
         if step + 1 == p.steps / 2 {
             half_front = front(&world.fluids()[fluid_handle]);
         }
+        // sph steps while its time is below the reading's: read after the step that reaches it.
+        let time = (step + 1) as f64 * f64::from(p.dt);
+        while reading < p.front_times.len() && time >= p.front_times[reading] - 1e-12 {
+            let fluid = &world.fluids()[fluid_handle];
+            fronts.push(json_f(surge_front(fluid, p.spacing)));
+            energies.push(json_f(energy(fluid, &gravity)));
+            reading += 1;
+        }
     }
-    let wall_s = started.elapsed().as_secs_f64();
     let peak_rss = proc_status_bytes("VmHWM:");
 
     let fluid = &world.fluids()[fluid_handle];
@@ -418,7 +452,8 @@ fn run(p: &Params) -> Result<String, String> {
             "\"particle_steps_per_s\":{},\"initial_front_x\":{},\"half_front_x\":{},",
             "\"front_x\":{},\"max_speed\":{},\"outside\":{},",
             "\"initial_energy_j\":{},\"final_energy_j\":{},",
-            "\"baseline_rss_bytes\":{},\"peak_rss_bytes\":{}}}"
+            "\"baseline_rss_bytes\":{},\"peak_rss_bytes\":{},",
+            "\"fronts\":[{}],\"energies_j\":[{}]}}"
         ),
         fluid_count,
         boundary_count,
@@ -446,6 +481,8 @@ fn run(p: &Params) -> Result<String, String> {
         json_f(energy(fluid, &gravity)),
         json_opt(baseline_rss),
         json_opt(peak_rss),
+        fronts.join(","),
+        energies.join(","),
     ))
 }
 
