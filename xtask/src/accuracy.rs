@@ -941,10 +941,11 @@ fn fronts_text(points: &[Point]) -> String {
                 .unwrap_or_default(),
             p.energy_gain * 100.0,
             p.other_cores.map(|c| format!("{c:.2}")).unwrap_or_default(),
-            match (&p.blow_up, p.valid()) {
-                (Some(b), _) => format!("blew up: {b}"),
-                (None, false) => "gained energy: not on the front".to_owned(),
-                _ => String::new(),
+            match (&p.blow_up, p.valid(), p.solver) {
+                (Some(b), _, _) => format!("blew up: {b}"),
+                (None, false, _) => "gained energy: not on the front".to_owned(),
+                (None, true, Solver::Sph) => String::new(),
+                (None, true, peer) => peer.name().to_owned(),
             },
         );
     }
@@ -958,12 +959,16 @@ fn fronts_text(points: &[Point]) -> String {
             let p = &points[i];
             let _ = writeln!(
                 s,
-                "  {:<6} {:>5} particles dt {:>7.4} ms: {:>8.3} wall s/sim s, {:.3} %",
+                "  {:<6} {:>5} particles dt {:>7.4} ms: {:>8.3} wall s/sim s, {:.3} %{}",
                 p.job.method.name(),
                 p.particles,
                 p.job.dt as f64 * 1e3,
                 p.cost(),
-                m.value(p).unwrap_or(f64::NAN)
+                m.value(p).unwrap_or(f64::NAN),
+                match p.solver {
+                    Solver::Sph => String::new(),
+                    peer => format!(" ({})", peer.name()),
+                }
             );
         }
     }
