@@ -20,8 +20,34 @@ const FIELDS = ["speed", "pressure", "density"];
 
 const $ = (id) => document.getElementById(id);
 let dirty = true; // redraw at the next display frame (see draw())
+// Where WebGL runs on the CPU (SwiftShader, llvmpipe: no GPU), drawing takes cores from the
+// solver (half its speed on a 2-core machine at the display rate, a draw of 8000 spheres at
+// 1000 × 700 costing ~45 ms of CPU): there the page draws at half resolution and asks for frames
+// at most 10 times a second.
+let minFrameMs = 0, lastReady = 0, resolutionScale = 0;
+function detectSoftwareRendering() {
+  const names = [String(gl.getParameter(gl.RENDERER))];
+  const info = gl.getExtension("WEBGL_debug_renderer_info");
+  if (info) names.push(String(gl.getParameter(info.UNMASKED_RENDERER_WEBGL)));
+  state.renderer = names.join(" / ");
+  state.software = names.some((n) => /swiftshader|llvmpipe|softpipe|software/i.test(n));
+  if (state.software) {
+    minFrameMs = 100;
+    resolutionScale = 0.5;
+    $("help").textContent = "software WebGL (no GPU): 10 frames/s, ½ resolution · drag, wheel, shift-drag";
+  }
+}
+// Asks for the next live state once this one is on screen, and no sooner than minFrameMs after
+// the last request: a slow page skips states instead of queueing them.
+function requestNextFrame() {
+  const wait = Math.max(0, minFrameMs - (performance.now() - lastReady));
+  setTimeout(() => requestAnimationFrame(() => {
+    lastReady = performance.now();
+    send({ cmd: "ready" });
+  }), wait);
+}
 const canvas = $("gl");
-const gl = canvas.getContext("webgl2", { antialias: true });
+const gl = canvas.getContext("webgl2", { antialias: false });
 
 function setStatus(text) {
   state.status = text;
@@ -288,8 +314,7 @@ function onFrame(buffer) {
     $("pause").textContent = flags & FLAG_PAUSED ? "Resume" : "Pause";
     if (flags & FLAG_BLEW_UP) $("pause").disabled = true;
     else $("pause").disabled = false;
-    // Ask for the next state once this one is on screen: a slow page skips states.
-    requestAnimationFrame(() => send({ cmd: "ready" }));
+    requestNextFrame();
   }
 }
 
@@ -303,7 +328,7 @@ function seek(frame) {
 function scheduleNext(frame, frames) {
   clearTimeout(nextTimer);
   const now = performance.now();
-  const wait = Math.max(0, 50 - (now - lastShown));
+  const wait = Math.max(0, Math.max(50, minFrameMs) - (now - lastShown));
   lastShown = now;
   if (!playing || frames < 2) { send({ cmd: "ready" }); return; }
   nextTimer = setTimeout(() => seek((frame + 1) % frames), wait);
@@ -355,7 +380,7 @@ window.addEventListener("keydown", (e) => {
 // the CPU (no GPU) it takes no more of it from the solver than needed.
 function draw() {
   requestAnimationFrame(draw);
-  const dpr = window.devicePixelRatio || 1;
+  const dpr = resolutionScale || window.devicePixelRatio || 1;
   const w = Math.round(canvas.clientWidth * dpr), h = Math.round(canvas.clientHeight * dpr);
   if (canvas.width !== w || canvas.height !== h) { canvas.width = w; canvas.height = h; dirty = true; }
   if (!dirty) return;
@@ -390,6 +415,7 @@ if (!gl) {
   state.errors.push("no WebGL2");
 } else {
   setupGl();
+  detectSoftwareRendering();
   drawColourBar();
   connect();
   requestAnimationFrame(draw);
