@@ -177,6 +177,32 @@ impl Point {
     pub fn cost(&self) -> f64 {
         self.wall_s / self.simulated_s.max(f64::MIN_POSITIVE)
     }
+    /// What the run printed as it went: scene, method, size, step, cost, errors, energy.
+    fn progress_line(&self) -> String {
+        let job = &self.job;
+        let mut line = format!(
+            "{:<12} {:<6} {:>5} particles dt {:>7.4} ms: {:>8.2} wall s/sim s",
+            job.case.key(),
+            job.method.name(),
+            self.particles,
+            job.dt as f64 * 1e3,
+            self.cost(),
+        );
+        if self.density_error.is_finite() {
+            let _ = write!(line, ", density {:.3} %", self.density_error * 100.0);
+        }
+        if let Some(e) = self.front_error {
+            let _ = write!(line, ", front {:.1} %", e * 100.0);
+        }
+        let _ = write!(line, ", energy {:+.2} %", self.energy_gain * 100.0);
+        if let Some(c) = self.other_cores.filter(|&c| c > BUSY_CORES) {
+            let _ = write!(line, " [other processes: {c:.2} cores]");
+        }
+        if let Some(b) = &self.blow_up {
+            let _ = write!(line, " BLEW UP: {b}");
+        }
+        line
+    }
 }
 
 /// The ladders: resolutions (spacings) and time steps, the steps scaled with the spacing.
@@ -362,59 +388,29 @@ fn measure_salva(
     })?;
     setup.config.time_step = job.dt;
     let c = &setup.config;
-    let container = c
-        .container
-        .as_ref()
-        .context("the Martin & Moyce scene has no tank")?;
     let spacing = setup.spacing;
-    let (mut lo, mut hi) = ([f32::MAX; 3], [f32::MIN; 3]);
-    for p in &setup.positions {
-        for a in 0..3 {
-            lo[a] = lo[a].min(p[a] - 0.5 * spacing);
-            hi[a] = hi[a].max(p[a] + 0.5 * spacing);
-        }
-    }
-    let wall = f64::from(container.min.x);
-    let a = f64::from(hi[0]) - wall;
+    let wall = setup.config.container.as_ref().map_or(0.0, |c| c.min.x) as f64;
+    let a = setup
+        .positions
+        .iter()
+        .map(|p| f64::from(p.x))
+        .fold(f64::MIN, f64::max)
+        + f64::from(spacing) / 2.0
+        - wall;
     let time_scale = (2.0 * f64::from(c.gravity.length()) / a).sqrt();
     let times: Vec<f64> = data.iter().map(|&(t, _)| t / time_scale).collect();
     let last = times.last().copied().unwrap_or(0.0);
     let steps = ((last / f64::from(job.dt)) - 1e-9).ceil().max(1.0) as usize;
-    let s = &c.solver;
-    let vec_arg = crate::bench_peers::vec_arg;
-    let args: Vec<String> = [
-        ("domain-min", vec_arg(container.min.to_array())),
-        ("domain-max", vec_arg(container.max.to_array())),
-        ("block-min", vec_arg(lo)),
-        ("block-max", vec_arg(hi)),
-        ("spacing", spacing.to_string()),
-        ("rest-density", c.rest_density.to_string()),
-        ("mass", c.particle_mass.to_string()),
-        ("support", c.support_radius.to_string()),
-        (
-            "kinematic-viscosity",
-            (c.viscosity / c.rest_density).to_string(),
-        ),
-        ("gravity", vec_arg(c.gravity.to_array())),
-        ("dt", job.dt.to_string()),
-        ("steps", steps.to_string()),
-        ("tolerance", s.tolerance.to_string()),
-        ("divergence-tolerance", s.divergence_tolerance.to_string()),
-        ("min-iterations", s.min_iterations.to_string()),
-        ("max-iterations", s.max_iterations.to_string()),
-        ("threads", threads.to_string()),
-        (
-            "front-times",
-            times
-                .iter()
-                .map(f64::to_string)
-                .collect::<Vec<_>>()
-                .join(","),
-        ),
-    ]
-    .into_iter()
-    .flat_map(|(k, v)| [format!("--{k}"), v])
-    .collect();
+    let mut args = crate::bench_peers::salva_args(&setup, job.dt, steps, threads)
+        .context("the Martin & Moyce scene: the peer needs a tank")?;
+    args.push("--front-times".into());
+    args.push(
+        times
+            .iter()
+            .map(f64::to_string)
+            .collect::<Vec<_>>()
+            .join(","),
+    );
     let mut command = std::process::Command::new(peer);
     command.args(&args);
     let (json, other_cores) = crate::bench_peers::run_child(command, "the salva3d peer")?;
@@ -613,32 +609,7 @@ pub fn run(args: Args) -> Result<()> {
         point.other_cores = before
             .zip(CpuSample::now())
             .and_then(|(a, b)| a.other_cores(&b));
-        eprintln!(
-            "[{:>2}/{}] {:<12} {:<6} {:>5} particles dt {:>7.4} ms: {:>8.2} wall s/sim s, density {:.3} %{}, energy {:+.2} %{}{}",
-            k + 1,
-            jobs.len(),
-            job.case.key(),
-            job.method.name(),
-            point.particles,
-            job.dt as f64 * 1e3,
-            point.cost(),
-            point.density_error * 100.0,
-            point
-                .front_error
-                .map(|e| format!(", front {:.1} %", e * 100.0))
-                .unwrap_or_default(),
-            point.energy_gain * 100.0,
-            point
-                .other_cores
-                .filter(|&c| c > BUSY_CORES)
-                .map(|c| format!(" [other processes: {c:.2} cores]"))
-                .unwrap_or_default(),
-            point
-                .blow_up
-                .as_ref()
-                .map(|b| format!(" BLEW UP: {b}"))
-                .unwrap_or_default(),
-        );
+        eprintln!("[{:>2}/{}] {}", k + 1, jobs.len(), point.progress_line());
         points.push(point);
     }
     if args.peers {
@@ -653,24 +624,8 @@ pub fn run(args: Args) -> Result<()> {
         for (k, &job) in salva_jobs.iter().enumerate() {
             quiet.wait(|_, _| {});
             let point = measure_salva(&peer, &dam, job, &data, threads)?;
-            eprintln!(
-                "[salva {}/{}] {:>5} particles dt {:>7.4} ms: {:>8.2} wall s/sim s{}, energy {:+.2} %{}",
-                k + 1,
-                salva_jobs.len(),
-                point.particles,
-                job.dt as f64 * 1e3,
-                point.cost(),
-                point
-                    .front_error
-                    .map(|e| format!(", front {:.1} %", e * 100.0))
-                    .unwrap_or_default(),
-                point.energy_gain * 100.0,
-                point
-                    .blow_up
-                    .as_ref()
-                    .map(|b| format!(" FAILED: {b}"))
-                    .unwrap_or_default(),
-            );
+            let n = salva_jobs.len();
+            eprintln!("[salva {}/{n}] {}", k + 1, point.progress_line());
             points.push(point);
         }
     }

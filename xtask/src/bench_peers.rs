@@ -646,7 +646,7 @@ fn spacing_for(scene: &LoadedScene, target: u64) -> Result<(f32, u64)> {
     best.ok_or_else(|| anyhow!("no spacing tried"))
 }
 
-pub(crate) fn vec_arg(v: [f32; 3]) -> String {
+fn vec_arg(v: [f32; 3]) -> String {
     format!("{},{},{}", v[0], v[1], v[2])
 }
 
@@ -660,19 +660,6 @@ fn rung(scene: &LoadedScene, target: u64, plan: &Plan) -> Result<Rung> {
     })?;
     setup.config.solver.tolerance = plan.tolerance;
     let c = &setup.config;
-    let container = c
-        .container
-        .as_ref()
-        .ok_or_else(|| anyhow!("{SCENE} has no domain: the peer needs a tank"))?;
-    // The block as the lattice fills it: its particles' bounding box, half a spacing out.
-    let mut lo = [f32::MAX; 3];
-    let mut hi = [f32::MIN; 3];
-    for p in &setup.positions {
-        for a in 0..3 {
-            lo[a] = lo[a].min(p[a] - 0.5 * spacing);
-            hi[a] = hi[a].max(p[a] + 0.5 * spacing);
-        }
-    }
     let scale = |dt: f32| dt * spacing / base_spacing;
     let steps = |dt: f32| ((plan.duration / f64::from(dt)).round() as usize).max(2);
     let dfsph_dt = scale(plan.dfsph_dt);
@@ -680,31 +667,8 @@ fn rung(scene: &LoadedScene, target: u64, plan: &Plan) -> Result<Rung> {
     let dfsph = (dfsph_dt, steps(dfsph_dt));
     let wcsph = (wcsph_dt, steps(wcsph_dt));
     let s = &c.solver;
-    let salva_args: Vec<String> = [
-        ("domain-min", vec_arg(container.min.to_array())),
-        ("domain-max", vec_arg(container.max.to_array())),
-        ("block-min", vec_arg(lo)),
-        ("block-max", vec_arg(hi)),
-        ("spacing", spacing.to_string()),
-        ("rest-density", c.rest_density.to_string()),
-        ("mass", c.particle_mass.to_string()),
-        ("support", c.support_radius.to_string()),
-        (
-            "kinematic-viscosity",
-            (c.viscosity / c.rest_density).to_string(),
-        ),
-        ("gravity", vec_arg(c.gravity.to_array())),
-        ("dt", dfsph.0.to_string()),
-        ("steps", dfsph.1.to_string()),
-        ("tolerance", s.tolerance.to_string()),
-        ("divergence-tolerance", s.divergence_tolerance.to_string()),
-        ("min-iterations", s.min_iterations.to_string()),
-        ("max-iterations", s.max_iterations.to_string()),
-        ("threads", plan.threads.to_string()),
-    ]
-    .into_iter()
-    .flat_map(|(k, v)| [format!("--{k}"), v])
-    .collect();
+    let salva_args = salva_args(&setup, dfsph.0, dfsph.1, plan.threads)
+        .with_context(|| format!("{SCENE}: the peer needs a tank"))?;
     Ok(Rung {
         target,
         spacing,
@@ -718,6 +682,57 @@ fn rung(scene: &LoadedScene, target: u64, plan: &Plan) -> Result<Rung> {
         min_iterations: s.min_iterations,
         max_iterations: s.max_iterations,
     })
+}
+
+/// The salva3d peer's command line for sph's `setup`: its tank, its fluid block (the lattice's
+/// bounding box, half a spacing out), particle mass, kernel support, viscosity and DFSPH
+/// tolerances, at step `dt` for `steps` steps on `threads` threads.
+pub(crate) fn salva_args(
+    setup: &sph_scenes::Setup,
+    dt: f32,
+    steps: usize,
+    threads: usize,
+) -> Result<Vec<String>> {
+    let c = &setup.config;
+    let spacing = setup.spacing;
+    let container = c
+        .container
+        .as_ref()
+        .ok_or_else(|| anyhow!("the scene has no domain"))?;
+    let mut lo = [f32::MAX; 3];
+    let mut hi = [f32::MIN; 3];
+    for p in &setup.positions {
+        for a in 0..3 {
+            lo[a] = lo[a].min(p[a] - 0.5 * spacing);
+            hi[a] = hi[a].max(p[a] + 0.5 * spacing);
+        }
+    }
+    let s = &c.solver;
+    Ok([
+        ("domain-min", vec_arg(container.min.to_array())),
+        ("domain-max", vec_arg(container.max.to_array())),
+        ("block-min", vec_arg(lo)),
+        ("block-max", vec_arg(hi)),
+        ("spacing", spacing.to_string()),
+        ("rest-density", c.rest_density.to_string()),
+        ("mass", c.particle_mass.to_string()),
+        ("support", c.support_radius.to_string()),
+        (
+            "kinematic-viscosity",
+            (c.viscosity / c.rest_density).to_string(),
+        ),
+        ("gravity", vec_arg(c.gravity.to_array())),
+        ("dt", dt.to_string()),
+        ("steps", steps.to_string()),
+        ("tolerance", s.tolerance.to_string()),
+        ("divergence-tolerance", s.divergence_tolerance.to_string()),
+        ("min-iterations", s.min_iterations.to_string()),
+        ("max-iterations", s.max_iterations.to_string()),
+        ("threads", threads.to_string()),
+    ]
+    .into_iter()
+    .flat_map(|(k, v)| [format!("--{k}"), v])
+    .collect())
 }
 
 fn cargo() -> String {

@@ -440,6 +440,16 @@ impl Browser {
         }
     }
 
+    /// Fails on any error the page noted itself or the console reported.
+    fn assert_no_errors(&mut self) {
+        let state = self.state();
+        assert!(
+            state["errors"].as_array().is_some_and(|e| e.is_empty()),
+            "{state}"
+        );
+        assert!(self.errors.is_empty(), "console errors: {:?}", self.errors);
+    }
+
     /// The page's `window.sphView` state.
     fn state(&mut self) -> Value {
         let result = self.call(
@@ -539,16 +549,7 @@ fn the_page_shows_the_live_simulation_in_chromium() {
     browser.wait_for("one step", |s| number(s, "step") == step + 1.0);
     browser.click("pause"); // reads "Resume" now
     browser.wait_for("steps after resuming", |s| number(s, "step") > step + 1.0);
-    let state = browser.state();
-    assert!(
-        state["errors"].as_array().is_some_and(|e| e.is_empty()),
-        "{state}"
-    );
-    assert!(
-        browser.errors.is_empty(),
-        "console errors: {:?}",
-        browser.errors
-    );
+    browser.assert_no_errors();
     // Closing the tab leaves the simulation running and the server serving.
     drop(browser);
     assert_eq!(get(&served.host, "/").0, 200);
@@ -596,14 +597,5 @@ fn the_page_plays_a_written_series_in_chromium() {
         json!({"expression": "(() => { const s = document.getElementById('slider'); s.value = '5'; s.dispatchEvent(new Event('input')); })()"}),
     );
     browser.wait_for("the seek", |s| number(s, "frame") == 5.0);
-    let state = browser.state();
-    assert!(
-        state["errors"].as_array().is_some_and(|e| e.is_empty()),
-        "{state}"
-    );
-    assert!(
-        browser.errors.is_empty(),
-        "console errors: {:?}",
-        browser.errors
-    );
+    browser.assert_no_errors();
 }
