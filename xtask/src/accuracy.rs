@@ -273,6 +273,48 @@ pub fn martin_moyce_data(root: &Path) -> Result<Vec<(f64, f64)>> {
     Ok(data)
 }
 
+/// The Martin & Moyce column of a built scene: its back wall, its width a (from the wall to the
+/// fluid's far edge) and the time scale √(2g/a) of the tabulated T.
+struct Column {
+    wall: f64,
+    width: f64,
+    time_scale: f64,
+}
+
+impl Column {
+    fn of(setup: &sph_scenes::Setup) -> Self {
+        let wall = setup.config.container.as_ref().map_or(0.0, |c| c.min.x) as f64;
+        let width = setup
+            .positions
+            .iter()
+            .map(|p| p.x as f64)
+            .fold(f64::MIN, f64::max)
+            + setup.spacing as f64 / 2.0
+            - wall;
+        let g = setup.config.gravity.length() as f64;
+        Self {
+            wall,
+            width,
+            time_scale: (2.0 * g / width).sqrt(),
+        }
+    }
+
+    /// The simulated seconds of the tabulated points.
+    fn times(&self, data: &[(f64, f64)]) -> Vec<f64> {
+        data.iter().map(|&(t, _)| t / self.time_scale).collect()
+    }
+
+    /// The relative RMS deviation of `fronts` (x in m, one per tabulated point) from the data.
+    fn front_rms(&self, fronts: &[f64], data: &[(f64, f64)]) -> f64 {
+        let squared: f64 = fronts
+            .iter()
+            .zip(data)
+            .map(|(front, &(_, z))| (((front - self.wall) / self.width - z) / z).powi(2))
+            .sum();
+        (squared / data.len() as f64).sqrt()
+    }
+}
+
 /// Runs one point on the current thread pool.
 fn measure(scene: &LoadedScene, job: Job, data: &[(f64, f64)]) -> Result<Point> {
     // Robust to fields the scene crate may add to `Overrides`.
@@ -285,16 +327,7 @@ fn measure(scene: &LoadedScene, job: Job, data: &[(f64, f64)]) -> Result<Point> 
     let mut setup = scene.build(&overrides)?;
     setup.config.time_step = job.dt;
     let particles = setup.positions.len();
-    // The column's width a: from the wall to the fluid's far edge.
-    let wall = setup.config.container.as_ref().map_or(0.0, |c| c.min.x) as f64;
-    let a = setup
-        .positions
-        .iter()
-        .map(|p| p.x as f64)
-        .fold(f64::MIN, f64::max)
-        + setup.spacing as f64 / 2.0
-        - wall;
-    let g = setup.config.gravity.length() as f64;
+    let column = Column::of(&setup);
     let spacing = setup.spacing;
     // The chart marks energy gains itself (hollow markers): the solver's energy stop is off.
     let mut config = setup.config;
@@ -304,7 +337,6 @@ fn measure(scene: &LoadedScene, job: Job, data: &[(f64, f64)]) -> Result<Point> 
     let initial = energy(sim.last_stats());
     let (mut error_sum, mut iterations, mut steps, mut gain) = (0.0f64, 0.0f64, 0u64, 0.0f64);
     let mut blow_up = None;
-    let mut squared = 0.0;
     let started = Instant::now();
     let mut step_until = |sim: &mut Simulation, t: f64| -> bool {
         while sim.time() < t - 1e-12 {
@@ -326,21 +358,18 @@ fn measure(scene: &LoadedScene, job: Job, data: &[(f64, f64)]) -> Result<Point> 
     let mut front_error = None;
     match job.case {
         Case::DamBreak => {
-            let time_scale = (2.0 * g / a).sqrt();
-            let mut complete = true;
-            for &(t_nondim, z_exp) in data {
-                if !step_until(&mut sim, t_nondim / time_scale) {
-                    complete = false;
+            let mut fronts = Vec::with_capacity(data.len());
+            for t in column.times(data) {
+                if !step_until(&mut sim, t) {
                     break;
                 }
-                let front =
+                fronts.push(
                     sph_solver::diagnostics::surge_front(&sim.particles().positions, spacing)
-                        .unwrap_or(0.0)
-                        - wall;
-                squared += ((front / a - z_exp) / z_exp).powi(2);
+                        .unwrap_or(0.0),
+                );
             }
-            if complete {
-                front_error = Some((squared / data.len() as f64).sqrt());
+            if fronts.len() == data.len() {
+                front_error = Some(column.front_rms(&fronts, data));
             }
         }
         Case::Tank => {
@@ -387,18 +416,7 @@ fn measure_salva(
         method: Some(Method::Dfsph),
     })?;
     setup.config.time_step = job.dt;
-    let c = &setup.config;
-    let spacing = setup.spacing;
-    let wall = setup.config.container.as_ref().map_or(0.0, |c| c.min.x) as f64;
-    let a = setup
-        .positions
-        .iter()
-        .map(|p| f64::from(p.x))
-        .fold(f64::MIN, f64::max)
-        + f64::from(spacing) / 2.0
-        - wall;
-    let time_scale = (2.0 * f64::from(c.gravity.length()) / a).sqrt();
-    let times: Vec<f64> = data.iter().map(|&(t, _)| t / time_scale).collect();
+    let times = Column::of(&setup).times(data);
     let last = times.last().copied().unwrap_or(0.0);
     let steps = ((last / f64::from(job.dt)) - 1e-9).ceil().max(1.0) as usize;
     let mut args = crate::bench_peers::salva_args(&setup, job.dt, steps, threads)
@@ -422,15 +440,8 @@ fn measure_salva(
             .unwrap_or_default()
     };
     let fronts = list("fronts");
-    let front_error =
-        (fronts.len() == data.len() && fronts.iter().all(|f| f.is_finite())).then(|| {
-            let squared: f64 = fronts
-                .iter()
-                .zip(data)
-                .map(|(front, &(_, z))| (((front - wall) / a - z) / z).powi(2))
-                .sum();
-            (squared / data.len() as f64).sqrt()
-        });
+    let front_error = (fronts.len() == data.len() && fronts.iter().all(|f| f.is_finite()))
+        .then(|| Column::of(&setup).front_rms(&fronts, data));
     let initial = number("initial_energy_j").unwrap_or(f64::NAN);
     let gain = list("energies_j")
         .into_iter()

@@ -128,11 +128,15 @@ pub struct PaperPoint {
     pub fps: f64,
 }
 
-const CASE_COLORS: [RGBColor; 4] = [
+/// The series colours every chart draws with, in order (blue, orange, green, purple, brown,
+/// dark grey).
+pub const SERIES_COLORS: [RGBColor; 6] = [
     RGBColor(31, 119, 180),
     RGBColor(230, 120, 0),
     RGBColor(44, 160, 44),
     RGBColor(148, 60, 189),
+    RGBColor(140, 86, 75),
+    RGBColor(60, 60, 60),
 ];
 const CASE_NAMES: [&str; 4] = [
     "case 1 (block)",
@@ -143,7 +147,7 @@ const CASE_NAMES: [&str; 4] = [
 const REF_COLOR: RGBColor = RGBColor(200, 30, 30);
 
 fn case_color(i: usize) -> RGBColor {
-    CASE_COLORS[i % CASE_COLORS.len()]
+    SERIES_COLORS[i % CASE_NAMES.len()]
 }
 
 /// Draws the FPS-against-particles chart to `svg` and `png`.

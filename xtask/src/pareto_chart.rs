@@ -17,14 +17,7 @@ const PANEL_H: u32 = 620;
 const HEADER: u32 = 86;
 const LEGEND: u32 = 110;
 
-const METHOD_COLORS: [RGBColor; 6] = [
-    RGBColor(31, 119, 180),
-    RGBColor(230, 120, 0),
-    RGBColor(44, 160, 44),
-    RGBColor(148, 60, 189),
-    RGBColor(140, 86, 75),
-    RGBColor(60, 60, 60),
-];
+const METHOD_COLORS: [RGBColor; 6] = chart::SERIES_COLORS;
 const METHOD_NAMES: [&str; 6] = [
     "WCSPH",
     "PCISPH",

@@ -50,13 +50,13 @@ pub struct MeshArgs {
     #[arg(long)]
     pub radius: Option<f32>,
     /// Smoothing length in multiples of the radius; the kernel's support is twice it.
-    #[arg(long, default_value_t = 2.0)]
+    #[arg(long, default_value_t = DEFAULT_SMOOTHING_LENGTH)]
     pub smoothing_length: f32,
     /// Marching-cubes cell size in multiples of the radius (smaller: finer and slower).
-    #[arg(long, default_value_t = 0.75)]
+    #[arg(long, default_value_t = DEFAULT_CUBE_SIZE)]
     pub cube_size: f32,
     /// Iso-surface threshold, a fraction of the rest density.
-    #[arg(long, default_value_t = 0.6)]
+    #[arg(long, default_value_t = DEFAULT_ISO)]
     pub iso: f32,
     /// Mesh format.
     #[arg(long, value_enum, default_value_t = MeshFormatArg::Vtu)]
@@ -65,6 +65,13 @@ pub struct MeshArgs {
     #[arg(long, short)]
     pub quiet: bool,
 }
+
+/// `sph mesh`'s default smoothing length, in particle radii.
+pub const DEFAULT_SMOOTHING_LENGTH: f32 = 2.0;
+/// `sph mesh`'s default marching-cubes cell, in particle radii.
+pub const DEFAULT_CUBE_SIZE: f32 = 0.75;
+/// `sph mesh`'s default iso-surface threshold (fraction of the rest density).
+pub const DEFAULT_ISO: f32 = 0.6;
 
 /// The reconstruction's parameters in absolute units.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -80,6 +87,16 @@ pub struct SurfaceParameters {
 }
 
 impl SurfaceParameters {
+    /// `sph mesh`'s defaults for particles `spacing` apart (the radius half of it).
+    pub fn defaults(spacing: f32) -> Result<Self> {
+        Self::new(
+            0.5 * spacing,
+            DEFAULT_SMOOTHING_LENGTH,
+            DEFAULT_CUBE_SIZE,
+            DEFAULT_ISO,
+        )
+    }
+
     /// From a particle radius and the CLI's relative settings.
     pub fn new(radius: f32, smoothing_length: f32, cube_size: f32, iso: f32) -> Result<Self> {
         for (name, v) in [
@@ -210,7 +227,7 @@ impl SurfaceSeries {
     /// `.vtu` surfaces into `dir` with the defaults of `sph mesh` for particles of `spacing`,
     /// continuing after the first `frames` entries of an existing `surface.pvd` (a resumed run).
     pub(crate) fn open(dir: PathBuf, spacing: f32, frames: usize) -> Result<Self> {
-        let parameters = SurfaceParameters::new(0.5 * spacing, 2.0, 0.75, 0.6)?;
+        let parameters = SurfaceParameters::defaults(spacing)?;
         let mut series = Self::create(dir, parameters, MeshFormat::Vtu)?;
         let dir = &series.dir;
         let pvd = dir.join("surface.pvd");

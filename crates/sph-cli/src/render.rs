@@ -518,7 +518,7 @@ impl Surfaces {
             "cannot tell the particle spacing of the first frame (fewer than 2 particles)",
         )?;
         Ok(Surfaces::Reconstructed(
-            crate::mesh::SurfaceParameters::new(0.5 * spacing, 2.0, 0.75, 0.6)?,
+            crate::mesh::SurfaceParameters::defaults(spacing)?,
         ))
     }
 

@@ -85,7 +85,7 @@ pub(crate) struct Shared {
     /// Set to stop everything (Ctrl-C, `--exit-at-end`).
     pub(crate) stop: AtomicBool,
     /// Commands from the pages to the live simulation.
-    pub(crate) controls: Mutex<std::sync::mpsc::Sender<Control>>,
+    pub(crate) controls: std::sync::mpsc::Sender<Control>,
     /// The series played back (empty live).
     pub(crate) series: Vec<Source>,
     /// Bytes sent to pages, for the closing line.
@@ -271,7 +271,7 @@ fn shared(hello: Hello, controls: std::sync::mpsc::Sender<Control>, series: Vec<
         published: Condvar::new(),
         status: Mutex::new((0, String::new())),
         stop: AtomicBool::new(false),
-        controls: Mutex::new(controls),
+        controls,
         series,
         bytes_sent: AtomicU64::new(0),
         pages: AtomicUsize::new(0),
@@ -284,15 +284,7 @@ fn playback(path: &Path, controls: std::sync::mpsc::Sender<Control>) -> Result<S
         .read()
         .with_context(|| format!("cannot read the first frame of {}", dir.display()))?;
     let radius = crate::mesh::particle_spacing(&first.positions).unwrap_or(0.01) * 0.5;
-    let (lo, hi) = first.positions.iter().filter(|p| p.is_finite()).fold(
-        (glam::Vec3::INFINITY, glam::Vec3::NEG_INFINITY),
-        |(lo, hi), p| (lo.min(*p), hi.max(*p)),
-    );
-    let (lo, hi) = if lo.x > hi.x {
-        (glam::Vec3::ZERO, glam::Vec3::ONE)
-    } else {
-        (lo, hi)
-    };
+    let (lo, hi) = frame::bounds(&first.positions);
     let hello = Hello {
         kind: "hello",
         mode: "playback",
@@ -332,6 +324,9 @@ pub(crate) fn playback_frame(shared: &Shared, index: usize) -> Result<RawFrame> 
 /// The live simulation: its set-up (to restart from), its end and its cadence.
 struct Live {
     setup: sph_scenes::Setup,
+    /// The simulation to start with (built before serving, so that a scene that cannot be
+    /// simulated fails first); restarts build a new one from `setup`.
+    first: Option<Simulation>,
     end: End,
     pool: rayon::ThreadPool,
     frame_interval: Duration,
@@ -357,10 +352,7 @@ fn live(args: &ViewArgs, controls: std::sync::mpsc::Sender<Control>) -> Result<(
     let pool = crate::run::pool(args.simulation.threads())?;
     let (lo, hi) = match &setup.config.container {
         Some(c) => (c.min, c.max),
-        None => setup.positions.iter().fold(
-            (glam::Vec3::INFINITY, glam::Vec3::NEG_INFINITY),
-            |(lo, hi), p| (lo.min(*p), hi.max(*p)),
-        ),
+        None => frame::bounds(&setup.positions),
     };
     let hello = Hello {
         kind: "hello",
@@ -373,28 +365,27 @@ fn live(args: &ViewArgs, controls: std::sync::mpsc::Sender<Control>) -> Result<(
         frames: 0,
         method: setup.config.method.name().to_owned(),
     };
-    // Built once here so that a scene that cannot be simulated fails before serving.
-    Simulation::new(
-        setup.config.clone(),
-        setup.positions.clone(),
-        setup.velocities.clone(),
-    )
-    .with_context(|| format!("scene `{}` cannot be simulated", setup.name))?;
-    let live = Live {
+    let mut live = Live {
         setup,
+        first: None,
         end,
         pool,
         frame_interval: Duration::from_secs_f32(1.0 / args.fps),
         paused: args.paused,
         exit_at_end: args.exit_at_end,
     };
+    live.first = Some(live.start()?);
     Ok((shared(hello, controls, Vec::new()), live))
 }
 
 impl Live {
+    /// A new simulation from the set-up, built on the solver's pool.
     fn start(&self) -> Result<Simulation> {
         let s = &self.setup;
-        Simulation::new(s.config.clone(), s.positions.clone(), s.velocities.clone())
+        self.pool
+            .install(|| {
+                Simulation::new(s.config.clone(), s.positions.clone(), s.velocities.clone())
+            })
             .with_context(|| format!("scene `{}` cannot be simulated", s.name))
     }
 
@@ -408,7 +399,10 @@ impl Live {
 
     /// The step loop: steps flat out unless paused, publishes at most every frame interval.
     fn run(mut self, shared: &Shared, commands: Receiver<Control>) -> Result<Outcome> {
-        let mut simulation = self.start()?;
+        let mut simulation = match self.first.take() {
+            Some(simulation) => simulation,
+            None => self.start()?,
+        };
         let mut blew_up: Option<String> = None;
         let mut solving = Duration::ZERO;
         let mut last_publish: Option<Instant> = None;

@@ -4,6 +4,10 @@ use ab_glyph::{Font, FontRef, PxScale, ScaleFont, point};
 use glam::Vec3;
 use image::RgbImage;
 
+/// Where the light comes from, in the camera's frame (right, up, toward the viewer): the same for
+/// the particle sprites and the surfaces.
+const LIGHT: Vec3 = Vec3::new(-0.45, 0.55, 0.70);
+
 /// DejaVu Sans, bundled in the repository (free licence in `assets/fonts/LICENSE-DejaVu.txt`).
 const FONT_BYTES: &[u8] = include_bytes!("../../../../assets/fonts/DejaVuSans.ttf");
 
@@ -163,7 +167,7 @@ pub(crate) struct Sprite {
 
 impl Sprite {
     pub fn new(radius: f32) -> Sprite {
-        let light = Vec3::new(-0.45, 0.55, 0.70).normalize();
+        let light = LIGHT.normalize();
         let half = (light + Vec3::Z).normalize();
         let extent = (radius + 1.0).ceil() as i32;
         let mut pixels = Vec::new();
@@ -508,10 +512,9 @@ pub(crate) fn draw_particles(
 pub(crate) const WATER: [f32; 3] = [62.0, 139.0, 214.0];
 
 /// The shade (diffuse, with ambient) and specular highlight of a surface whose normal, in the
-/// camera's frame (right, up, toward the viewer), is `n`: the light of the particle sprites.
-fn surface_shade(n: Vec3) -> (f32, f32) {
-    let light = Vec3::new(-0.45, 0.55, 0.70).normalize();
-    let half = (light + Vec3::Z).normalize();
+/// camera's frame (right, up, toward the viewer), is `n`, under the unit `light` with the
+/// half-way vector `half` (those of the particle sprites).
+fn surface_shade(n: Vec3, light: Vec3, half: Vec3) -> (f32, f32) {
     let diffuse = n.dot(light).max(0.0);
     let specular = n.dot(half).max(0.0).powi(40) * 0.45;
     (0.28 + 0.72 * diffuse, specular)
@@ -556,6 +559,8 @@ pub(crate) fn draw_surface(img: &mut RgbImage, camera: &Camera, mesh: &sph_io::S
             (x, y, depth, n)
         })
         .collect();
+    let light = LIGHT.normalize();
+    let half = (light + Vec3::Z).normalize();
     let mut depth_buffer = vec![f32::NEG_INFINITY; w * h];
     let stride = w * 3;
     let buffer: &mut [u8] = img.as_mut();
@@ -599,7 +604,7 @@ pub(crate) fn draw_surface(img: &mut RgbImage, camera: &Camera, mesh: &sph_io::S
                 if n.z < 0.0 {
                     n = -n;
                 }
-                let (shade, spec) = surface_shade(n);
+                let (shade, spec) = surface_shade(n, light, half);
                 let o = y * stride + x * 3;
                 buffer[o..o + 3].copy_from_slice(&shaded(WATER, shade, spec));
             }

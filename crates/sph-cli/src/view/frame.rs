@@ -159,7 +159,7 @@ fn quantise(t: f32) -> u16 {
 }
 
 /// The box of the finite positions (the unit box at the origin when there is none).
-fn bounds(positions: &[Vec3]) -> (Vec3, Vec3) {
+pub(crate) fn bounds(positions: &[Vec3]) -> (Vec3, Vec3) {
     let (lo, hi) = positions
         .iter()
         .filter(|p| p.is_finite())

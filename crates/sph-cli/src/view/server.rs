@@ -133,32 +133,29 @@ fn connection(mut stream: TcpStream, shared: &Shared) -> Result<()> {
     };
     let path = head.path.split('?').next().unwrap_or("/");
     if head.method != "GET" {
-        consume(&mut stream, head.length)?;
-        return Ok(respond(
+        return Ok(refuse(
             &mut stream,
+            &head,
             "405 Method Not Allowed",
-            "text/plain",
-            b"only GET",
+            "only GET",
         )?);
     }
     if path == "/ws" {
         if !head.upgrade {
-            consume(&mut stream, head.length)?;
-            return Ok(respond(
+            return Ok(refuse(
                 &mut stream,
+                &head,
                 "400 Bad Request",
-                "text/plain",
-                b"/ws is a WebSocket",
+                "/ws is a WebSocket",
             )?);
         }
         if pages.fetch_add(1, Ordering::SeqCst) >= MAX_PAGES {
             pages.fetch_sub(1, Ordering::SeqCst);
-            consume(&mut stream, head.length)?;
-            return Ok(respond(
+            return Ok(refuse(
                 &mut stream,
+                &head,
                 "503 Service Unavailable",
-                "text/plain",
-                b"too many open pages",
+                "too many open pages",
             )?);
         }
         let result = page(stream, shared);
@@ -177,6 +174,12 @@ fn connection(mut stream: TcpStream, shared: &Shared) -> Result<()> {
         _ => ("404 Not Found", "text/plain", b"not found"),
     };
     Ok(respond(&mut stream, status, kind, body)?)
+}
+
+/// Reads the peeked request head and answers it with `status` and `why` as plain text.
+fn refuse(stream: &mut TcpStream, head: &Head, status: &str, why: &str) -> std::io::Result<()> {
+    consume(stream, head.length)?;
+    respond(stream, status, "text/plain", why.as_bytes())
 }
 
 /// Reads the request head that was only peeked at.
@@ -279,9 +282,8 @@ fn page(stream: TcpStream, shared: &Shared) -> Result<()> {
 }
 
 fn control(shared: &Shared, control: Control) {
-    let sender = shared.controls.lock().unwrap_or_else(|e| e.into_inner());
     // Playback has no solver listening: nothing to control.
-    let _ = sender.send(control);
+    let _ = shared.controls.send(control);
 }
 
 fn status(socket: &mut WebSocket<TcpStream>, shared: &Shared, text: &str) -> Result<()> {
