@@ -224,6 +224,25 @@ fn incompressible_methods_hold_case_1_where_wcsph_blows_up() {
     }
 }
 
+#[test]
+fn incompressible_methods_hold_small_steps_on_the_papers_kernels() {
+    // The paper's scene keeps `family: Mueller`. With the spiky gradient in their pressure
+    // solves PCISPH blew up at every Δt ≤ 1.8 ms here (t = 1.03 s at 1 ms: a pair pressed into
+    // the floor–wall edge barely changes its poly6 density, so the solve piles up pressure that
+    // spiky then over-applies, 82 kPa in one step) and PBF at ≤ 1–3 ms (t = 1.29 s at 1 ms).
+    // They now take poly6's own gradient (`methods::with_consistent_kernels`); DFSPH keeps
+    // spiky's (with poly6's it gained 11 % energy at the landing). Measured at 1 ms: no blow-up,
+    // no energy gain, fastest splash 18.1 (PCISPH), 20.2 (DFSPH), 16.2 (PBF) units/s.
+    let dt = 0.001;
+    for method in [Method::Pcisph, Method::Dfsph, Method::Pbf] {
+        let out = run_for(case1_h2(method, Integrator::SymplecticEuler, dt), DURATION);
+        eprintln!("{method:?} at 1 ms, h = 2 s: {out:?}");
+        assert!(out.blow_up.is_none(), "{method:?}: {:?}", out.blow_up);
+        assert!(out.energy_gain < 0.05, "{method:?}: {out:?}");
+        assert!(out.max_speed < 5.0 * 7.0, "{method:?}: {out:?}");
+    }
+}
+
 /// A resting pool (the tank scene settled for 1 s with `method`) and one particle released
 /// 0.18 m above its surface in the middle; returns the energy gain (J) and the dropped
 /// particle's largest speed and height, the settled surface, and the fastest pool particle.

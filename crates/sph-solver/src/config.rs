@@ -119,7 +119,9 @@ impl Default for PressureSolverSettings {
 /// Martin & Moyce dam break); it stays available for the seed paper's scenes.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Default)]
 pub enum KernelFamily {
-    /// Müller et al. 2003: poly6 for density, spiky for the pressure gradient (the seed's pair).
+    /// Müller et al. 2003: poly6 for density, spiky for the pressure gradient (the seed's pair),
+    /// for WCSPH and DFSPH. PCISPH and PBF, which sum the density again at predicted positions,
+    /// use poly6's own gradient with it (the spiky gradient blew them up at small steps).
     Mueller,
     /// The cubic spline (Monaghan 1992) for both: energy-consistent, SPlisHSPlasH's choice.
     #[default]

@@ -152,6 +152,32 @@ macro_rules! with_kernels {
 }
 pub(crate) use with_kernels;
 
+/// [`with_kernels!`] for the methods that sum the density again at predicted positions
+/// (PCISPH's predicted densities and δ, PBF's constraint and λ): a correction computed with
+/// `∇W` moves that sum as predicted only when `∇W` is the gradient of the density kernel, so under
+/// [`crate::KernelFamily::Mueller`] these take poly6's own gradient, not spiky's. With spiky, a
+/// pair pressed together at a wall barely changes its poly6 density (∇W_poly6 → 0 as r → 0)
+/// while spiky pushes it apart at full strength: the solve piles up pressure that the force
+/// then over-applies. On the paper's case 1 at h = 2 spacings that blew PCISPH up at every
+/// Δt ≤ 1.8 ms and PBF at ≤ 1–3 ms (docs/stability/README.md); with poly6's gradient both hold
+/// from 1 ms and never gain energy. DFSPH keeps the pair: it predicts the density change as
+/// `Δt Σ m v_ij·∇W` with the same `∇W` it applies (consistent within its solve), and with
+/// poly6's gradient it gained 11 % energy at the landing at 1 ms (measured). WCSPH keeps the
+/// seed's pair, the paper's method.
+macro_rules! with_consistent_kernels {
+    ($family:expr, $h:expr, |$density:ident, $gradient:ident| $body:expr) => {
+        match $family {
+            $crate::KernelFamily::Mueller => {
+                let $density = <sph_kernels::Poly6 as sph_kernels::Kernel>::new($h);
+                let $gradient = $density;
+                $body
+            }
+            other => $crate::methods::with_kernels!(other, $h, |$density, $gradient| $body),
+        }
+    };
+}
+pub(crate) use with_consistent_kernels;
+
 /// The particle mass that puts a particle inside a cubic lattice of spacing `spacing` exactly at
 /// `rest_density` with the density kernel of `family`: `m = ρ0 / Σ_j W(x_ij)` over the lattice.
 ///

@@ -2,7 +2,9 @@
 //!
 //! One step (Alg. 1): apply gravity and predict positions → search neighbours at the predicted
 //! positions → a fixed number of constraint iterations, each computing densities (the family's
-//! density kernel; poly6 and spiky are Macklin & Müller's pair, the `Mueller` family), the
+//! density kernel; Macklin & Müller pair poly6 with spiky's gradient, but under the `Mueller`
+//! family we take poly6's own gradient: λ is a Newton step on the poly6 sum, and with spiky's
+//! gradient it overshot and blew up at Δt ≤ 1–3 ms, see `with_consistent_kernels`), the
 //! density constraints `C_i = ρ_i/ρ0 − 1` (eq. 1; only compression, so surfaces do not clump),
 //! `λ_i = −C_i / (Σ_k |∇_k C_i|² + ε)` (eq. 11) and position corrections
 //! `Δx_i = (1/ρ0) Σ_j m (λ_i + λ_j + s_corr) ∇W(x_ij)` (eq. 12) with the artificial
@@ -15,7 +17,7 @@
 //! with `p_i = −ρ0 λ_i / Δt²`. The `pressures` array holds that, summed over the iterations (each
 //! iteration's λ is a further displacement): the physical pressure the step applied, in Pa.
 
-use super::{PressureSolver, SolveReport, StepContext, with_kernels};
+use super::{PressureSolver, SolveReport, StepContext, with_consistent_kernels};
 use crate::WallBoundary;
 use crate::passes::{self, MIN_PARTICLES_PER_TASK};
 use glam::Vec3;
@@ -42,7 +44,7 @@ impl PressureSolver for Pbf {
 
     fn step(&mut self, ctx: StepContext<'_>) -> SolveReport {
         let (family, h) = (ctx.config.kernel, ctx.config.support_radius);
-        with_kernels!(family, h, |density, gradient| self
+        with_consistent_kernels!(family, h, |density, gradient| self
             .step_with(ctx, &density, &gradient))
     }
 

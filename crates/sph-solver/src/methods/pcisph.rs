@@ -7,10 +7,11 @@
 //! recompute the pressure force } until the mean compression is below the tolerance → integrate
 //! with symplectic Euler. δ (eq. 8) is precomputed on a filled prototype neighbourhood and
 //! recomputed when Δt changes. Kernels: the scene's [`crate::KernelFamily`] (by default the cubic
-//! spline for density and gradient, a consistent pair as in SPlisHSPlasH), so the predicted
-//! density change matches the real one.
+//! spline for density and gradient, a consistent pair as in SPlisHSPlasH; under `Mueller` poly6
+//! and its own gradient, see `with_consistent_kernels`), so the predicted density change matches
+//! the real one.
 
-use super::{PressureSolver, SolveReport, StepContext, with_kernels};
+use super::{PressureSolver, SolveReport, StepContext, with_consistent_kernels};
 use crate::WallBoundary;
 use crate::passes::{self, MIN_PARTICLES_PER_TASK};
 use glam::Vec3;
@@ -54,7 +55,7 @@ impl PressureSolver for Pcisph {
 
     fn step(&mut self, ctx: StepContext<'_>) -> SolveReport {
         let (family, h) = (ctx.config.kernel, ctx.config.support_radius);
-        with_kernels!(family, h, |density, gradient| self
+        with_consistent_kernels!(family, h, |density, gradient| self
             .step_with(ctx, &density, &gradient))
     }
 
