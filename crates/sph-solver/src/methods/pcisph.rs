@@ -1,7 +1,8 @@
 //! Predictive-corrective incompressible SPH: Solenthaler & Pajarola 2009, "Predictive-Corrective
 //! Incompressible SPH" (ACM TOG 28(3)).
 //!
-//! One step: viscosity + gravity → iterate { predict velocities and positions with the current
+//! One step: viscosity + gravity → start from half the last step's pressure ([`WARM_START`]; the
+//! paper restarts at zero) → iterate { predict velocities and positions with the current
 //! pressure force (§3, Alg. 2), predict densities there, raise each pressure by δ times its
 //! density error (eq. 8; clamped at zero so that the solve never pulls particles together),
 //! recompute the pressure force } until the mean compression is below the tolerance → integrate
@@ -36,6 +37,21 @@ pub struct Pcisph {
     wall_filter: crate::WallPressureFilter,
 }
 
+/// The share of last step's pressure each solve starts from.
+///
+/// Restarting at zero (Solenthaler & Pajarola's Alg. 2) leaves the pressure as built as the
+/// tolerance stops it: on the resting tank at 12k particles with the extrapolated wall pressure
+/// the interior slope sat at 0.908 ρ0 g in every frame (0.1 % tolerance; 1.012 at 0.01 %, with
+/// 34 iterations a step). Starting from half the last pressure, the iterations refine the
+/// pressure the column already carries: 1.011 [1.010–1.013] in 3.0 iterations instead of 5.5
+/// (Akinci walls: 1.009 in 3.5 instead of 1.015 in 6.9; 1500 particles: 0.99 in 3.8 instead of
+/// 1.01 in 7.6). The full last pressure shook the tank (max speed 3.4 √(gH) with Akinci walls).
+/// Unlike DFSPH's warm start this needs no clamp: the update `p += δ (ρ* − ρ0)` lowers a
+/// pressure whose push over-expands the prediction, so a stale pressure is taken back within the
+/// step. Martin & Moyce at 8k particles keeps losing energy as before (0 gain), and the stability
+/// map has no lower edge (docs/stability/).
+const WARM_START: f32 = 0.5;
+
 fn delta<G: Kernel>(kernel: &G, dt: f32, mass: f32, rest_density: f32) -> f32 {
     // Solenthaler & Pajarola eq. 8: δ = −1 / (β (−Σ∇W · Σ∇W − Σ ∇W·∇W)), β = 2 (Δt m / ρ0)².
     let spacing = (mass / rest_density).cbrt();
@@ -65,7 +81,8 @@ impl PressureSolver for Pcisph {
     }
 
     fn permute(&mut self, order: &[u32]) {
-        // Pressures restart at zero every step; only the wall filter remembers.
+        // The warm start reads `particles.pressures`, which the simulation permutes (and
+        // checkpoints); only the wall filter is ours.
         self.wall_filter.permute(order);
     }
 
@@ -173,9 +190,38 @@ impl Pcisph {
         self.predicted_positions.resize(n, Vec3::ZERO);
         self.predicted_densities.resize(n, 0.0);
         self.pressure_terms.resize(n, 0.0);
-        particles.pressures.iter_mut().for_each(|p| *p = 0.0);
+        particles
+            .pressures
+            .par_iter_mut()
+            .with_min_len(MIN_PARTICLES_PER_TASK)
+            .for_each(|p| *p *= WARM_START);
         let container = config.container.as_ref();
         let inv_rest2 = 1.0 / (rest * rest);
+        {
+            // The warm-started pressure's force, which the first prediction moves with.
+            self.pressure_terms
+                .par_iter_mut()
+                .zip(particles.pressures.par_iter())
+                .with_min_len(MIN_PARTICLES_PER_TASK)
+                .for_each(|(term, &p)| *term = p * inv_rest2);
+            passes::pressure_accelerations(
+                &particles.positions,
+                &self.pressure_terms,
+                neighbors,
+                gradient_kernel,
+                mass,
+                &mut self.pressure_acceleration,
+            );
+            if let Some(walls) = walls {
+                passes::add_wall_pressure(
+                    &particles.positions,
+                    &particles.pressures,
+                    rest,
+                    walls,
+                    &mut self.pressure_acceleration,
+                );
+            }
+        }
 
         let mut iterations = 0;
         let mut error = 0.0;
