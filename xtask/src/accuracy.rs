@@ -12,8 +12,11 @@
 //! per error measure, the Pareto front of all methods marked) to the output folder, and prints a
 //! table and each front.
 
-use crate::harness::csv_field;
-use crate::machine::{BUSY_CORES, CpuSample, Machine, Quiet, load_average, today_utc};
+use crate::chart::Panels;
+use crate::harness::{
+    Session, Table, Tally, busy_during, csv_field, dedup, fixed, opt_fixed, round,
+};
+use crate::machine::BUSY_CORES;
 use crate::pareto_chart::{self, ChartPoint, ScatterPanel};
 use crate::stability::ENERGY_GAIN_LIMIT;
 use anyhow::{Context, Result, bail};
@@ -333,20 +336,13 @@ fn measure(scene: &LoadedScene, job: Job, data: &[(f64, f64)]) -> Result<Point> 
     let mut config = setup.config;
     config.energy_growth_limit = None;
     let mut sim = Simulation::new(config, setup.positions, setup.velocities)?;
-    let energy = |s: &sph_solver::StepStats| s.kinetic_energy + s.potential_energy;
-    let initial = energy(sim.last_stats());
-    let (mut error_sum, mut iterations, mut steps, mut gain) = (0.0f64, 0.0f64, 0u64, 0.0f64);
+    let mut tally = Tally::new(&sim);
     let mut blow_up = None;
     let started = Instant::now();
     let mut step_until = |sim: &mut Simulation, t: f64| -> bool {
         while sim.time() < t - 1e-12 {
             match sim.step() {
-                Ok(s) => {
-                    steps += 1;
-                    error_sum += s.density_error_mean as f64;
-                    iterations += s.solver_iterations as f64;
-                    gain = gain.max((energy(&s) - initial) / initial.abs().max(f64::MIN_POSITIVE));
-                }
+                Ok(s) => tally.add(&s),
                 Err(e) => {
                     blow_up = Some(e.to_string());
                     return false;
@@ -380,22 +376,14 @@ fn measure(scene: &LoadedScene, job: Job, data: &[(f64, f64)]) -> Result<Point> 
     Ok(Point {
         job,
         particles,
-        steps,
+        steps: tally.steps,
         simulated_s: sim.time(),
         wall_s,
-        density_error: if steps > 0 {
-            error_sum / steps as f64
-        } else {
-            0.0
-        },
+        density_error: tally.mean_density_error(),
         front_error,
-        mean_iterations: if steps > 0 {
-            iterations / steps as f64
-        } else {
-            0.0
-        },
+        mean_iterations: tally.mean_iterations(),
         blow_up,
-        energy_gain: gain,
+        energy_gain: tally.energy_gain,
         other_cores: None,
         solver: Solver::Sph,
     })
@@ -446,7 +434,7 @@ fn measure_salva(
     let gain = list("energies_j")
         .into_iter()
         .chain(number("final_energy_j"))
-        .map(|e| (e - initial) / initial.abs().max(f64::MIN_POSITIVE))
+        .map(|e| crate::harness::energy_gain(initial, e))
         .fold(0.0, f64::max);
     let outside = number("outside").unwrap_or(0.0);
     Ok(Point {
@@ -579,52 +567,36 @@ fn front_of(measure: Measure, points: &[Point]) -> Vec<usize> {
 
 /// Runs `cargo xtask accuracy`.
 pub fn run(args: Args) -> Result<()> {
-    let root = crate::workspace_root();
-    let out = crate::output_folder(args.out.as_deref(), "target/accuracy")?;
-    let machine = Machine::probe();
-    let threads = args.threads.unwrap_or(machine.cores).max(1);
-    let pool = crate::thread_pool(threads)?;
-    let methods: Vec<Method> = {
-        let mut m: Vec<Method> = Vec::new();
-        for a in &args.methods {
-            if !m.contains(&a.method()) {
-                m.push(a.method());
-            }
-        }
-        m
-    };
+    let mut session = Session::start(args.out.as_deref(), "target/accuracy", args.wait_quiet)?;
+    let threads = session.threads(args.threads);
+    let pool = crate::harness::thread_pool(threads)?;
+    let methods = dedup(&args.methods.iter().map(|a| a.method()).collect::<Vec<_>>());
     let jobs = plan(args.quick, &methods);
-    let data = martin_moyce_data(&root)?;
-    let load = |case: Case| {
-        sph_scenes::load(root.join(case.file())).with_context(|| format!("loading {}", case.file()))
-    };
+    let data = martin_moyce_data(&session.root)?;
+    let load = |case: Case| crate::harness::load_scene(&session.root, case.file());
     let (dam, tank) = (load(Case::DamBreak)?, load(Case::Tank)?);
-    let command = crate::command_line();
-    let date = today_utc();
-    let load_before = load_average();
-    let mut quiet = Quiet::new(args.wait_quiet);
+    let log = |line: String| eprintln!("{line}");
     eprintln!(
         "accuracy: {} points, one at a time on {threads} threads",
         jobs.len()
     );
-    let started = Instant::now();
     let mut points = Vec::new();
     for (k, &job) in jobs.iter().enumerate() {
-        quiet.wait(|_, _| {});
+        session.wait_quiet(&log);
         let scene = match job.case {
             Case::DamBreak => &dam,
             Case::Tank => &tank,
         };
-        let before = CpuSample::now();
-        let mut point = pool.install(|| measure(scene, job, &data))?;
-        point.other_cores = before
-            .zip(CpuSample::now())
-            .and_then(|(a, b)| a.other_cores(&b));
+        let (point, other_cores) = busy_during(|| pool.install(|| measure(scene, job, &data)));
+        let point = Point {
+            other_cores,
+            ..point?
+        };
         eprintln!("[{:>2}/{}] {}", k + 1, jobs.len(), point.progress_line());
         points.push(point);
     }
     if args.peers {
-        let (peer, build_s) = crate::bench_peers::build_peer(&root)?;
+        let (peer, build_s) = crate::bench_peers::build_peer(&session.root)?;
         eprintln!("accuracy: the salva3d peer is built ({build_s:.1} s)");
         let salva_jobs: Vec<Job> = jobs
             .iter()
@@ -633,7 +605,7 @@ pub fn run(args: Args) -> Result<()> {
             .copied()
             .collect();
         for (k, &job) in salva_jobs.iter().enumerate() {
-            quiet.wait(|_, _| {});
+            session.wait_quiet(&log);
             let point = measure_salva(&peer, &dam, job, &data, threads)?;
             let n = salva_jobs.len();
             eprintln!("[salva {}/{n}] {}", k + 1, point.progress_line());
@@ -641,19 +613,15 @@ pub fn run(args: Args) -> Result<()> {
         }
     }
     points.extend(quoted_points());
-    let wall = started.elapsed().as_secs_f64();
-    let load_after = load_average();
+    let wall = session.wall_s();
     let disturbed = points
         .iter()
         .filter(|p| p.other_cores.unwrap_or(0.0) > BUSY_CORES)
         .count();
     let noisy = disturbed * 5 > points.len();
 
-    let csv = out.join("points.csv");
-    std::fs::write(&csv, points_csv(&points, &Measure::ALL))
-        .with_context(|| format!("writing {}", csv.display()))?;
-
-    let mut caption = format!("{}; {command}; {date}", machine.describe());
+    let csv = session.write("points.csv", &points_csv(&points, &Measure::ALL))?;
+    let mut caption = session.caption();
     if noisy {
         caption.push_str(&format!(
             "; NOISY: other processes kept > {BUSY_CORES} cores busy during {disturbed} of {} points",
@@ -664,29 +632,18 @@ pub fn run(args: Args) -> Result<()> {
         .iter()
         .map(|&m| scatter_panel(m, &points))
         .collect();
-    let svg = out.join("pareto.svg");
-    let png = out.join("pareto.png");
-    pareto_chart::draw(
-        &svg,
-        &png,
-        "Accuracy against cost: every method over resolutions and time steps",
-        &caption,
-        &panels,
+    let [svg, png] = session.draw(
+        "pareto",
+        &Panels {
+            title: "Accuracy against cost: every method over resolutions and time steps",
+            caption: &caption,
+            panels: &panels,
+        },
     )?;
-
-    let summary = summary_json(
-        &points,
-        &machine,
-        &command,
-        &date,
-        wall,
-        quiet.waited.as_secs_f64(),
-        [load_before, load_after],
-        disturbed,
-    );
-    let json = out.join("summary.json");
-    std::fs::write(&json, serde_json::to_string_pretty(&summary)? + "\n")
-        .with_context(|| format!("writing {}", json.display()))?;
+    let json = session.write_json(
+        "summary.json",
+        &summary_json(&points, &session, wall, disturbed),
+    )?;
 
     print!("{}", fronts_text(&points));
     if noisy {
@@ -697,7 +654,7 @@ pub fn run(args: Args) -> Result<()> {
     }
     println!(
         "\naccuracy took {wall:.1} s ({:.1} s of it waiting for a quiet machine); wrote {}, {}, {}, {}",
-        quiet.waited.as_secs_f64(),
+        session.waited_s(),
         csv.display(),
         svg.display(),
         png.display(),
@@ -778,67 +735,43 @@ fn resolution_rank(points: &[Point], p: &Point) -> usize {
 
 /// Every point as CSV, with whether it is on each panel's Pareto front.
 fn points_csv(points: &[Point], measures: &[Measure]) -> String {
-    let on_front: Vec<Vec<bool>> = measures
-        .iter()
-        .map(|&m| {
-            let mut flags = vec![false; points.len()];
-            for i in front_of(m, points) {
-                flags[i] = true;
-            }
-            flags
+    let mut table = Table::<(usize, &Point)>::new()
+        .col("scene", |(_, p)| p.job.case.key().to_owned())
+        .col("method", |(_, p)| p.job.method.name().to_owned())
+        .col("spacing", |(_, p)| p.job.spacing.to_string())
+        .col("particles", |(_, p)| p.particles.to_string())
+        .col("dt_ms", |(_, p)| fixed(p.job.dt as f64 * 1e3, 5))
+        .col("steps", |(_, p)| p.steps.to_string())
+        .col("simulated_s", |(_, p)| fixed(p.simulated_s, 4))
+        .col("wall_s", |(_, p)| fixed(p.wall_s, 4))
+        .col("wall_s_per_simulated_s", |(_, p)| fixed(p.cost(), 4))
+        .col("density_error_mean", |(_, p)| fixed(p.density_error, 6))
+        .col("front_error_rms", |(_, p)| opt_fixed(p.front_error, 5))
+        .col("mean_iterations", |(_, p)| fixed(p.mean_iterations, 2))
+        .col("energy_gain", |(_, p)| fixed(p.energy_gain, 5))
+        .col("valid", |(_, p)| p.valid().to_string())
+        .col("other_cores_busy", |(_, p)| opt_fixed(p.other_cores, 2))
+        .col("blow_up", |(_, p)| {
+            csv_field(p.blow_up.as_deref().unwrap_or(""))
         })
-        .collect();
-    let mut s = String::from(
-        "scene,method,spacing,particles,dt_ms,steps,simulated_s,wall_s,wall_s_per_simulated_s,\
-         density_error_mean,front_error_rms,mean_iterations,energy_gain,valid,other_cores_busy,blow_up,solver",
-    );
-    for m in measures {
-        let _ = write!(s, ",pareto_{}", m.key());
+        .col("solver", |(_, p)| csv_field(p.solver.name()));
+    for &m in measures {
+        let front = front_of(m, points);
+        let on_front = move |(i, _): &(usize, &Point)| front.contains(i).to_string();
+        table = table.col(format!("pareto_{}", m.key()), on_front);
     }
-    s.push('\n');
-    for (i, p) in points.iter().enumerate() {
-        let _ = write!(
-            s,
-            "{},{},{},{},{:.5},{},{:.4},{:.4},{:.4},{:.6},{},{:.2},{:.5},{},{},{}",
-            p.job.case.key(),
-            p.job.method.name(),
-            p.job.spacing,
-            p.particles,
-            p.job.dt as f64 * 1e3,
-            p.steps,
-            p.simulated_s,
-            p.wall_s,
-            p.cost(),
-            p.density_error,
-            p.front_error.map(|e| format!("{e:.5}")).unwrap_or_default(),
-            p.mean_iterations,
-            p.energy_gain,
-            p.valid(),
-            p.other_cores.map(|c| format!("{c:.2}")).unwrap_or_default(),
-            csv_field(p.blow_up.as_deref().unwrap_or("")),
-        );
-        let _ = write!(s, ",{}", csv_field(p.solver.name()));
-        for flags in &on_front {
-            let _ = write!(s, ",{}", flags[i]);
-        }
-        s.push('\n');
-    }
-    s
+    let rows: Vec<(usize, &Point)> = points.iter().enumerate().collect();
+    table.csv(&rows)
 }
 
-#[allow(clippy::too_many_arguments)]
 fn summary_json(
     points: &[Point],
-    machine: &Machine,
-    command: &str,
-    date: &str,
+    session: &Session,
     wall: f64,
-    waited: f64,
-    load: [Option<f64>; 2],
     disturbed: usize,
 ) -> serde_json::Value {
     use serde_json::{Map, Value, json};
-    let round = |v: f64| (v * 1e5).round() / 1e5;
+    let round = |v: f64| round(v, 5);
     let mut fronts = Map::new();
     for m in Measure::ALL {
         let front: Vec<Value> = front_of(m, points)
@@ -856,13 +789,10 @@ fn summary_json(
             .collect();
         fronts.insert(m.key().to_owned(), Value::Array(front));
     }
-    json!({
-        "command": command,
-        "date": date,
-        "machine": { "cores": machine.cores, "cpu": machine.cpu },
-        "load_average_1min": { "before": load[0], "after": load[1] },
+    session.summary(json!({
+        "load_average_1min": session.load_json(),
         "wall_seconds": round(wall),
-        "seconds_waited_for_a_quiet_machine": round(waited),
+        "seconds_waited_for_a_quiet_machine": round(session.waited_s()),
         "points": points.len(),
         "points_disturbed_by_other_processes": disturbed,
         "blow_ups": points.iter().filter(|p| p.blow_up.is_some()).count(),
@@ -872,49 +802,31 @@ fn summary_json(
             .count(),
         "energy_gain_limit": ENERGY_GAIN_LIMIT,
         "pareto_fronts": Value::Object(fronts),
-    })
+    }))
 }
 
 /// The Pareto front of each panel as text.
 fn fronts_text(points: &[Point]) -> String {
-    let mut s = String::new();
-    let _ = writeln!(
-        s,
-        "{:<12} {:<6} {:>9} {:>9} {:>9} {:>11} {:>9} {:>9} {:>6}  note",
-        "scene",
-        "method",
-        "particles",
-        "dt (ms)",
-        "steps",
-        "wall/sim s",
-        "density%",
-        "front%",
-        "busy"
-    );
-    for p in points {
-        let _ = writeln!(
-            s,
-            "{:<12} {:<6} {:>9} {:>9.4} {:>9} {:>11.3} {:>9.4} {:>9} {:>8.2} {:>6}  {}",
-            p.job.case.key(),
-            p.job.method.name(),
-            p.particles,
-            p.job.dt as f64 * 1e3,
-            p.steps,
-            p.cost(),
-            p.density_error * 100.0,
-            p.front_error
-                .map(|e| format!("{:.2}", e * 100.0))
-                .unwrap_or_default(),
-            p.energy_gain * 100.0,
-            p.other_cores.map(|c| format!("{c:.2}")).unwrap_or_default(),
-            match (&p.blow_up, p.valid(), p.solver) {
-                (Some(b), _, _) => format!("blew up: {b}"),
-                (None, false, _) => "gained energy: not on the front".to_owned(),
-                (None, true, Solver::Sph) => String::new(),
-                (None, true, peer) => peer.name().to_owned(),
-            },
-        );
-    }
+    let mut s = Table::<Point>::new()
+        .aligned("scene", -12, |p| p.job.case.key().to_owned())
+        .aligned("method", -6, |p| p.job.method.name().to_owned())
+        .aligned("particles", 9, |p| p.particles.to_string())
+        .aligned("dt (ms)", 9, |p| fixed(p.job.dt as f64 * 1e3, 4))
+        .aligned("steps", 9, |p| p.steps.to_string())
+        .aligned("wall/sim s", 11, |p| fixed(p.cost(), 3))
+        .aligned("density%", 9, |p| fixed(p.density_error * 100.0, 4))
+        .aligned("front%", 9, |p| {
+            opt_fixed(p.front_error.map(|e| e * 100.0), 2)
+        })
+        .aligned("energy%", 8, |p| fixed(p.energy_gain * 100.0, 2))
+        .aligned("busy", 6, |p| opt_fixed(p.other_cores, 2))
+        .aligned(" note", 0, |p| match (&p.blow_up, p.valid(), p.solver) {
+            (Some(b), _, _) => format!(" blew up: {b}"),
+            (None, false, _) => " gained energy: not on the front".to_owned(),
+            (None, true, Solver::Sph) => String::new(),
+            (None, true, peer) => format!(" {}", peer.name()),
+        })
+        .text(points);
     for m in Measure::ALL {
         let _ = writeln!(
             s,
@@ -969,7 +881,7 @@ mod tests {
 
     #[test]
     fn the_experiment_is_read() {
-        let data = martin_moyce_data(&crate::workspace_root()).unwrap();
+        let data = martin_moyce_data(&crate::harness::workspace_root()).unwrap();
         assert_eq!(data.len(), 15);
         assert_eq!(data[0], (0.41, 1.11));
     }

@@ -20,9 +20,11 @@
 //! `bench_peers.{svg,png}` into `--out` (default `docs/performance`, or `target/bench-peers`
 //! with `--quick`), and prints a table.
 
-use crate::chart::{self, FAMILY};
-use crate::harness::median;
-use crate::machine::{BUSY_CORES, CpuSample, Machine, Quiet, load_average, today_utc};
+use crate::chart::{self, Chart, FAMILY, Legend, legend_dashes};
+use crate::harness::{
+    Session, SpacingTies, Table, Tally, energy, fixed, median, opt_fixed, spacing_for,
+};
+use crate::machine::{BUSY_CORES, CpuSample};
 use anyhow::{Context, Result, anyhow, bail};
 use plotters::coord::Shift;
 use plotters::prelude::*;
@@ -110,12 +112,10 @@ struct Plan {
     threads: usize,
     memory_particles: u64,
     memory_with_cli: bool,
-    wait_quiet: f64,
-    out: PathBuf,
 }
 
 impl Plan {
-    fn from_args(args: &Args, root: &Path, cores: usize) -> Result<Self> {
+    fn from_args(args: &Args, cores: usize) -> Result<Self> {
         let max = args
             .max_particles
             .unwrap_or(if args.quick { 1_000 } else { 27_000 });
@@ -140,13 +140,6 @@ impl Plan {
         if !(tolerance.is_finite() && tolerance > 0.0) {
             bail!("--tolerance must be positive, got {tolerance}");
         }
-        let out = args.out.clone().unwrap_or_else(|| {
-            if args.quick {
-                root.join("target").join("bench-peers")
-            } else {
-                root.join("docs").join("performance")
-            }
-        });
         Ok(Self {
             ladder,
             repeats,
@@ -160,8 +153,6 @@ impl Plan {
                 1_000_000
             }),
             memory_with_cli: !args.quick,
-            wait_quiet: args.wait_quiet,
-            out,
         })
     }
 }
@@ -479,22 +470,14 @@ fn worker(spec: &str) -> Result<()> {
     let config = setup.config.clone();
     let container = config.container.clone();
     let fluid = setup.positions.len();
-    let pool = rayon::ThreadPoolBuilder::new()
-        .num_threads(spec.threads.max(1))
-        .build()
-        .context("building a rayon pool")?;
+    let pool = crate::harness::thread_pool(spec.threads.max(1))?;
     let result = pool.install(|| -> Result<Value> {
         let mut sim = Simulation::new(setup.config, setup.positions, setup.velocities)?;
         let initial_front = front(&sim);
-        let energy = |sim: &Simulation| {
-            let s = sim.last_stats();
-            s.kinetic_energy + s.potential_energy
-        };
-        let initial_energy = energy(&sim);
+        let initial_energy = energy(sim.last_stats());
+        let mut tally = Tally::new(&sim);
         let mut half_front = f64::NAN;
         let mut step_s = Vec::with_capacity(spec.steps);
-        let mut iterations = 0u64;
-        let mut density_error = 0.0f64;
         let mut status = "ok".to_owned();
         let started = Instant::now();
         for step in 0..spec.steps {
@@ -502,10 +485,7 @@ fn worker(spec: &str) -> Result<()> {
             let r = sim.step();
             step_s.push(t.elapsed().as_secs_f64());
             match r {
-                Ok(stats) => {
-                    iterations += u64::from(stats.solver_iterations);
-                    density_error += f64::from(stats.density_error_mean);
-                }
+                Ok(stats) => tally.add(&stats),
                 Err(e) => {
                     status = format!("blew up: {e}");
                     break;
@@ -555,14 +535,14 @@ fn worker(spec: &str) -> Result<()> {
             "first_step_s": step_s.first().copied().unwrap_or(f64::NAN),
             "median_step_s": sorted.get(sorted.len() / 2).copied().unwrap_or(f64::NAN),
             "particle_steps_per_s": particle_steps_per_s,
-            "mean_iterations": iterations as f64 / taken.max(1) as f64,
-            "mean_density_error": density_error / taken.max(1) as f64,
+            "mean_iterations": tally.mean_iterations(),
+            "mean_density_error": tally.mean_density_error(),
             "initial_front_x": initial_front,
             "half_front_x": finite(half_front),
             "front_x": front(&sim),
             "max_speed": sim.last_stats().max_speed,
             "initial_energy_j": initial_energy,
-            "final_energy_j": energy(&sim),
+            "final_energy_j": energy(sim.last_stats()),
             "outside": outside,
             "heap_bytes": sim.heap_bytes(),
             "baseline_rss_bytes": baseline_rss,
@@ -625,34 +605,13 @@ pub(crate) fn run_child(mut cmd: Command, what: &str) -> Result<(Value, Option<f
     Ok((json, other))
 }
 
-/// The spacing whose fluid particle count is closest to `target`, and that count.
-fn spacing_for(scene: &LoadedScene, target: u64) -> Result<(f32, u64)> {
-    let base_spacing = scene.spacing(&Overrides::default());
-    let base_count = scene.particle_count(&Overrides::default())?;
-    let guess = base_spacing * (base_count as f32 / target as f32).cbrt();
-    let mut best: Option<(f32, u64)> = None;
-    // Nearest the guess first, so that among equal counts the round spacing (0.1, 0.05) wins.
-    for k in [0, -1, 1, -2, 2, -3, 3, -4, 4, -5, 5, -6, 6] {
-        let spacing = guess * (1.0 + 0.01 * k as f32);
-        let count = scene.particle_count(&Overrides {
-            spacing: Some(spacing),
-            ..Default::default()
-        })?;
-        let err = |c: u64| (c as f64 / target as f64).ln().abs();
-        if best.is_none_or(|(_, c)| err(count) < err(c)) {
-            best = Some((spacing, count));
-        }
-    }
-    best.ok_or_else(|| anyhow!("no spacing tried"))
-}
-
 fn vec_arg(v: [f32; 3]) -> String {
     format!("{},{},{}", v[0], v[1], v[2])
 }
 
 /// Builds sph's DFSPH setup at the rung's spacing and derives salva's command line from it.
 fn rung(scene: &LoadedScene, target: u64, plan: &Plan) -> Result<Rung> {
-    let (spacing, _) = spacing_for(scene, target)?;
+    let (spacing, _) = spacing_for(scene, target, SpacingTies::NearestGuess)?;
     let base_spacing = scene.spacing(&Overrides::default());
     let mut setup = scene.build(&Overrides {
         spacing: Some(spacing),
@@ -974,22 +933,50 @@ fn peak_rss_of(mut cmd: Command) -> Result<(u64, f64)> {
     Ok((peak, started.elapsed().as_secs_f64()))
 }
 
+/// A worker's command line: this executable, running one sph configuration.
+fn worker_command(me: &Path, spec: &WorkerSpec) -> Command {
+    let mut cmd = Command::new(me);
+    cmd.args(["bench-peers", "--worker", &spec.to_json()]);
+    cmd
+}
+
+/// The memory row of a child's report (`json`), measured `how`.
+fn memory_row(
+    how: String,
+    method: &'static str,
+    json: &Value,
+    count: u64,
+    plan: &Plan,
+) -> MemoryRow {
+    let number = |k: &str| json.get(k).and_then(Value::as_u64);
+    MemoryRow {
+        how,
+        method,
+        particles: number("fluid_particles").unwrap_or(count),
+        threads: plan.threads,
+        peak_rss: number("peak_rss_bytes").unwrap_or(0),
+        steps: MEMORY_STEPS,
+        wall_s: 0.0,
+    }
+}
+
 /// Runs the ladder and the memory measurement; writes every output.
 pub fn run(args: Args) -> Result<()> {
     if let Some(spec) = &args.worker {
         return worker(spec);
     }
-    let root = crate::workspace_root();
-    let machine = Machine::probe();
-    let plan = Plan::from_args(&args, &root, machine.cores)?;
-    let command = crate::command_line();
-    let date = today_utc();
+    let default_out = if args.quick {
+        "target/bench-peers"
+    } else {
+        "docs/performance"
+    };
+    let mut session = Session::start(args.out.as_deref(), default_out, args.wait_quiet)?;
+    let plan = Plan::from_args(&args, session.machine.cores)?;
+    let root = session.root.clone();
     let scene_path = root.join(SCENE);
-    let scene = sph_scenes::load(&scene_path)
-        .with_context(|| format!("loading {}", scene_path.display()))?;
-    std::fs::create_dir_all(&plan.out)
-        .with_context(|| format!("creating {}", plan.out.display()))?;
+    let scene = crate::harness::load_scene(&root, SCENE)?;
     let me = std::env::current_exe().context("locating the xtask executable")?;
+    let log = |line: String| eprintln!("{line}");
 
     eprintln!(
         "bench-peers: dam break ({SCENE}), ladder {:?} fluid particles, {} repeats, {} s \
@@ -998,14 +985,9 @@ pub fn run(args: Args) -> Result<()> {
         plan.repeats,
         plan.duration,
         plan.threads,
-        machine.describe()
+        session.machine.describe()
     );
-    let load_before = load_average();
-    if let Some(load) = load_before.filter(|&l| l > 0.5) {
-        eprintln!(
-            "warning: load average {load:.2}: other work on this machine makes the timings noisy"
-        );
-    }
+    session.warn_if_busy(log);
     eprintln!("building the salva3d peer ({PEER_MANIFEST}) ...");
     let (peer, build_s) = build_peer(&root)?;
     eprintln!("salva3d peer ready in {build_s:.1} s");
@@ -1016,8 +998,18 @@ pub fn run(args: Args) -> Result<()> {
         .iter()
         .map(|&n| rung(&scene, n, &plan))
         .collect::<Result<_>>()?;
+    let worker_spec = |method: Method, spacing: f32, (dt, steps): (f32, usize)| WorkerSpec {
+        scene: scene_path.clone(),
+        method,
+        spacing,
+        dt,
+        steps,
+        tolerance: plan.tolerance,
+        threads: plan.threads,
+        divergence_tolerance: None,
+        walls: None,
+    };
     let mut runs: Vec<Run> = Vec::new();
-    let mut quiet = Quiet::new(plan.wait_quiet);
     for r in &rungs {
         for repeat in 0..plan.repeats {
             // Alternate which side goes first, so that a slow phase of the machine does not
@@ -1027,43 +1019,25 @@ pub fn run(args: Args) -> Result<()> {
                 order.reverse();
             }
             for side in order {
-                let make = || match side {
+                let command = || match side {
                     Side::Salva => {
                         let mut cmd = Command::new(&peer);
                         cmd.args(&r.salva_args);
                         cmd
                     }
-                    Side::Dfsph | Side::Wcsph => {
-                        let (dt, steps) = if side == Side::Dfsph {
-                            r.dfsph
-                        } else {
-                            r.wcsph
-                        };
-                        let spec = WorkerSpec {
-                            scene: scene_path.clone(),
-                            method: side.method(),
-                            spacing: r.spacing,
-                            dt,
-                            steps,
-                            tolerance: plan.tolerance,
-                            threads: plan.threads,
-                            divergence_tolerance: None,
-                            walls: None,
-                        };
-                        let mut cmd = Command::new(&me);
-                        cmd.args(["bench-peers", "--worker", &spec.to_json()]);
-                        cmd
+                    Side::Dfsph => {
+                        worker_command(&me, &worker_spec(side.method(), r.spacing, r.dfsph))
+                    }
+                    Side::Wcsph => {
+                        worker_command(&me, &worker_spec(side.method(), r.spacing, r.wcsph))
                     }
                 };
                 let what = format!("{} at {} particles", side.label(), r.target);
                 // A run that other processes disturbed, and that is cheap to repeat, is run
                 // once more; both are kept, and the summary prefers undisturbed runs.
-                for attempt in 0..=1 {
-                    quiet.wait(|busy, _| {
-                        eprintln!("  other processes keep {busy:.2} cores busy: waiting");
-                    });
+                let attempts = session.repeat_while_disturbed(1, &log, |attempt| {
                     let t = Instant::now();
-                    let (json, other_cores) = run_child(make(), &what)?;
+                    let (json, other_cores) = run_child(command(), &what)?;
                     let run = Run {
                         side,
                         target: r.target,
@@ -1075,11 +1049,9 @@ pub fn run(args: Args) -> Result<()> {
                         && run.disturbed()
                         && t.elapsed() < Duration::from_secs_f64(RETRY_UNDER_S);
                     report_run(&run, retry);
-                    runs.push(run);
-                    if !retry {
-                        break;
-                    }
-                }
+                    Ok((run, retry))
+                })?;
+                runs.extend(attempts);
             }
         }
     }
@@ -1087,18 +1059,20 @@ pub fn run(args: Args) -> Result<()> {
     let mut rows = Vec::new();
     let mut checks = Vec::new();
     for r in &rungs {
-        let mut by_side = Vec::new();
-        for side in Side::ALL {
-            let of: Vec<&Run> = runs
-                .iter()
-                .filter(|x| x.side == side && x.target == r.target)
-                .collect();
-            by_side.push(summarise(side, r.target, &of, plan.threads));
-        }
+        let by_side: Vec<Row> = Side::ALL
+            .iter()
+            .map(|&side| {
+                let of: Vec<&Run> = runs
+                    .iter()
+                    .filter(|x| x.side == side && x.target == r.target)
+                    .collect();
+                summarise(side, r.target, &of, plan.threads)
+            })
+            .collect();
         let salva_json = &runs
             .iter()
             .find(|x| x.side == Side::Salva && x.target == r.target)
-            .expect("a salva run")
+            .context("a salva run")?
             .json;
         checks.push(check(
             r,
@@ -1113,44 +1087,23 @@ pub fn run(args: Args) -> Result<()> {
     // Peak memory at a large count: the library (Simulation alone) and the `sph` command.
     let mut memory = Vec::new();
     if plan.memory_particles > 0 {
-        let (spacing, count) = spacing_for(&scene, plan.memory_particles)?;
+        let (spacing, count) =
+            spacing_for(&scene, plan.memory_particles, SpacingTies::NearestGuess)?;
         for method in [Method::Wcsph, Method::Dfsph] {
             let dt = match method {
                 Method::Dfsph => plan.dfsph_dt,
                 _ => scene.scene.time.dt,
             } * spacing
                 / scene.spacing(&Overrides::default());
-            let spec = WorkerSpec {
-                scene: scene_path.clone(),
-                method,
-                spacing,
-                dt,
-                steps: MEMORY_STEPS,
-                tolerance: plan.tolerance,
-                threads: plan.threads,
-                divergence_tolerance: None,
-                walls: None,
-            };
-            let mut cmd = Command::new(&me);
-            cmd.args(["bench-peers", "--worker", &spec.to_json()]);
+            let spec = worker_spec(method, spacing, (dt, MEMORY_STEPS));
             let what = format!("sph {} memory at {count} particles", method.name());
             eprintln!("{what} ...");
             let t = Instant::now();
-            let (json, _) = run_child(cmd, &what)?;
+            let (json, _) = run_child(worker_command(&me, &spec), &what)?;
+            let how = "library (Simulation::step)".to_owned();
             memory.push(MemoryRow {
-                how: "library (Simulation::step)".to_owned(),
-                method: method.name(),
-                particles: json
-                    .get("fluid_particles")
-                    .and_then(Value::as_u64)
-                    .unwrap_or(count),
-                threads: plan.threads,
-                peak_rss: json
-                    .get("peak_rss_bytes")
-                    .and_then(Value::as_u64)
-                    .unwrap_or(0),
-                steps: MEMORY_STEPS,
                 wall_s: t.elapsed().as_secs_f64(),
+                ..memory_row(how, method.name(), &json, count, &plan)
             });
         }
         if plan.memory_with_cli {
@@ -1165,106 +1118,42 @@ pub fn run(args: Args) -> Result<()> {
             eprintln!("{what} ...");
             let t = Instant::now();
             let (json, _) = run_child(cmd, &what)?;
+            let boundary = json.get("boundary_particles").and_then(Value::as_u64);
+            let how = format!("salva3d peer, {} boundary particles", boundary.unwrap_or(0));
             memory.push(MemoryRow {
-                how: format!(
-                    "salva3d peer, {} boundary particles",
-                    json.get("boundary_particles")
-                        .and_then(Value::as_u64)
-                        .unwrap_or(0)
-                ),
-                method: "salva3d_dfsph",
-                particles: json
-                    .get("fluid_particles")
-                    .and_then(Value::as_u64)
-                    .unwrap_or(count),
-                threads: plan.threads,
-                peak_rss: json
-                    .get("peak_rss_bytes")
-                    .and_then(Value::as_u64)
-                    .unwrap_or(0),
-                steps: MEMORY_STEPS,
                 wall_s: t.elapsed().as_secs_f64(),
+                ..memory_row(how, "salva3d_dfsph", &json, count, &plan)
             });
-
-            eprintln!("building the sph command (cargo build --release -p sph-cli) ...");
-            let built = Command::new(cargo())
-                .current_dir(&root)
-                .args(["build", "--release", "-p", "sph-cli"])
-                .status();
-            let sph = root
-                .join("target")
-                .join("release")
-                .join(format!("sph{}", std::env::consts::EXE_SUFFIX));
-            match built {
-                Ok(s) if s.success() && sph.exists() => {
-                    let mut cmd = Command::new(&sph);
-                    cmd.current_dir(&root).args([
-                        "run",
-                        SCENE,
-                        "--spacing",
-                        &spacing.to_string(),
-                        "--steps",
-                        &MEMORY_STEPS.to_string(),
-                        "--format",
-                        "none",
-                        "--quiet",
-                        "--threads",
-                        &plan.threads.to_string(),
-                    ]);
-                    let (peak, wall_s) = peak_rss_of(cmd)?;
-                    memory.push(MemoryRow {
-                        how: format!(
-                            "sph run {SCENE} --spacing {spacing} --steps {MEMORY_STEPS} \
-                             --format none --quiet"
-                        ),
-                        method: "wcsph",
-                        particles: count,
-                        threads: plan.threads,
-                        peak_rss: peak,
-                        steps: MEMORY_STEPS,
-                        wall_s,
-                    });
-                }
-                other => eprintln!(
-                    "warning: the sph command could not be built ({other:?}); memory measured \
-                     through the library only"
-                ),
-            }
+            memory.extend(cli_memory(&root, spacing, count, &plan)?);
         }
     }
     let wall = started.elapsed().as_secs_f64();
-    let load_after = load_average();
 
     // Outputs.
-    let csv = plan.out.join("bench_peers.csv");
-    std::fs::write(&csv, rows_csv(&rows)).with_context(|| format!("writing {}", csv.display()))?;
-    let runs_csv_path = plan.out.join("bench_peers_runs.csv");
-    std::fs::write(&runs_csv_path, runs_csv(&runs))
-        .with_context(|| format!("writing {}", runs_csv_path.display()))?;
-    let memory_csv_path = plan.out.join("bench_peers_memory.csv");
-    std::fs::write(&memory_csv_path, memory_csv(&memory))
-        .with_context(|| format!("writing {}", memory_csv_path.display()))?;
+    let csv = session.write("bench_peers.csv", &rows_csv(&rows))?;
+    let runs_csv_path = session.write("bench_peers_runs.csv", &runs_csv().csv(&runs))?;
+    let memory_csv_path = session.write("bench_peers_memory.csv", &memory_csv().csv(&memory))?;
     let busiest = runs
         .iter()
         .filter_map(|r| r.other_cores)
         .fold(0.0f64, f64::max);
     let caption = format!(
-        "{}; {command}; {date}; {} s simulated, tolerance {}, median of {}; other processes \
-         busy on up to {busiest:.1} cores",
-        machine.describe(),
+        "{}; {} s simulated, tolerance {}, median of {}; other processes busy on up to \
+         {busiest:.1} cores",
+        session.caption(),
         plan.duration,
         plan.tolerance,
         plan.repeats
     );
-    let svg = plan.out.join("bench_peers.svg");
-    let png = plan.out.join("bench_peers.png");
     let step_ratio = f64::from(plan.dfsph_dt) / f64::from(scene.scene.time.dt);
-    draw_chart(&svg, &png, &caption, &rows, step_ratio)?;
-    let summary = json!({
-        "command": command,
-        "date": date,
-        "machine": { "cores": machine.cores, "cpu": machine.cpu, "description": machine.describe() },
-        "load_average_1min": { "before": load_before, "after": load_after },
+    let chart = PeersChart {
+        caption: &caption,
+        rows: &rows,
+        step_ratio,
+    };
+    let [svg, png] = session.draw("bench_peers", &chart)?;
+    let mut summary = session.summary(json!({
+        "load_average_1min": session.load_json(),
         "scene": SCENE,
         "threads": plan.threads,
         "repeats": plan.repeats,
@@ -1274,59 +1163,25 @@ pub fn run(args: Args) -> Result<()> {
         "peer_build_s": build_s,
         "ladder_wall_s": ladder_s,
         "wall_s": wall,
-        "seconds_waited_for_a_quiet_machine": quiet.waited.as_secs_f64(),
-        "rungs": rungs.iter().map(|r| json!({
-            "target": r.target,
-            "spacing": r.spacing,
-            "support": r.support,
-            "mass": r.mass,
-            "dfsph_dt": r.dfsph.0,
-            "dfsph_steps": r.dfsph.1,
-            "wcsph_dt": r.wcsph.0,
-            "wcsph_steps": r.wcsph.1,
-            "min_iterations": r.min_iterations,
-            "max_iterations": r.max_iterations,
-            "divergence_tolerance": r.divergence_tolerance,
-            "salva_args": r.salva_args.join(" "),
-        })).collect::<Vec<_>>(),
-        "physics_check": checks.iter().map(|c| json!({
-            "target": c.target,
-            "agree": c.agree,
-            "counts_equal": c.counts_equal,
-            "spacing_equal": c.spacing_equal,
-            "support_equal": c.support_equal,
-            "tolerance_equal": c.tolerance_equal,
-            "initial_front_x": { "salva3d": c.initial_front[0], "sph": c.initial_front[1] },
-            "half_front_x": { "salva3d": finite(c.half_front[0]), "sph": finite(c.half_front[1]) },
-            "front_x": { "salva3d": c.front[0], "sph": c.front[1] },
-            "front_difference": finite(c.front_difference),
-            "sph_wcsph_front_x": finite(c.wcsph_front),
-            "salva_vs_sph_wcsph_front_difference": finite(c.wcsph_difference),
-            "energy_change": {
-                "salva3d": finite(c.energy_change[0]),
-                "sph_dfsph": finite(c.energy_change[1]),
-                "sph_wcsph": finite(c.energy_change[2]),
-            },
-            "salva_outside": c.salva_outside,
-            "note": c.note,
-        })).collect::<Vec<_>>(),
+        "seconds_waited_for_a_quiet_machine": session.waited_s(),
+        "rungs": rungs.iter().map(rung_json).collect::<Vec<_>>(),
+        "physics_check": checks.iter().map(check_json).collect::<Vec<_>>(),
         "ratio_sph_dfsph_over_salva": ratios(&rows).iter().map(|(n, r)| json!({
             "target": n, "ratio": finite(*r)
         })).collect::<Vec<_>>(),
-    });
-    let json_path = plan.out.join("bench_peers.json");
-    std::fs::write(&json_path, serde_json::to_string_pretty(&summary)? + "\n")
-        .with_context(|| format!("writing {}", json_path.display()))?;
+    }));
+    summary["machine"]["description"] = json!(session.machine.describe());
+    let json_path = session.write_json("bench_peers.json", &summary)?;
 
     print!("{}", physics_report(&checks, &plan));
     println!();
-    print!("{}", table(&rows));
+    print!("{}", table(&rows).text(&rows));
     println!();
     print!("{}", memory_report(&memory));
     println!(
         "\nsalva3d peer build {build_s:.1} s; ladder {ladder_s:.1} s ({:.1} s of it waiting for a \
          quiet machine); ladder and memory {wall:.1} s; wrote {}, {}, {}, {}, {}, {}",
-        quiet.waited.as_secs_f64(),
+        session.waited_s(),
         csv.display(),
         runs_csv_path.display(),
         memory_csv_path.display(),
@@ -1335,6 +1190,100 @@ pub fn run(args: Args) -> Result<()> {
         png.display()
     );
     Ok(())
+}
+
+/// Peak memory of the `sph` command at `spacing` (built here), if it builds.
+fn cli_memory(root: &Path, spacing: f32, count: u64, plan: &Plan) -> Result<Option<MemoryRow>> {
+    eprintln!("building the sph command (cargo build --release -p sph-cli) ...");
+    let built = Command::new(cargo())
+        .current_dir(root)
+        .args(["build", "--release", "-p", "sph-cli"])
+        .status();
+    let sph = root
+        .join("target")
+        .join("release")
+        .join(format!("sph{}", std::env::consts::EXE_SUFFIX));
+    if !matches!(&built, Ok(s) if s.success() && sph.exists()) {
+        eprintln!(
+            "warning: the sph command could not be built ({built:?}); memory measured through \
+             the library only"
+        );
+        return Ok(None);
+    }
+    let mut cmd = Command::new(&sph);
+    let (spacing_arg, steps, threads) = (
+        spacing.to_string(),
+        MEMORY_STEPS.to_string(),
+        plan.threads.to_string(),
+    );
+    cmd.current_dir(root).args([
+        "run",
+        SCENE,
+        "--spacing",
+        &spacing_arg,
+        "--steps",
+        &steps,
+        "--format",
+        "none",
+        "--quiet",
+        "--threads",
+        &threads,
+    ]);
+    let (peak, wall_s) = peak_rss_of(cmd)?;
+    Ok(Some(MemoryRow {
+        how: format!(
+            "sph run {SCENE} --spacing {spacing} --steps {MEMORY_STEPS} --format none --quiet"
+        ),
+        method: "wcsph",
+        particles: count,
+        threads: plan.threads,
+        peak_rss: peak,
+        steps: MEMORY_STEPS,
+        wall_s,
+    }))
+}
+
+/// A rung as the summary records it.
+fn rung_json(r: &Rung) -> Value {
+    json!({
+        "target": r.target,
+        "spacing": r.spacing,
+        "support": r.support,
+        "mass": r.mass,
+        "dfsph_dt": r.dfsph.0,
+        "dfsph_steps": r.dfsph.1,
+        "wcsph_dt": r.wcsph.0,
+        "wcsph_steps": r.wcsph.1,
+        "min_iterations": r.min_iterations,
+        "max_iterations": r.max_iterations,
+        "divergence_tolerance": r.divergence_tolerance,
+        "salva_args": r.salva_args.join(" "),
+    })
+}
+
+/// A rung's physics check as the summary records it.
+fn check_json(c: &Check) -> Value {
+    json!({
+        "target": c.target,
+        "agree": c.agree,
+        "counts_equal": c.counts_equal,
+        "spacing_equal": c.spacing_equal,
+        "support_equal": c.support_equal,
+        "tolerance_equal": c.tolerance_equal,
+        "initial_front_x": { "salva3d": c.initial_front[0], "sph": c.initial_front[1] },
+        "half_front_x": { "salva3d": finite(c.half_front[0]), "sph": finite(c.half_front[1]) },
+        "front_x": { "salva3d": c.front[0], "sph": c.front[1] },
+        "front_difference": finite(c.front_difference),
+        "sph_wcsph_front_x": finite(c.wcsph_front),
+        "salva_vs_sph_wcsph_front_difference": finite(c.wcsph_difference),
+        "energy_change": {
+            "salva3d": finite(c.energy_change[0]),
+            "sph_dfsph": finite(c.energy_change[1]),
+            "sph_wcsph": finite(c.energy_change[2]),
+        },
+        "salva_outside": c.salva_outside,
+        "note": c.note,
+    })
 }
 
 /// sph DFSPH's median particle-steps per second over salva's, per rung.
@@ -1358,110 +1307,92 @@ fn ratio_of(rows: &[Row], target: u64) -> Option<f64> {
         .map(|(_, r)| r)
 }
 
-fn opt(v: Option<f64>, digits: usize) -> String {
-    v.map(|x| format!("{x:.digits$}")).unwrap_or_default()
-}
-
+/// The medians of every side at every rung.
 fn rows_csv(rows: &[Row]) -> String {
-    let mut s = String::from(
-        "target_particles,solver,threads,fluid_particles,boundary_particles,spacing,dt,steps,\
-         runs,timed_runs,particle_steps_per_s,particle_steps_per_s_min,particle_steps_per_s_max,\
-         ms_per_step,wall_s_per_simulated_s,first_step_s,mean_iterations,mean_density_error,\
-         peak_rss_bytes,baseline_rss_bytes,bytes_per_particle,initial_front_x,half_front_x,\
-         front_x,max_speed,outside,energy_change,cpu_cores_used,other_cores_busy_max,ratio_vs_salva3d,status\n",
-    );
-    for r in rows {
-        let ratio = match r.side {
-            Side::Salva => Some(1.0),
-            Side::Dfsph => ratio_of(rows, r.target),
-            Side::Wcsph => None,
-        };
-        let _ = writeln!(
-            s,
-            "{},{},{},{},{},{:.6},{:.7},{},{},{},{:.0},{:.0},{:.0},{:.4},{:.3},{:.4},{},{},{},{},{:.0},{:.4},{:.4},{:.4},{:.3},{},{:.5},{:.2},{},{},{}",
-            r.target,
-            r.side.key(),
-            r.threads,
-            r.fluid,
-            r.boundary,
-            r.spacing,
-            r.dt,
-            r.steps,
-            r.repeats,
-            r.timed_repeats,
-            r.particle_steps_per_s[0],
-            r.particle_steps_per_s[1],
-            r.particle_steps_per_s[2],
-            r.ms_per_step(),
-            r.wall_per_simulated_s(),
-            r.first_step_s,
-            opt(r.mean_iterations, 2),
-            opt(r.density_error, 6),
-            r.peak_rss,
-            r.baseline_rss,
-            r.bytes_per_particle(),
-            r.initial_front,
-            r.half_front,
-            r.front,
-            r.max_speed,
-            r.outside,
-            r.energy_change(),
-            r.cpu_cores,
-            opt(r.other_cores_max, 2),
-            opt(ratio, 2),
-            r.status.replace(',', ";"),
-        );
-    }
-    s
+    let ratio = |r: &Row| match r.side {
+        Side::Salva => Some(1.0),
+        Side::Dfsph => ratio_of(rows, r.target),
+        Side::Wcsph => None,
+    };
+    Table::<Row>::new()
+        .col("target_particles", |r| r.target.to_string())
+        .col("solver", |r| r.side.key().to_owned())
+        .col("threads", |r| r.threads.to_string())
+        .col("fluid_particles", |r| r.fluid.to_string())
+        .col("boundary_particles", |r| r.boundary.to_string())
+        .col("spacing", |r| fixed(r.spacing, 6))
+        .col("dt", |r| fixed(r.dt, 7))
+        .col("steps", |r| r.steps.to_string())
+        .col("runs", |r| r.repeats.to_string())
+        .col("timed_runs", |r| r.timed_repeats.to_string())
+        .col("particle_steps_per_s", |r| {
+            fixed(r.particle_steps_per_s[0], 0)
+        })
+        .col("particle_steps_per_s_min", |r| {
+            fixed(r.particle_steps_per_s[1], 0)
+        })
+        .col("particle_steps_per_s_max", |r| {
+            fixed(r.particle_steps_per_s[2], 0)
+        })
+        .col("ms_per_step", |r| fixed(r.ms_per_step(), 4))
+        .col("wall_s_per_simulated_s", |r| {
+            fixed(r.wall_per_simulated_s(), 3)
+        })
+        .col("first_step_s", |r| fixed(r.first_step_s, 4))
+        .col("mean_iterations", |r| opt_fixed(r.mean_iterations, 2))
+        .col("mean_density_error", |r| opt_fixed(r.density_error, 6))
+        .col("peak_rss_bytes", |r| r.peak_rss.to_string())
+        .col("baseline_rss_bytes", |r| r.baseline_rss.to_string())
+        .col("bytes_per_particle", |r| fixed(r.bytes_per_particle(), 0))
+        .col("initial_front_x", |r| fixed(r.initial_front, 4))
+        .col("half_front_x", |r| fixed(r.half_front, 4))
+        .col("front_x", |r| fixed(r.front, 4))
+        .col("max_speed", |r| fixed(r.max_speed, 3))
+        .col("outside", |r| r.outside.to_string())
+        .col("energy_change", |r| fixed(r.energy_change(), 5))
+        .col("cpu_cores_used", |r| fixed(r.cpu_cores, 2))
+        .col("other_cores_busy_max", |r| opt_fixed(r.other_cores_max, 2))
+        .col("ratio_vs_salva3d", move |r| opt_fixed(ratio(r), 2))
+        .col("status", |r| r.status.replace(',', ";"))
+        .csv(rows)
 }
 
-fn runs_csv(runs: &[Run]) -> String {
-    let mut s = String::from(
-        "target_particles,solver,repeat,fluid_particles,steps,wall_s,first_step_s,median_step_s,\
-         particle_steps_per_s,front_x,peak_rss_bytes,cpu_cores_used,other_cores_busy,status\n",
-    );
-    for r in runs {
-        let _ = writeln!(
-            s,
-            "{},{},{},{},{},{:.4},{:.5},{:.6},{:.0},{:.4},{},{:.2},{},{}",
-            r.target,
-            r.side.key(),
-            r.repeat,
-            r.u("fluid_particles"),
-            r.u("steps"),
-            r.f("wall_s"),
-            r.f("first_step_s"),
-            r.f("median_step_s"),
-            r.f("particle_steps_per_s"),
-            r.f("front_x"),
-            r.u("peak_rss_bytes"),
-            r.f("cpu_cores_used"),
-            opt(r.other_cores, 2),
-            r.status().replace(',', ";"),
-        );
-    }
-    s
+/// Every run.
+fn runs_csv() -> Table<'static, Run> {
+    Table::new()
+        .col("target_particles", |r: &Run| r.target.to_string())
+        .col("solver", |r| r.side.key().to_owned())
+        .col("repeat", |r| r.repeat.to_string())
+        .col("fluid_particles", |r| r.u("fluid_particles").to_string())
+        .col("steps", |r| r.u("steps").to_string())
+        .col("wall_s", |r| fixed(r.f("wall_s"), 4))
+        .col("first_step_s", |r| fixed(r.f("first_step_s"), 5))
+        .col("median_step_s", |r| fixed(r.f("median_step_s"), 6))
+        .col("particle_steps_per_s", |r| {
+            fixed(r.f("particle_steps_per_s"), 0)
+        })
+        .col("front_x", |r| fixed(r.f("front_x"), 4))
+        .col("peak_rss_bytes", |r| r.u("peak_rss_bytes").to_string())
+        .col("cpu_cores_used", |r| fixed(r.f("cpu_cores_used"), 2))
+        .col("other_cores_busy", |r| opt_fixed(r.other_cores, 2))
+        .col("status", |r| r.status().replace(',', ";"))
 }
 
-fn memory_csv(memory: &[MemoryRow]) -> String {
-    let mut s = String::from(
-        "how,method,particles,threads,steps,peak_rss_bytes,bytes_per_particle,wall_s\n",
-    );
-    for m in memory {
-        let _ = writeln!(
-            s,
-            "\"{}\",{},{},{},{},{},{:.0},{:.2}",
-            m.how.replace('"', "'"),
-            m.method,
-            m.particles,
-            m.threads,
-            m.steps,
-            m.peak_rss,
-            m.peak_rss as f64 / m.particles as f64,
-            m.wall_s
-        );
-    }
-    s
+/// The peak memory measurements.
+fn memory_csv() -> Table<'static, MemoryRow> {
+    Table::new()
+        .col("how", |m: &MemoryRow| {
+            format!("\"{}\"", m.how.replace('"', "'"))
+        })
+        .col("method", |m| m.method.to_owned())
+        .col("particles", |m| m.particles.to_string())
+        .col("threads", |m| m.threads.to_string())
+        .col("steps", |m| m.steps.to_string())
+        .col("peak_rss_bytes", |m| m.peak_rss.to_string())
+        .col("bytes_per_particle", |m| {
+            fixed(m.peak_rss as f64 / m.particles as f64, 0)
+        })
+        .col("wall_s", |m| fixed(m.wall_s, 2))
 }
 
 fn physics_report(checks: &[Check], plan: &Plan) -> String {
@@ -1505,62 +1436,39 @@ fn physics_report(checks: &[Check], plan: &Plan) -> String {
     s
 }
 
-fn table(rows: &[Row]) -> String {
-    let mut s = String::new();
-    let _ = writeln!(
-        s,
-        "{:>7} {:<19} {:>7} {:>7} {:>8} {:>6} {:>13} {:>10} {:>9} {:>6} {:>9} {:>10} {:>8} {:>7} {:>5} {:>6} {:>7}",
-        "N",
-        "solver",
-        "threads",
-        "fluid",
-        "boundary",
-        "steps",
-        "particle-st/s",
-        "ms/step",
-        "wall/sim",
-        "iters",
-        "peak MiB",
-        "bytes/part",
-        "front m",
-        "energy",
-        "cores",
-        "busy",
-        "ratio"
-    );
-    for r in rows {
-        let ratio = match r.side {
-            Side::Dfsph => ratio_of(rows, r.target).map(|x| format!("{x:.1}x")),
-            _ => None,
-        };
-        let _ = writeln!(
-            s,
-            "{:>7} {:<19} {:>7} {:>7} {:>8} {:>6} {:>13.0} {:>10.3} {:>9.2} {:>6} {:>9.1} {:>10.0} {:>8.3} {:>6.1}% {:>5.2} {:>6} {:>7}{}",
-            r.target,
-            r.side.label(),
-            r.threads,
-            r.fluid,
-            r.boundary,
-            r.steps,
-            r.median(),
-            r.ms_per_step(),
-            r.wall_per_simulated_s(),
-            opt(r.mean_iterations, 1),
-            r.peak_rss as f64 / 1048576.0,
-            r.bytes_per_particle(),
-            r.front,
-            100.0 * r.energy_change(),
-            r.cpu_cores,
-            opt(r.other_cores_max, 2),
-            ratio.unwrap_or_default(),
+/// The printed table of the medians.
+fn table(rows: &[Row]) -> Table<'_, Row> {
+    let ratio = |r: &Row| match r.side {
+        Side::Dfsph => ratio_of(rows, r.target).map(|x| format!("{x:.1}x")),
+        _ => None,
+    };
+    Table::new()
+        .aligned("N", 7, |r: &Row| r.target.to_string())
+        .aligned("solver", -19, |r| r.side.label().to_owned())
+        .aligned("threads", 7, |r| r.threads.to_string())
+        .aligned("fluid", 7, |r| r.fluid.to_string())
+        .aligned("boundary", 8, |r| r.boundary.to_string())
+        .aligned("steps", 6, |r| r.steps.to_string())
+        .aligned("particle-st/s", 13, |r| fixed(r.median(), 0))
+        .aligned("ms/step", 10, |r| fixed(r.ms_per_step(), 3))
+        .aligned("wall/sim", 9, |r| fixed(r.wall_per_simulated_s(), 2))
+        .aligned("iters", 6, |r| opt_fixed(r.mean_iterations, 1))
+        .aligned("peak MiB", 9, |r| fixed(r.peak_rss as f64 / 1048576.0, 1))
+        .aligned("bytes/part", 10, |r| fixed(r.bytes_per_particle(), 0))
+        .aligned("front m", 8, |r| fixed(r.front, 3))
+        .aligned("energy", 7, |r| {
+            format!("{:.1}%", 100.0 * r.energy_change())
+        })
+        .aligned("cores", 5, |r| fixed(r.cpu_cores, 2))
+        .aligned("busy", 6, |r| opt_fixed(r.other_cores_max, 2))
+        .aligned("ratio", 7, move |r| ratio(r).unwrap_or_default())
+        .aligned("", 0, |r| {
             if r.status == "ok" {
                 String::new()
             } else {
-                format!("  {}", r.status)
+                format!(" {}", r.status)
             }
-        );
-    }
-    s
+        })
 }
 
 fn memory_report(memory: &[MemoryRow]) -> String {
@@ -1597,23 +1505,25 @@ fn side_color(side: Side) -> RGBColor {
 }
 
 /// Particle-steps per second against fluid particles, one line per solver, ratios annotated.
-fn draw_chart(svg: &Path, png: &Path, caption: &str, rows: &[Row], step_ratio: f64) -> Result<()> {
-    chart::save_svg_png(
-        svg,
-        png,
-        (1400, 900),
-        "chart",
-        |root| render(root, caption, rows, step_ratio),
-        |root| render(root, caption, rows, step_ratio),
-    )
+struct PeersChart<'a> {
+    caption: &'a str,
+    rows: &'a [Row],
+    /// DFSPH's step over WCSPH's.
+    step_ratio: f64,
 }
 
-fn render<DB: DrawingBackend>(
-    root: &DrawingArea<DB, Shift>,
-    caption: &str,
-    rows: &[Row],
-    step_ratio: f64,
-) -> Result<()> {
+impl Chart for PeersChart<'_> {
+    const WHAT: &'static str = "chart";
+    fn size(&self) -> (u32, u32) {
+        (1400, 900)
+    }
+    fn render<DB: DrawingBackend>(&self, root: &DrawingArea<DB, Shift>) -> Result<()> {
+        render(root, self)
+    }
+}
+
+fn render<DB: DrawingBackend>(root: &DrawingArea<DB, Shift>, chart: &PeersChart<'_>) -> Result<()> {
+    let (caption, rows, step_ratio) = (chart.caption, chart.rows, chart.step_ratio);
     root.fill(&WHITE).plot()?;
     let (header, body) = root.split_vertically(86);
     chart::header(
@@ -1652,7 +1562,7 @@ fn render<DB: DrawingBackend>(
             .fold(0.0f64, f64::max),
     );
     let y_range = (ymin / 2.0)..(ymax * 3.0);
-    let mut chart = chart::log_log_chart(
+    let mut plot = chart::log_log_chart(
         &plot_area,
         (&x_range, &y_range),
         &[],
@@ -1661,19 +1571,18 @@ fn render<DB: DrawingBackend>(
     for side in Side::ALL {
         let color = side_color(side);
         let line = points(side);
-        chart
-            .draw_series(LineSeries::new(line.clone(), color.stroke_width(3)))
+        plot.draw_series(LineSeries::new(line.clone(), color.stroke_width(3)))
             .plot()?;
         match side {
-            Side::Salva => chart
+            Side::Salva => plot
                 .draw_series(line.iter().map(|&p| {
                     EmptyElement::at(p) + Rectangle::new([(-6, -6), (6, 6)], color.filled())
                 }))
                 .plot()?,
-            Side::Dfsph => chart
+            Side::Dfsph => plot
                 .draw_series(line.iter().map(|&p| Circle::new(p, 6, color.filled())))
                 .plot()?,
-            Side::Wcsph => chart
+            Side::Wcsph => plot
                 .draw_series(
                     line.iter()
                         .map(|&p| TriangleMarker::new(p, 7, color.filled())),
@@ -1686,14 +1595,13 @@ fn render<DB: DrawingBackend>(
         .into_iter()
         .map(|(x, y)| (x, 10.0 * y))
         .collect();
-    chart
-        .draw_series(DashedLineSeries::new(
-            target,
-            10,
-            7,
-            side_color(Side::Dfsph).stroke_width(2),
-        ))
-        .plot()?;
+    plot.draw_series(DashedLineSeries::new(
+        target,
+        10,
+        7,
+        side_color(Side::Dfsph).stroke_width(2),
+    ))
+    .plot()?;
     // The ratio over salva3d above each sph DFSPH point.
     for (target, ratio) in ratios(rows) {
         if let Some(r) = rows
@@ -1701,57 +1609,39 @@ fn render<DB: DrawingBackend>(
             .find(|r| r.side == Side::Dfsph && r.target == target)
             && ratio.is_finite()
         {
-            chart
-                .draw_series(std::iter::once(
-                    EmptyElement::at((r.fluid as f64, r.median()))
-                        + Text::new(
-                            format!("{ratio:.1}x salva3d"),
-                            (-40, -30),
-                            (FAMILY, 17)
-                                .into_font()
-                                .style(FontStyle::Bold)
-                                .color(&side_color(Side::Dfsph)),
-                        ),
-                ))
-                .plot()?;
+            plot.draw_series(std::iter::once(
+                EmptyElement::at((r.fluid as f64, r.median()))
+                    + Text::new(
+                        format!("{ratio:.1}x salva3d"),
+                        (-40, -30),
+                        (FAMILY, 17)
+                            .into_font()
+                            .style(FontStyle::Bold)
+                            .color(&side_color(Side::Dfsph)),
+                    ),
+            ))
+            .plot()?;
         }
     }
 
-    let heading = (FAMILY, 18).into_font().style(FontStyle::Bold);
-    let text = (FAMILY, 15).into_font();
-    let mut y = 30;
-    legend_area
-        .draw(&Text::new("Solver (all threads)", (10, y), heading))
-        .plot()?;
-    y += 32;
+    let mut legend = Legend::new(&legend_area, 30, (32, 28));
+    legend.heading("Solver (all threads)")?;
     for side in Side::ALL {
-        let color = side_color(side);
-        legend_area
-            .draw(&PathElement::new(
-                [(10, y + 8), (56, y + 8)],
-                color.stroke_width(3),
-            ))
-            .plot()?;
-        legend_area
-            .draw(&Text::new(side.label(), (68, y), text.clone()))
-            .plot()?;
-        y += 28;
+        legend.entry(&[side.label()], |area, (x, y)| {
+            chart::path(
+                area,
+                [(x, y), (x + 46, y)],
+                side_color(side).stroke_width(3),
+            )
+        })?;
     }
-    for k in 0..3 {
-        let x = 10 + k * 17;
-        legend_area
-            .draw(&PathElement::new(
-                [(x, y + 8), (x + 10, y + 8)],
-                side_color(Side::Dfsph).stroke_width(2),
-            ))
-            .plot()?;
-    }
-    legend_area
-        .draw(&Text::new("10x salva3d (issue #7)", (68, y), text.clone()))
-        .plot()?;
-    y += 38;
+    legend.entry(&["10x salva3d (issue #7)"], |area, at| {
+        legend_dashes(area, at, side_color(Side::Dfsph).stroke_width(2))
+    })?;
+    legend.gap(10);
     let steps_line = format!("WCSPH takes {step_ratio:.0}x smaller steps");
-    for line in [
+    let text = (FAMILY, 15).into_font();
+    for (k, line) in [
         "DFSPH: same particles, spacing,",
         "kernel radius, time step and",
         "density tolerance. salva3d",
@@ -1760,11 +1650,16 @@ fn render<DB: DrawingBackend>(
         "sph: density-map walls.",
         &steps_line,
         "(acoustic CFL).",
-    ] {
-        legend_area
-            .draw(&Text::new(line.to_owned(), (10, y), text.clone()))
-            .plot()?;
-        y += 20;
+    ]
+    .iter()
+    .enumerate()
+    {
+        chart::text(
+            &legend_area,
+            line,
+            (10, legend.y + 20 * k as i32),
+            text.clone(),
+        )?;
     }
     Ok(())
 }
@@ -1804,7 +1699,7 @@ mod tests {
 
     #[test]
     fn rungs_give_the_salva_peer_the_same_scene() {
-        let root = crate::workspace_root();
+        let root = crate::harness::workspace_root();
         let scene = sph_scenes::load(root.join(SCENE)).unwrap();
         let plan = Plan::from_args(
             &Args {
@@ -1820,7 +1715,6 @@ mod tests {
                 wait_quiet: 0.0,
                 worker: None,
             },
-            &root,
             2,
         )
         .unwrap();
@@ -1845,6 +1739,40 @@ mod tests {
         assert!(
             block_max.iter().all(|v| (v - 1.0).abs() < 1e-5),
             "{block_max:?}"
+        );
+    }
+
+    #[test]
+    fn csv_headers_are_the_published_ones() {
+        let header = |csv: String| csv.lines().next().unwrap_or_default().to_owned();
+        assert_eq!(
+            header(rows_csv(&[])),
+            "target_particles,solver,threads,fluid_particles,boundary_particles,spacing,dt,\
+             steps,runs,timed_runs,particle_steps_per_s,particle_steps_per_s_min,\
+             particle_steps_per_s_max,ms_per_step,wall_s_per_simulated_s,first_step_s,\
+             mean_iterations,mean_density_error,peak_rss_bytes,baseline_rss_bytes,\
+             bytes_per_particle,initial_front_x,half_front_x,front_x,max_speed,outside,\
+             energy_change,cpu_cores_used,other_cores_busy_max,ratio_vs_salva3d,status"
+        );
+        assert_eq!(
+            header(runs_csv().csv(&[])),
+            "target_particles,solver,repeat,fluid_particles,steps,wall_s,first_step_s,\
+             median_step_s,particle_steps_per_s,front_x,peak_rss_bytes,cpu_cores_used,\
+             other_cores_busy,status"
+        );
+        let memory = [MemoryRow {
+            how: "say \"x\"".to_owned(),
+            method: "wcsph",
+            particles: 4,
+            threads: 2,
+            peak_rss: 1000,
+            steps: 3,
+            wall_s: 1.5,
+        }];
+        assert_eq!(
+            memory_csv().csv(&memory),
+            "how,method,particles,threads,steps,peak_rss_bytes,bytes_per_particle,wall_s\n\
+             \"say 'x'\",wcsph,4,2,3,1000,250,1.50\n"
         );
     }
 }

@@ -13,21 +13,19 @@
 //! Writes `results.csv`, `fps_vs_particles.{svg,png}` and `summary.json` to the output folder
 //! and prints a table.
 
-use crate::chart::{self, ChartSeries, PaperPoint};
-use crate::harness::csv_field;
-use crate::harness::median;
-use crate::machine::{BUSY_CORES, CpuSample, Machine, Quiet, load_average, today_utc};
+use crate::fps_chart::{ChartSeries, FpsChart, PaperPoint, REAL_TIME_FPS, Style};
+use crate::harness::{
+    Session, SpacingTies, Table, csv_field, dedup, fixed, log_above, median, opt_fixed,
+    progress_bar, round, spacing_for,
+};
+use crate::machine::{BUSY_CORES, CpuSample};
 use anyhow::{Context, Result, bail};
-use indicatif::{ProgressBar, ProgressStyle};
+use clap::ValueEnum;
 use sph_scenes::{LoadedScene, Overrides};
 use sph_solver::{NeighborAlgorithm, Simulation};
 use std::fmt::Write as _;
-use std::io::IsTerminal;
 use std::path::{Path, PathBuf};
 use std::time::{Duration, Instant};
-
-/// The paper's threshold for real time.
-pub const REAL_TIME_FPS: f64 = 30.0;
 /// A point timed while other processes kept more than [`BUSY_CORES`] busy is re-measured at
 /// most this many times (only points that take under 10 s).
 const BUSY_RETRIES: usize = 2;
@@ -197,6 +195,14 @@ impl Config {
             ConfigName::Grid1 | ConfigName::GridAll => 1.0,
         }
     }
+    /// How its line looks on the chart.
+    fn style(&self) -> Style {
+        match self.name {
+            ConfigName::AllPairs => Style::DashedTriangles,
+            ConfigName::Grid1 => Style::ThinHollowCircles,
+            ConfigName::GridAll => Style::ThickDots,
+        }
+    }
     /// Range the fitted exponent is clamped to when predicting the next point.
     fn exponent_range(&self) -> (f64, f64) {
         match self.name {
@@ -321,46 +327,21 @@ pub struct Series {
     pub stopped: String,
 }
 
-/// A case's loaded scene and its file values.
+/// A case's loaded scene.
 struct CaseScene {
     name: CaseName,
     scene: LoadedScene,
-    base_spacing: f32,
-    base_count: u64,
 }
 
 impl CaseScene {
     fn load(root: &Path, name: CaseName) -> Result<Self> {
-        let path = root.join(name.file());
-        let scene =
-            sph_scenes::load(&path).with_context(|| format!("loading {}", path.display()))?;
-        let base_spacing = scene.spacing(&Overrides::default());
-        let base_count = scene.particle_count(&Overrides::default())?;
-        Ok(Self {
-            name,
-            scene,
-            base_spacing,
-            base_count,
-        })
+        let scene = crate::harness::load_scene(root, name.file())?;
+        Ok(Self { name, scene })
     }
 
-    /// The spacing whose particle count is closest to `target` (counts grow as (s0/s)³,
-    /// rounded per block axis), and that count.
+    /// The spacing whose particle count is closest to `target`, and that count.
     fn spacing_for(&self, target: u64) -> Result<(f32, u64)> {
-        let guess = self.base_spacing * (self.base_count as f32 / target as f32).cbrt();
-        let mut best: Option<(f32, u64)> = None;
-        for k in -6..=6 {
-            let spacing = guess * (1.0 + 0.01 * k as f32);
-            let count = self.scene.particle_count(&Overrides {
-                spacing: Some(spacing),
-                ..Default::default()
-            })?;
-            let err = (count as f64 / target as f64).ln().abs();
-            if best.is_none_or(|(_, c)| err < (c as f64 / target as f64).ln().abs()) {
-                best = Some((spacing, count));
-            }
-        }
-        Ok(best.expect("at least one spacing tried"))
+        spacing_for(&self.scene, target, SpacingTies::Smallest)
     }
 }
 
@@ -491,17 +472,12 @@ fn predict_next(series: &[Point], config: &Config, next_particles: u64, plan: &P
 /// Runs the sweep and writes every output file.
 pub fn run(args: Args) -> Result<()> {
     let plan = Plan::from_args(&args)?;
-    let root = crate::workspace_root();
-    let out = crate::output_folder(args.out.as_deref(), "target/bench-sweep")?;
-    let machine = Machine::probe();
-    let all_threads = args.threads.unwrap_or(machine.cores).max(1);
-    let command = crate::command_line();
-    let date = today_utc();
-
-    let mut cases = Vec::new();
-    for &name in dedup(&args.cases).iter() {
-        cases.push(CaseScene::load(&root, name)?);
-    }
+    let mut session = Session::start(args.out.as_deref(), "target/bench-sweep", args.wait_quiet)?;
+    let all_threads = session.threads(args.threads);
+    let cases = dedup(&args.cases)
+        .into_iter()
+        .map(|name| CaseScene::load(&session.root, name))
+        .collect::<Result<Vec<_>>>()?;
     let configs: Vec<Config> = dedup(&args.configs)
         .into_iter()
         .map(|c| Config::new(c, all_threads))
@@ -513,30 +489,13 @@ pub fn run(args: Args) -> Result<()> {
 
     // Configuration-major order: the all-pairs series, which stop early, leave their unused
     // share to the grid series after them.
-    let mut jobs = Vec::new();
-    for config in &configs {
-        for case in &cases {
-            jobs.push((case, *config));
-        }
-    }
-    let progress = if std::io::stderr().is_terminal() {
-        let bar = ProgressBar::new((jobs.len() * targets.len()) as u64);
-        bar.set_style(
-            ProgressStyle::with_template("{elapsed_precise} [{bar:30}] {pos}/{len} points  {msg}")
-                .expect("valid template")
-                .progress_chars("=> "),
-        );
-        bar
-    } else {
-        ProgressBar::hidden()
-    };
-    let log = |line: String| {
-        if progress.is_hidden() {
-            eprintln!("{line}");
-        } else {
-            progress.println(line);
-        }
-    };
+    let jobs: Vec<(&CaseScene, Config)> = configs
+        .iter()
+        .flat_map(|&config| cases.iter().map(move |case| (case, config)))
+        .collect();
+    let template = "{elapsed_precise} [{bar:30}] {pos}/{len} points  {msg}";
+    let progress = progress_bar(jobs.len() * targets.len(), template);
+    let log = |line: String| log_above(&progress, line);
     log(format!(
         "bench-sweep: {} cases x {} configurations, targets {}..{} particles, budget {:.0} s, on {}",
         cases.len(),
@@ -544,38 +503,26 @@ pub fn run(args: Args) -> Result<()> {
         targets.first().copied().unwrap_or(0),
         targets.last().copied().unwrap_or(0),
         plan.budget.as_secs_f64(),
-        machine.describe()
+        session.machine.describe()
     ));
-
-    let load_before = load_average();
-    if let Some(load) = load_before.filter(|&l| l > 0.5) {
-        log(format!(
-            "warning: load average {load:.2} before the sweep: other work on this machine makes the timings noisy"
-        ));
-    }
+    session.warn_if_busy(log);
 
     let mut pools = std::collections::BTreeMap::new();
     for config in &configs {
         if let std::collections::btree_map::Entry::Vacant(e) = pools.entry(config.threads) {
-            e.insert(
-                rayon::ThreadPoolBuilder::new()
-                    .num_threads(config.threads)
-                    .build()
-                    .context("building a rayon pool")?,
-            );
+            e.insert(crate::harness::thread_pool(config.threads)?);
         }
     }
 
-    let sweep_start = Instant::now();
-    let mut quiet = Quiet::new(args.wait_quiet);
     let mut all: Vec<Series> = Vec::new();
-    for (j, (case, config)) in jobs.iter().enumerate() {
+    for (j, &(case, config)) in jobs.iter().enumerate() {
         let pool = &pools[&config.threads];
         // Budgets count the sweep's own time, not time spent waiting for a quiet machine.
-        let elapsed = |quiet: &Quiet| sweep_start.elapsed().saturating_sub(quiet.waited);
-        let remaining = plan.budget.saturating_sub(elapsed(&quiet));
+        let elapsed =
+            |session: &Session| Duration::from_secs_f64(session.wall_s() - session.waited_s());
+        let remaining = plan.budget.saturating_sub(elapsed(&session));
         let share = remaining / (jobs.len() - j) as u32;
-        let series_start = elapsed(&quiet);
+        let series_start = elapsed(&session);
         let point_budget = share / targets.len() as u32;
         let mut points: Vec<Point> = Vec::new();
         let mut stopped = format!("reached --max-particles {}", plan.max_particles);
@@ -592,10 +539,10 @@ pub fn run(args: Args) -> Result<()> {
                 break;
             }
             let left = share
-                .saturating_sub(elapsed(&quiet).saturating_sub(series_start))
+                .saturating_sub(elapsed(&session).saturating_sub(series_start))
                 .as_secs_f64();
             if !points.is_empty() {
-                let predicted = predict_next(&points, config, count, &plan);
+                let predicted = predict_next(&points, &config, count, &plan);
                 if predicted > left {
                     stopped = format!(
                         "time budget: {count} particles predicted to take {predicted:.1} s, {left:.1} s left of this series' {:.1} s",
@@ -607,47 +554,23 @@ pub fn run(args: Args) -> Result<()> {
                 stopped = "time budget: no time left for this series".to_owned();
                 break;
             }
-            progress.set_message(format!(
-                "{} {} {count} particles",
-                case.name.key(),
-                config.key()
-            ));
+            let what = format!("{} {} {count} particles", case.name.key(), config.key());
+            progress.set_message(what.clone());
             // Other processes on the machine distort the timing (on 2 cores, one busy process
             // halves a 2-thread run): a cheap point measured while the machine was busy is
             // measured again, and the least disturbed measurement is kept.
-            let mut point: Option<Point> = None;
-            for attempt in 0..=BUSY_RETRIES {
-                quiet.wait(|busy, left| {
-                    log(format!(
-                        "other processes keep {busy:.2} cores busy: waiting (up to {:.0} s more)",
-                        left.as_secs_f64()
-                    ));
-                });
-                let point_start = Instant::now();
-                let p = measure(case, *config, pool, target, spacing, &plan, point_budget)
-                    .with_context(|| {
-                        format!(
-                            "{} with {} at {count} particles",
-                            case.name.key(),
-                            config.key()
-                        )
-                    })?;
-                let busy = |p: &Point| p.other_cores.unwrap_or(0.0);
-                let undisturbed = busy(&p) <= BUSY_CORES;
-                if point.as_ref().is_none_or(|best| busy(&p) < busy(best)) {
-                    point = Some(p);
-                }
-                if undisturbed
-                    || attempt == BUSY_RETRIES
-                    || point_start.elapsed() > Duration::from_secs(10)
-                {
-                    break;
-                }
-                if quiet.limit.is_zero() {
-                    std::thread::sleep(Duration::from_millis(500));
-                }
-            }
-            let point = point.expect("measured at least once");
+            let busy = |p: &Point| p.other_cores.unwrap_or(0.0);
+            let attempts = session.repeat_while_disturbed(BUSY_RETRIES, &log, |_| {
+                let started = Instant::now();
+                let p = measure(case, config, pool, target, spacing, &plan, point_budget)
+                    .with_context(|| what.clone())?;
+                let again = busy(&p) > BUSY_CORES && started.elapsed() <= Duration::from_secs(10);
+                Ok((p, again))
+            })?;
+            let point = attempts
+                .into_iter()
+                .reduce(|best, p| if busy(&p) < busy(&best) { p } else { best })
+                .context("measured at least once")?;
             log(format!(
                 "{:<10} {:<13} {:>9} particles {:>7.1} neighbours {:>10.3} ms/step {:>9.1} FPS {:>4} steps{}{}",
                 case.name.key(),
@@ -675,15 +598,13 @@ pub fn run(args: Args) -> Result<()> {
         progress.inc((targets.len() - done_points) as u64);
         all.push(Series {
             case: case.name,
-            config: *config,
+            config,
             points,
             stopped,
         });
     }
     progress.finish_and_clear();
-    let wall = sweep_start.elapsed().as_secs_f64();
-    let waited = quiet.waited.as_secs_f64();
-    let load = [load_before, load_average()];
+    let (wall, waited) = (session.wall_s(), session.waited_s());
 
     // Series in case-major order for the outputs.
     all.sort_by_key(|s| {
@@ -693,17 +614,13 @@ pub fn run(args: Args) -> Result<()> {
         )
     });
 
-    let csv = out.join("results.csv");
-    std::fs::write(&csv, results_csv(&all))
-        .with_context(|| format!("writing {}", csv.display()))?;
-
-    let caption = format!("{}; {}; {date}", machine.describe(), command);
+    let csv = session.write("results.csv", &results_csv(&all))?;
     let chart_series: Vec<ChartSeries> = all
         .iter()
         .filter(|s| !s.points.is_empty())
         .map(|s| ChartSeries {
             case_index: s.case.index(),
-            config: s.config.name,
+            style: s.config.style(),
             label: format!("{}, {}", s.case.label(), s.config.label()),
             points: s
                 .points
@@ -727,17 +644,23 @@ pub fn run(args: Args) -> Result<()> {
         particles: 700.0,
         fps: REAL_TIME_FPS,
     });
-    let title = "SPH solver speed: simulation steps per second against particle count";
-    let svg = out.join("fps_vs_particles.svg");
-    let png = out.join("fps_vs_particles.png");
-    chart::draw(&svg, &png, title, &caption, &chart_series, &paper)?;
+    let case_names: Vec<&str> = CaseName::value_variants()
+        .iter()
+        .map(|c| c.label())
+        .collect();
+    let [svg, png] = session.draw(
+        "fps_vs_particles",
+        &FpsChart {
+            title: "SPH solver speed: simulation steps per second against particle count",
+            caption: &session.caption(),
+            series: &chart_series,
+            paper: &paper,
+            case_names: &case_names,
+        },
+    )?;
+    let json = session.write_json("summary.json", &summary_json(&all, &session, &plan))?;
 
-    let summary = summary_json(&all, &machine, &command, &date, &plan, [wall, waited], load);
-    let json = out.join("summary.json");
-    std::fs::write(&json, serde_json::to_string_pretty(&summary)? + "\n")
-        .with_context(|| format!("writing {}", json.display()))?;
-
-    print!("{}", table(&all));
+    print!("{}", table().text(all.iter().flat_map(|s| &s.points)));
     println!();
     print!("{}", headline(&all));
     println!(
@@ -751,53 +674,35 @@ pub fn run(args: Args) -> Result<()> {
     Ok(())
 }
 
-fn dedup<T: PartialEq + Copy>(items: &[T]) -> Vec<T> {
-    let mut out = Vec::new();
-    for &item in items {
-        if !out.contains(&item) {
-            out.push(item);
-        }
-    }
-    out
-}
-
 /// The CSV of every point.
 fn results_csv(all: &[Series]) -> String {
-    let mut s = String::from(
-        "case,config,neighbor_search,threads,target_particles,particles,spacing,support_radius,\
-         mean_neighbors,median_step_ms,min_step_ms,steps_per_s,particle_steps_per_s,timed_steps,\
-         warmup_steps,setup_s,search_ms,solver_ms,diagnostics_ms,reorder_ms,other_cores_busy,blow_up,restarts\n",
-    );
-    for p in all.iter().flat_map(|s| &s.points) {
-        let _ = writeln!(
-            s,
-            "{},{},{},{},{},{},{},{},{:.2},{:.6},{:.6},{:.4},{:.1},{},{},{:.4},{:.6},{:.6},{:.6},{:.6},{},{},{}",
-            p.case.key(),
-            p.config.key(),
-            p.neighbor_search,
-            p.config.threads,
-            p.target,
-            p.particles,
-            p.spacing,
-            p.support,
-            p.mean_neighbors,
-            p.median_step_s * 1e3,
-            p.min_step_s * 1e3,
-            p.steps_per_s(),
-            p.particle_steps_per_s(),
-            p.timed_steps,
-            p.warmup_steps,
-            p.setup_s,
-            p.stages[0] * 1e3,
-            p.stages[1] * 1e3,
-            p.stages[2] * 1e3,
-            p.stages[3] * 1e3,
-            p.other_cores.map(|c| format!("{c:.2}")).unwrap_or_default(),
-            csv_field(p.blow_up.as_deref().unwrap_or("")),
-            p.restarts,
-        );
-    }
-    s
+    Table::<Point>::new()
+        .col("case", |p| p.case.key().to_owned())
+        .col("config", |p| p.config.key())
+        .col("neighbor_search", |p| p.neighbor_search.to_owned())
+        .col("threads", |p| p.config.threads.to_string())
+        .col("target_particles", |p| p.target.to_string())
+        .col("particles", |p| p.particles.to_string())
+        .col("spacing", |p| p.spacing.to_string())
+        .col("support_radius", |p| p.support.to_string())
+        .col("mean_neighbors", |p| fixed(p.mean_neighbors, 2))
+        .col("median_step_ms", |p| fixed(p.median_step_s * 1e3, 6))
+        .col("min_step_ms", |p| fixed(p.min_step_s * 1e3, 6))
+        .col("steps_per_s", |p| fixed(p.steps_per_s(), 4))
+        .col("particle_steps_per_s", |p| {
+            fixed(p.particle_steps_per_s(), 1)
+        })
+        .col("timed_steps", |p| p.timed_steps.to_string())
+        .col("warmup_steps", |p| p.warmup_steps.to_string())
+        .col("setup_s", |p| fixed(p.setup_s, 4))
+        .col("search_ms", |p| fixed(p.stages[0] * 1e3, 6))
+        .col("solver_ms", |p| fixed(p.stages[1] * 1e3, 6))
+        .col("diagnostics_ms", |p| fixed(p.stages[2] * 1e3, 6))
+        .col("reorder_ms", |p| fixed(p.stages[3] * 1e3, 6))
+        .col("other_cores_busy", |p| opt_fixed(p.other_cores, 2))
+        .col("blow_up", |p| csv_field(p.blow_up.as_deref().unwrap_or("")))
+        .col("restarts", |p| p.restarts.to_string())
+        .csv(all.iter().flat_map(|s| &s.points))
 }
 
 /// The largest particle count at `fps` or more, from a series' points.
@@ -881,54 +786,29 @@ impl RealTimeLimit {
 }
 
 fn round3(x: f64) -> f64 {
-    (x * 1000.0).round() / 1000.0
+    round(x, 3)
 }
 
-fn summary_json(
-    all: &[Series],
-    machine: &Machine,
-    command: &str,
-    date: &str,
-    plan: &Plan,
-    [wall, waited]: [f64; 2],
-    load: [Option<f64>; 2],
-) -> serde_json::Value {
+fn summary_json(all: &[Series], session: &Session, plan: &Plan) -> serde_json::Value {
     use serde_json::{Map, Value, json};
     let mut cases = Map::new();
     for s in all {
         let entry = cases
             .entry(s.case.key())
             .or_insert_with(|| Value::Object(Map::new()));
-        let limit = RealTimeLimit::of(&s.points, REAL_TIME_FPS);
-        let mut v = limit.json();
-        let obj = v.as_object_mut().expect("an object");
-        obj.insert("threads".into(), json!(s.config.threads));
-        obj.insert(
-            "neighbor_search".into(),
-            json!(s.points.first().map(|p| p.neighbor_search)),
-        );
-        obj.insert(
-            "largest_measured_particles".into(),
-            json!(s.points.last().map(|p| p.particles)),
-        );
-        obj.insert(
-            "blow_ups".into(),
-            json!(s.points.iter().filter(|p| p.blow_up.is_some()).count()),
-        );
-        obj.insert("ladder_stopped".into(), json!(s.stopped));
-        entry
-            .as_object_mut()
-            .expect("an object")
-            .insert(s.config.key(), v);
+        let mut v = RealTimeLimit::of(&s.points, REAL_TIME_FPS).json();
+        v["threads"] = json!(s.config.threads);
+        v["neighbor_search"] = json!(s.points.first().map(|p| p.neighbor_search));
+        v["largest_measured_particles"] = json!(s.points.last().map(|p| p.particles));
+        v["blow_ups"] = json!(s.points.iter().filter(|p| p.blow_up.is_some()).count());
+        v["ladder_stopped"] = json!(s.stopped);
+        entry[s.config.key()] = v;
     }
-    json!({
-        "command": command,
-        "date": date,
-        "machine": { "cores": machine.cores, "cpu": machine.cpu },
-        "load_average_1min": { "before": load[0], "after": load[1] },
+    session.summary(json!({
+        "load_average_1min": session.load_json(),
         "budget_seconds": plan.budget.as_secs_f64(),
-        "wall_seconds": round3(wall),
-        "seconds_waited_for_a_quiet_machine": round3(waited),
+        "wall_seconds": round3(session.wall_s()),
+        "seconds_waited_for_a_quiet_machine": round3(session.waited_s()),
         "points_disturbed_by_other_processes": all
             .iter()
             .flat_map(|s| &s.points)
@@ -937,57 +817,43 @@ fn summary_json(
         "max_particles": plan.max_particles,
         "real_time_fps": REAL_TIME_FPS,
         "largest_particles_at_real_time": Value::Object(cases),
-    })
+    }))
 }
 
 /// The printed table of every point.
-fn table(all: &[Series]) -> String {
-    let mut s = String::new();
-    let _ = writeln!(
-        s,
-        "{:<10} {:<13} {:>9} {:>10} {:>12} {:>11} {:>14} {:>6}  {:>7} {:>7} {:>6}  note",
-        "case",
-        "config",
-        "particles",
-        "neighbours",
-        "ms/step",
-        "FPS",
-        "particle-st/s",
-        "steps",
-        "search%",
-        "solver%",
-        "busy"
-    );
-    for p in all.iter().flat_map(|s| &s.points) {
-        let stage_total: f64 = p.stages.iter().sum();
-        let pct = |x: f64| {
-            if stage_total > 0.0 {
-                100.0 * x / stage_total
+fn table() -> Table<'static, Point> {
+    // Shares of the stages' total, in percent.
+    let share = |p: &Point, stage: usize| {
+        let total: f64 = p.stages.iter().sum();
+        fixed(
+            if total > 0.0 {
+                100.0 * p.stages[stage] / total
             } else {
                 0.0
-            }
-        };
-        let _ = writeln!(
-            s,
-            "{:<10} {:<13} {:>9} {:>10.1} {:>12.3} {:>11.2} {:>14.3e} {:>6}  {:>7.1} {:>7.1} {:>6}  {}",
-            p.case.key(),
-            p.config.key(),
-            p.particles,
-            p.mean_neighbors,
-            p.median_step_s * 1e3,
-            p.steps_per_s(),
-            p.particle_steps_per_s(),
-            p.timed_steps,
-            pct(p.stages[0]),
-            pct(p.stages[1]),
-            p.other_cores.map(|c| format!("{c:.2}")).unwrap_or_default(),
+            },
+            1,
+        )
+    };
+    Table::new()
+        .aligned("case", -10, |p: &Point| p.case.key().to_owned())
+        .aligned("config", -13, |p| p.config.key())
+        .aligned("particles", 9, |p| p.particles.to_string())
+        .aligned("neighbours", 10, |p| fixed(p.mean_neighbors, 1))
+        .aligned("ms/step", 12, |p| fixed(p.median_step_s * 1e3, 3))
+        .aligned("FPS", 11, |p| fixed(p.steps_per_s(), 2))
+        .aligned("particle-st/s", 14, |p| {
+            format!("{:.3e}", p.particle_steps_per_s())
+        })
+        .aligned("steps", 6, |p| p.timed_steps.to_string())
+        .aligned("search%", 8, move |p| share(p, 0))
+        .aligned("solver%", 7, move |p| share(p, 1))
+        .aligned("busy", 6, |p| opt_fixed(p.other_cores, 2))
+        .aligned(" note", 0, |p| {
             p.blow_up
                 .as_ref()
-                .map(|b| format!("blew up: {b}"))
+                .map(|b| format!(" blew up: {b}"))
                 .unwrap_or_default()
-        );
-    }
-    s
+        })
 }
 
 /// The largest count at 30 FPS per case and configuration, and the gain over the paper's
@@ -1091,7 +957,7 @@ mod tests {
 
     #[test]
     fn spacing_hits_the_targets_and_keeps_the_neighbour_ratio() {
-        let case = CaseScene::load(&crate::workspace_root(), CaseName::Case1).unwrap();
+        let case = CaseScene::load(&crate::harness::workspace_root(), CaseName::Case1).unwrap();
         for target in [250, 1000, 8000, 64_000] {
             let (spacing, count) = case.spacing_for(target).unwrap();
             let ratio = count as f64 / target as f64;

@@ -1,7 +1,8 @@
-//! Charts with plotters, rendered to SVG and PNG with the bundled DejaVu Sans (no system fonts
-//! needed: the font is registered from the repository at start).
+//! The charts' end of the harness: a [`Chart`] is drawn with plotters to SVG and PNG with the
+//! bundled DejaVu Sans (no system fonts needed: the font is registered from the repository at
+//! start); the header, log-log axes, labels, colours and legend samples every chart shares.
+//! Each tool's chart is a module of its own (`fps_chart`, `heat_map`, `pareto_chart`, ...).
 
-use crate::bench_sweep::{ConfigName, REAL_TIME_FPS};
 use anyhow::{Result, anyhow};
 use plotters::coord::Shift;
 use plotters::coord::combinators::WithKeyPoints;
@@ -54,30 +55,38 @@ pub(crate) use plot_result;
 
 plot_result!("chart");
 
-/// Registers the bundled font, then renders a chart of `size` pixels twice, with `svg_render`
-/// to `svg` and with `png_render` to `png` (the same function: plotters' backends are types).
-/// `what` names the chart in errors ("drawing the {what} failed").
-pub(crate) fn save_svg_png(
-    svg: &Path,
-    png: &Path,
-    size: (u32, u32),
-    what: &str,
-    svg_render: impl FnOnce(&DrawingArea<SVGBackend<'_>, Shift>) -> Result<()>,
-    png_render: impl FnOnce(&DrawingArea<BitMapBackend<'_>, Shift>) -> Result<()>,
-) -> Result<()> {
+/// A chart: its size in pixels and how to draw it on any of plotters' backends.
+pub trait Chart {
+    /// What errors call it ("drawing the {WHAT} failed").
+    const WHAT: &'static str;
+    /// Width and height in pixels.
+    fn size(&self) -> (u32, u32);
+    /// Draws the chart on `root`.
+    fn render<DB: DrawingBackend>(&self, root: &DrawingArea<DB, Shift>) -> Result<()>;
+}
+
+/// A chart of panels under a title and a caption (each chart module draws its own panels).
+pub struct Panels<'a, P> {
+    /// Title.
+    pub title: &'a str,
+    /// Caption (machine, command, date).
+    pub caption: &'a str,
+    /// The panels.
+    pub panels: &'a [P],
+}
+
+/// Registers the bundled font, then renders `chart` twice: to `svg` and to `png`.
+pub fn save<C: Chart>(svg: &Path, png: &Path, chart: &C) -> Result<()> {
     register_fonts()?;
-    let failed = |e: &dyn std::fmt::Debug| anyhow!("drawing the {what} failed: {e:?}");
+    let failed = |e: &dyn std::fmt::Debug| anyhow!("drawing the {} failed: {e:?}", C::WHAT);
     {
-        let root = SVGBackend::new(svg, size).into_drawing_area();
-        svg_render(&root)?;
+        let root = SVGBackend::new(svg, chart.size()).into_drawing_area();
+        chart.render(&root)?;
         root.present().map_err(|e| failed(&e))?;
     }
-    {
-        let root = BitMapBackend::new(png, size).into_drawing_area();
-        png_render(&root)?;
-        root.present().map_err(|e| failed(&e))?;
-    }
-    Ok(())
+    let root = BitMapBackend::new(png, chart.size()).into_drawing_area();
+    chart.render(&root)?;
+    root.present().map_err(|e| failed(&e))
 }
 
 /// Draws a chart's header at the top left of `area`: the title in bold at `title_size` pixels,
@@ -104,30 +113,6 @@ pub(crate) fn header<DB: DrawingBackend>(
     Ok(())
 }
 
-/// One line of the chart: a case (its colour) in one configuration (its line and marker).
-#[derive(Clone, Debug)]
-pub struct ChartSeries {
-    /// Index of the case, for its colour.
-    pub case_index: usize,
-    /// Configuration, for the line and marker style.
-    pub config: ConfigName,
-    /// Full name.
-    pub label: String,
-    /// (particles, steps per second, blew up).
-    pub points: Vec<(f64, f64, bool)>,
-}
-
-/// A point the seed paper reports.
-#[derive(Clone, Debug)]
-pub struct PaperPoint {
-    /// The case it belongs to (its colour); `None` for the paper's general claim.
-    pub case_index: Option<usize>,
-    /// Particle count.
-    pub particles: f64,
-    /// Frames per second.
-    pub fps: f64,
-}
-
 /// The series colours every chart draws with, in order (blue, orange, green, purple, brown,
 /// dark grey).
 pub const SERIES_COLORS: [RGBColor; 6] = [
@@ -138,39 +123,6 @@ pub const SERIES_COLORS: [RGBColor; 6] = [
     RGBColor(140, 86, 75),
     RGBColor(60, 60, 60),
 ];
-const CASE_NAMES: [&str; 4] = [
-    "case 1 (block)",
-    "case 2 (front collision)",
-    "case 3 (side collision)",
-    "dam break",
-];
-const REF_COLOR: RGBColor = RGBColor(200, 30, 30);
-
-fn case_color(i: usize) -> RGBColor {
-    SERIES_COLORS[i % CASE_NAMES.len()]
-}
-
-/// Draws the FPS-against-particles chart to `svg` and `png`.
-pub fn draw(
-    svg: &Path,
-    png: &Path,
-    title: &str,
-    caption: &str,
-    series: &[ChartSeries],
-    paper: &[PaperPoint],
-) -> Result<()> {
-    save_svg_png(
-        svg,
-        png,
-        (1500, 950),
-        "chart",
-        |root| render(root, title, caption, series, paper),
-        |root| render(root, title, caption, series, paper),
-    )
-}
-
-const LIGHT: [f64; 9] = [1.0, 2.0, 3.0, 4.0, 5.0, 6.0, 7.0, 8.0, 9.0];
-
 /// Every `m × 10^k` (m in `mults`) inside `range`: tick marks of a log axis.
 pub(crate) fn decade_points(range: &std::ops::Range<f64>, mults: &[f64]) -> Vec<f64> {
     let mut out = Vec::new();
@@ -251,300 +203,94 @@ pub(crate) fn si(v: f64) -> String {
     }
 }
 
-fn render<DB: DrawingBackend>(
-    root: &DrawingArea<DB, Shift>,
-    title: &str,
-    caption: &str,
-    series: &[ChartSeries],
-    paper: &[PaperPoint],
+/// Draws `content` in `style` with its top left at `at` (pixels of `area`).
+pub(crate) fn text<'a, DB: DrawingBackend>(
+    area: &DrawingArea<DB, Shift>,
+    content: impl AsRef<str>,
+    at: (i32, i32),
+    style: impl Into<TextStyle<'a>>,
 ) -> Result<()> {
-    root.fill(&WHITE).plot()?;
-    let (header_area, body) = root.split_vertically(86);
-    header(&header_area, (title, 28), (caption, 16))?;
-    let (plot_area, legend_area) = body.split_horizontally(1070);
-
-    let all = series
-        .iter()
-        .flat_map(|s| s.points.iter().map(|p| (p.0, p.1)));
-    let refs = paper.iter().map(|p| (p.particles, p.fps));
-    let (mut xmin, mut xmax, mut ymin, mut ymax) =
-        (f64::MAX, f64::MIN, REAL_TIME_FPS, REAL_TIME_FPS);
-    for (x, y) in all.chain(refs) {
-        if x.is_finite() && y.is_finite() && x > 0.0 && y > 0.0 {
-            xmin = xmin.min(x);
-            xmax = xmax.max(x);
-            ymin = ymin.min(y);
-            ymax = ymax.max(y);
-        }
-    }
-    if xmin > xmax {
-        (xmin, xmax) = (100.0, 10_000.0);
-    }
-    let x_range = (xmin / 1.4)..(xmax * 1.4);
-    let y_range = (ymin / 2.0)..(ymax * 2.0);
-
-    let mut chart = log_log_chart(
-        &plot_area,
-        (&x_range, &y_range),
-        &LIGHT,
-        ("particles", "steps per second (FPS, simulation only)"),
-    )?;
-
-    // The 30 FPS real-time line.
-    let real_time = ShapeStyle::from(&REF_COLOR).stroke_width(2);
-    chart
-        .draw_series(DashedLineSeries::new(
-            [(x_range.start, REAL_TIME_FPS), (x_range.end, REAL_TIME_FPS)],
-            12,
-            8,
-            real_time,
-        ))
-        .plot()?;
-    chart
-        .draw_series(std::iter::once(Text::new(
-            "30 FPS: real time",
-            (x_range.start * 1.08, REAL_TIME_FPS * 1.2),
-            (FAMILY, 16).into_font().color(&REF_COLOR),
-        )))
-        .plot()?;
-
-    for s in series {
-        let color = case_color(s.case_index);
-        let line: Vec<(f64, f64)> = s.points.iter().map(|p| (p.0, p.1)).collect();
-        match s.config {
-            ConfigName::AllPairs => {
-                chart
-                    .draw_series(DashedLineSeries::new(
-                        line.clone(),
-                        9,
-                        6,
-                        color.stroke_width(2),
-                    ))
-                    .plot()?;
-                chart
-                    .draw_series(
-                        line.iter()
-                            .map(|&p| TriangleMarker::new(p, 7, color.filled())),
-                    )
-                    .plot()?;
-            }
-            ConfigName::Grid1 => {
-                chart
-                    .draw_series(LineSeries::new(line.clone(), color.stroke_width(2)))
-                    .plot()?;
-                chart
-                    .draw_series(line.iter().map(|&p| Circle::new(p, 5, WHITE.filled())))
-                    .plot()?;
-                chart
-                    .draw_series(
-                        line.iter()
-                            .map(|&p| Circle::new(p, 5, color.stroke_width(2))),
-                    )
-                    .plot()?;
-            }
-            ConfigName::GridAll => {
-                chart
-                    .draw_series(LineSeries::new(line.clone(), color.stroke_width(4)))
-                    .plot()?;
-                chart
-                    .draw_series(line.iter().map(|&p| Circle::new(p, 5, color.filled())))
-                    .plot()?;
-            }
-        }
-        chart
-            .draw_series(
-                s.points
-                    .iter()
-                    .filter(|p| p.2)
-                    .map(|p| Cross::new((p.0, p.1), 8, BLACK.stroke_width(2))),
-            )
-            .plot()?;
-    }
-
-    // The paper's reported points: squares in the case's colour, black for the general claim.
-    // Cases 2 and 3 report nearly the same FPS: their squares are nudged sideways (in pixels)
-    // so that both stay visible.
-    for p in paper {
-        let fill = p.case_index.map_or(BLACK, case_color);
-        let dx = match p.case_index {
-            Some(1) => -8,
-            Some(2) => 8,
-            _ => 0,
-        };
-        let corners = [(dx - 7, -7), (dx + 7, 7)];
-        chart
-            .draw_series(std::iter::once(
-                EmptyElement::at((p.particles, p.fps))
-                    + Rectangle::new(corners, fill.filled())
-                    + Rectangle::new(corners, BLACK.stroke_width(1)),
-            ))
-            .plot()?;
-    }
-
-    legend(&legend_area, series, paper)?;
-    Ok(())
+    area.draw(&Text::new(content.as_ref(), at, style)).plot()
 }
 
-/// The key: colours are scenes, lines and markers are configurations.
-fn legend<DB: DrawingBackend>(
+/// Draws a line through `points` (pixels of `area`).
+pub(crate) fn path<DB: DrawingBackend>(
     area: &DrawingArea<DB, Shift>,
-    series: &[ChartSeries],
-    paper: &[PaperPoint],
+    points: impl Into<Vec<(i32, i32)>>,
+    style: impl Into<ShapeStyle>,
 ) -> Result<()> {
-    let heading = (FAMILY, 18).into_font().style(FontStyle::Bold);
-    let text = (FAMILY, 15).into_font();
-    let (x0, sample_w, text_x) = (10, 46, 68);
-    let mut y = 30;
-    let mut cases: Vec<usize> = series.iter().map(|s| s.case_index).collect();
-    cases.extend(paper.iter().filter_map(|p| p.case_index));
-    cases.sort_unstable();
-    cases.dedup();
-    let mut configs: Vec<(ConfigName, String)> = Vec::new();
-    for s in series {
-        if !configs.iter().any(|(c, _)| *c == s.config) {
-            let label = s
-                .label
-                .split_once(", ")
-                .map_or(s.label.as_str(), |(_, l)| l);
-            configs.push((s.config, label.to_owned()));
-        }
-    }
-    configs.sort_by_key(|(c, _)| *c as usize);
+    area.draw(&PathElement::new(points, style)).plot()
+}
 
-    area.draw(&Text::new("Scene (colour)", (x0, y), heading.clone()))
-        .plot()?;
-    y += 30;
-    for &c in &cases {
-        let color = case_color(c);
-        area.draw(&PathElement::new(
-            [(x0, y + 8), (x0 + sample_w, y + 8)],
-            color.stroke_width(4),
-        ))
-        .plot()?;
-        area.draw(&Text::new(
-            CASE_NAMES.get(c).copied().unwrap_or("scene"),
-            (text_x, y),
-            text.clone(),
-        ))
-        .plot()?;
-        y += 26;
-    }
-    y += 14;
-    area.draw(&Text::new(
-        "Configuration (line, marker)",
-        (x0, y),
-        heading.clone(),
-    ))
-    .plot()?;
-    y += 30;
-    let grey = RGBColor(60, 60, 60);
-    for (config, label) in &configs {
-        let (a, b, mid) = (
-            (x0, y + 8),
-            (x0 + sample_w, y + 8),
-            (x0 + sample_w / 2, y + 8),
-        );
-        match config {
-            ConfigName::AllPairs => {
-                for k in 0..3 {
-                    let s = x0 + k * 17;
-                    area.draw(&PathElement::new(
-                        [(s, y + 8), (s + 10, y + 8)],
-                        grey.stroke_width(2),
-                    ))
-                    .plot()?;
-                }
-                area.draw(&TriangleMarker::new(mid, 7, grey.filled()))
-                    .plot()?;
-            }
-            ConfigName::Grid1 => {
-                area.draw(&PathElement::new([a, b], grey.stroke_width(2)))
-                    .plot()?;
-                area.draw(&Circle::new(mid, 5, WHITE.filled())).plot()?;
-                area.draw(&Circle::new(mid, 5, grey.stroke_width(2)))
-                    .plot()?;
-            }
-            ConfigName::GridAll => {
-                area.draw(&PathElement::new([a, b], grey.stroke_width(4)))
-                    .plot()?;
-                area.draw(&Circle::new(mid, 5, grey.filled())).plot()?;
-            }
+/// A legend drawn downwards on `area`: bold headings, entries (a sample left of one or more
+/// lines of text) and gaps; `y` is the top of the next item.
+pub(crate) struct Legend<'a, DB: DrawingBackend> {
+    area: &'a DrawingArea<DB, Shift>,
+    /// Where the next item starts.
+    pub y: i32,
+    /// Height of a heading and of an entry's last line.
+    steps: (i32, i32),
+}
+
+impl<'a, DB: DrawingBackend> Legend<'a, DB> {
+    /// Left edge of the samples and of the text beside them.
+    const SAMPLE_X: i32 = 10;
+    const TEXT_X: i32 = 68;
+
+    /// A legend starting at `y`; a heading takes `heading_step` pixels, an entry `entry_step`.
+    pub fn new(
+        area: &'a DrawingArea<DB, Shift>,
+        y: i32,
+        (heading_step, entry_step): (i32, i32),
+    ) -> Self {
+        Self {
+            area,
+            y,
+            steps: (heading_step, entry_step),
         }
-        area.draw(&Text::new(label.clone(), (text_x, y), text.clone()))
-            .plot()?;
-        y += 26;
     }
-    y += 14;
-    area.draw(&Text::new("Reference", (x0, y), heading))
-        .plot()?;
-    y += 30;
+
+    /// A bold heading.
+    pub fn heading(&mut self, title: &str) -> Result<()> {
+        let font = (FAMILY, 18).into_font().style(FontStyle::Bold);
+        text(self.area, title, (Self::SAMPLE_X, self.y), font)?;
+        self.y += self.steps.0;
+        Ok(())
+    }
+
+    /// `sample` drawn given the left end of its middle line, then `lines` of text (20 px apart).
+    pub fn entry(
+        &mut self,
+        lines: &[&str],
+        sample: impl FnOnce(&DrawingArea<DB, Shift>, (i32, i32)) -> Result<()>,
+    ) -> Result<()> {
+        sample(self.area, (Self::SAMPLE_X, self.y + 8))?;
+        for (k, line) in lines.iter().enumerate() {
+            if k > 0 {
+                self.y += 20;
+            }
+            text(self.area, line, (Self::TEXT_X, self.y), (FAMILY, 15))?;
+        }
+        self.y += self.steps.1;
+        Ok(())
+    }
+
+    /// Empty space.
+    pub fn gap(&mut self, pixels: i32) {
+        self.y += pixels;
+    }
+}
+
+/// A legend's sample of a dashed line: three dashes from `(x, y)`.
+pub(crate) fn legend_dashes<DB: DrawingBackend>(
+    area: &DrawingArea<DB, Shift>,
+    (x, y): (i32, i32),
+    style: ShapeStyle,
+) -> Result<()> {
     for k in 0..3 {
-        let s = x0 + k * 17;
-        area.draw(&PathElement::new(
-            [(s, y + 8), (s + 10, y + 8)],
-            REF_COLOR.stroke_width(2),
-        ))
-        .plot()?;
-    }
-    area.draw(&Text::new("30 FPS (real time)", (text_x, y), text.clone()))
-        .plot()?;
-    y += 26;
-    let square = |area: &DrawingArea<DB, Shift>, y: i32, color: RGBColor| -> Result<()> {
-        let c = (x0 + sample_w / 2, y + 8);
-        area.draw(&Rectangle::new(
-            [(c.0 - 7, c.1 - 7), (c.0 + 7, c.1 + 7)],
-            color.filled(),
-        ))
-        .plot()?;
-        area.draw(&Rectangle::new(
-            [(c.0 - 7, c.1 - 7), (c.0 + 7, c.1 + 7)],
-            BLACK.stroke_width(1),
-        ))
-        .plot()
-    };
-    if let Some(p) = paper.iter().find(|p| p.case_index.is_some()) {
-        square(area, y, case_color(p.case_index.unwrap_or(0)))?;
-        area.draw(&Text::new(
-            "seed paper (Unity, C#): min FPS",
-            (text_x, y),
-            text.clone(),
-        ))
-        .plot()?;
-        y += 20;
-        area.draw(&Text::new(
-            "at 1000 particles, per case",
-            (text_x, y),
-            text.clone(),
-        ))
-        .plot()?;
-        y += 26;
-    }
-    if paper.iter().any(|p| p.case_index.is_none()) {
-        square(area, y, BLACK)?;
-        area.draw(&Text::new(
-            "seed paper: real time below",
-            (text_x, y),
-            text.clone(),
-        ))
-        .plot()?;
-        y += 20;
-        area.draw(&Text::new("about 700 particles", (text_x, y), text.clone()))
+        let s = x + k * 17;
+        area.draw(&PathElement::new([(s, y), (s + 10, y)], style))
             .plot()?;
-        y += 26;
-    }
-    if series.iter().any(|s| s.points.iter().any(|p| p.2)) {
-        area.draw(&Cross::new(
-            (x0 + sample_w / 2, y + 8),
-            8,
-            BLACK.stroke_width(2),
-        ))
-        .plot()?;
-        area.draw(&Text::new(
-            "blew up (timed from restarts)",
-            (text_x, y),
-            text,
-        ))
-        .plot()?;
     }
     Ok(())
 }

@@ -2,12 +2,11 @@
 //! parameter down, each cell coloured by its outcome, with the textbook bound and the measured
 //! edge of every row drawn over the cells. SVG and PNG with the bundled font.
 
-use crate::chart::{self, FAMILY};
+use crate::chart::{self, Chart, FAMILY, Panels};
 use anyhow::Result;
 use plotters::coord::Shift;
 use plotters::prelude::*;
 use plotters::style::FontStyle;
-use std::path::Path;
 
 // Layout (pixels) and colours.
 const WIDTH: u32 = 1400;
@@ -94,17 +93,16 @@ impl Panel {
 
 chart::plot_result!("heat map");
 
-/// Draws the panels, stacked, to `svg` and `png`.
-pub fn draw(svg: &Path, png: &Path, title: &str, caption: &str, panels: &[Panel]) -> Result<()> {
-    let height = HEADER + LEGEND + panels.iter().map(|p| p.height() as u32 + 20).sum::<u32>();
-    chart::save_svg_png(
-        svg,
-        png,
-        (WIDTH, height),
-        "heat map",
-        |root| render(root, title, caption, panels),
-        |root| render(root, title, caption, panels),
-    )
+/// The maps stacked under the title.
+impl Chart for Panels<'_, Panel> {
+    const WHAT: &'static str = "heat map";
+    fn size(&self) -> (u32, u32) {
+        let panels = self.panels.iter().map(|p| p.height() as u32 + 20);
+        (WIDTH, HEADER + LEGEND + panels.sum::<u32>())
+    }
+    fn render<DB: DrawingBackend>(&self, root: &DrawingArea<DB, Shift>) -> Result<()> {
+        render(root, self.title, self.caption, self.panels)
+    }
 }
 
 /// Fractional column position of a time step: linear in log Δt between column centres,
@@ -152,8 +150,7 @@ fn render_panel<DB: DrawingBackend>(
     let bold = (FAMILY, 19).into_font().style(FontStyle::Bold);
     let text = (FAMILY, 15).into_font();
     let small = (FAMILY, 12).into_font().color(&RGBColor(60, 60, 60));
-    root.draw(&Text::new(p.title.clone(), (30, top + 8), bold))
-        .plot()?;
+    chart::text(root, p.title.clone(), (30, top + 8), bold)?;
     let grid_top = top + PANEL_TITLE;
     let ncols = p.columns.len().max(1) as i32;
     let cell_w = (WIDTH as i32 - LEFT - RIGHT) / ncols;
@@ -161,12 +158,12 @@ fn render_panel<DB: DrawingBackend>(
     let y_of = |row: usize| grid_top + row as i32 * ROW_HEIGHT;
 
     for (r, label) in p.rows.iter().enumerate() {
-        root.draw(&Text::new(
+        chart::text(
+            root,
             label.clone(),
             (20, y_of(r) + ROW_HEIGHT / 2 - 8),
             (FAMILY, 14).into_font(),
-        ))
-        .plot()?;
+        )?;
     }
     for c in &p.cells {
         let (x0, y0) = (x_of(c.col as f64), y_of(c.row));
@@ -176,62 +173,48 @@ fn render_panel<DB: DrawingBackend>(
             c.class.color().filled(),
         ))
         .plot()?;
-        root.draw(&Text::new(c.text.clone(), (x0 + 6, y0 + 7), text.clone()))
-            .plot()?;
+        chart::text(root, c.text.clone(), (x0 + 6, y0 + 7), text.clone())?;
         if !c.detail.is_empty() {
-            root.draw(&Text::new(
-                c.detail.clone(),
-                (x0 + 6, y0 + 29),
-                small.clone(),
-            ))
-            .plot()?;
+            chart::text(root, c.detail.clone(), (x0 + 6, y0 + 29), small.clone())?;
         }
     }
     // Grid lines.
     let grid = RGBColor(255, 255, 255).stroke_width(2);
     for col in 0..=ncols {
         let x = LEFT + col * cell_w;
-        root.draw(&PathElement::new(
-            [(x, grid_top), (x, y_of(p.rows.len()))],
-            grid,
-        ))
-        .plot()?;
+        chart::path(root, [(x, grid_top), (x, y_of(p.rows.len()))], grid)?;
     }
     for r in 0..=p.rows.len() {
-        root.draw(&PathElement::new(
+        chart::path(
+            root,
             [(LEFT, y_of(r)), (LEFT + ncols * cell_w, y_of(r))],
             grid,
-        ))
-        .plot()?;
+        )?;
     }
     // Column labels and axis title.
     let bottom = y_of(p.rows.len());
     for (col, dt) in p.columns.iter().enumerate() {
         let label = format!("{}", (dt * 1e4).round() / 1e4);
-        root.draw(&Text::new(
+        chart::text(
+            root,
             label,
             (x_of(col as f64 + 0.5) - 8, bottom + 8),
             text.clone(),
-        ))
-        .plot()?;
+        )?;
     }
-    root.draw(&Text::new(
-        "time step (ms)".to_owned(),
+    chart::text(
+        root,
+        "time step (ms)",
         (LEFT + ncols * cell_w / 2 - 50, bottom + 32),
         (FAMILY, 16).into_font(),
-    ))
-    .plot()?;
+    )?;
     // Textbook bound: a black dashed line across each row; measured edge: a blue bar.
     for &(row, bound) in &p.bounds {
         let x = x_of(column_position(&p.columns, bound));
         let (y0, y1) = (y_of(row) + 2, y_of(row) + ROW_HEIGHT - 2);
         let mut y = y0;
         while y < y1 {
-            root.draw(&PathElement::new(
-                [(x, y), (x, (y + 6).min(y1))],
-                BOUND.stroke_width(3),
-            ))
-            .plot()?;
+            chart::path(root, [(x, y), (x, (y + 6).min(y1))], BOUND.stroke_width(3))?;
             y += 10;
         }
     }
@@ -242,17 +225,13 @@ fn render_panel<DB: DrawingBackend>(
         );
         let xm = x_of(column_position(&p.columns, (held * blew).sqrt()));
         let (y0, y1) = (y_of(row) + 6, y_of(row) + ROW_HEIGHT - 6);
-        root.draw(&PathElement::new(
-            [(xm, y0), (xm, y1)],
-            EDGE.stroke_width(4),
-        ))
-        .plot()?;
+        chart::path(root, [(xm, y0), (xm, y1)], EDGE.stroke_width(4))?;
         let ym = (y0 + y1) / 2;
-        root.draw(&PathElement::new(
+        chart::path(
+            root,
             [(xa.min(xm - 4), ym), (xb.max(xm + 4), ym)],
             EDGE.stroke_width(2),
-        ))
-        .plot()?;
+        )?;
     }
     Ok(())
 }
@@ -280,8 +259,7 @@ fn legend<DB: DrawingBackend>(
             class.color().filled(),
         ))
         .plot()?;
-        root.draw(&Text::new(label.to_owned(), (x + 36, y + 2), text.clone()))
-            .plot()?;
+        chart::text(root, label, (x + 36, y + 2), text.clone())?;
         x += 330;
     }
     let y2 = y + 32;
@@ -289,30 +267,30 @@ fn legend<DB: DrawingBackend>(
     let mut labels: Vec<String> = panels.iter().map(|p| p.bound_label.clone()).collect();
     labels.dedup();
     for k in 0..3 {
-        root.draw(&PathElement::new(
+        chart::path(
+            root,
             [(x + 5, y2 - 2 + k * 8), (x + 5, y2 + 4 + k * 8)],
             BOUND.stroke_width(3),
-        ))
-        .plot()?;
+        )?;
     }
-    root.draw(&Text::new(
+    chart::text(
+        root,
         format!("textbook bound: {}", labels.join("; ")),
         (x + 20, y2 + 2),
         text.clone(),
-    ))
-    .plot()?;
+    )?;
     x += 600;
-    root.draw(&PathElement::new(
+    chart::path(
+        root,
         [(x + 5, y2 - 2), (x + 5, y2 + 20)],
         EDGE.stroke_width(4),
-    ))
-    .plot()?;
-    root.draw(&Text::new(
-        "measured edge (bisection: held .. failed)".to_owned(),
+    )?;
+    chart::text(
+        root,
+        "measured edge (bisection: held .. failed)",
         (x + 20, y2 + 2),
         text,
-    ))
-    .plot()?;
+    )?;
     Ok(())
 }
 

@@ -2,12 +2,14 @@
 //! (the alias in `.cargo/config.toml` builds this package in release mode).
 //!
 //! One module per task: add a variant to [`Task`] and a module with an `Args` struct and a
-//! `run` function.
+//! `run` function, built on the shared experiment harness (`harness.rs`: the session, the
+//! repeats, the tables, the CSV/JSON and charts; `chart.rs`: what every chart shares).
 
 mod accuracy;
 mod bench_peers;
 mod bench_sweep;
 mod chart;
+mod fps_chart;
 mod harness;
 mod heat_map;
 mod machine;
@@ -15,9 +17,7 @@ mod pareto_chart;
 mod stability;
 mod validate;
 
-use anyhow::Context;
 use clap::{Parser, Subcommand};
-use std::path::{Path, PathBuf};
 
 /// Project tasks for the sph workspace.
 #[derive(Parser, Debug)]
@@ -59,40 +59,4 @@ fn main() -> anyhow::Result<()> {
         Task::Accuracy(args) => accuracy::run(args),
         Task::Validate(args) => validate::run(args),
     }
-}
-
-/// The workspace root (xtask lives one level below it).
-pub fn workspace_root() -> PathBuf {
-    let manifest = PathBuf::from(env!("CARGO_MANIFEST_DIR"));
-    manifest.parent().map(PathBuf::from).unwrap_or(manifest)
-}
-
-/// A task's output folder, created: `--out`, or `default` (relative to the workspace root).
-pub fn output_folder(out: Option<&Path>, default: &str) -> anyhow::Result<PathBuf> {
-    let out = out.map_or_else(|| workspace_root().join(default), Path::to_path_buf);
-    std::fs::create_dir_all(&out).with_context(|| format!("creating {}", out.display()))?;
-    Ok(out)
-}
-
-/// A rayon pool of `threads` threads for a task's runs.
-pub fn thread_pool(threads: usize) -> anyhow::Result<rayon::ThreadPool> {
-    rayon::ThreadPoolBuilder::new()
-        .num_threads(threads)
-        .build()
-        .context("building the thread pool")
-}
-
-/// The command line as a person would type it, for captions and reports.
-pub fn command_line() -> String {
-    let args: Vec<String> = std::env::args().skip(1).collect();
-    let mut line = String::from("cargo xtask");
-    for a in args {
-        line.push(' ');
-        if a.is_empty() || a.contains(char::is_whitespace) {
-            line.push_str(&format!("'{a}'"));
-        } else {
-            line.push_str(&a);
-        }
-    }
-    line
 }

@@ -3,12 +3,11 @@
 //! (the points no other point beats on both axes) drawn as a black staircase with ringed points.
 //! SVG and PNG with the bundled font.
 
-use crate::chart::{self, FAMILY, decade_points};
+use crate::chart::{self, Chart, FAMILY, Panels, decade_points};
 use anyhow::Result;
 use plotters::coord::Shift;
 use plotters::prelude::*;
 use plotters::style::FontStyle;
-use std::path::Path;
 
 // Layout (pixels) and the series colours: the methods in the order of `Method::ALL`, then the
 // peers.
@@ -63,26 +62,16 @@ pub struct ScatterPanel {
 
 chart::plot_result!("scatter chart");
 
-/// Draws the panels side by side to `svg` and `png`.
-pub fn draw(
-    svg: &Path,
-    png: &Path,
-    title: &str,
-    caption: &str,
-    panels: &[ScatterPanel],
-) -> Result<()> {
-    let size = (
-        (PANEL_W * panels.len().max(1) as u32).max(1200),
-        HEADER + PANEL_H + LEGEND,
-    );
-    chart::save_svg_png(
-        svg,
-        png,
-        size,
-        "scatter chart",
-        |root| render(root, title, caption, panels),
-        |root| render(root, title, caption, panels),
-    )
+/// The panels side by side under the title.
+impl Chart for Panels<'_, ScatterPanel> {
+    const WHAT: &'static str = "scatter chart";
+    fn size(&self) -> (u32, u32) {
+        let width = (PANEL_W * self.panels.len().max(1) as u32).max(1200);
+        (width, HEADER + PANEL_H + LEGEND)
+    }
+    fn render<DB: DrawingBackend>(&self, root: &DrawingArea<DB, Shift>) -> Result<()> {
+        render(root, self.title, self.caption, self.panels)
+    }
 }
 
 /// Decade ticks (1, 2, 5 × 10^k) inside a range.
@@ -277,38 +266,32 @@ fn legend<DB: DrawingBackend>(
         area.draw(&Circle::new((x + 8, y + 8), 7, color.filled()))
             .plot()?;
         let name = METHOD_NAMES.get(m).copied().unwrap_or("method");
-        area.draw(&Text::new(name.to_owned(), (x + 22, y), text.clone()))
-            .plot()?;
+        chart::text(area, name, (x + 22, y), text.clone())?;
         x += 50 + 9 * name.len() as i32;
     }
     let grey = RGBColor(80, 80, 80);
     x += 30;
     for (rank, label) in [(0, "coarse"), (1, "medium"), (2, "fine")] {
         marker(area, (x + 8, y + 8), rank, grey)?;
-        area.draw(&Text::new(label.to_owned(), (x + 22, y), text.clone()))
-            .plot()?;
+        chart::text(area, label, (x + 22, y), text.clone())?;
         x += 110;
     }
     let y2 = y + 34;
     area.draw(&Circle::new((38, y2 + 8), 11, BLACK.stroke_width(2)))
         .plot()?;
-    area.draw(&PathElement::new(
-        [(20, y2 + 8), (56, y2 + 8)],
-        BLACK.stroke_width(2),
-    ))
-    .plot()?;
-    area.draw(&Text::new(
+    chart::path(area, [(20, y2 + 8), (56, y2 + 8)], BLACK.stroke_width(2))?;
+    chart::text(
+        area,
         "Pareto front: no other point is both cheaper and more accurate (ringed; staircase). Hollow: gained > 5 % energy, kept off the front",
         (60, y2),
         text.clone(),
-    ))
-    .plot()?;
-    area.draw(&Text::new(
+    )?;
+    chart::text(
+        area,
         "resolution: dam break a/10, a/14, a/20 (1000, 2744, 8000 particles); tank 0.04 m, 0.03 m (1500, 3380); numbers: time step in ms",
         (60, y2 + 24),
         text,
-    ))
-    .plot()?;
+    )?;
     Ok(())
 }
 

@@ -27,18 +27,16 @@
 //! `summary.json` and one heat map per method (`<method>.svg`, `<method>.png`) to the output
 //! folder, and prints the maps as text.
 
-use crate::harness::csv_field;
-use crate::heat_map::{self, Class, Panel, PanelCell};
-use crate::machine::{Machine, today_utc};
-use anyhow::{Context, Result, bail};
-use indicatif::{ProgressBar, ProgressStyle};
+use crate::chart::Panels;
+use crate::harness::{Session, Table, Tally, csv_field, dedup, fixed, opt, progress_bar, round};
+use crate::heat_map::{Class, Panel, PanelCell};
+use anyhow::{Result, bail};
+use indicatif::ProgressBar;
 use rayon::prelude::*;
 use sph_scenes::{LoadedScene, Overrides};
 use sph_solver::{EquationOfState, Integrator, Method, Simulation};
 use std::fmt::Write as _;
-use std::io::IsTerminal;
 use std::path::{Path, PathBuf};
-use std::sync::atomic::{AtomicUsize, Ordering};
 use std::time::Instant;
 
 /// The scene every map runs: the paper's case 1.
@@ -279,17 +277,6 @@ pub fn plan(quick: bool, methods: &[MethodArg]) -> Vec<MapSpec> {
     maps
 }
 
-/// The items in order, repeats dropped.
-fn dedup<T: PartialEq + Copy>(items: &[T]) -> Vec<T> {
-    let mut out = Vec::new();
-    for &item in items {
-        if !out.contains(&item) {
-            out.push(item);
-        }
-    }
-    out
-}
-
 /// How a cell ended.
 #[derive(Clone, Debug, PartialEq)]
 pub enum Outcome {
@@ -446,9 +433,7 @@ struct Base {
 impl Base {
     /// Loads the scene and derives the landing speed from its initial state.
     fn load(root: &Path) -> Result<Self> {
-        let path = root.join(SCENE);
-        let scene =
-            sph_scenes::load(&path).with_context(|| format!("loading {}", path.display()))?;
+        let scene = crate::harness::load_scene(root, SCENE)?;
         let spacing = scene.spacing(&Overrides::default());
         let setup = scene.build(&Overrides::default())?;
         let floor = setup.config.container.as_ref().map_or(0.0, |c| c.min.y);
@@ -539,23 +524,15 @@ fn run_cell(
     let support = config.support_radius;
     let spacing = setup.spacing;
     let mut sim = Simulation::new(setup.config, setup.positions, setup.velocities)?;
-    let energy = |s: &sph_solver::StepStats| s.kinetic_energy + s.potential_energy;
-    let initial = energy(sim.last_stats());
+    let mut tally = Tally::new(&sim);
     let steps = (duration / dt as f64).round().max(1.0) as u64;
-    let (mut ok, mut error_sum, mut error_peak, mut max_speed, mut gain, mut iterations) =
-        (0u64, 0.0f64, 0.0f32, 0.0f32, 0.0f64, 0.0f64);
     let mut gained: Option<(u64, f64)> = None;
     let mut blow_up = None;
     for _ in 0..steps {
         match sim.step() {
             Ok(s) => {
-                ok += 1;
-                error_sum += s.density_error_mean as f64;
-                error_peak = error_peak.max(s.density_error_mean);
-                max_speed = max_speed.max(s.max_speed);
-                gain = gain.max((energy(&s) - initial) / initial.abs().max(f64::MIN_POSITIVE));
-                iterations += s.solver_iterations as f64;
-                if gain > ENERGY_GAIN_LIMIT && gained.is_none() {
+                tally.add(&s);
+                if tally.energy_gain > ENERGY_GAIN_LIMIT && gained.is_none() {
                     gained = Some((s.step, s.time));
                 }
             }
@@ -576,7 +553,7 @@ fn run_cell(
             }
         }
     }
-    let density_error_mean = if ok > 0 { error_sum / ok as f64 } else { 0.0 };
+    let density_error_mean = tally.mean_density_error();
     let outcome = match (blow_up, gained) {
         (Some(b), _) => b,
         (None, Some((step, time))) => Outcome::GainsEnergy { step, time },
@@ -598,12 +575,12 @@ fn run_cell(
         pbf_iterations,
         outcome,
         energy_gain_time: gained.map(|(_, t)| t),
-        steps: ok,
+        steps: tally.steps,
         density_error_mean,
-        density_error_peak: error_peak,
-        max_speed,
-        energy_gain: gain,
-        mean_iterations: if ok > 0 { iterations / ok as f64 } else { 0.0 },
+        density_error_peak: tally.density_error_peak,
+        max_speed: tally.max_speed,
+        energy_gain: tally.energy_gain,
+        mean_iterations: tally.mean_iterations(),
         wall_s: started.elapsed().as_secs_f64(),
     })
 }
@@ -663,12 +640,10 @@ fn run_jobs(
         n * h.powi(3) * duration / dt as f64
     };
     jobs.sort_by(|a, b| cost(b).total_cmp(&cost(a)));
-    let done = AtomicUsize::new(0);
     jobs.par_iter()
         .with_max_len(1)
         .map(|&(m, r, dt)| {
             let cell = run_cell(base, &maps[m], (m, r), dt, duration, false)?;
-            done.fetch_add(1, Ordering::Relaxed);
             progress.inc(1);
             Ok(cell)
         })
@@ -703,8 +678,7 @@ fn bisect(
 
 /// Runs `cargo xtask stability`.
 pub fn run(args: Args) -> Result<()> {
-    let root = crate::workspace_root();
-    let out = crate::output_folder(args.out.as_deref(), "target/stability")?;
+    let session = Session::start(args.out.as_deref(), "target/stability", 0.0)?;
     let duration = args
         .duration
         .unwrap_or(if args.quick { 1.0 } else { DURATION_S });
@@ -712,14 +686,10 @@ pub fn run(args: Args) -> Result<()> {
         bail!("--duration must be positive, got {duration}");
     }
     let refine = args.refine.unwrap_or(if args.quick { 0 } else { 5 });
-    let machine = Machine::probe();
-    let threads = args.threads.unwrap_or(machine.cores).max(1);
-    let pool = crate::thread_pool(threads)?;
-    let base = Base::load(&root)?;
+    let threads = session.threads(args.threads);
+    let pool = crate::harness::thread_pool(threads)?;
+    let base = Base::load(&session.root)?;
     let maps = plan(args.quick, &args.methods);
-    let command = crate::command_line();
-    let date = today_utc();
-    let started = Instant::now();
 
     let jobs: Vec<(usize, usize, f32)> = maps
         .iter()
@@ -728,15 +698,7 @@ pub fn run(args: Args) -> Result<()> {
             (0..spec.rows.len()).flat_map(move |r| spec.dts.iter().map(move |&dt| (m, r, dt)))
         })
         .collect();
-    let progress = if std::io::stderr().is_terminal() {
-        ProgressBar::new(jobs.len() as u64)
-    } else {
-        ProgressBar::hidden()
-    };
-    progress.set_style(
-        ProgressStyle::with_template("{elapsed_precise} [{bar:40}] {pos}/{len} runs")
-            .unwrap_or_else(|_| ProgressStyle::default_bar()),
-    );
+    let progress = progress_bar(jobs.len(), "{elapsed_precise} [{bar:40}] {pos}/{len} runs");
     eprintln!(
         "stability: {} maps, {} cells of {duration} s on {SCENE}, {threads} threads",
         maps.len(),
@@ -817,43 +779,36 @@ pub fn run(args: Args) -> Result<()> {
             .cmp(&(b.map, b.row, b.refinement))
             .then(a.dt.total_cmp(&b.dt))
     });
-    let wall = started.elapsed().as_secs_f64();
+    let wall = session.wall_s();
 
-    let csv = out.join("cells.csv");
-    std::fs::write(&csv, cells_csv(&maps, &cells))
-        .with_context(|| format!("writing {}", csv.display()))?;
-    let edges_path = out.join("edges.csv");
-    std::fs::write(&edges_path, edges_csv(&maps, &edges))
-        .with_context(|| format!("writing {}", edges_path.display()))?;
-
-    let caption = format!(
-        "{SCENE}, {duration} s per cell; {}; {command}; {date}",
-        machine.describe()
-    );
-    let mut charts = Vec::new();
-    for chart in dedup(&maps.iter().map(|m| m.chart).collect::<Vec<_>>()) {
+    let csv = session.write("cells.csv", &cells_csv(&maps).csv(&cells))?;
+    let edges_path = session.write("edges.csv", &edges_csv(&maps).csv(&edges))?;
+    let caption = format!("{SCENE}, {duration} s per cell; {}", session.caption());
+    let charts = dedup(&maps.iter().map(|m| m.chart).collect::<Vec<_>>());
+    for &chart in &charts {
         let panels: Vec<Panel> = maps
             .iter()
             .enumerate()
             .filter(|(_, m)| m.chart == chart)
             .map(|(m, spec)| panel(m, spec, &cells, &edges))
             .collect();
-        let svg = out.join(format!("{chart}.svg"));
-        let png = out.join(format!("{chart}.png"));
         let title = format!(
             "Stability map, {}: stable, inaccurate (mean compression > {} %), gains energy or blows up",
             chart.to_uppercase(),
             INACCURATE_FACTOR * 0.1
         );
-        heat_map::draw(&svg, &png, &title, &caption, &panels)?;
-        charts.push(png);
+        let (title, caption, panels) = (&title, &caption, &panels);
+        session.draw(
+            chart,
+            &Panels {
+                title,
+                caption,
+                panels,
+            },
+        )?;
     }
-    let summary = summary_json(
-        &maps, &cells, &edges, &command, &date, &machine, wall, duration,
-    );
-    let json = out.join("summary.json");
-    std::fs::write(&json, serde_json::to_string_pretty(&summary)? + "\n")
-        .with_context(|| format!("writing {}", json.display()))?;
+    let summary = summary_json(&maps, &cells, &edges, &session, wall, duration);
+    let json = session.write_json("summary.json", &summary)?;
 
     print!("{}", text_maps(&maps, &cells, &edges));
     println!(
@@ -863,7 +818,7 @@ pub fn run(args: Args) -> Result<()> {
         edges_path.display(),
         json.display(),
         charts.len(),
-        out.display()
+        session.out.display()
     );
     Ok(())
 }
@@ -951,84 +906,67 @@ fn panel(m: usize, spec: &MapSpec, cells: &[Cell], edges: &[Edge]) -> Panel {
     }
 }
 
-/// An optional value as text, empty when absent.
-fn opt<T: std::fmt::Display>(v: Option<T>) -> String {
-    v.map(|v| v.to_string()).unwrap_or_default()
+/// A table of rows of the maps (a cell or an edge, `at` gives its map and row) that starts with
+/// the row's columns, which both CSVs share.
+fn row_columns<'a, T>(at: impl Fn(&T) -> (&'a MapSpec, &'a Row) + Copy + 'a) -> Table<'a, T> {
+    Table::new()
+        .col("map", move |x| at(x).0.key.clone())
+        .col("method", move |x| at(x).0.method.name().to_owned())
+        .col("integrator", move |x| at(x).0.integrator.name().to_owned())
+        .col("row", move |x| {
+            let (spec, row) = at(x);
+            csv_field(&row.label(spec.method))
+        })
+        .col("stiffness", move |x| {
+            at(x).1.stiffness.unwrap_or(2000.0).to_string()
+        })
+        .col("particles_per_edge", move |x| at(x).1.edge.to_string())
+        .col("h_over_spacing_set", move |x| opt(at(x).1.h_over_spacing))
+        .col("pbf_iterations_set", move |x| opt(at(x).1.pbf_iterations))
 }
 
-/// The row columns shared by both CSVs.
-const ROW_COLUMNS: &str =
-    "map,method,integrator,row,stiffness,particles_per_edge,h_over_spacing_set,pbf_iterations_set";
-
-/// The [`ROW_COLUMNS`] fields of a row.
-fn row_fields(spec: &MapSpec, row: &Row) -> String {
-    format!(
-        "{},{},{},{},{},{},{},{}",
-        spec.key,
-        spec.method.name(),
-        spec.integrator.name(),
-        csv_field(&row.label(spec.method)),
-        row.stiffness.unwrap_or(2000.0),
-        row.edge,
-        opt(row.h_over_spacing),
-        opt(row.pbf_iterations),
-    )
-}
-
-/// Every run as CSV.
-fn cells_csv(maps: &[MapSpec], cells: &[Cell]) -> String {
-    let mut s = format!(
-        "{ROW_COLUMNS},dt_ms,refinement,particles,spacing,support_radius,sound_speed,\
-         pbf_iterations,outcome,blow_up_step,blow_up_time_s,blow_up_kind,blow_up_cause,\
-         energy_gain_time_s,steps_ok,density_error_mean,density_error_peak,max_speed,speed_limit,\
-         energy_gain,mean_iterations,wall_s\n",
-    );
-    for c in cells {
-        let spec = &maps[c.map];
-        let (step, time, kind, cause) = match &c.outcome {
-            Outcome::BlownUp {
-                step,
-                time,
-                kind,
-                cause,
-            } => (
-                step.to_string(),
-                format!("{time:.4}"),
-                kind.to_string(),
-                cause.clone(),
-            ),
-            _ => Default::default(),
-        };
-        let _ = writeln!(
-            s,
-            "{},{},{},{},{},{},{:.3},{},{},{},{},{},{},{},{},{:.6},{:.6},{:.4},{:.2},{:.5},{:.2},{:.3}",
-            row_fields(spec, &spec.rows[c.row]),
-            ms_label(c.dt),
-            c.refinement,
-            c.particles,
-            c.spacing,
-            c.support,
-            c.sound_speed,
-            c.pbf_iterations,
-            c.outcome.name(),
+/// The columns of `cells.csv`: every run.
+fn cells_csv(maps: &[MapSpec]) -> Table<'_, Cell> {
+    let blow_up = |c: &Cell| match &c.outcome {
+        Outcome::BlownUp {
             step,
             time,
             kind,
-            csv_field(&cause),
-            c.energy_gain_time
-                .map(|t| format!("{t:.4}"))
-                .unwrap_or_default(),
-            c.steps,
-            c.density_error_mean,
-            c.density_error_peak,
-            c.max_speed,
-            c.speed_limit,
-            c.energy_gain,
-            c.mean_iterations,
-            c.wall_s,
-        );
-    }
-    s
+            cause,
+        } => [
+            step.to_string(),
+            fixed(*time, 4),
+            kind.to_string(),
+            csv_field(cause),
+        ],
+        _ => Default::default(),
+    };
+    row_columns(|c: &Cell| (&maps[c.map], &maps[c.map].rows[c.row]))
+        .col("dt_ms", |c| ms_label(c.dt))
+        .col("refinement", |c| c.refinement.to_string())
+        .col("particles", |c| c.particles.to_string())
+        .col("spacing", |c| c.spacing.to_string())
+        .col("support_radius", |c| c.support.to_string())
+        .col("sound_speed", |c| fixed(f64::from(c.sound_speed), 3))
+        .col("pbf_iterations", |c| c.pbf_iterations.to_string())
+        .col("outcome", |c| c.outcome.name().to_owned())
+        .col("blow_up_step", move |c| blow_up(c)[0].clone())
+        .col("blow_up_time_s", move |c| blow_up(c)[1].clone())
+        .col("blow_up_kind", move |c| blow_up(c)[2].clone())
+        .col("blow_up_cause", move |c| blow_up(c)[3].clone())
+        .col("energy_gain_time_s", |c| {
+            c.energy_gain_time.map(|t| fixed(t, 4)).unwrap_or_default()
+        })
+        .col("steps_ok", |c| c.steps.to_string())
+        .col("density_error_mean", |c| fixed(c.density_error_mean, 6))
+        .col("density_error_peak", |c| {
+            fixed(f64::from(c.density_error_peak), 6)
+        })
+        .col("max_speed", |c| fixed(f64::from(c.max_speed), 4))
+        .col("speed_limit", |c| fixed(f64::from(c.speed_limit), 2))
+        .col("energy_gain", |c| fixed(c.energy_gain, 5))
+        .col("mean_iterations", |c| fixed(c.mean_iterations, 2))
+        .col("wall_s", |c| fixed(c.wall_s, 3))
 }
 
 /// The CSV and JSON name of an edge kind.
@@ -1040,46 +978,39 @@ fn edge_kind(kind: EdgeKind) -> &'static str {
     }
 }
 
-/// Every row's edge as CSV.
-fn edges_csv(maps: &[MapSpec], edges: &[Edge]) -> String {
-    let mut s = format!(
-        "{ROW_COLUMNS},edge,held_dt_ms,failed_dt_ms,middle_dt_ms,bound,bound_dt_ms,middle_over_bound,non_monotone,lower_edge_failed_dt_ms,lower_edge_held_dt_ms\n",
-    );
-    for e in edges {
-        let spec = &maps[e.map];
-        let f = |v: Option<f64>| v.map(|v| format!("{v:.4}")).unwrap_or_default();
-        let _ = writeln!(
-            s,
-            "{},{},{},{},{},{},{:.4},{},{},{},{}",
-            row_fields(spec, &spec.rows[e.row]),
-            edge_kind(e.kind),
-            f(e.held.map(|v| v as f64 * 1e3)),
-            f(e.blew.map(|v| v as f64 * 1e3)),
-            f(e.middle().map(|v| v * 1e3)),
-            csv_field(e.bound_name),
-            e.bound * 1e3,
-            f(e.middle().map(|v| v / e.bound)),
-            e.non_monotone,
-            f(e.lower.map(|(failed, _)| failed as f64 * 1e3)),
-            f(e.lower.map(|(_, held)| held as f64 * 1e3)),
-        );
-    }
-    s
+/// The columns of `edges.csv`: every row's edge.
+fn edges_csv(maps: &[MapSpec]) -> Table<'_, Edge> {
+    let ms = |v: Option<f32>| opt_ms(v.map(|v| v as f64 * 1e3));
+    row_columns(|e: &Edge| (&maps[e.map], &maps[e.map].rows[e.row]))
+        .col("edge", |e| edge_kind(e.kind).to_owned())
+        .col("held_dt_ms", move |e| ms(e.held))
+        .col("failed_dt_ms", move |e| ms(e.blew))
+        .col("middle_dt_ms", |e| opt_ms(e.middle().map(|v| v * 1e3)))
+        .col("bound", |e| csv_field(e.bound_name))
+        .col("bound_dt_ms", |e| fixed(e.bound * 1e3, 4))
+        .col("middle_over_bound", |e| {
+            opt_ms(e.middle().map(|v| v / e.bound))
+        })
+        .col("non_monotone", |e| e.non_monotone.to_string())
+        .col("lower_edge_failed_dt_ms", move |e| ms(e.lower.map(|l| l.0)))
+        .col("lower_edge_held_dt_ms", move |e| ms(e.lower.map(|l| l.1)))
 }
 
-#[allow(clippy::too_many_arguments)]
+/// An edge's figure with 4 decimals, empty when absent.
+fn opt_ms(v: Option<f64>) -> String {
+    crate::harness::opt_fixed(v, 4)
+}
+
 fn summary_json(
     maps: &[MapSpec],
     cells: &[Cell],
     edges: &[Edge],
-    command: &str,
-    date: &str,
-    machine: &Machine,
+    session: &Session,
     wall: f64,
     duration: f64,
 ) -> serde_json::Value {
     use serde_json::json;
-    let round = |v: f64| (v * 1e4).round() / 1e4;
+    let round = |v: f64| round(v, 4);
     let edges_json: Vec<serde_json::Value> = edges
         .iter()
         .map(|e| {
@@ -1100,10 +1031,7 @@ fn summary_json(
         })
         .collect();
     let count = |name: &str| cells.iter().filter(|c| c.outcome.name() == name).count();
-    json!({
-        "command": command,
-        "date": date,
-        "machine": { "cores": machine.cores, "cpu": machine.cpu },
+    session.summary(json!({
         "scene": SCENE,
         "duration_s": duration,
         "inaccurate_above_mean_compression": INACCURATE_FACTOR as f64 * 0.001,
@@ -1115,7 +1043,7 @@ fn summary_json(
         "gains_energy": count("gains_energy"),
         "blown_up": count("blown_up"),
         "edges": edges_json,
-    })
+    }))
 }
 
 /// The maps as text: one letter per cell and the edges.

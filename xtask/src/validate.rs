@@ -13,8 +13,8 @@
 //! - `results.csv`, `results.json`, `summary.md`: one row per run, the targets and the verdicts.
 //! - `heights.svg/png` (H1–H4) and `pressures.svg/png` (P1–P8): every run against the experiment.
 
-use crate::chart::{FAMILY, header, save_svg_png};
-use crate::machine::{Machine, today_utc};
+use crate::chart::{Chart, FAMILY, header};
+use crate::harness::{Session, Table, csv_field, opt_fixed};
 use anyhow::{Context, Result, bail};
 use plotters::coord::Shift;
 use plotters::prelude::*;
@@ -321,7 +321,7 @@ fn figures(run: &Series, experiment: &Series) -> Figures {
 }
 
 pub fn run(args: Args) -> Result<()> {
-    let root = crate::workspace_root();
+    let root = crate::harness::workspace_root();
     let (spacings, methods, duration, default_out) = if args.quick {
         (
             vec![0.05],
@@ -344,12 +344,11 @@ pub fn run(args: Args) -> Result<()> {
         .iter()
         .map(|m| method_of(m))
         .collect::<Result<_>>()?;
-    let out = crate::output_folder(args.out.as_deref(), default_out)?;
-    let threads = args
-        .threads
-        .unwrap_or_else(|| std::thread::available_parallelism().map_or(1, |n| n.get()));
+    let session = Session::start(args.out.as_deref(), default_out, 0.0)?;
+    let out = session.out.clone();
+    let threads = session.threads(args.threads);
     let experiment = experiment(&root)?;
-    let pool = crate::thread_pool(threads)?;
+    let pool = crate::harness::thread_pool(threads)?;
     let mut runs = Vec::new();
     for &method in &methods {
         for &spacing in &spacings {
@@ -382,13 +381,12 @@ pub fn run(args: Args) -> Result<()> {
         .iter()
         .map(|(r, s)| (r.clone(), figures(s, &experiment)))
         .collect();
-    let machine = Machine::probe();
-    write_tables(&out, &rows, &experiment_figures, &machine)?;
+    write_tables(&session, &rows, &experiment_figures)?;
     let caption = format!(
         "SPHERIC Test 2 (Kleefsman et al. 2005): probes of {SCENE} against the MARIN experiment (black). {}; {}. Rerun: {}",
-        machine.describe(),
-        today_utc(),
-        crate::command_line()
+        session.machine.describe(),
+        session.date,
+        session.command
     );
     let labelled: Vec<(String, &Series)> = runs.iter().map(|(r, s)| (r.label(), s)).collect();
     let charts = [
@@ -409,76 +407,74 @@ pub fn run(args: Args) -> Result<()> {
         ),
     ];
     for (file, title, columns, grid) in charts {
-        draw_panels(
-            &out.join(format!("{file}.svg")),
-            &out.join(format!("{file}.png")),
-            &Panels {
-                title,
-                caption: &caption,
-                columns: &columns,
-                grid,
-                experiment: &experiment,
-                runs: &labelled,
-            },
-        )?;
+        let chart = ProbeChart {
+            title,
+            caption: &caption,
+            columns: &columns,
+            grid,
+            experiment: &experiment,
+            runs: &labelled,
+        };
+        session.draw(file, &chart)?;
     }
     println!("wrote {}", out.display());
     Ok(())
 }
 
-fn opt(v: Option<f64>, digits: usize) -> String {
-    v.map_or(String::new(), |v| format!("{v:.digits$}"))
+/// The mean of the values present.
+fn mean(values: &[Option<f64>; 4]) -> Option<f64> {
+    let v: Vec<f64> = values.iter().flatten().copied().collect();
+    (!v.is_empty()).then(|| v.iter().sum::<f64>() / v.len() as f64)
+}
+
+/// The columns of `results.csv`: one row per run.
+fn results_csv() -> Table<'static, (RunRecord, Figures)> {
+    let mut table = Table::<(RunRecord, Figures)>::new()
+        .col("method", |(r, _)| r.method.clone())
+        .col("spacing_m", |(r, _)| r.spacing.to_string())
+        .col("particles", |(r, _)| r.particles.to_string())
+        .col("threads", |(r, _)| r.threads.to_string())
+        .col("status", |(r, _)| csv_field(&r.status))
+        .col("steps", |(r, _)| r.steps.to_string())
+        .col("wall_s", |(r, _)| format!("{:.1}", r.wall_s));
+    for (figures, name) in [(0, ""), (1, "_wire")] {
+        let rms = move |f: &Figures| {
+            if figures == 0 {
+                f.height_rms
+            } else {
+                f.wire_rms
+            }
+        };
+        for k in 0..4 {
+            let column = format!("H{}{name}_rms_m", k + 1);
+            table = table.col(column, move |(_, f)| opt_fixed(rms(f)[k], 4));
+        }
+        let column = format!("H{name}_rms_mean_m");
+        table = table.col(column, move |(_, f)| opt_fixed(mean(&rms(f)), 4));
+    }
+    table = table
+        .col("P1_arrival_s", |(_, f)| opt_fixed(f.p1_arrival, 4))
+        .col("P1_peak_Pa", |(_, f)| opt_fixed(f.p1_peak.map(|p| p.0), 0))
+        .col("P1_peak_t_s", |(_, f)| opt_fixed(f.p1_peak.map(|p| p.1), 4))
+        .col("P2_peak_Pa", |(_, f)| opt_fixed(f.p2_peak.map(|p| p.0), 0))
+        .col("P2_peak_t_s", |(_, f)| opt_fixed(f.p2_peak.map(|p| p.1), 4));
+    for k in 0..4 {
+        let column = format!("P{}_mean_ratio", k + 1);
+        table = table.col(column, move |(_, f)| opt_fixed(f.face_ratio[k], 3));
+    }
+    table
 }
 
 fn write_tables(
-    out: &Path,
+    session: &Session,
     rows: &[(RunRecord, Figures)],
     experiment: &Figures,
-    machine: &Machine,
 ) -> Result<()> {
-    let mut csv = String::from(
-        "method,spacing_m,particles,threads,status,steps,wall_s,H1_rms_m,H2_rms_m,H3_rms_m,H4_rms_m,\
-         H_rms_mean_m,H1_wire_rms_m,H2_wire_rms_m,H3_wire_rms_m,H4_wire_rms_m,H_wire_rms_mean_m,\
-         P1_arrival_s,P1_peak_Pa,P1_peak_t_s,P2_peak_Pa,P2_peak_t_s,P1_mean_ratio,P2_mean_ratio,\
-         P3_mean_ratio,P4_mean_ratio\n",
-    );
+    session.write("results.csv", &results_csv().csv(rows))?;
     let mut json = Vec::new();
-    let mean = |values: &[Option<f64>; 4]| {
-        let v: Vec<f64> = values.iter().flatten().copied().collect();
-        (!v.is_empty()).then(|| v.iter().sum::<f64>() / v.len() as f64)
-    };
     let mean_rms = |f: &Figures| mean(&f.height_rms);
     let mean_wire = |f: &Figures| mean(&f.wire_rms);
     for (r, f) in rows {
-        csv.push_str(&format!(
-            "{},{},{},{},{},{},{:.1},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{}\n",
-            r.method,
-            r.spacing,
-            r.particles,
-            r.threads,
-            crate::harness::csv_field(&r.status),
-            r.steps,
-            r.wall_s,
-            opt(f.height_rms[0], 4),
-            opt(f.height_rms[1], 4),
-            opt(f.height_rms[2], 4),
-            opt(f.height_rms[3], 4),
-            opt(mean_rms(f), 4),
-            opt(f.wire_rms[0], 4),
-            opt(f.wire_rms[1], 4),
-            opt(f.wire_rms[2], 4),
-            opt(f.wire_rms[3], 4),
-            opt(mean_wire(f), 4),
-            opt(f.p1_arrival, 4),
-            opt(f.p1_peak.map(|p| p.0), 0),
-            opt(f.p1_peak.map(|p| p.1), 4),
-            opt(f.p2_peak.map(|p| p.0), 0),
-            opt(f.p2_peak.map(|p| p.1), 4),
-            opt(f.face_ratio[0], 3),
-            opt(f.face_ratio[1], 3),
-            opt(f.face_ratio[2], 3),
-            opt(f.face_ratio[3], 3),
-        ));
         let mut record = r.to_json();
         record["height_rms_m"] = serde_json::json!(f.height_rms);
         record["wire_height_rms_m"] = serde_json::json!(f.wire_rms);
@@ -490,16 +486,13 @@ fn write_tables(
         record["p2_peak_t_s"] = serde_json::json!(f.p2_peak.map(|p| p.1));
         json.push(record);
     }
-    std::fs::write(out.join("results.csv"), csv)?;
-    std::fs::write(
-        out.join("results.json"),
-        serde_json::to_string_pretty(&serde_json::json!({
-            "machine": machine.describe(),
-            "date": today_utc(),
-            "command": crate::command_line(),
-            "runs": json,
-        }))?,
-    )?;
+    let record = serde_json::json!({
+        "machine": session.machine.describe(),
+        "date": session.date,
+        "command": session.command,
+        "runs": json,
+    });
+    session.write_json("results.json", &record)?;
 
     let (exp_arrival, exp_p1, exp_p2) = (
         experiment.p1_arrival.unwrap_or(f64::NAN),
@@ -513,9 +506,9 @@ fn write_tables(
          fluid fraction 0.5 (DualSPHysics) and as the water connected to the floor (\"wire\", as a wave probe reads it).\n\n\
          | run | particles | wall s | H1–H4 RMS (m) | mean (m, % of 0.55 m) | wire H1–H4 RMS (m) | wire mean (m, %) | P1 arrival (s, error ms) | P1 peak (kPa, error) | P2 peak (kPa, error) | P1–P4 mean 0.6–3 s / experiment | status |\n\
          |---|---|---|---|---|---|---|---|---|---|---|---|\n",
-        crate::command_line(),
-        machine.describe(),
-        today_utc(),
+        session.command,
+        session.machine.describe(),
+        session.date,
         exp_p1.0 / 1e3,
         exp_p1.1,
         exp_p2.0 / 1e3,
@@ -525,7 +518,7 @@ fn write_tables(
         let list = |values: &[Option<f64>; 4]| {
             values
                 .iter()
-                .map(|v| opt(*v, 3))
+                .map(|v| opt_fixed(*v, 3))
                 .collect::<Vec<_>>()
                 .join(" / ")
         };
@@ -559,7 +552,7 @@ fn write_tables(
             )),
             f.face_ratio
                 .iter()
-                .map(|v| opt(*v, 2))
+                .map(|v| opt_fixed(*v, 2))
                 .collect::<Vec<_>>()
                 .join(" / "),
             r.status,
@@ -594,7 +587,7 @@ fn write_tables(
             verdict(p2_ok)
         ));
     }
-    std::fs::write(out.join("summary.md"), &md)?;
+    session.write("summary.md", &md)?;
     print!("{md}");
     Ok(())
 }
@@ -637,7 +630,7 @@ fn decimate(times: &[f64], values: &[f64], scale: f64) -> Vec<(f64, f64)> {
 }
 
 /// One chart: a panel per probe column, every run over the experiment.
-struct Panels<'a> {
+struct ProbeChart<'a> {
     title: &'a str,
     caption: &'a str,
     columns: &'a [String],
@@ -647,16 +640,14 @@ struct Panels<'a> {
     runs: &'a [(String, &'a Series)],
 }
 
-fn draw_panels(svg: &Path, png: &Path, chart: &Panels<'_>) -> Result<()> {
-    let size = (1600, 380 * chart.grid.0 as u32 + 120);
-    save_svg_png(
-        svg,
-        png,
-        size,
-        "validation chart",
-        |root| render_panels(root, chart),
-        |root| render_panels(root, chart),
-    )
+impl Chart for ProbeChart<'_> {
+    const WHAT: &'static str = "validation chart";
+    fn size(&self) -> (u32, u32) {
+        (1600, 380 * self.grid.0 as u32 + 120)
+    }
+    fn render<DB: DrawingBackend>(&self, root: &DrawingArea<DB, Shift>) -> Result<()> {
+        render_panels(root, self)
+    }
 }
 
 /// A run's index (its colour), label and decimated points in one panel.
@@ -664,9 +655,9 @@ type RunPoints<'a> = (usize, &'a String, Vec<(f64, f64)>);
 
 fn render_panels<DB: DrawingBackend>(
     root: &DrawingArea<DB, Shift>,
-    chart: &Panels<'_>,
+    chart: &ProbeChart<'_>,
 ) -> Result<()> {
-    let Panels {
+    let ProbeChart {
         title,
         caption,
         columns,
@@ -755,7 +746,7 @@ mod tests {
 
     #[test]
     fn the_experiments_landmarks_are_those_its_readme_gives() {
-        let e = experiment(&crate::workspace_root()).unwrap();
+        let e = experiment(&crate::harness::workspace_root()).unwrap();
         let f = figures(&e, &e);
         assert!((f.p1_arrival.unwrap() - 0.394).abs() < 0.001);
         let (p1, t1) = f.p1_peak.unwrap();
