@@ -66,7 +66,9 @@ pub trait NeighborSearch: Send {
     fn name(&self) -> &'static str;
 
     /// Fills `lists` with, for each particle `i`, every `j ≠ i` with `|x_i − x_j| < radius`,
-    /// in increasing order of `j`.
+    /// in an order fixed by the positions and their storage order: increasing `j` for the
+    /// all-pairs search, grid order (cell z, y, x, then storage index) for the grid. Compare
+    /// two searches' lists as sets.
     ///
     /// A radius that is not positive and finite yields empty lists.
     fn search(&mut self, positions: &[Vec3], radius: f32, lists: &mut NeighborLists);
