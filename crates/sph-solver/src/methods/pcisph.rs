@@ -64,6 +64,31 @@ fn delta<G: Kernel>(kernel: &G, dt: f32, mass: f32, rest_density: f32) -> f32 {
     1.0 / (beta * (sum.length_squared() + sum_sq))
 }
 
+/// The pressure accelerations of `pressures` (fluid pairs and walls) into `out`, with `terms`
+/// as scratch for `p/ρ0²`: PCISPH's pressure force has ρ0² in its denominators (§3).
+#[allow(clippy::too_many_arguments)]
+fn pressure_force<G: Kernel>(
+    positions: &[Vec3],
+    pressures: &[f32],
+    neighbors: &sph_neighbors::NeighborLists,
+    gradient_kernel: &G,
+    (mass, rest): (f32, f32),
+    walls: Option<&WallBoundary>,
+    terms: &mut [f32],
+    out: &mut [Vec3],
+) {
+    let inv_rest2 = 1.0 / (rest * rest);
+    terms
+        .par_iter_mut()
+        .zip(pressures.par_iter())
+        .with_min_len(MIN_PARTICLES_PER_TASK)
+        .for_each(|(term, &p)| *term = p * inv_rest2);
+    passes::pressure_accelerations(positions, terms, neighbors, gradient_kernel, mass, out);
+    if let Some(walls) = walls {
+        passes::add_wall_pressure(positions, pressures, rest, walls, out);
+    }
+}
+
 impl PressureSolver for Pcisph {
     fn name(&self) -> &'static str {
         "pcisph"
@@ -196,32 +221,17 @@ impl Pcisph {
             .with_min_len(MIN_PARTICLES_PER_TASK)
             .for_each(|p| *p *= WARM_START);
         let container = config.container.as_ref();
-        let inv_rest2 = 1.0 / (rest * rest);
-        {
-            // The warm-started pressure's force, which the first prediction moves with.
-            self.pressure_terms
-                .par_iter_mut()
-                .zip(particles.pressures.par_iter())
-                .with_min_len(MIN_PARTICLES_PER_TASK)
-                .for_each(|(term, &p)| *term = p * inv_rest2);
-            passes::pressure_accelerations(
-                &particles.positions,
-                &self.pressure_terms,
-                neighbors,
-                gradient_kernel,
-                mass,
-                &mut self.pressure_acceleration,
-            );
-            if let Some(walls) = walls {
-                passes::add_wall_pressure(
-                    &particles.positions,
-                    &particles.pressures,
-                    rest,
-                    walls,
-                    &mut self.pressure_acceleration,
-                );
-            }
-        }
+        // The warm-started pressure's force, which the first prediction moves with.
+        pressure_force(
+            &particles.positions,
+            &particles.pressures,
+            neighbors,
+            gradient_kernel,
+            (mass, rest),
+            walls,
+            &mut self.pressure_terms,
+            &mut self.pressure_acceleration,
+        );
 
         let mut iterations = 0;
         let mut error = 0.0;
@@ -253,31 +263,19 @@ impl Pcisph {
             particles
                 .pressures
                 .par_iter_mut()
-                .zip(self.pressure_terms.par_iter_mut())
                 .zip(self.predicted_densities.par_iter())
                 .with_min_len(MIN_PARTICLES_PER_TASK)
-                .for_each(|((p, term), &rho)| {
-                    *p = (*p + delta * (rho - rest)).max(0.0);
-                    // The pressure force of PCISPH uses ρ0² in the denominators (§3).
-                    *term = *p * inv_rest2;
-                });
-            passes::pressure_accelerations(
+                .for_each(|(p, &rho)| *p = (*p + delta * (rho - rest)).max(0.0));
+            pressure_force(
                 &particles.positions,
-                &self.pressure_terms,
+                &particles.pressures,
                 neighbors,
                 gradient_kernel,
-                mass,
+                (mass, rest),
+                walls,
+                &mut self.pressure_terms,
                 &mut self.pressure_acceleration,
             );
-            if let Some(walls) = walls {
-                passes::add_wall_pressure(
-                    &particles.positions,
-                    &particles.pressures,
-                    rest,
-                    walls,
-                    &mut self.pressure_acceleration,
-                );
-            }
             if iterations >= settings.min_iterations && error < settings.tolerance {
                 break;
             }
