@@ -145,3 +145,39 @@ fn the_extrapolated_wall_pressure_holds_the_bottom_layer_and_steadies_wcsph() {
     }
     assert!(failures.is_empty(), "{failures:#?}");
 }
+
+#[test]
+fn pcisph_meets_the_two_percent_slope_at_12k_particles_with_the_extrapolated_wall_pressure() {
+    // Issue 14's 2 % at the finer resolution, for the method and wall treatment that reach it
+    // (docs/validation.md): restarting its pressure at zero every step PCISPH sat at 0.908 ρ0 g
+    // in every frame here, with the floor carrying 0.95 of the weight (its 0.1 % tolerance
+    // stops the iterations before the pressure is rebuilt); from half the last step's pressure
+    // (`WARM_START` in methods/pcisph.rs) it measures 1.011 [1.010–1.013] and 0.996 in 3.0
+    // iterations a step.
+    let m = measure(
+        Method::Pcisph,
+        WallModel::DensityMap,
+        Some(WallPressure::Extrapolated { filter_time: 0.2 }),
+        0.02,
+        1.0,
+        0.3,
+    );
+    let (lo, hi) = m.slope_range();
+    eprintln!(
+        "PCISPH, 12k, extrapolated: slope {:.3} [{lo:.3}–{hi:.3}], floor force {:.4}, max speed {:.3} √(gH), {:.1} iterations",
+        m.mean_slope(),
+        m.mean_floor_force(),
+        m.max_speed as f64 / m.natural_speed,
+        m.iterations
+    );
+    assert!(m.failure.is_none(), "{:?}", m.failure);
+    assert!(
+        (m.mean_slope() - 1.0).abs() < 0.02,
+        "slope {}",
+        m.mean_slope()
+    );
+    assert!(lo > 0.98 && hi < 1.04, "frames {lo}–{hi}");
+    assert!((m.mean_floor_force() - 1.0).abs() < 0.01);
+    assert!((m.max_speed as f64) < 0.05 * m.natural_speed);
+    assert!(m.iterations < 4.5, "{} iterations a step", m.iterations);
+}
