@@ -15,7 +15,7 @@
 #[path = "common/hydrostatic.rs"]
 mod hydrostatic;
 
-use hydrostatic::{Measurement, measure};
+use hydrostatic::{Measurement, measure, measure_configured};
 use sph::solver::{Method, WallModel, WallPressure};
 
 const SPACING: f32 = 0.04;
@@ -147,20 +147,22 @@ fn the_extrapolated_wall_pressure_holds_the_bottom_layer_and_steadies_wcsph() {
 }
 
 #[test]
-fn pcisph_meets_the_two_percent_slope_at_12k_particles_with_the_extrapolated_wall_pressure() {
+fn warm_started_pcisph_meets_the_two_percent_slope_at_12k_particles_with_the_extrapolated_wall_pressure()
+ {
     // Issue 14's 2 % at the finer resolution, for the method and wall treatment that reach it
     // (docs/validation.md): restarting its pressure at zero every step PCISPH sat at 0.908 ρ0 g
     // in every frame here, with the floor carrying 0.95 of the weight (its 0.1 % tolerance
     // stops the iterations before the pressure is rebuilt); from half the last step's pressure
-    // (`WARM_START` in methods/pcisph.rs) it measures 1.011 [1.010–1.013] and 0.996 in 3.0
-    // iterations a step.
-    let m = measure(
+    // (`solver: (pcisph_warm_start: 0.5)`) it measures 1.011 [1.010–1.013] and 0.996 in 3.0
+    // iterations a step. The warm start is off by default: the 96k tank shakes with it.
+    let m = measure_configured(
         Method::Pcisph,
         WallModel::DensityMap,
         Some(WallPressure::Extrapolated { filter_time: 0.2 }),
         0.02,
         1.0,
         0.3,
+        |config| config.solver.pcisph_warm_start = 0.5,
     );
     let (lo, hi) = m.slope_range();
     eprintln!(

@@ -78,6 +78,27 @@ pub fn measure(
     duration: f64,
     window: f64,
 ) -> Measurement {
+    measure_configured(
+        method,
+        walls,
+        wall_pressure,
+        spacing,
+        duration,
+        window,
+        |_| {},
+    )
+}
+
+/// [`measure`] with `configure` applied to the solver configuration last.
+pub fn measure_configured(
+    method: Method,
+    walls: WallModel,
+    wall_pressure: Option<WallPressure>,
+    spacing: f32,
+    duration: f64,
+    window: f64,
+    configure: impl FnOnce(&mut sph::solver::SolverConfig),
+) -> Measurement {
     let path =
         PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("scenes/validation/hydrostatic_tank.ron");
     let scene = sph::scenes::load(path).expect("bundled scene parses");
@@ -92,6 +113,7 @@ pub fn measure(
         setup.config.wall_pressure = wall_pressure;
     }
     setup.config.time_step = tank_time_step(method, spacing);
+    configure(&mut setup.config);
     let dt = setup.config.time_step;
     let config = setup.config.clone();
     let container = config.container.clone().expect("the tank has walls");

@@ -442,6 +442,10 @@ pub struct SolverSettings {
     /// DFSPH: warm-start both solves from the last step's stiffness (default true).
     #[serde(default)]
     pub warm_start: Option<bool>,
+    /// PCISPH: start each solve from this share of the last step's pressure, in [0, 1)
+    /// (default 0, the paper's restart at zero; see `sph_solver::PressureSolverSettings`).
+    #[serde(default)]
+    pub pcisph_warm_start: Option<f32>,
 }
 
 /// Integrator names as written in scene files.

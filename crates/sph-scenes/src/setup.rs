@@ -663,6 +663,9 @@ impl LoadedScene {
                 .unwrap_or(defaults.pbf_artificial_pressure),
             xsph_viscosity: given.xsph_viscosity.unwrap_or(defaults.xsph_viscosity),
             warm_start: given.warm_start.unwrap_or(defaults.warm_start),
+            pcisph_warm_start: given
+                .pcisph_warm_start
+                .unwrap_or(defaults.pcisph_warm_start),
         };
         for (field, value) in [
             ("tolerance", solver.tolerance),
@@ -696,6 +699,15 @@ impl LoadedScene {
                     format!("must be zero or positive, got {value}"),
                 ));
             }
+        }
+        if !(0.0..1.0).contains(&solver.pcisph_warm_start) {
+            return Err(self.invalid(
+                &[Field("solver"), Field("pcisph_warm_start")],
+                format!(
+                    "must be at least 0 and below 1 (a share of the last step's pressure), got {}",
+                    solver.pcisph_warm_start
+                ),
+            ));
         }
         let output_every = s.output.every.map_or_else(
             || ((1.0 / 60.0) / dt as f64).round().max(1.0) as u32,

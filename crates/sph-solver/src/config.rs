@@ -91,6 +91,12 @@ pub struct PressureSolverSettings {
     /// DFSPH: start each solve from half the last step's stiffness where the prediction is
     /// compressed (see `methods/dfsph.rs`); `false` starts every solve from zero.
     pub warm_start: bool,
+    /// PCISPH: the share of the last step's pressure each solve starts from (0 restarts at zero,
+    /// Solenthaler & Pajarola's Alg. 2). 0.5 carries a resting column's pressure across steps:
+    /// on the 12k tank with the extrapolated wall pressure the slope goes from 0.908 to 1.011
+    /// ρ0 g in 3.0 iterations instead of 5.5, but the 96k tank then shakes (1.14 √(gH) instead
+    /// of 0.03), so it is off by default (docs/validation.md, "PCISPH's warm start").
+    pub pcisph_warm_start: f32,
 }
 
 impl Default for PressureSolverSettings {
@@ -105,6 +111,7 @@ impl Default for PressureSolverSettings {
             pbf_artificial_pressure: 0.0,
             xsph_viscosity: 0.01,
             warm_start: true,
+            pcisph_warm_start: 0.0,
         }
     }
 }

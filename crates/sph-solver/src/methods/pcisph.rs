@@ -1,8 +1,9 @@
 //! Predictive-corrective incompressible SPH: Solenthaler & Pajarola 2009, "Predictive-Corrective
 //! Incompressible SPH" (ACM TOG 28(3)).
 //!
-//! One step: viscosity + gravity → start from half the last step's pressure ([`WARM_START`]; the
-//! paper restarts at zero) → iterate { predict velocities and positions with the current
+//! One step: viscosity + gravity → start from zero (the paper's Alg. 2) or from a share of the
+//! last step's pressure ([`crate::PressureSolverSettings::pcisph_warm_start`], off by default)
+//! → iterate { predict velocities and positions with the current
 //! pressure force (§3, Alg. 2), predict densities there, raise each pressure by δ times its
 //! density error (eq. 8; clamped at zero so that the solve never pulls particles together),
 //! recompute the pressure force } until the mean compression is below the tolerance → integrate
@@ -36,21 +37,6 @@ pub struct Pcisph {
     /// `p̄` of the extrapolated wall pressure (empty unless the scene asks for it).
     wall_filter: crate::WallPressureFilter,
 }
-
-/// The share of last step's pressure each solve starts from.
-///
-/// Restarting at zero (Solenthaler & Pajarola's Alg. 2) leaves the pressure as built as the
-/// tolerance stops it: on the resting tank at 12k particles with the extrapolated wall pressure
-/// the interior slope sat at 0.908 ρ0 g in every frame (0.1 % tolerance; 1.012 at 0.01 %, with
-/// 34 iterations a step). Starting from half the last pressure, the iterations refine the
-/// pressure the column already carries: 1.011 [1.010–1.013] in 3.0 iterations instead of 5.5
-/// (Akinci walls: 1.009 in 3.5 instead of 1.015 in 6.9; 1500 particles: 0.99 in 3.8 instead of
-/// 1.01 in 7.6). The full last pressure shook the tank (max speed 3.4 √(gH) with Akinci walls).
-/// Unlike DFSPH's warm start this needs no clamp: the update `p += δ (ρ* − ρ0)` lowers a
-/// pressure whose push over-expands the prediction, so a stale pressure is taken back within the
-/// step. Martin & Moyce at 8k particles keeps losing energy as before (0 gain), and the stability
-/// map has no lower edge (docs/stability/).
-const WARM_START: f32 = 0.5;
 
 fn delta<G: Kernel>(kernel: &G, dt: f32, mass: f32, rest_density: f32) -> f32 {
     // Solenthaler & Pajarola eq. 8: δ = −1 / (β (−Σ∇W · Σ∇W − Σ ∇W·∇W)), β = 2 (Δt m / ρ0)².
@@ -215,23 +201,27 @@ impl Pcisph {
         self.predicted_positions.resize(n, Vec3::ZERO);
         self.predicted_densities.resize(n, 0.0);
         self.pressure_terms.resize(n, 0.0);
+        let share = settings.pcisph_warm_start;
         particles
             .pressures
             .par_iter_mut()
             .with_min_len(MIN_PARTICLES_PER_TASK)
-            .for_each(|p| *p *= WARM_START);
+            .for_each(|p| *p *= share);
+        if share > 0.0 {
+            // The warm-started pressure's force, which the first prediction moves with. The
+            // update `p += δ (ρ* − ρ0)` lowers a pressure that over-pushes, so no clamp is needed.
+            pressure_force(
+                &particles.positions,
+                &particles.pressures,
+                neighbors,
+                gradient_kernel,
+                (mass, rest),
+                walls,
+                &mut self.pressure_terms,
+                &mut self.pressure_acceleration,
+            );
+        }
         let container = config.container.as_ref();
-        // The warm-started pressure's force, which the first prediction moves with.
-        pressure_force(
-            &particles.positions,
-            &particles.pressures,
-            neighbors,
-            gradient_kernel,
-            (mass, rest),
-            walls,
-            &mut self.pressure_terms,
-            &mut self.pressure_acceleration,
-        );
 
         let mut iterations = 0;
         let mut error = 0.0;
