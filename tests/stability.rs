@@ -198,6 +198,18 @@ fn forward_eulers_energy_runaway_is_detected_between_its_edge_and_the_speed_limi
     assert!(free.energy_gain > growth, "{free:?}");
 }
 
+/// PCISPH, DFSPH and PBF on case 1 at h = 2 spacings with step `dt` for the whole duration: no
+/// blow-up, under 5 % energy gain, and no splash faster than 5 × the landing speed of 7.
+fn assert_incompressible_methods_hold(dt: f32) {
+    for method in [Method::Pcisph, Method::Dfsph, Method::Pbf] {
+        let out = run_for(case1_h2(method, Integrator::SymplecticEuler, dt), DURATION);
+        eprintln!("{method:?} at {} ms, h = 2 s: {out:?}", dt * 1e3);
+        assert!(out.blow_up.is_none(), "{method:?}: {:?}", out.blow_up);
+        assert!(out.energy_gain < 0.05, "{method:?}: {out:?}");
+        assert!(out.max_speed < 5.0 * 7.0, "{method:?}: {out:?}");
+    }
+}
+
 #[test]
 fn incompressible_methods_hold_case_1_where_wcsph_blows_up() {
     // On case 1 at h = 2 spacings: at the paper's own h = 3.9 spacings (155 neighbours) PCISPH
@@ -215,13 +227,7 @@ fn incompressible_methods_hold_case_1_where_wcsph_blows_up() {
         eprintln!("WCSPH {integrator:?} at 16 ms, h = 2 s: {out:?}");
         assert!(out.blow_up.is_some(), "WCSPH {integrator:?} held 16 ms");
     }
-    for method in [Method::Pcisph, Method::Dfsph, Method::Pbf] {
-        let out = run_for(case1_h2(method, Integrator::SymplecticEuler, dt), DURATION);
-        eprintln!("{method:?} at 16 ms, h = 2 s: {out:?}");
-        assert!(out.blow_up.is_none(), "{method:?}: {:?}", out.blow_up);
-        assert!(out.energy_gain < 0.05, "{method:?}: {out:?}");
-        assert!(out.max_speed < 5.0 * 7.0, "{method:?}: {out:?}");
-    }
+    assert_incompressible_methods_hold(dt);
 }
 
 #[test]
@@ -234,13 +240,7 @@ fn incompressible_methods_hold_small_steps_on_the_papers_kernels() {
     // spiky's (with poly6's it gained 11 % energy at the landing). Measured at 1 ms: no blow-up,
     // no energy gain, fastest splash 18.1 (PCISPH), 20.2 (DFSPH), 16.2 (PBF) units/s.
     let dt = 0.001;
-    for method in [Method::Pcisph, Method::Dfsph, Method::Pbf] {
-        let out = run_for(case1_h2(method, Integrator::SymplecticEuler, dt), DURATION);
-        eprintln!("{method:?} at 1 ms, h = 2 s: {out:?}");
-        assert!(out.blow_up.is_none(), "{method:?}: {:?}", out.blow_up);
-        assert!(out.energy_gain < 0.05, "{method:?}: {out:?}");
-        assert!(out.max_speed < 5.0 * 7.0, "{method:?}: {out:?}");
-    }
+    assert_incompressible_methods_hold(dt);
 }
 
 /// A resting pool (the tank scene settled for 1 s with `method`) and one particle released
