@@ -50,25 +50,20 @@ fn delta<G: Kernel>(kernel: &G, dt: f32, mass: f32, rest_density: f32) -> f32 {
     1.0 / (beta * (sum.length_squared() + sum_sq))
 }
 
-/// The pressure accelerations of `pressures` (fluid pairs and walls) into `out`, with `terms`
-/// as scratch for `p/ρ0²`: PCISPH's pressure force has ρ0² in its denominators (§3).
+/// The pressure accelerations of `pressures` (fluid pairs and walls) into `out`; `terms` holds
+/// `p/ρ0²` of the same pressures (PCISPH's pressure force has ρ0² in its denominators, §3),
+/// written by the pass that set the pressures.
 #[allow(clippy::too_many_arguments)]
 fn pressure_force<G: Kernel>(
     positions: &[Vec3],
     pressures: &[f32],
+    terms: &[f32],
     neighbors: &sph_neighbors::NeighborLists,
     gradient_kernel: &G,
     (mass, rest): (f32, f32),
     walls: Option<&WallBoundary>,
-    terms: &mut [f32],
     out: &mut [Vec3],
 ) {
-    let inv_rest2 = 1.0 / (rest * rest);
-    terms
-        .par_iter_mut()
-        .zip(pressures.par_iter())
-        .with_min_len(MIN_PARTICLES_PER_TASK)
-        .for_each(|(term, &p)| *term = p * inv_rest2);
     passes::pressure_accelerations(positions, terms, neighbors, gradient_kernel, mass, out);
     if let Some(walls) = walls {
         passes::add_wall_pressure(positions, pressures, rest, walls, out);
@@ -202,22 +197,27 @@ impl Pcisph {
         self.predicted_densities.resize(n, 0.0);
         self.pressure_terms.resize(n, 0.0);
         let share = settings.pcisph_warm_start;
+        let inv_rest2 = 1.0 / (rest * rest);
         particles
             .pressures
             .par_iter_mut()
+            .zip(self.pressure_terms.par_iter_mut())
             .with_min_len(MIN_PARTICLES_PER_TASK)
-            .for_each(|p| *p *= share);
+            .for_each(|(p, term)| {
+                *p *= share;
+                *term = *p * inv_rest2;
+            });
         if share > 0.0 {
             // The warm-started pressure's force, which the first prediction moves with. The
             // update `p += δ (ρ* − ρ0)` lowers a pressure that over-pushes, so no clamp is needed.
             pressure_force(
                 &particles.positions,
                 &particles.pressures,
+                &self.pressure_terms,
                 neighbors,
                 gradient_kernel,
                 (mass, rest),
                 walls,
-                &mut self.pressure_terms,
                 &mut self.pressure_acceleration,
             );
         }
@@ -253,17 +253,21 @@ impl Pcisph {
             particles
                 .pressures
                 .par_iter_mut()
+                .zip(self.pressure_terms.par_iter_mut())
                 .zip(self.predicted_densities.par_iter())
                 .with_min_len(MIN_PARTICLES_PER_TASK)
-                .for_each(|(p, &rho)| *p = (*p + delta * (rho - rest)).max(0.0));
+                .for_each(|((p, term), &rho)| {
+                    *p = (*p + delta * (rho - rest)).max(0.0);
+                    *term = *p * inv_rest2;
+                });
             pressure_force(
                 &particles.positions,
                 &particles.pressures,
+                &self.pressure_terms,
                 neighbors,
                 gradient_kernel,
                 (mass, rest),
                 walls,
-                &mut self.pressure_terms,
                 &mut self.pressure_acceleration,
             );
             if iterations >= settings.min_iterations && error < settings.tolerance {
