@@ -1,31 +1,16 @@
 //! The fastest particles of a dam break over time: where they are and how many exceed a speed.
 //! Usage: `cargo run --release --example corner_jet -- [SCENE] [DURATION_S] [THRESHOLD_M_S]`
 //! (env `METHOD`, `SPACING` as the scene overrides). Issue 14, item 6: the corner jet.
+mod common;
+
 use sph::solver::Simulation;
 
 fn main() {
     let args: Vec<String> = std::env::args().collect();
     let name = args.get(1).map_or("dam_break", String::as_str);
-    let path = if name.ends_with(".ron") {
-        name.to_owned()
-    } else {
-        format!("{}/scenes/{name}.ron", env!("CARGO_MANIFEST_DIR"))
-    };
     let duration: f64 = args.get(2).and_then(|s| s.parse().ok()).unwrap_or(0.6);
     let threshold: f32 = args.get(3).and_then(|s| s.parse().ok()).unwrap_or(6.9);
-    let overrides = sph::scenes::Overrides {
-        spacing: std::env::var("SPACING").ok().and_then(|v| v.parse().ok()),
-        method: std::env::var("METHOD")
-            .ok()
-            .and_then(|m| sph::solver::Method::from_name(&m)),
-    };
-    let setup = match sph::scenes::load(&path).and_then(|s| s.build(&overrides)) {
-        Ok(s) => s,
-        Err(e) => {
-            eprintln!("{e}");
-            std::process::exit(1);
-        }
-    };
+    let setup = common::setup_from_env(name);
     let mut sim =
         Simulation::new(setup.config, setup.positions, setup.velocities).expect("valid scene");
     let every_s = 0.01;

@@ -1,29 +1,13 @@
 //! Prints kinetic + potential energy of a bundled scene over time, for one integrator and step.
 //! Usage: `cargo run --release --example energy_trace -- SCENE [forward_euler|symplectic_euler|leap_frog] [dt]`
+mod common;
+
 use sph::solver::{Integrator, Simulation};
 
 fn main() {
     let args: Vec<String> = std::env::args().collect();
     let name = args.get(1).map_or("paper/case1_block", String::as_str);
-    let path = if name.ends_with(".ron") {
-        name.to_owned()
-    } else {
-        format!("{}/scenes/{name}.ron", env!("CARGO_MANIFEST_DIR"))
-    };
-    let overrides = sph::scenes::Overrides {
-        spacing: std::env::var("SPACING").ok().and_then(|v| v.parse().ok()),
-        method: std::env::var("METHOD")
-            .ok()
-            .and_then(|m| sph::solver::Method::from_name(&m)),
-    };
-    let setup = sph::scenes::load(&path).and_then(|s| s.build(&overrides));
-    let mut setup = match setup {
-        Ok(s) => s,
-        Err(e) => {
-            eprintln!("{e}");
-            std::process::exit(1);
-        }
-    };
+    let mut setup = common::setup_from_env(name);
     setup.config.energy_growth_limit = None;
     if let Some(d) = std::env::var("DURATION").ok().and_then(|v| v.parse().ok()) {
         setup.duration = d;

@@ -1,0 +1,25 @@
+//! What the scene-running examples share: a scene named on the command line, built with the
+//! overrides from the environment.
+
+/// Builds `name` (a bundled scene such as `dam_break`, or a `.ron` path) with the overrides
+/// `SPACING` and `METHOD` from the environment; prints the scene error and exits 1 if it fails.
+pub fn setup_from_env(name: &str) -> sph::scenes::Setup {
+    let path = if name.ends_with(".ron") {
+        name.to_owned()
+    } else {
+        format!("{}/scenes/{name}.ron", env!("CARGO_MANIFEST_DIR"))
+    };
+    let overrides = sph::scenes::Overrides {
+        spacing: std::env::var("SPACING").ok().and_then(|v| v.parse().ok()),
+        method: std::env::var("METHOD")
+            .ok()
+            .and_then(|m| sph::solver::Method::from_name(&m)),
+    };
+    match sph::scenes::load(&path).and_then(|s| s.build(&overrides)) {
+        Ok(s) => s,
+        Err(e) => {
+            eprintln!("{e}");
+            std::process::exit(1);
+        }
+    }
+}
