@@ -320,14 +320,10 @@ impl Column {
 
 /// Runs one point on the current thread pool.
 fn measure(scene: &LoadedScene, job: Job, data: &[(f64, f64)]) -> Result<Point> {
-    // Robust to fields the scene crate may add to `Overrides`.
-    #[allow(clippy::needless_update)]
-    let overrides = Overrides {
+    let mut setup = scene.build(&Overrides {
         spacing: Some(job.spacing),
         method: Some(job.method),
-        ..Default::default()
-    };
-    let mut setup = scene.build(&overrides)?;
+    })?;
     setup.config.time_step = job.dt;
     let particles = setup.positions.len();
     let column = Column::of(&setup);
@@ -620,7 +616,7 @@ pub fn run(args: Args) -> Result<()> {
         .count();
     let noisy = disturbed * 5 > points.len();
 
-    let csv = session.write("points.csv", &points_csv(&points, &Measure::ALL))?;
+    session.write("points.csv", &points_csv(&points, &Measure::ALL))?;
     let mut caption = session.caption();
     if noisy {
         caption.push_str(&format!(
@@ -632,7 +628,7 @@ pub fn run(args: Args) -> Result<()> {
         .iter()
         .map(|&m| scatter_panel(m, &points))
         .collect();
-    let [svg, png] = session.draw(
+    session.draw(
         "pareto",
         &Panels {
             title: "Accuracy against cost: every method over resolutions and time steps",
@@ -640,10 +636,8 @@ pub fn run(args: Args) -> Result<()> {
             panels: &panels,
         },
     )?;
-    let json = session.write_json(
-        "summary.json",
-        &summary_json(&points, &session, wall, disturbed),
-    )?;
+    let summary = summary_json(&points, &session, wall, disturbed);
+    session.write_json("summary.json", &summary)?;
 
     print!("{}", fronts_text(&points));
     if noisy {
@@ -653,12 +647,9 @@ pub fn run(args: Args) -> Result<()> {
         );
     }
     println!(
-        "\naccuracy took {wall:.1} s ({:.1} s of it waiting for a quiet machine); wrote {}, {}, {}, {}",
+        "\naccuracy took {wall:.1} s ({:.1} s of it waiting for a quiet machine); wrote {}",
         session.waited_s(),
-        csv.display(),
-        svg.display(),
-        png.display(),
-        json.display()
+        session.written()
     );
     Ok(())
 }
@@ -678,16 +669,17 @@ fn scatter_panel(measure: Measure, points: &[Point]) -> ScatterPanel {
             if let Some(rank) = front_points.iter().position(|&f| f == i) {
                 front.push((rank, chart_points.len()));
             }
+            let dt_label = format!("{}", (p.job.dt as f64 * 1e3 * 1e4).round() / 1e4);
             let (series, resolution, label) = match p.solver {
                 Solver::Sph => (
                     method_index(p.job.method),
                     resolution_rank(points, p),
-                    format!("{}", (p.job.dt as f64 * 1e3 * 1e4).round() / 1e4),
+                    dt_label,
                 ),
                 Solver::Salva => (
                     pareto_chart::SALVA_SERIES,
                     resolution_rank(points, p),
-                    format!("{}", (p.job.dt as f64 * 1e3 * 1e4).round() / 1e4),
+                    dt_label,
                 ),
                 Solver::SplishSplashQuoted => (
                     pareto_chart::SPLISHSPLASH_SERIES,

@@ -22,7 +22,7 @@
 
 use crate::chart::{self, Chart, FAMILY, Legend, legend_dashes};
 use crate::harness::{
-    Session, SpacingTies, Table, Tally, energy, fixed, median, opt_fixed, spacing_for,
+    Session, SpacingTies, Table, Tally, energy, fixed, median, opt_fixed, positive, spacing_for,
 };
 use crate::machine::{BUSY_CORES, CpuSample};
 use anyhow::{Context, Result, anyhow, bail};
@@ -116,42 +116,26 @@ struct Plan {
 
 impl Plan {
     fn from_args(args: &Args, cores: usize) -> Result<Self> {
-        let max = args
-            .max_particles
-            .unwrap_or(if args.quick { 1_000 } else { 27_000 });
+        let quick = |smoke, full| if args.quick { smoke } else { full };
+        let max = args.max_particles.unwrap_or(quick(1_000, 27_000));
         let ladder: Vec<u64> = LADDER.iter().copied().filter(|&n| n <= max).collect();
         if ladder.is_empty() {
             bail!("--max-particles must be at least {}", LADDER[0]);
         }
-        let repeats = args.repeats.unwrap_or(if args.quick { 1 } else { 3 });
+        let repeats = args.repeats.unwrap_or(quick(1, 3) as usize);
         if repeats == 0 {
             bail!("--repeats must be at least 1");
         }
         let duration = args.duration.unwrap_or(if args.quick { 0.1 } else { 0.3 });
-        if !(duration.is_finite() && duration > 0.0) {
-            bail!("--duration must be positive, got {duration}");
-        }
-        if !(args.dfsph_dt.is_finite() && args.dfsph_dt > 0.0) {
-            bail!("--dfsph-dt must be positive, got {}", args.dfsph_dt);
-        }
-        let tolerance = args
-            .tolerance
-            .unwrap_or(sph_solver::PressureSolverSettings::default().tolerance);
-        if !(tolerance.is_finite() && tolerance > 0.0) {
-            bail!("--tolerance must be positive, got {tolerance}");
-        }
+        let tolerance = sph_solver::PressureSolverSettings::default().tolerance;
         Ok(Self {
             ladder,
             repeats,
-            duration,
-            dfsph_dt: args.dfsph_dt,
-            tolerance,
+            duration: positive("--duration", duration)?,
+            dfsph_dt: positive("--dfsph-dt", args.dfsph_dt)?,
+            tolerance: positive("--tolerance", args.tolerance.unwrap_or(tolerance))?,
             threads: args.threads.unwrap_or(cores).max(1),
-            memory_particles: args.memory_particles.unwrap_or(if args.quick {
-                8_000
-            } else {
-                1_000_000
-            }),
+            memory_particles: args.memory_particles.unwrap_or(quick(8_000, 1_000_000)),
             memory_with_cli: !args.quick,
         })
     }
@@ -169,20 +153,13 @@ enum Side {
 }
 
 impl Side {
+    /// Every side, in the order of the enum (the keys and labels below follow it).
     const ALL: [Side; 3] = [Side::Salva, Side::Dfsph, Side::Wcsph];
     fn key(self) -> &'static str {
-        match self {
-            Side::Salva => "salva3d_dfsph",
-            Side::Dfsph => "sph_dfsph",
-            Side::Wcsph => "sph_wcsph",
-        }
+        ["salva3d_dfsph", "sph_dfsph", "sph_wcsph"][self as usize]
     }
     fn label(self) -> &'static str {
-        match self {
-            Side::Salva => "salva3d 0.11 DFSPH",
-            Side::Dfsph => "sph DFSPH",
-            Side::Wcsph => "sph WCSPH",
-        }
+        ["salva3d 0.11 DFSPH", "sph DFSPH", "sph WCSPH"][self as usize]
     }
     fn method(self) -> Method {
         match self {
@@ -204,11 +181,8 @@ struct Rung {
     salva_args: Vec<String>,
     /// sph's DFSPH setup as built here (for the physics check).
     fluid_particles: u64,
-    support: f32,
-    mass: f32,
-    divergence_tolerance: f32,
-    min_iterations: u32,
-    max_iterations: u32,
+    /// The rung as the summary records it (its support and tolerances for the physics check).
+    json: Value,
 }
 
 /// What one child process reported (both sides print the same keys).
@@ -232,6 +206,10 @@ impl Run {
     fn u(&self, key: &str) -> u64 {
         self.json.get(key).and_then(Value::as_u64).unwrap_or(0)
     }
+    /// The number at `key` where it is finite.
+    fn opt(&self, key: &str) -> Option<f64> {
+        Some(self.f(key)).filter(|v| v.is_finite())
+    }
     /// Whether other processes kept more than [`BUSY_CORES`] busy while it ran (unknown for
     /// runs under half a second: not disturbed).
     fn disturbed(&self) -> bool {
@@ -248,28 +226,13 @@ impl Run {
 /// The median over repeats of one side at one rung (over the undisturbed repeats, if any).
 #[derive(Clone, Debug)]
 struct Row {
-    side: Side,
-    target: u64,
+    /// The first run: the physics (the sph runs are deterministic; salva's nearly so).
+    first: Run,
     threads: usize,
-    fluid: u64,
-    boundary: u64,
-    spacing: f64,
-    dt: f64,
-    steps: u64,
     /// Median, min and max over the repeats.
     particle_steps_per_s: [f64; 3],
     first_step_s: f64,
     peak_rss: u64,
-    baseline_rss: u64,
-    initial_front: f64,
-    half_front: f64,
-    front: f64,
-    max_speed: f64,
-    outside: u64,
-    initial_energy: f64,
-    final_energy: f64,
-    mean_iterations: Option<f64>,
-    density_error: Option<f64>,
     other_cores_max: Option<f64>,
     /// Median over the repeats of the cores the run kept busy.
     cpu_cores: f64,
@@ -280,46 +243,33 @@ struct Row {
 }
 
 impl Row {
+    fn side(&self) -> Side {
+        self.first.side
+    }
+    fn target(&self) -> u64 {
+        self.first.target
+    }
+    fn fluid(&self) -> u64 {
+        self.first.u("fluid_particles")
+    }
     fn median(&self) -> f64 {
         self.particle_steps_per_s[0]
     }
     fn ms_per_step(&self) -> f64 {
-        1e3 * self.fluid as f64 / self.median()
+        1e3 * self.fluid() as f64 / self.median()
     }
     /// Wall seconds per simulated second (steps after the first).
     fn wall_per_simulated_s(&self) -> f64 {
-        self.ms_per_step() * 1e-3 / self.dt
+        self.ms_per_step() * 1e-3 / self.first.f("dt")
     }
     fn bytes_per_particle(&self) -> f64 {
-        self.peak_rss as f64 / self.fluid as f64
+        self.peak_rss as f64 / self.fluid() as f64
     }
     /// Relative change of kinetic + potential energy over the run.
     fn energy_change(&self) -> f64 {
-        (self.final_energy - self.initial_energy) / self.initial_energy.abs()
+        let initial = self.first.f("initial_energy_j");
+        (self.first.f("final_energy_j") - initial) / initial.abs()
     }
-}
-
-/// The physics check at one rung.
-#[derive(Clone, Debug)]
-struct Check {
-    target: u64,
-    counts_equal: bool,
-    spacing_equal: bool,
-    support_equal: bool,
-    tolerance_equal: bool,
-    initial_front: [f64; 2],
-    front: [f64; 2],
-    half_front: [f64; 2],
-    /// |salva − sph| / sph of the final front.
-    front_difference: f64,
-    /// sph WCSPH's final front, and salva's difference to it (a second reference).
-    wcsph_front: f64,
-    wcsph_difference: f64,
-    /// Relative change of kinetic + potential energy over the run: salva, sph DFSPH, sph WCSPH.
-    energy_change: [f64; 3],
-    salva_outside: u64,
-    agree: bool,
-    note: String,
 }
 
 /// Memory at `--memory-particles`.
@@ -352,13 +302,19 @@ struct WorkerSpec {
     divergence_tolerance: Option<f32>,
 }
 
+/// The wall models by their names in the worker's JSON.
+const WALL_MODELS: [(WallModel, &str); 3] = [
+    (WallModel::Projection, "projection"),
+    (WallModel::DensityMap, "density_map"),
+    (WallModel::Particles, "particles"),
+];
+
 /// The name of a wall model in the worker's JSON.
 fn wall_model_name(model: WallModel) -> &'static str {
-    match model {
-        WallModel::Projection => "projection",
-        WallModel::DensityMap => "density_map",
-        WallModel::Particles => "particles",
-    }
+    WALL_MODELS
+        .iter()
+        .find(|(m, _)| *m == model)
+        .map_or("", |w| w.1)
 }
 
 impl WorkerSpec {
@@ -378,45 +334,25 @@ impl WorkerSpec {
     }
     fn from_json(text: &str) -> Result<Self> {
         let v: Value = serde_json::from_str(text).context("parsing --worker")?;
-        let num = |k: &str| {
-            v.get(k)
-                .and_then(Value::as_f64)
-                .ok_or_else(|| anyhow!("--worker: missing number {k}"))
+        let num = |k: &str| v.get(k).and_then(Value::as_f64);
+        let need = |k: &str| num(k).ok_or_else(|| anyhow!("--worker: missing number {k}"));
+        let name = |k: &str| v.get(k).and_then(Value::as_str);
+        let walls = |name: &str| {
+            let found = WALL_MODELS.iter().find(|w| w.1 == name).map(|w| w.0);
+            found.ok_or_else(|| anyhow!("--worker: unknown walls {name:?}"))
         };
-        let method = v
-            .get("method")
-            .and_then(Value::as_str)
-            .and_then(Method::from_name)
-            .ok_or_else(|| anyhow!("--worker: missing or unknown method"))?;
         Ok(Self {
-            scene: PathBuf::from(
-                v.get("scene")
-                    .and_then(Value::as_str)
-                    .ok_or_else(|| anyhow!("--worker: missing scene"))?,
-            ),
-            method,
-            spacing: num("spacing")? as f32,
-            dt: num("dt")? as f32,
-            steps: num("steps")? as usize,
-            tolerance: num("tolerance")? as f32,
-            threads: num("threads")? as usize,
-            divergence_tolerance: v
-                .get("divergence_tolerance")
-                .and_then(Value::as_f64)
-                .map(|t| t as f32),
-            walls: match v.get("walls").and_then(Value::as_str) {
-                None => None,
-                Some(name) => Some(
-                    [
-                        WallModel::Projection,
-                        WallModel::DensityMap,
-                        WallModel::Particles,
-                    ]
-                    .into_iter()
-                    .find(|m| wall_model_name(*m) == name)
-                    .ok_or_else(|| anyhow!("--worker: unknown walls {name:?}"))?,
-                ),
-            },
+            scene: PathBuf::from(name("scene").context("--worker: missing scene")?),
+            method: name("method")
+                .and_then(Method::from_name)
+                .context("--worker: missing or unknown method")?,
+            spacing: need("spacing")? as f32,
+            dt: need("dt")? as f32,
+            steps: need("steps")? as usize,
+            tolerance: need("tolerance")? as f32,
+            threads: need("threads")? as usize,
+            divergence_tolerance: num("divergence_tolerance").map(|t| t as f32),
+            walls: name("walls").map(walls).transpose()?,
         })
     }
 }
@@ -556,34 +492,19 @@ fn worker(spec: &str) -> Result<()> {
 // ---------------------------------------------------------------------------------------------
 // The parent: ladder, peer, children, outputs.
 
-/// Clock ticks (1/100 s) of this process's waited-for children (`cutime + cstime`).
-fn children_ticks() -> Option<u64> {
-    let stat = std::fs::read_to_string("/proc/self/stat").ok()?;
-    let after = stat.rsplit_once(')')?.1;
-    let mut rest = after.split_whitespace().skip(13);
-    let cutime: u64 = rest.next()?.parse().ok()?;
-    let cstime: u64 = rest.next()?.parse().ok()?;
-    Some(cutime + cstime)
-}
-
 /// Runs a child to completion and parses the last line of its stdout as JSON (adding
 /// `cpu_cores_used`, the child's CPU time over its wall time); returns it with the cores other
 /// processes kept busy meanwhile.
 pub(crate) fn run_child(mut cmd: Command, what: &str) -> Result<(Value, Option<f64>)> {
-    let before = CpuSample::now();
-    let children_before = children_ticks();
-    let started = Instant::now();
+    let (before, started) = (CpuSample::now(), Instant::now());
     let output = cmd
         .stderr(Stdio::inherit())
         .output()
         .with_context(|| format!("starting {what}"))?;
     let elapsed = started.elapsed().as_secs_f64();
-    let after = CpuSample::now();
-    let child_cores = children_before
-        .zip(children_ticks())
-        .map(|(a, b)| b.saturating_sub(a) as f64 / (elapsed * 100.0));
-    let other = before
-        .zip(after)
+    let samples = before.zip(CpuSample::now());
+    let child_cores = samples.map(|(a, b)| a.children_cores(&b, elapsed));
+    let other = samples
         .and_then(|(a, b)| a.other_cores(&b))
         .zip(child_cores)
         .map(|(all, child)| (all - child).max(0.0));
@@ -628,6 +549,20 @@ fn rung(scene: &LoadedScene, target: u64, plan: &Plan) -> Result<Rung> {
     let s = &c.solver;
     let salva_args = salva_args(&setup, dfsph.0, dfsph.1, plan.threads)
         .with_context(|| format!("{SCENE}: the peer needs a tank"))?;
+    let json = json!({
+        "target": target,
+        "spacing": spacing,
+        "support": c.support_radius,
+        "mass": c.particle_mass,
+        "dfsph_dt": dfsph.0,
+        "dfsph_steps": dfsph.1,
+        "wcsph_dt": wcsph.0,
+        "wcsph_steps": wcsph.1,
+        "min_iterations": s.min_iterations,
+        "max_iterations": s.max_iterations,
+        "divergence_tolerance": s.divergence_tolerance,
+        "salva_args": salva_args.join(" "),
+    });
     Ok(Rung {
         target,
         spacing,
@@ -635,11 +570,7 @@ fn rung(scene: &LoadedScene, target: u64, plan: &Plan) -> Result<Rung> {
         wcsph,
         salva_args,
         fluid_particles: setup.positions.len() as u64,
-        support: c.support_radius,
-        mass: c.particle_mass,
-        divergence_tolerance: s.divergence_tolerance,
-        min_iterations: s.min_iterations,
-        max_iterations: s.max_iterations,
+        json,
     })
 }
 
@@ -723,61 +654,29 @@ pub(crate) fn build_peer(root: &Path) -> Result<(PathBuf, f64)> {
 }
 
 /// The median row of one side's runs at one rung.
-fn summarise(side: Side, target: u64, runs: &[&Run], threads: usize) -> Row {
+fn summarise(runs: &[&Run], threads: usize) -> Row {
     // The undisturbed runs if there are any (other processes only ever slow a run down).
     let quiet: Vec<&Run> = runs.iter().copied().filter(|r| !r.disturbed()).collect();
     let timed = if quiet.is_empty() { runs } else { &quiet[..] };
-    let mut pss: Vec<f64> = timed.iter().map(|r| r.f("particle_steps_per_s")).collect();
+    let median_of = |key: &str| median(&mut timed.iter().map(|r| r.f(key)).collect::<Vec<_>>());
+    let pss: Vec<f64> = timed.iter().map(|r| r.f("particle_steps_per_s")).collect();
     let min = pss.iter().copied().fold(f64::INFINITY, f64::min);
     let max = pss.iter().copied().fold(f64::NEG_INFINITY, f64::max);
-    let med = median(&mut pss);
-    // Physics from the first run (the sph runs are deterministic; salva's nearly so).
-    let first = runs[0];
-    let opt = |k: &str| {
-        let v = first.f(k);
-        v.is_finite().then_some(v)
-    };
     Row {
-        side,
-        target,
+        first: runs[0].clone(),
         threads,
-        fluid: first.u("fluid_particles"),
-        boundary: first.u("boundary_particles"),
-        spacing: first.f("spacing"),
-        dt: first.f("dt"),
-        steps: first.u("steps"),
-        particle_steps_per_s: [med, min, max],
-        first_step_s: median(
-            &mut timed
-                .iter()
-                .map(|r| r.f("first_step_s"))
-                .collect::<Vec<_>>(),
-        ),
+        particle_steps_per_s: [median_of("particle_steps_per_s"), min, max],
+        first_step_s: median_of("first_step_s"),
         peak_rss: runs
             .iter()
             .map(|r| r.u("peak_rss_bytes"))
             .max()
             .unwrap_or(0),
-        baseline_rss: first.u("baseline_rss_bytes"),
-        initial_front: first.f("initial_front_x"),
-        half_front: first.f("half_front_x"),
-        front: first.f("front_x"),
-        max_speed: first.f("max_speed"),
-        outside: first.u("outside"),
-        initial_energy: first.f("initial_energy_j"),
-        final_energy: first.f("final_energy_j"),
-        mean_iterations: opt("mean_iterations"),
-        density_error: opt("mean_density_error"),
         other_cores_max: timed
             .iter()
             .filter_map(|r| r.other_cores)
             .fold(None, |a: Option<f64>, b| Some(a.map_or(b, |a| a.max(b)))),
-        cpu_cores: median(
-            &mut timed
-                .iter()
-                .map(|r| r.f("cpu_cores_used"))
-                .collect::<Vec<_>>(),
-        ),
+        cpu_cores: median_of("cpu_cores_used"),
         status: runs
             .iter()
             .map(|r| r.status())
@@ -789,26 +688,20 @@ fn summarise(side: Side, target: u64, runs: &[&Run], threads: usize) -> Row {
     }
 }
 
-/// Compares salva's DFSPH run with sph's at one rung.
-fn check(rung: &Rung, rows: [&Row; 3], salva_json: &Value, plan: &Plan) -> Check {
-    let [salva, ours, wcsph] = rows;
+/// Compares salva's DFSPH run with sph's at one rung: the summary's record of it and the
+/// report's line.
+fn check(rung: &Rung, [salva, ours, wcsph]: [&Row; 3], plan: &Plan) -> (Value, String) {
     let close = |a: f64, b: f64| (a - b).abs() <= 1e-5 * b.abs().max(1e-12);
-    let salva_f = |k: &str| {
-        salva_json
-            .get(k)
-            .and_then(Value::as_f64)
-            .unwrap_or(f64::NAN)
-    };
-    let counts_equal = salva.fluid == ours.fluid && ours.fluid == rung.fluid_particles;
-    let spacing_equal = close(salva.spacing, ours.spacing);
-    let support_equal = close(salva_f("support"), f64::from(rung.support));
-    let tolerance_equal = close(salva_f("tolerance"), f64::from(plan.tolerance))
-        && close(
-            salva_f("divergence_tolerance"),
-            f64::from(rung.divergence_tolerance),
-        );
-    let front_difference = (salva.front - ours.front).abs() / ours.front;
-    let wcsph_difference = (salva.front - wcsph.front).abs() / wcsph.front;
+    let (s, o) = (&salva.first, &ours.first);
+    let counts_equal = salva.fluid() == ours.fluid() && ours.fluid() == rung.fluid_particles;
+    let spacing_equal = close(s.f("spacing"), o.f("spacing"));
+    let ours_f = |k: &str| rung.json[k].as_f64().unwrap_or(f64::NAN);
+    let support_equal = close(s.f("support"), ours_f("support"));
+    let tolerance_equal = close(s.f("tolerance"), f64::from(plan.tolerance))
+        && close(s.f("divergence_tolerance"), ours_f("divergence_tolerance"));
+    let front = |r: &Row| r.first.f("front_x");
+    let front_difference = (front(salva) - front(ours)).abs() / front(ours);
+    let wcsph_difference = (front(salva) - front(wcsph)).abs() / front(wcsph);
     let energy_change = [
         salva.energy_change(),
         ours.energy_change(),
@@ -818,7 +711,8 @@ fn check(rung: &Rung, rows: [&Row; 3], salva_json: &Value, plan: &Plan) -> Check
     if !counts_equal {
         reasons.push(format!(
             "fluid particle counts differ ({} vs {})",
-            salva.fluid, ours.fluid
+            salva.fluid(),
+            ours.fluid()
         ));
     }
     if !spacing_equal || !support_equal {
@@ -827,10 +721,10 @@ fn check(rung: &Rung, rows: [&Row; 3], salva_json: &Value, plan: &Plan) -> Check
     if !tolerance_equal {
         reasons.push("tolerances differ".to_owned());
     }
-    if salva.outside > 0 {
+    if s.u("outside") > 0 {
         reasons.push(format!(
             "{} salva3d particles leaked through its one-layer walls",
-            salva.outside
+            s.u("outside")
         ));
     }
     if salva.status != "ok" || ours.status != "ok" {
@@ -843,7 +737,7 @@ fn check(rung: &Rung, rows: [&Row; 3], salva_json: &Value, plan: &Plan) -> Check
         let gainers: Vec<String> = [(salva, energy_change[0]), (ours, energy_change[1])]
             .iter()
             .filter(|(_, d)| *d > ENERGY_GAIN)
-            .map(|(r, d)| format!("{} gained {:+.1} % energy", r.side.label(), 100.0 * d))
+            .map(|(r, d)| format!("{} gained {:+.1} % energy", r.side().label(), 100.0 * d))
             .collect();
         let why = if gainers.is_empty() {
             "the wall models differ (salva3d: one layer of boundary particles; sph: density-map \
@@ -864,23 +758,59 @@ fn check(rung: &Rung, rows: [&Row; 3], salva_json: &Value, plan: &Plan) -> Check
         ));
     }
     let agree = reasons.is_empty();
-    Check {
-        target: rung.target,
-        counts_equal,
-        spacing_equal,
-        support_equal,
-        tolerance_equal,
-        initial_front: [salva.initial_front, ours.initial_front],
-        front: [salva.front, ours.front],
-        half_front: [salva.half_front, ours.half_front],
-        front_difference,
-        wcsph_front: wcsph.front,
-        wcsph_difference,
-        energy_change,
-        salva_outside: salva.outside,
-        agree,
-        note: reasons.join("; "),
-    }
+    let note = reasons.join("; ");
+    let yes = |b: bool| if b { "same" } else { "DIFFERENT" };
+    let line = format!(
+        "  {:>7} particles: counts {}, spacing {}, kernel radius {}, tolerances {}; front {:.3} \
+         -> {:.3} m (salva3d) vs {:.3} -> {:.3} m (sph), difference {:.1} % (sph WCSPH {:.3} m, \
+         {:.1} %); energy {:+.1} % / {:+.1} % (WCSPH {:+.1} %): {}{}",
+        rung.target,
+        yes(counts_equal),
+        yes(spacing_equal),
+        yes(support_equal),
+        yes(tolerance_equal),
+        s.f("initial_front_x"),
+        front(salva),
+        o.f("initial_front_x"),
+        front(ours),
+        100.0 * front_difference,
+        front(wcsph),
+        100.0 * wcsph_difference,
+        100.0 * energy_change[0],
+        100.0 * energy_change[1],
+        100.0 * energy_change[2],
+        if agree { "AGREE" } else { "DO NOT AGREE" },
+        if note.is_empty() {
+            String::new()
+        } else {
+            format!(" ({note})")
+        }
+    );
+    let json = json!({
+        "target": rung.target,
+        "agree": agree,
+        "counts_equal": counts_equal,
+        "spacing_equal": spacing_equal,
+        "support_equal": support_equal,
+        "tolerance_equal": tolerance_equal,
+        "initial_front_x": { "salva3d": s.f("initial_front_x"), "sph": o.f("initial_front_x") },
+        "half_front_x": {
+            "salva3d": finite(s.f("half_front_x")),
+            "sph": finite(o.f("half_front_x")),
+        },
+        "front_x": { "salva3d": front(salva), "sph": front(ours) },
+        "front_difference": finite(front_difference),
+        "sph_wcsph_front_x": finite(front(wcsph)),
+        "salva_vs_sph_wcsph_front_difference": finite(wcsph_difference),
+        "energy_change": {
+            "salva3d": finite(energy_change[0]),
+            "sph_dfsph": finite(energy_change[1]),
+            "sph_wcsph": finite(energy_change[2]),
+        },
+        "salva_outside": s.u("outside"),
+        "note": note,
+    });
+    (json, line)
 }
 
 /// One progress line per run.
@@ -933,33 +863,6 @@ fn peak_rss_of(mut cmd: Command) -> Result<(u64, f64)> {
     Ok((peak, started.elapsed().as_secs_f64()))
 }
 
-/// A worker's command line: this executable, running one sph configuration.
-fn worker_command(me: &Path, spec: &WorkerSpec) -> Command {
-    let mut cmd = Command::new(me);
-    cmd.args(["bench-peers", "--worker", &spec.to_json()]);
-    cmd
-}
-
-/// The memory row of a child's report (`json`), measured `how`.
-fn memory_row(
-    how: String,
-    method: &'static str,
-    json: &Value,
-    count: u64,
-    plan: &Plan,
-) -> MemoryRow {
-    let number = |k: &str| json.get(k).and_then(Value::as_u64);
-    MemoryRow {
-        how,
-        method,
-        particles: number("fluid_particles").unwrap_or(count),
-        threads: plan.threads,
-        peak_rss: number("peak_rss_bytes").unwrap_or(0),
-        steps: MEMORY_STEPS,
-        wall_s: 0.0,
-    }
-}
-
 /// Runs the ladder and the memory measurement; writes every output.
 pub fn run(args: Args) -> Result<()> {
     if let Some(spec) = &args.worker {
@@ -992,23 +895,40 @@ pub fn run(args: Args) -> Result<()> {
     let (peer, build_s) = build_peer(&root)?;
     eprintln!("salva3d peer ready in {build_s:.1} s");
 
+    // A side's run at a rung: the salva3d peer, or this executable running one sph
+    // configuration.
+    let command = |side: Side, r: &Rung| {
+        if side == Side::Salva {
+            let mut cmd = Command::new(&peer);
+            cmd.args(&r.salva_args);
+            return cmd;
+        }
+        let (dt, steps) = if side == Side::Dfsph {
+            r.dfsph
+        } else {
+            r.wcsph
+        };
+        let spec = WorkerSpec {
+            scene: scene_path.clone(),
+            method: side.method(),
+            spacing: r.spacing,
+            dt,
+            steps,
+            tolerance: plan.tolerance,
+            threads: plan.threads,
+            divergence_tolerance: None,
+            walls: None,
+        };
+        let mut cmd = Command::new(&me);
+        cmd.args(["bench-peers", "--worker", &spec.to_json()]);
+        cmd
+    };
     let started = Instant::now();
     let rungs: Vec<Rung> = plan
         .ladder
         .iter()
         .map(|&n| rung(&scene, n, &plan))
         .collect::<Result<_>>()?;
-    let worker_spec = |method: Method, spacing: f32, (dt, steps): (f32, usize)| WorkerSpec {
-        scene: scene_path.clone(),
-        method,
-        spacing,
-        dt,
-        steps,
-        tolerance: plan.tolerance,
-        threads: plan.threads,
-        divergence_tolerance: None,
-        walls: None,
-    };
     let mut runs: Vec<Run> = Vec::new();
     for r in &rungs {
         for repeat in 0..plan.repeats {
@@ -1019,25 +939,12 @@ pub fn run(args: Args) -> Result<()> {
                 order.reverse();
             }
             for side in order {
-                let command = || match side {
-                    Side::Salva => {
-                        let mut cmd = Command::new(&peer);
-                        cmd.args(&r.salva_args);
-                        cmd
-                    }
-                    Side::Dfsph => {
-                        worker_command(&me, &worker_spec(side.method(), r.spacing, r.dfsph))
-                    }
-                    Side::Wcsph => {
-                        worker_command(&me, &worker_spec(side.method(), r.spacing, r.wcsph))
-                    }
-                };
                 let what = format!("{} at {} particles", side.label(), r.target);
                 // A run that other processes disturbed, and that is cheap to repeat, is run
                 // once more; both are kept, and the summary prefers undisturbed runs.
                 let attempts = session.repeat_while_disturbed(1, &log, |attempt| {
                     let t = Instant::now();
-                    let (json, other_cores) = run_child(command(), &what)?;
+                    let (json, other_cores) = run_child(command(side, r), &what)?;
                     let run = Run {
                         side,
                         target: r.target,
@@ -1059,80 +966,92 @@ pub fn run(args: Args) -> Result<()> {
     let mut rows = Vec::new();
     let mut checks = Vec::new();
     for r in &rungs {
-        let by_side: Vec<Row> = Side::ALL
-            .iter()
-            .map(|&side| {
-                let of: Vec<&Run> = runs
-                    .iter()
-                    .filter(|x| x.side == side && x.target == r.target)
-                    .collect();
-                summarise(side, r.target, &of, plan.threads)
-            })
-            .collect();
-        let salva_json = &runs
-            .iter()
-            .find(|x| x.side == Side::Salva && x.target == r.target)
-            .context("a salva run")?
-            .json;
-        checks.push(check(
-            r,
-            [&by_side[0], &by_side[1], &by_side[2]],
-            salva_json,
-            &plan,
-        ));
+        let by_side = Side::ALL.map(|side| {
+            let of: Vec<&Run> = runs
+                .iter()
+                .filter(|x| x.side == side && x.target == r.target)
+                .collect();
+            summarise(&of, plan.threads)
+        });
+        checks.push(check(r, [&by_side[0], &by_side[1], &by_side[2]], &plan));
         rows.extend(by_side);
     }
     let ladder_s = started.elapsed().as_secs_f64();
 
-    // Peak memory at a large count: the library (Simulation alone) and the `sph` command.
+    // Peak memory at a large count: the library (Simulation alone), salva3d (its boundary
+    // particles included) and the `sph` command, the same 3 steps.
     let mut memory = Vec::new();
     if plan.memory_particles > 0 {
-        let (spacing, count) =
-            spacing_for(&scene, plan.memory_particles, SpacingTies::NearestGuess)?;
-        for method in [Method::Wcsph, Method::Dfsph] {
-            let dt = match method {
-                Method::Dfsph => plan.dfsph_dt,
-                _ => scene.scene.time.dt,
-            } * spacing
-                / scene.spacing(&Overrides::default());
-            let spec = worker_spec(method, spacing, (dt, MEMORY_STEPS));
-            let what = format!("sph {} memory at {count} particles", method.name());
+        let mut r = rung(&scene, plan.memory_particles, &plan)?;
+        (r.dfsph.1, r.wcsph.1) = (MEMORY_STEPS, MEMORY_STEPS);
+        if let Some(i) = r.salva_args.iter().position(|a| a == "--steps") {
+            r.salva_args[i + 1] = MEMORY_STEPS.to_string();
+        }
+        let count = r.fluid_particles;
+        let sides = if plan.memory_with_cli {
+            &[Side::Wcsph, Side::Dfsph, Side::Salva][..]
+        } else {
+            &[Side::Wcsph, Side::Dfsph]
+        };
+        for &side in sides {
+            let (name, method) = match side {
+                Side::Salva => ("salva3d".to_owned(), side.key()),
+                _ => (
+                    format!("sph {}", side.method().name()),
+                    side.method().name(),
+                ),
+            };
+            let what = format!("{name} memory at {count} particles");
             eprintln!("{what} ...");
             let t = Instant::now();
-            let (json, _) = run_child(worker_command(&me, &spec), &what)?;
-            let how = "library (Simulation::step)".to_owned();
+            let (json, _) = run_child(command(side, &r), &what)?;
+            let number = |k: &str| json.get(k).and_then(Value::as_u64);
             memory.push(MemoryRow {
+                how: match side {
+                    Side::Salva => format!(
+                        "salva3d peer, {} boundary particles",
+                        number("boundary_particles").unwrap_or(0)
+                    ),
+                    _ => "library (Simulation::step)".to_owned(),
+                },
+                method,
+                particles: number("fluid_particles").unwrap_or(count),
+                threads: plan.threads,
+                peak_rss: number("peak_rss_bytes").unwrap_or(0),
+                steps: MEMORY_STEPS,
                 wall_s: t.elapsed().as_secs_f64(),
-                ..memory_row(how, method.name(), &json, count, &plan)
             });
         }
         if plan.memory_with_cli {
-            // salva3d at the same count, the same 3 steps (its boundary particles included).
-            let mut r = rung(&scene, plan.memory_particles, &plan)?;
-            if let Some(i) = r.salva_args.iter().position(|a| a == "--steps") {
-                r.salva_args[i + 1] = MEMORY_STEPS.to_string();
-            }
-            let mut cmd = Command::new(&peer);
-            cmd.args(&r.salva_args);
-            let what = format!("salva3d memory at {count} particles");
-            eprintln!("{what} ...");
-            let t = Instant::now();
-            let (json, _) = run_child(cmd, &what)?;
-            let boundary = json.get("boundary_particles").and_then(Value::as_u64);
-            let how = format!("salva3d peer, {} boundary particles", boundary.unwrap_or(0));
-            memory.push(MemoryRow {
-                wall_s: t.elapsed().as_secs_f64(),
-                ..memory_row(how, "salva3d_dfsph", &json, count, &plan)
-            });
-            memory.extend(cli_memory(&root, spacing, count, &plan)?);
+            memory.extend(cli_memory(&root, r.spacing, count, &plan)?);
         }
     }
     let wall = started.elapsed().as_secs_f64();
 
     // Outputs.
-    let csv = session.write("bench_peers.csv", &rows_csv(&rows))?;
-    let runs_csv_path = session.write("bench_peers_runs.csv", &runs_csv().csv(&runs))?;
-    let memory_csv_path = session.write("bench_peers_memory.csv", &memory_csv().csv(&memory))?;
+    session.write("bench_peers.csv", &rows_csv(&rows))?;
+    session.write("bench_peers_runs.csv", &runs_csv().csv(&runs))?;
+    session.write("bench_peers_memory.csv", &memory_csv().csv(&memory))?;
+    let mut summary = session.summary(json!({
+        "load_average_1min": session.load_json(),
+        "scene": SCENE,
+        "threads": plan.threads,
+        "repeats": plan.repeats,
+        "simulated_s": plan.duration,
+        "dfsph_dt_at_scene_spacing": plan.dfsph_dt,
+        "tolerance": plan.tolerance,
+        "peer_build_s": build_s,
+        "ladder_wall_s": ladder_s,
+        "wall_s": wall,
+        "seconds_waited_for_a_quiet_machine": session.waited_s(),
+        "rungs": rungs.iter().map(|r| &r.json).collect::<Vec<_>>(),
+        "physics_check": checks.iter().map(|c| &c.0).collect::<Vec<_>>(),
+        "ratio_sph_dfsph_over_salva": ratios(&rows).iter().map(|(n, r)| json!({
+            "target": n, "ratio": finite(*r)
+        })).collect::<Vec<_>>(),
+    }));
+    summary["machine"]["description"] = json!(session.machine.describe());
+    session.write_json("bench_peers.json", &summary)?;
     let busiest = runs
         .iter()
         .filter_map(|r| r.other_cores)
@@ -1151,43 +1070,27 @@ pub fn run(args: Args) -> Result<()> {
         rows: &rows,
         step_ratio,
     };
-    let [svg, png] = session.draw("bench_peers", &chart)?;
-    let mut summary = session.summary(json!({
-        "load_average_1min": session.load_json(),
-        "scene": SCENE,
-        "threads": plan.threads,
-        "repeats": plan.repeats,
-        "simulated_s": plan.duration,
-        "dfsph_dt_at_scene_spacing": plan.dfsph_dt,
-        "tolerance": plan.tolerance,
-        "peer_build_s": build_s,
-        "ladder_wall_s": ladder_s,
-        "wall_s": wall,
-        "seconds_waited_for_a_quiet_machine": session.waited_s(),
-        "rungs": rungs.iter().map(rung_json).collect::<Vec<_>>(),
-        "physics_check": checks.iter().map(check_json).collect::<Vec<_>>(),
-        "ratio_sph_dfsph_over_salva": ratios(&rows).iter().map(|(n, r)| json!({
-            "target": n, "ratio": finite(*r)
-        })).collect::<Vec<_>>(),
-    }));
-    summary["machine"]["description"] = json!(session.machine.describe());
-    let json_path = session.write_json("bench_peers.json", &summary)?;
+    session.draw("bench_peers", &chart)?;
 
-    print!("{}", physics_report(&checks, &plan));
+    println!(
+        "physics check (salva3d DFSPH vs sph DFSPH, surge front = {:.1}th percentile of x after \
+         {} s; agreement within {:.0} %):",
+        FRONT_QUANTILE * 100.0,
+        plan.duration,
+        FRONT_AGREEMENT * 100.0
+    );
+    for (_, line) in &checks {
+        println!("{line}");
+    }
     println!();
     print!("{}", table(&rows).text(&rows));
     println!();
     print!("{}", memory_report(&memory));
     println!(
         "\nsalva3d peer build {build_s:.1} s; ladder {ladder_s:.1} s ({:.1} s of it waiting for a \
-         quiet machine); ladder and memory {wall:.1} s; wrote {}, {}, {}, {}, {}, {}",
+         quiet machine); ladder and memory {wall:.1} s; wrote {}",
         session.waited_s(),
-        csv.display(),
-        runs_csv_path.display(),
-        memory_csv_path.display(),
-        json_path.display(),
-        svg.display(),
-        png.display()
+        session.written()
     );
     Ok(())
 }
@@ -1210,30 +1113,16 @@ fn cli_memory(root: &Path, spacing: f32, count: u64, plan: &Plan) -> Result<Opti
         );
         return Ok(None);
     }
+    let args =
+        format!("run {SCENE} --spacing {spacing} --steps {MEMORY_STEPS} --format none --quiet");
     let mut cmd = Command::new(&sph);
-    let (spacing_arg, steps, threads) = (
-        spacing.to_string(),
-        MEMORY_STEPS.to_string(),
-        plan.threads.to_string(),
-    );
-    cmd.current_dir(root).args([
-        "run",
-        SCENE,
-        "--spacing",
-        &spacing_arg,
-        "--steps",
-        &steps,
-        "--format",
-        "none",
-        "--quiet",
-        "--threads",
-        &threads,
-    ]);
+    let threads = plan.threads.to_string();
+    cmd.current_dir(root)
+        .args(args.split(' '))
+        .args(["--threads", &threads]);
     let (peak, wall_s) = peak_rss_of(cmd)?;
     Ok(Some(MemoryRow {
-        how: format!(
-            "sph run {SCENE} --spacing {spacing} --steps {MEMORY_STEPS} --format none --quiet"
-        ),
+        how: format!("sph {args}"),
         method: "wcsph",
         particles: count,
         threads: plan.threads,
@@ -1243,58 +1132,15 @@ fn cli_memory(root: &Path, spacing: f32, count: u64, plan: &Plan) -> Result<Opti
     }))
 }
 
-/// A rung as the summary records it.
-fn rung_json(r: &Rung) -> Value {
-    json!({
-        "target": r.target,
-        "spacing": r.spacing,
-        "support": r.support,
-        "mass": r.mass,
-        "dfsph_dt": r.dfsph.0,
-        "dfsph_steps": r.dfsph.1,
-        "wcsph_dt": r.wcsph.0,
-        "wcsph_steps": r.wcsph.1,
-        "min_iterations": r.min_iterations,
-        "max_iterations": r.max_iterations,
-        "divergence_tolerance": r.divergence_tolerance,
-        "salva_args": r.salva_args.join(" "),
-    })
-}
-
-/// A rung's physics check as the summary records it.
-fn check_json(c: &Check) -> Value {
-    json!({
-        "target": c.target,
-        "agree": c.agree,
-        "counts_equal": c.counts_equal,
-        "spacing_equal": c.spacing_equal,
-        "support_equal": c.support_equal,
-        "tolerance_equal": c.tolerance_equal,
-        "initial_front_x": { "salva3d": c.initial_front[0], "sph": c.initial_front[1] },
-        "half_front_x": { "salva3d": finite(c.half_front[0]), "sph": finite(c.half_front[1]) },
-        "front_x": { "salva3d": c.front[0], "sph": c.front[1] },
-        "front_difference": finite(c.front_difference),
-        "sph_wcsph_front_x": finite(c.wcsph_front),
-        "salva_vs_sph_wcsph_front_difference": finite(c.wcsph_difference),
-        "energy_change": {
-            "salva3d": finite(c.energy_change[0]),
-            "sph_dfsph": finite(c.energy_change[1]),
-            "sph_wcsph": finite(c.energy_change[2]),
-        },
-        "salva_outside": c.salva_outside,
-        "note": c.note,
-    })
-}
-
 /// sph DFSPH's median particle-steps per second over salva's, per rung.
 fn ratios(rows: &[Row]) -> Vec<(u64, f64)> {
     let mut out = Vec::new();
-    for salva in rows.iter().filter(|r| r.side == Side::Salva) {
+    for salva in rows.iter().filter(|r| r.side() == Side::Salva) {
         if let Some(ours) = rows
             .iter()
-            .find(|r| r.side == Side::Dfsph && r.target == salva.target)
+            .find(|r| r.side() == Side::Dfsph && r.target() == salva.target())
         {
-            out.push((salva.target, ours.median() / salva.median()));
+            out.push((salva.target(), ours.median() / salva.median()));
         }
     }
     out
@@ -1309,20 +1155,22 @@ fn ratio_of(rows: &[Row], target: u64) -> Option<f64> {
 
 /// The medians of every side at every rung.
 fn rows_csv(rows: &[Row]) -> String {
-    let ratio = |r: &Row| match r.side {
+    let ratio = |r: &Row| match r.side() {
         Side::Salva => Some(1.0),
-        Side::Dfsph => ratio_of(rows, r.target),
+        Side::Dfsph => ratio_of(rows, r.target()),
         Side::Wcsph => None,
     };
     Table::<Row>::new()
-        .col("target_particles", |r| r.target.to_string())
-        .col("solver", |r| r.side.key().to_owned())
+        .col("target_particles", |r| r.target().to_string())
+        .col("solver", |r| r.side().key().to_owned())
         .col("threads", |r| r.threads.to_string())
-        .col("fluid_particles", |r| r.fluid.to_string())
-        .col("boundary_particles", |r| r.boundary.to_string())
-        .col("spacing", |r| fixed(r.spacing, 6))
-        .col("dt", |r| fixed(r.dt, 7))
-        .col("steps", |r| r.steps.to_string())
+        .col("fluid_particles", |r| r.fluid().to_string())
+        .col("boundary_particles", |r| {
+            r.first.u("boundary_particles").to_string()
+        })
+        .col("spacing", |r| fixed(r.first.f("spacing"), 6))
+        .col("dt", |r| fixed(r.first.f("dt"), 7))
+        .col("steps", |r| r.first.u("steps").to_string())
         .col("runs", |r| r.repeats.to_string())
         .col("timed_runs", |r| r.timed_repeats.to_string())
         .col("particle_steps_per_s", |r| {
@@ -1339,16 +1187,24 @@ fn rows_csv(rows: &[Row]) -> String {
             fixed(r.wall_per_simulated_s(), 3)
         })
         .col("first_step_s", |r| fixed(r.first_step_s, 4))
-        .col("mean_iterations", |r| opt_fixed(r.mean_iterations, 2))
-        .col("mean_density_error", |r| opt_fixed(r.density_error, 6))
+        .col("mean_iterations", |r| {
+            opt_fixed(r.first.opt("mean_iterations"), 2)
+        })
+        .col("mean_density_error", |r| {
+            opt_fixed(r.first.opt("mean_density_error"), 6)
+        })
         .col("peak_rss_bytes", |r| r.peak_rss.to_string())
-        .col("baseline_rss_bytes", |r| r.baseline_rss.to_string())
+        .col("baseline_rss_bytes", |r| {
+            r.first.u("baseline_rss_bytes").to_string()
+        })
         .col("bytes_per_particle", |r| fixed(r.bytes_per_particle(), 0))
-        .col("initial_front_x", |r| fixed(r.initial_front, 4))
-        .col("half_front_x", |r| fixed(r.half_front, 4))
-        .col("front_x", |r| fixed(r.front, 4))
-        .col("max_speed", |r| fixed(r.max_speed, 3))
-        .col("outside", |r| r.outside.to_string())
+        .col("initial_front_x", |r| {
+            fixed(r.first.f("initial_front_x"), 4)
+        })
+        .col("half_front_x", |r| fixed(r.first.f("half_front_x"), 4))
+        .col("front_x", |r| fixed(r.first.f("front_x"), 4))
+        .col("max_speed", |r| fixed(r.first.f("max_speed"), 3))
+        .col("outside", |r| r.first.u("outside").to_string())
         .col("energy_change", |r| fixed(r.energy_change(), 5))
         .col("cpu_cores_used", |r| fixed(r.cpu_cores, 2))
         .col("other_cores_busy_max", |r| opt_fixed(r.other_cores_max, 2))
@@ -1395,67 +1251,28 @@ fn memory_csv() -> Table<'static, MemoryRow> {
         .col("wall_s", |m| fixed(m.wall_s, 2))
 }
 
-fn physics_report(checks: &[Check], plan: &Plan) -> String {
-    let mut s = format!(
-        "physics check (salva3d DFSPH vs sph DFSPH, surge front = {:.1}th percentile of x after \
-         {} s; agreement within {:.0} %):\n",
-        FRONT_QUANTILE * 100.0,
-        plan.duration,
-        FRONT_AGREEMENT * 100.0
-    );
-    for c in checks {
-        let yes = |b: bool| if b { "same" } else { "DIFFERENT" };
-        let _ = writeln!(
-            s,
-            "  {:>7} particles: counts {}, spacing {}, kernel radius {}, tolerances {}; front \
-             {:.3} -> {:.3} m (salva3d) vs {:.3} -> {:.3} m (sph), difference {:.1} % (sph WCSPH \
-             {:.3} m, {:.1} %); energy {:+.1} % / {:+.1} % (WCSPH {:+.1} %): {}{}",
-            c.target,
-            yes(c.counts_equal),
-            yes(c.spacing_equal),
-            yes(c.support_equal),
-            yes(c.tolerance_equal),
-            c.initial_front[0],
-            c.front[0],
-            c.initial_front[1],
-            c.front[1],
-            100.0 * c.front_difference,
-            c.wcsph_front,
-            100.0 * c.wcsph_difference,
-            100.0 * c.energy_change[0],
-            100.0 * c.energy_change[1],
-            100.0 * c.energy_change[2],
-            if c.agree { "AGREE" } else { "DO NOT AGREE" },
-            if c.note.is_empty() {
-                String::new()
-            } else {
-                format!(" ({})", c.note)
-            }
-        );
-    }
-    s
-}
-
 /// The printed table of the medians.
 fn table(rows: &[Row]) -> Table<'_, Row> {
-    let ratio = |r: &Row| match r.side {
-        Side::Dfsph => ratio_of(rows, r.target).map(|x| format!("{x:.1}x")),
+    let ratio = |r: &Row| match r.side() {
+        Side::Dfsph => ratio_of(rows, r.target()).map(|x| format!("{x:.1}x")),
         _ => None,
     };
     Table::new()
-        .aligned("N", 7, |r: &Row| r.target.to_string())
-        .aligned("solver", -19, |r| r.side.label().to_owned())
+        .aligned("N", 7, |r: &Row| r.target().to_string())
+        .aligned("solver", -19, |r| r.side().label().to_owned())
         .aligned("threads", 7, |r| r.threads.to_string())
-        .aligned("fluid", 7, |r| r.fluid.to_string())
-        .aligned("boundary", 8, |r| r.boundary.to_string())
-        .aligned("steps", 6, |r| r.steps.to_string())
+        .aligned("fluid", 7, |r| r.fluid().to_string())
+        .aligned("boundary", 8, |r| {
+            r.first.u("boundary_particles").to_string()
+        })
+        .aligned("steps", 6, |r| r.first.u("steps").to_string())
         .aligned("particle-st/s", 13, |r| fixed(r.median(), 0))
         .aligned("ms/step", 10, |r| fixed(r.ms_per_step(), 3))
         .aligned("wall/sim", 9, |r| fixed(r.wall_per_simulated_s(), 2))
-        .aligned("iters", 6, |r| opt_fixed(r.mean_iterations, 1))
+        .aligned("iters", 6, |r| opt_fixed(r.first.opt("mean_iterations"), 1))
         .aligned("peak MiB", 9, |r| fixed(r.peak_rss as f64 / 1048576.0, 1))
         .aligned("bytes/part", 10, |r| fixed(r.bytes_per_particle(), 0))
-        .aligned("front m", 8, |r| fixed(r.front, 3))
+        .aligned("front m", 8, |r| fixed(r.first.f("front_x"), 3))
         .aligned("energy", 7, |r| {
             format!("{:.1}%", 100.0 * r.energy_change())
         })
@@ -1518,150 +1335,131 @@ impl Chart for PeersChart<'_> {
         (1400, 900)
     }
     fn render<DB: DrawingBackend>(&self, root: &DrawingArea<DB, Shift>) -> Result<()> {
-        render(root, self)
-    }
-}
+        let (caption, rows, step_ratio) = (self.caption, self.rows, self.step_ratio);
+        let title = "Dam break: sph against salva3d, fluid particle-steps per second";
+        root.fill(&WHITE).plot()?;
+        let (header, body) = root.split_vertically(86);
+        chart::header(&header, (title, 28), (caption, 15))?;
+        let (plot_area, legend_area) = body.split_horizontally(1060);
 
-fn render<DB: DrawingBackend>(root: &DrawingArea<DB, Shift>, chart: &PeersChart<'_>) -> Result<()> {
-    let (caption, rows, step_ratio) = (chart.caption, chart.rows, chart.step_ratio);
-    root.fill(&WHITE).plot()?;
-    let (header, body) = root.split_vertically(86);
-    chart::header(
-        &header,
-        (
-            "Dam break: sph against salva3d, fluid particle-steps per second",
-            28,
-        ),
-        (caption, 15),
-    )?;
-    let (plot_area, legend_area) = body.split_horizontally(1060);
-
-    let points = |side: Side| -> Vec<(f64, f64)> {
-        rows.iter()
-            .filter(|r| r.side == side && r.median().is_finite() && r.median() > 0.0)
-            .map(|r| (r.fluid as f64, r.median()))
-            .collect()
-    };
-    let (mut xmin, mut xmax, mut ymin, mut ymax) = (f64::MAX, f64::MIN, f64::MAX, f64::MIN);
-    for side in Side::ALL {
-        for (x, y) in points(side) {
-            xmin = xmin.min(x);
-            xmax = xmax.max(x);
-            ymin = ymin.min(y);
-            ymax = ymax.max(y);
-        }
-    }
-    if xmin > xmax {
-        (xmin, xmax, ymin, ymax) = (1e3, 1e5, 1e5, 1e7);
-    }
-    let x_range = (xmin / 1.6)..(xmax * 1.6);
-    let ymax = ymax.max(
-        10.0 * points(Side::Salva)
-            .iter()
-            .map(|p| p.1)
-            .fold(0.0f64, f64::max),
-    );
-    let y_range = (ymin / 2.0)..(ymax * 3.0);
-    let mut plot = chart::log_log_chart(
-        &plot_area,
-        (&x_range, &y_range),
-        &[],
-        ("fluid particles", "fluid particle-steps per second"),
-    )?;
-    for side in Side::ALL {
-        let color = side_color(side);
-        let line = points(side);
-        plot.draw_series(LineSeries::new(line.clone(), color.stroke_width(3)))
-            .plot()?;
-        match side {
-            Side::Salva => plot
-                .draw_series(line.iter().map(|&p| {
-                    EmptyElement::at(p) + Rectangle::new([(-6, -6), (6, 6)], color.filled())
-                }))
-                .plot()?,
-            Side::Dfsph => plot
-                .draw_series(line.iter().map(|&p| Circle::new(p, 6, color.filled())))
-                .plot()?,
-            Side::Wcsph => plot
-                .draw_series(
-                    line.iter()
-                        .map(|&p| TriangleMarker::new(p, 7, color.filled())),
-                )
-                .plot()?,
+        let points = |side: Side| -> Vec<(f64, f64)> {
+            rows.iter()
+                .filter(|r| r.side() == side && r.median().is_finite() && r.median() > 0.0)
+                .map(|r| (r.fluid() as f64, r.median()))
+                .collect()
         };
-    }
-    // Issue #7's target: 10x salva3d's DFSPH.
-    let target: Vec<(f64, f64)> = points(Side::Salva)
-        .into_iter()
-        .map(|(x, y)| (x, 10.0 * y))
-        .collect();
-    plot.draw_series(DashedLineSeries::new(
-        target,
-        10,
-        7,
-        side_color(Side::Dfsph).stroke_width(2),
-    ))
-    .plot()?;
-    // The ratio over salva3d above each sph DFSPH point.
-    for (target, ratio) in ratios(rows) {
-        if let Some(r) = rows
-            .iter()
-            .find(|r| r.side == Side::Dfsph && r.target == target)
-            && ratio.is_finite()
-        {
-            plot.draw_series(std::iter::once(
-                EmptyElement::at((r.fluid as f64, r.median()))
-                    + Text::new(
-                        format!("{ratio:.1}x salva3d"),
-                        (-40, -30),
-                        (FAMILY, 17)
-                            .into_font()
-                            .style(FontStyle::Bold)
-                            .color(&side_color(Side::Dfsph)),
-                    ),
-            ))
-            .plot()?;
-        }
-    }
-
-    let mut legend = Legend::new(&legend_area, 30, (32, 28));
-    legend.heading("Solver (all threads)")?;
-    for side in Side::ALL {
-        legend.entry(&[side.label()], |area, (x, y)| {
-            chart::path(
-                area,
-                [(x, y), (x + 46, y)],
-                side_color(side).stroke_width(3),
-            )
-        })?;
-    }
-    legend.entry(&["10x salva3d (issue #7)"], |area, at| {
-        legend_dashes(area, at, side_color(Side::Dfsph).stroke_width(2))
-    })?;
-    legend.gap(10);
-    let steps_line = format!("WCSPH takes {step_ratio:.0}x smaller steps");
-    let text = (FAMILY, 15).into_font();
-    for (k, line) in [
-        "DFSPH: same particles, spacing,",
-        "kernel radius, time step and",
-        "density tolerance. salva3d",
-        "walls: one layer of boundary",
-        "particles (not counted);",
-        "sph: density-map walls.",
-        &steps_line,
-        "(acoustic CFL).",
-    ]
-    .iter()
-    .enumerate()
-    {
-        chart::text(
-            &legend_area,
-            line,
-            (10, legend.y + 20 * k as i32),
-            text.clone(),
+        let all = Side::ALL.into_iter().flat_map(points);
+        let [(xmin, xmax), (ymin, ymax)] =
+            chart::log_extent(all).unwrap_or([(1e3, 1e5), (1e5, 1e7)]);
+        let x_range = (xmin / 1.6)..(xmax * 1.6);
+        let ymax = ymax.max(
+            10.0 * points(Side::Salva)
+                .iter()
+                .map(|p| p.1)
+                .fold(0.0f64, f64::max),
+        );
+        let y_range = (ymin / 2.0)..(ymax * 3.0);
+        let mut plot = chart::log_log_chart(
+            &plot_area,
+            (&x_range, &y_range),
+            &[],
+            ("fluid particles", "fluid particle-steps per second"),
         )?;
+        for side in Side::ALL {
+            let color = side_color(side);
+            let line = points(side);
+            plot.draw_series(LineSeries::new(line.clone(), color.stroke_width(3)))
+                .plot()?;
+            match side {
+                Side::Salva => plot
+                    .draw_series(line.iter().map(|&p| {
+                        EmptyElement::at(p) + Rectangle::new([(-6, -6), (6, 6)], color.filled())
+                    }))
+                    .plot()?,
+                Side::Dfsph => plot
+                    .draw_series(line.iter().map(|&p| Circle::new(p, 6, color.filled())))
+                    .plot()?,
+                Side::Wcsph => plot
+                    .draw_series(
+                        line.iter()
+                            .map(|&p| TriangleMarker::new(p, 7, color.filled())),
+                    )
+                    .plot()?,
+            };
+        }
+        // Issue #7's target: 10x salva3d's DFSPH.
+        let target: Vec<(f64, f64)> = points(Side::Salva)
+            .into_iter()
+            .map(|(x, y)| (x, 10.0 * y))
+            .collect();
+        plot.draw_series(DashedLineSeries::new(
+            target,
+            10,
+            7,
+            side_color(Side::Dfsph).stroke_width(2),
+        ))
+        .plot()?;
+        // The ratio over salva3d above each sph DFSPH point.
+        for (target, ratio) in ratios(rows) {
+            if let Some(r) = rows
+                .iter()
+                .find(|r| r.side() == Side::Dfsph && r.target() == target)
+                && ratio.is_finite()
+            {
+                plot.draw_series(std::iter::once(
+                    EmptyElement::at((r.fluid() as f64, r.median()))
+                        + Text::new(
+                            format!("{ratio:.1}x salva3d"),
+                            (-40, -30),
+                            (FAMILY, 17)
+                                .into_font()
+                                .style(FontStyle::Bold)
+                                .color(&side_color(Side::Dfsph)),
+                        ),
+                ))
+                .plot()?;
+            }
+        }
+
+        let mut legend = Legend::new(&legend_area, 30, (32, 28));
+        legend.heading("Solver (all threads)")?;
+        for side in Side::ALL {
+            legend.entry(&[side.label()], |area, (x, y)| {
+                chart::path(
+                    area,
+                    [(x, y), (x + 46, y)],
+                    side_color(side).stroke_width(3),
+                )
+            })?;
+        }
+        legend.entry(&["10x salva3d (issue #7)"], |area, at| {
+            legend_dashes(area, at, side_color(Side::Dfsph).stroke_width(2))
+        })?;
+        legend.gap(10);
+        let steps_line = format!("WCSPH takes {step_ratio:.0}x smaller steps");
+        let text = (FAMILY, 15).into_font();
+        for (k, line) in [
+            "DFSPH: same particles, spacing,",
+            "kernel radius, time step and",
+            "density tolerance. salva3d",
+            "walls: one layer of boundary",
+            "particles (not counted);",
+            "sph: density-map walls.",
+            &steps_line,
+            "(acoustic CFL).",
+        ]
+        .iter()
+        .enumerate()
+        {
+            chart::text(
+                &legend_area,
+                line,
+                (10, legend.y + 20 * k as i32),
+                text.clone(),
+            )?;
+        }
+        Ok(())
     }
-    Ok(())
 }
 
 #[cfg(test)]
@@ -1701,23 +1499,8 @@ mod tests {
     fn rungs_give_the_salva_peer_the_same_scene() {
         let root = crate::harness::workspace_root();
         let scene = sph_scenes::load(root.join(SCENE)).unwrap();
-        let plan = Plan::from_args(
-            &Args {
-                quick: true,
-                max_particles: None,
-                repeats: None,
-                duration: None,
-                dfsph_dt: 0.002,
-                tolerance: None,
-                threads: Some(2),
-                memory_particles: None,
-                out: None,
-                wait_quiet: 0.0,
-                worker: None,
-            },
-            2,
-        )
-        .unwrap();
+        let args = crate::harness::parse_args(&["--quick", "--threads", "2"]);
+        let plan = Plan::from_args(&args, 2).unwrap();
         let r = rung(&scene, 8_000, &plan).unwrap();
         assert_eq!(r.fluid_particles, 8_000);
         assert!((r.spacing - 0.05).abs() < 1e-6);

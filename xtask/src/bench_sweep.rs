@@ -15,7 +15,7 @@
 
 use crate::fps_chart::{ChartSeries, FpsChart, PaperPoint, REAL_TIME_FPS, Style};
 use crate::harness::{
-    Session, SpacingTies, Table, csv_field, dedup, fixed, log_above, median, opt_fixed,
+    Session, SpacingTies, Table, csv_field, dedup, fixed, log_above, median, opt_fixed, positive,
     progress_bar, round, spacing_for,
 };
 use crate::machine::{BUSY_CORES, CpuSample};
@@ -232,10 +232,7 @@ impl Plan {
             (4_096_000, 300.0, 2, 5, 200)
         };
         let max_particles = args.max_particles.unwrap_or(max_particles);
-        let budget = args.budget_seconds.unwrap_or(budget);
-        if !(budget.is_finite() && budget > 0.0) {
-            bail!("--budget-seconds must be positive, got {budget}");
-        }
+        let budget = positive("--budget-seconds", args.budget_seconds.unwrap_or(budget))?;
         if max_particles < FIRST_TARGET {
             bail!("--max-particles must be at least {FIRST_TARGET}, got {max_particles}");
         }
@@ -507,12 +504,10 @@ pub fn run(args: Args) -> Result<()> {
     ));
     session.warn_if_busy(log);
 
-    let mut pools = std::collections::BTreeMap::new();
-    for config in &configs {
-        if let std::collections::btree_map::Entry::Vacant(e) = pools.entry(config.threads) {
-            e.insert(crate::harness::thread_pool(config.threads)?);
-        }
-    }
+    let pools = configs
+        .iter()
+        .map(|c| Ok((c.threads, crate::harness::thread_pool(c.threads)?)))
+        .collect::<Result<std::collections::BTreeMap<_, _>>>()?;
 
     let mut all: Vec<Series> = Vec::new();
     for (j, &(case, config)) in jobs.iter().enumerate() {
@@ -614,7 +609,7 @@ pub fn run(args: Args) -> Result<()> {
         )
     });
 
-    let csv = session.write("results.csv", &results_csv(&all))?;
+    session.write("results.csv", &results_csv(&all))?;
     let chart_series: Vec<ChartSeries> = all
         .iter()
         .filter(|s| !s.points.is_empty())
@@ -648,7 +643,7 @@ pub fn run(args: Args) -> Result<()> {
         .iter()
         .map(|c| c.label())
         .collect();
-    let [svg, png] = session.draw(
+    session.draw(
         "fps_vs_particles",
         &FpsChart {
             title: "SPH solver speed: simulation steps per second against particle count",
@@ -658,18 +653,15 @@ pub fn run(args: Args) -> Result<()> {
             case_names: &case_names,
         },
     )?;
-    let json = session.write_json("summary.json", &summary_json(&all, &session, &plan))?;
+    session.write_json("summary.json", &summary_json(&all, &session, &plan))?;
 
     print!("{}", table().text(all.iter().flat_map(|s| &s.points)));
     println!();
     print!("{}", headline(&all));
     println!(
-        "\nsweep took {wall:.1} s ({waited:.1} s of it waiting for a quiet machine; budget {:.0} s); wrote {}, {}, {}, {}",
+        "\nsweep took {wall:.1} s ({waited:.1} s of it waiting for a quiet machine; budget {:.0} s); wrote {}",
         plan.budget.as_secs_f64(),
-        csv.display(),
-        svg.display(),
-        png.display(),
-        json.display()
+        session.written()
     );
     Ok(())
 }
@@ -941,17 +933,8 @@ mod tests {
 
     #[test]
     fn ladder_doubles_up_to_the_cap() {
-        let plan = Plan::from_args(&Args {
-            quick: true,
-            max_particles: Some(4000),
-            budget_seconds: None,
-            cases: vec![],
-            configs: vec![],
-            threads: None,
-            out: None,
-            wait_quiet: 0.0,
-        })
-        .unwrap();
+        let args = crate::harness::parse_args(&["--quick", "--max-particles", "4000"]);
+        let plan = Plan::from_args(&args).unwrap();
         assert_eq!(plan.targets(), [250, 500, 1000, 2000, 4000]);
     }
 

@@ -139,6 +139,17 @@ pub(crate) fn decade_points(range: &std::ops::Range<f64>, mults: &[f64]) -> Vec<
     out
 }
 
+/// The smallest and largest x and y of the `points` that log axes can show (finite and
+/// positive): `[(x_min, x_max), (y_min, y_max)]`, `None` for none.
+pub(crate) fn log_extent(points: impl IntoIterator<Item = (f64, f64)>) -> Option<[(f64, f64); 2]> {
+    let shown = |v: f64| v.is_finite() && v > 0.0;
+    let points = points.into_iter().filter(|&(x, y)| shown(x) && shown(y));
+    points.fold(None, |extent, (x, y)| {
+        let [(x0, x1), (y0, y1)] = extent.unwrap_or([(x, x), (y, y)]);
+        Some([(x0.min(x), x1.max(x)), (y0.min(y), y1.max(y))])
+    })
+}
+
 /// An axis of a log-log chart: key points at 1, 2, 5 × 10^k.
 pub(crate) type LogAxis = WithKeyPoints<LogCoord<f64>>;
 

@@ -76,135 +76,124 @@ impl Chart for FpsChart<'_> {
         (1500, 950)
     }
     fn render<DB: DrawingBackend>(&self, root: &DrawingArea<DB, Shift>) -> Result<()> {
-        render(root, self)
+        let FpsChart {
+            title,
+            caption,
+            series,
+            paper,
+            ..
+        } = *self;
+        root.fill(&WHITE).plot()?;
+        let (header_area, body) = root.split_vertically(86);
+        header(&header_area, (title, 28), (caption, 16))?;
+        let (plot_area, legend_area) = body.split_horizontally(1070);
+
+        let all = series
+            .iter()
+            .flat_map(|s| s.points.iter().map(|p| (p.0, p.1)));
+        let refs = paper.iter().map(|p| (p.particles, p.fps));
+        // The y range always includes the real-time line.
+        let fps = REAL_TIME_FPS;
+        let [(xmin, xmax), (ymin, ymax)] = chart::log_extent(all.chain(refs))
+            .map_or([(100.0, 10_000.0), (fps, fps)], |[x, y]| {
+                [x, (y.0.min(fps), y.1.max(fps))]
+            });
+        let x_range = (xmin / 1.4)..(xmax * 1.4);
+        let y_range = (ymin / 2.0)..(ymax * 2.0);
+
+        let mut plot = log_log_chart(
+            &plot_area,
+            (&x_range, &y_range),
+            &LIGHT,
+            ("particles", "steps per second (FPS, simulation only)"),
+        )?;
+
+        // The 30 FPS real-time line.
+        let real_time = ShapeStyle::from(&REF_COLOR).stroke_width(2);
+        plot.draw_series(DashedLineSeries::new(
+            [(x_range.start, REAL_TIME_FPS), (x_range.end, REAL_TIME_FPS)],
+            12,
+            8,
+            real_time,
+        ))
+        .plot()?;
+        plot.draw_series(std::iter::once(Text::new(
+            format!("{REAL_TIME_FPS} FPS: real time"),
+            (x_range.start * 1.08, REAL_TIME_FPS * 1.2),
+            (FAMILY, 16).into_font().color(&REF_COLOR),
+        )))
+        .plot()?;
+
+        for s in series {
+            let color = case_color(s.case_index);
+            let line: Vec<(f64, f64)> = s.points.iter().map(|p| (p.0, p.1)).collect();
+            match s.style {
+                Style::DashedTriangles => {
+                    plot.draw_series(DashedLineSeries::new(
+                        line.clone(),
+                        9,
+                        6,
+                        color.stroke_width(2),
+                    ))
+                    .plot()?;
+                    plot.draw_series(
+                        line.iter()
+                            .map(|&p| TriangleMarker::new(p, 7, color.filled())),
+                    )
+                    .plot()?;
+                }
+                Style::ThinHollowCircles => {
+                    plot.draw_series(LineSeries::new(line.clone(), color.stroke_width(2)))
+                        .plot()?;
+                    plot.draw_series(line.iter().map(|&p| Circle::new(p, 5, WHITE.filled())))
+                        .plot()?;
+                    plot.draw_series(
+                        line.iter()
+                            .map(|&p| Circle::new(p, 5, color.stroke_width(2))),
+                    )
+                    .plot()?;
+                }
+                Style::ThickDots => {
+                    plot.draw_series(LineSeries::new(line.clone(), color.stroke_width(4)))
+                        .plot()?;
+                    plot.draw_series(line.iter().map(|&p| Circle::new(p, 5, color.filled())))
+                        .plot()?;
+                }
+            }
+            plot.draw_series(
+                s.points
+                    .iter()
+                    .filter(|p| p.2)
+                    .map(|p| Cross::new((p.0, p.1), 8, BLACK.stroke_width(2))),
+            )
+            .plot()?;
+        }
+
+        // The paper's reported points: squares in the case's colour, black for the general claim.
+        // Cases 2 and 3 report nearly the same FPS: their squares are nudged sideways (in pixels)
+        // so that both stay visible.
+        for p in paper {
+            let fill = p.case_index.map_or(BLACK, case_color);
+            let dx = match p.case_index {
+                Some(1) => -8,
+                Some(2) => 8,
+                _ => 0,
+            };
+            let corners = [(dx - 7, -7), (dx + 7, 7)];
+            plot.draw_series(std::iter::once(
+                EmptyElement::at((p.particles, p.fps))
+                    + Rectangle::new(corners, fill.filled())
+                    + Rectangle::new(corners, BLACK.stroke_width(1)),
+            ))
+            .plot()?;
+        }
+
+        legend(&legend_area, self)?;
+        Ok(())
     }
 }
 
 const LIGHT: [f64; 9] = [1.0, 2.0, 3.0, 4.0, 5.0, 6.0, 7.0, 8.0, 9.0];
-
-fn render<DB: DrawingBackend>(root: &DrawingArea<DB, Shift>, chart: &FpsChart<'_>) -> Result<()> {
-    let FpsChart {
-        title,
-        caption,
-        series,
-        paper,
-        ..
-    } = *chart;
-    root.fill(&WHITE).plot()?;
-    let (header_area, body) = root.split_vertically(86);
-    header(&header_area, (title, 28), (caption, 16))?;
-    let (plot_area, legend_area) = body.split_horizontally(1070);
-
-    let all = series
-        .iter()
-        .flat_map(|s| s.points.iter().map(|p| (p.0, p.1)));
-    let refs = paper.iter().map(|p| (p.particles, p.fps));
-    let (mut xmin, mut xmax, mut ymin, mut ymax) =
-        (f64::MAX, f64::MIN, REAL_TIME_FPS, REAL_TIME_FPS);
-    for (x, y) in all.chain(refs) {
-        if x.is_finite() && y.is_finite() && x > 0.0 && y > 0.0 {
-            xmin = xmin.min(x);
-            xmax = xmax.max(x);
-            ymin = ymin.min(y);
-            ymax = ymax.max(y);
-        }
-    }
-    if xmin > xmax {
-        (xmin, xmax) = (100.0, 10_000.0);
-    }
-    let x_range = (xmin / 1.4)..(xmax * 1.4);
-    let y_range = (ymin / 2.0)..(ymax * 2.0);
-
-    let mut plot = log_log_chart(
-        &plot_area,
-        (&x_range, &y_range),
-        &LIGHT,
-        ("particles", "steps per second (FPS, simulation only)"),
-    )?;
-
-    // The 30 FPS real-time line.
-    let real_time = ShapeStyle::from(&REF_COLOR).stroke_width(2);
-    plot.draw_series(DashedLineSeries::new(
-        [(x_range.start, REAL_TIME_FPS), (x_range.end, REAL_TIME_FPS)],
-        12,
-        8,
-        real_time,
-    ))
-    .plot()?;
-    plot.draw_series(std::iter::once(Text::new(
-        format!("{REAL_TIME_FPS} FPS: real time"),
-        (x_range.start * 1.08, REAL_TIME_FPS * 1.2),
-        (FAMILY, 16).into_font().color(&REF_COLOR),
-    )))
-    .plot()?;
-
-    for s in series {
-        let color = case_color(s.case_index);
-        let line: Vec<(f64, f64)> = s.points.iter().map(|p| (p.0, p.1)).collect();
-        match s.style {
-            Style::DashedTriangles => {
-                plot.draw_series(DashedLineSeries::new(
-                    line.clone(),
-                    9,
-                    6,
-                    color.stroke_width(2),
-                ))
-                .plot()?;
-                plot.draw_series(
-                    line.iter()
-                        .map(|&p| TriangleMarker::new(p, 7, color.filled())),
-                )
-                .plot()?;
-            }
-            Style::ThinHollowCircles => {
-                plot.draw_series(LineSeries::new(line.clone(), color.stroke_width(2)))
-                    .plot()?;
-                plot.draw_series(line.iter().map(|&p| Circle::new(p, 5, WHITE.filled())))
-                    .plot()?;
-                plot.draw_series(
-                    line.iter()
-                        .map(|&p| Circle::new(p, 5, color.stroke_width(2))),
-                )
-                .plot()?;
-            }
-            Style::ThickDots => {
-                plot.draw_series(LineSeries::new(line.clone(), color.stroke_width(4)))
-                    .plot()?;
-                plot.draw_series(line.iter().map(|&p| Circle::new(p, 5, color.filled())))
-                    .plot()?;
-            }
-        }
-        plot.draw_series(
-            s.points
-                .iter()
-                .filter(|p| p.2)
-                .map(|p| Cross::new((p.0, p.1), 8, BLACK.stroke_width(2))),
-        )
-        .plot()?;
-    }
-
-    // The paper's reported points: squares in the case's colour, black for the general claim.
-    // Cases 2 and 3 report nearly the same FPS: their squares are nudged sideways (in pixels)
-    // so that both stay visible.
-    for p in paper {
-        let fill = p.case_index.map_or(BLACK, case_color);
-        let dx = match p.case_index {
-            Some(1) => -8,
-            Some(2) => 8,
-            _ => 0,
-        };
-        let corners = [(dx - 7, -7), (dx + 7, 7)];
-        plot.draw_series(std::iter::once(
-            EmptyElement::at((p.particles, p.fps))
-                + Rectangle::new(corners, fill.filled())
-                + Rectangle::new(corners, BLACK.stroke_width(1)),
-        ))
-        .plot()?;
-    }
-
-    legend(&legend_area, chart)?;
-    Ok(())
-}
 
 /// The key: colours are scenes, lines and markers are configurations.
 fn legend<DB: DrawingBackend>(area: &DrawingArea<DB, Shift>, chart: &FpsChart<'_>) -> Result<()> {

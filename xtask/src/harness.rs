@@ -16,6 +16,8 @@ use indicatif::{ProgressBar, ProgressStyle};
 use serde_json::{Value, json};
 use sph_scenes::{LoadedScene, Overrides};
 use sph_solver::{Simulation, StepStats};
+use std::cell::RefCell;
+use std::fmt::Display;
 use std::io::IsTerminal;
 use std::path::{Path, PathBuf};
 use std::time::{Duration, Instant};
@@ -74,6 +76,8 @@ pub struct Session {
     /// The waits for a quiet machine (`--wait-quiet`), and how long they took.
     pub quiet: Quiet,
     started: Instant,
+    /// Every file written so far, in order ([`Session::written`]).
+    files: RefCell<Vec<PathBuf>>,
 }
 
 impl Session {
@@ -92,6 +96,7 @@ impl Session {
             load_before: load_average(),
             quiet: Quiet::new(wait_quiet),
             started: Instant::now(),
+            files: RefCell::default(),
         })
     }
 
@@ -156,6 +161,7 @@ impl Session {
                 .with_context(|| format!("creating {}", folder.display()))?;
         }
         std::fs::write(&path, text).with_context(|| format!("writing {}", path.display()))?;
+        self.files.borrow_mut().push(path.clone());
         Ok(path)
     }
 
@@ -168,7 +174,15 @@ impl Session {
     pub fn draw(&self, stem: &str, chart: &impl Chart) -> Result<[PathBuf; 2]> {
         let paths = ["svg", "png"].map(|ext| self.out.join(format!("{stem}.{ext}")));
         chart::save(&paths[0], &paths[1], chart)?;
+        self.files.borrow_mut().extend(paths.iter().cloned());
         Ok(paths)
+    }
+
+    /// The files written so far, in order, as the closing line of a tool lists them.
+    pub fn written(&self) -> String {
+        let files = self.files.borrow();
+        let names: Vec<String> = files.iter().map(|p| p.display().to_string()).collect();
+        names.join(", ")
     }
 
     /// Waits while other processes keep the machine busy, within `--wait-quiet`; `log` tells.
@@ -370,6 +384,24 @@ pub fn median(values: &mut [f64]) -> f64 {
     }
 }
 
+/// `value` if it is finite and positive; otherwise the error "`flag` must be positive".
+pub fn positive<T: Copy + Display + Into<f64>>(flag: &str, value: T) -> Result<T> {
+    let v: f64 = value.into();
+    anyhow::ensure!(
+        v.is_finite() && v > 0.0,
+        "{flag} must be positive, got {value}"
+    );
+    Ok(value)
+}
+
+/// A tool's flags as clap parses `args` (for tests).
+#[cfg(test)]
+pub fn parse_args<A: clap::Args + clap::FromArgMatches>(args: &[&str]) -> A {
+    let command = A::augment_args(clap::Command::new("xtask"));
+    let matches = command.get_matches_from(std::iter::once("xtask").chain(args.iter().copied()));
+    A::from_arg_matches(&matches).expect("flags parse")
+}
+
 /// The items in order, repeats dropped (a flag given `a,b,a` runs `a,b`).
 pub fn dedup<T: PartialEq + Copy>(items: &[T]) -> Vec<T> {
     let mut out = Vec::new();
@@ -427,7 +459,7 @@ pub fn energy_gain(initial: f64, energy: f64) -> f64 {
 }
 
 /// What the steps of a run that succeeded add up to.
-#[derive(Clone, Copy, Debug)]
+#[derive(Clone, Copy, Debug, Default)]
 pub struct Tally {
     initial_energy: f64,
     /// Steps that returned `Ok`.
@@ -447,12 +479,7 @@ impl Tally {
     pub fn new(sim: &Simulation) -> Self {
         Self {
             initial_energy: energy(sim.last_stats()),
-            steps: 0,
-            density_error_sum: 0.0,
-            density_error_peak: 0.0,
-            max_speed: 0.0,
-            iterations: 0.0,
-            energy_gain: 0.0,
+            ..Self::default()
         }
     }
 
@@ -523,16 +550,7 @@ mod tests {
 
     #[test]
     fn disturbed_attempts_are_repeated_up_to_the_limit() {
-        let mut session = Session {
-            root: workspace_root(),
-            out: std::env::temp_dir(),
-            machine: Machine::probe(),
-            command: String::new(),
-            date: String::new(),
-            load_before: None,
-            quiet: Quiet::new(-1.0),
-            started: Instant::now(),
-        };
+        let mut session = Session::start(Some(&std::env::temp_dir()), "", -1.0).unwrap();
         // The wait is spent (no waits) and its limit is not zero (no pauses between attempts).
         session.quiet.limit = Duration::from_secs(1);
         session.quiet.waited = session.quiet.limit;

@@ -101,7 +101,16 @@ impl Chart for Panels<'_, Panel> {
         (WIDTH, HEADER + LEGEND + panels.sum::<u32>())
     }
     fn render<DB: DrawingBackend>(&self, root: &DrawingArea<DB, Shift>) -> Result<()> {
-        render(root, self.title, self.caption, self.panels)
+        let (title, caption, panels) = (self.title, self.caption, self.panels);
+        root.fill(&WHITE).plot()?;
+        chart::header(root, (title, 26), (caption, 15))?;
+        let mut y = HEADER as i32;
+        for p in panels {
+            render_panel(root, p, y)?;
+            y += p.height() + 20;
+        }
+        legend(root, y, panels)?;
+        Ok(())
     }
 }
 
@@ -121,24 +130,6 @@ pub fn column_position(columns: &[f64], dt: f64) -> f64 {
     let (a, b) = (logs[segment], logs[segment + 1]);
     let t = (x - a) / (b - a);
     (segment as f64 + 0.5 + t).clamp(0.0, n as f64)
-}
-
-/// Draws the header, every panel and the legend.
-fn render<DB: DrawingBackend>(
-    root: &DrawingArea<DB, Shift>,
-    title: &str,
-    caption: &str,
-    panels: &[Panel],
-) -> Result<()> {
-    root.fill(&WHITE).plot()?;
-    chart::header(root, (title, 26), (caption, 15))?;
-    let mut y = HEADER as i32;
-    for p in panels {
-        render_panel(root, p, y)?;
-        y += p.height() + 20;
-    }
-    legend(root, y, panels)?;
-    Ok(())
 }
 
 /// Draws one panel with its top at `top`.

@@ -59,6 +59,8 @@ pub struct CpuSample {
     busy: u64,
     /// Clock ticks used by this process (`/proc/self/stat`, user + system).
     own: u64,
+    /// Clock ticks of this process's waited-for children (`cutime + cstime`).
+    children: u64,
     at: Instant,
 }
 
@@ -79,13 +81,19 @@ impl CpuSample {
         // Fields after the command name (which may contain spaces) start at field 3.
         let after = own.rsplit_once(')')?.1;
         let mut rest = after.split_whitespace().skip(11);
-        let utime: u64 = rest.next()?.parse().ok()?;
-        let stime: u64 = rest.next()?.parse().ok()?;
+        let mut tick = || rest.next()?.parse::<u64>().ok();
+        let (utime, stime, cutime, cstime) = (tick()?, tick()?, tick()?, tick()?);
         Some(Self {
             busy: total - idle,
             own: utime + stime,
+            children: cutime + cstime,
             at: Instant::now(),
         })
+    }
+
+    /// Cores the children waited for between `self` and `later` kept busy over `seconds`.
+    pub fn children_cores(&self, later: &Self, seconds: f64) -> f64 {
+        later.children.saturating_sub(self.children) as f64 / (seconds * 100.0)
     }
 
     /// Cores kept busy by other processes between `self` and `later`, on average; `None` for

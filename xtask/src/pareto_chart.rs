@@ -70,7 +70,17 @@ impl Chart for Panels<'_, ScatterPanel> {
         (width, HEADER + PANEL_H + LEGEND)
     }
     fn render<DB: DrawingBackend>(&self, root: &DrawingArea<DB, Shift>) -> Result<()> {
-        render(root, self.title, self.caption, self.panels)
+        let (title, caption, panels) = (self.title, self.caption, self.panels);
+        root.fill(&WHITE).plot()?;
+        let (header, rest) = root.split_vertically(HEADER);
+        chart::header(&header, (title, 26), (caption, 14))?;
+        let (body, legend_area) = rest.split_vertically(PANEL_H);
+        let areas = body.split_evenly((1, panels.len().max(1)));
+        for (area, panel) in areas.iter().zip(panels) {
+            render_panel(area, panel)?;
+        }
+        legend(&legend_area, panels)?;
+        Ok(())
     }
 }
 
@@ -92,25 +102,6 @@ fn number(v: f64) -> String {
         let digits = (-v.log10().floor()) as usize;
         format!("{v:.digits$}")
     }
-}
-
-/// Draws the header, the panels side by side and the legend.
-fn render<DB: DrawingBackend>(
-    root: &DrawingArea<DB, Shift>,
-    title: &str,
-    caption: &str,
-    panels: &[ScatterPanel],
-) -> Result<()> {
-    root.fill(&WHITE).plot()?;
-    let (header, rest) = root.split_vertically(HEADER);
-    chart::header(&header, (title, 26), (caption, 14))?;
-    let (body, legend_area) = rest.split_vertically(PANEL_H);
-    let areas = body.split_evenly((1, panels.len().max(1)));
-    for (area, panel) in areas.iter().zip(panels) {
-        render_panel(area, panel)?;
-    }
-    legend(&legend_area, panels)?;
-    Ok(())
 }
 
 /// A legend marker: circle, triangle or square by resolution rank.
@@ -135,18 +126,9 @@ fn marker<DB: DrawingBackend>(
 
 /// Draws one panel: log-log axes, the front's staircase, the points and their rings.
 fn render_panel<DB: DrawingBackend>(area: &DrawingArea<DB, Shift>, p: &ScatterPanel) -> Result<()> {
-    let (mut xmin, mut xmax, mut ymin, mut ymax) = (f64::MAX, f64::MIN, f64::MAX, f64::MIN);
-    for c in &p.points {
-        if c.cost > 0.0 && c.error > 0.0 && c.cost.is_finite() && c.error.is_finite() {
-            xmin = xmin.min(c.cost);
-            xmax = xmax.max(c.cost);
-            ymin = ymin.min(c.error);
-            ymax = ymax.max(c.error);
-        }
-    }
-    if xmin > xmax {
-        (xmin, xmax, ymin, ymax) = (0.1, 10.0, 0.1, 10.0);
-    }
+    let [(xmin, xmax), (ymin, ymax)] =
+        chart::log_extent(p.points.iter().map(|c| (c.cost, c.error)))
+            .unwrap_or([(0.1, 10.0), (0.1, 10.0)]);
     let x_range = (xmin / 1.6)..(xmax * 1.6);
     let y_range = (ymin / 1.6)..(ymax * 1.6);
     let mut chart = ChartBuilder::on(area)

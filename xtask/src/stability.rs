@@ -28,9 +28,11 @@
 //! folder, and prints the maps as text.
 
 use crate::chart::Panels;
-use crate::harness::{Session, Table, Tally, csv_field, dedup, fixed, opt, progress_bar, round};
+use crate::harness::{
+    Session, Table, Tally, csv_field, dedup, fixed, opt, positive, progress_bar, round,
+};
 use crate::heat_map::{Class, Panel, PanelCell};
-use anyhow::{Result, bail};
+use anyhow::Result;
 use indicatif::ProgressBar;
 use rayon::prelude::*;
 use sph_scenes::{LoadedScene, Overrides};
@@ -360,18 +362,8 @@ pub struct Cell {
     /// When the energy first rose past [`ENERGY_GAIN_LIMIT`] (s), if it did (the run went on
     /// to see whether the solver's detector fires).
     pub energy_gain_time: Option<f64>,
-    /// Steps that returned `Ok`.
-    pub steps: u64,
-    /// Mean over those steps of the mean compression (`StepStats::density_error_mean`).
-    pub density_error_mean: f64,
-    /// Largest per-step mean compression.
-    pub density_error_peak: f32,
-    /// Largest speed over those steps.
-    pub max_speed: f32,
-    /// Largest rise of kinetic + potential energy over its initial value, relative to it.
-    pub energy_gain: f64,
-    /// Mean pressure-solver iterations per step.
-    pub mean_iterations: f64,
+    /// What the steps that returned `Ok` add up to.
+    pub tally: Tally,
     /// Wall seconds the run took (on a shared pool: only a rough cost).
     pub wall_s: f64,
 }
@@ -492,14 +484,10 @@ fn run_cell(
     let started = Instant::now();
     let params = spec.rows[row];
     let (spacing, support) = base.geometry(&params);
-    // Robust to fields the scene crate may add to `Overrides`.
-    #[allow(clippy::needless_update)]
-    let overrides = Overrides {
+    let mut setup = base.scene.build(&Overrides {
         spacing: (params.edge != BASE_EDGE).then_some(spacing),
         method: Some(spec.method),
-        ..Default::default()
-    };
-    let mut setup = base.scene.build(&overrides)?;
+    })?;
     let config = &mut setup.config;
     config.time_step = dt;
     config.integrator = spec.integrator;
@@ -575,12 +563,7 @@ fn run_cell(
         pbf_iterations,
         outcome,
         energy_gain_time: gained.map(|(_, t)| t),
-        steps: tally.steps,
-        density_error_mean,
-        density_error_peak: tally.density_error_peak,
-        max_speed: tally.max_speed,
-        energy_gain: tally.energy_gain,
-        mean_iterations: tally.mean_iterations(),
+        tally,
         wall_s: started.elapsed().as_secs_f64(),
     })
 }
@@ -682,9 +665,7 @@ pub fn run(args: Args) -> Result<()> {
     let duration = args
         .duration
         .unwrap_or(if args.quick { 1.0 } else { DURATION_S });
-    if !(duration.is_finite() && duration > 0.0) {
-        bail!("--duration must be positive, got {duration}");
-    }
+    let duration = positive("--duration", duration)?;
     let refine = args.refine.unwrap_or(if args.quick { 0 } else { 5 });
     let threads = session.threads(args.threads);
     let pool = crate::harness::thread_pool(threads)?;
@@ -849,7 +830,7 @@ fn panel(m: usize, spec: &MapSpec, cells: &[Cell], edges: &[Edge]) -> Panel {
             Outcome::GainsEnergy { time, .. } => (
                 Class::GainsEnergy,
                 format!("t={time:.2}"),
-                format!("E +{:.0}%", c.energy_gain * 100.0),
+                format!("E +{:.0}%", c.tally.energy_gain * 100.0),
             ),
             outcome => (
                 if *outcome == Outcome::Stable {
@@ -857,15 +838,15 @@ fn panel(m: usize, spec: &MapSpec, cells: &[Cell], edges: &[Edge]) -> Panel {
                 } else {
                     Class::Inaccurate
                 },
-                format!("{:.2}%", c.density_error_mean * 100.0),
+                format!("{:.2}%", c.tally.mean_density_error() * 100.0),
                 if spec.method == Method::Wcsph {
-                    if c.energy_gain > 0.001 {
-                        format!("E +{:.1}%", c.energy_gain * 100.0)
+                    if c.tally.energy_gain > 0.001 {
+                        format!("E +{:.1}%", c.tally.energy_gain * 100.0)
                     } else {
                         String::new()
                     }
                 } else {
-                    format!("{:.1} it", c.mean_iterations)
+                    format!("{:.1} it", c.tally.mean_iterations())
                 },
             ),
         };
@@ -957,15 +938,17 @@ fn cells_csv(maps: &[MapSpec]) -> Table<'_, Cell> {
         .col("energy_gain_time_s", |c| {
             c.energy_gain_time.map(|t| fixed(t, 4)).unwrap_or_default()
         })
-        .col("steps_ok", |c| c.steps.to_string())
-        .col("density_error_mean", |c| fixed(c.density_error_mean, 6))
-        .col("density_error_peak", |c| {
-            fixed(f64::from(c.density_error_peak), 6)
+        .col("steps_ok", |c| c.tally.steps.to_string())
+        .col("density_error_mean", |c| {
+            fixed(c.tally.mean_density_error(), 6)
         })
-        .col("max_speed", |c| fixed(f64::from(c.max_speed), 4))
+        .col("density_error_peak", |c| {
+            fixed(f64::from(c.tally.density_error_peak), 6)
+        })
+        .col("max_speed", |c| fixed(f64::from(c.tally.max_speed), 4))
         .col("speed_limit", |c| fixed(f64::from(c.speed_limit), 2))
-        .col("energy_gain", |c| fixed(c.energy_gain, 5))
-        .col("mean_iterations", |c| fixed(c.mean_iterations, 2))
+        .col("energy_gain", |c| fixed(c.tally.energy_gain, 5))
+        .col("mean_iterations", |c| fixed(c.tally.mean_iterations(), 2))
         .col("wall_s", |c| fixed(c.wall_s, 3))
 }
 
@@ -1122,34 +1105,28 @@ mod tests {
             } else {
                 Outcome::Stable
             },
-            steps: 1,
-            density_error_mean: 0.0,
-            density_error_peak: 0.0,
-            max_speed: 0.0,
-            energy_gain: 0.0,
-            mean_iterations: 1.0,
+            tally: Tally::default(),
             wall_s: 0.0,
         }
     }
 
     #[test]
     fn brackets_find_the_first_blow_up_and_flag_holes() {
-        let cells = [cell(0.004, true), cell(0.001, false), cell(0.002, false)];
-        let refs: Vec<&Cell> = cells.iter().collect();
+        // Each case: the time steps of the cells and whether they failed.
+        let of = |dts: &[(f32, bool)]| {
+            let cells: Vec<Cell> = dts.iter().map(|&(dt, blew)| cell(dt, blew)).collect();
+            bracket(&cells.iter().collect::<Vec<_>>())
+        };
         assert_eq!(
-            bracket(&refs),
+            of(&[(0.004, true), (0.001, false), (0.002, false)]),
             (EdgeKind::Bracketed, Some(0.002), Some(0.004), None, false)
         );
-        let cells = [cell(0.001, false), cell(0.002, true), cell(0.004, false)];
-        let refs: Vec<&Cell> = cells.iter().collect();
         assert_eq!(
-            bracket(&refs),
+            of(&[(0.001, false), (0.002, true), (0.004, false)]),
             (EdgeKind::Bracketed, Some(0.001), Some(0.002), None, true)
         );
-        let cells = [cell(0.001, true), cell(0.002, false), cell(0.004, false)];
-        let refs: Vec<&Cell> = cells.iter().collect();
         assert_eq!(
-            bracket(&refs),
+            of(&[(0.001, true), (0.002, false), (0.004, false)]),
             (
                 EdgeKind::AboveLadder,
                 Some(0.004),
@@ -1158,12 +1135,8 @@ mod tests {
                 false
             )
         );
-        let cells = [cell(0.001, false)];
-        let refs: Vec<&Cell> = cells.iter().collect();
-        assert_eq!(bracket(&refs).0, EdgeKind::AboveLadder);
-        let cells = [cell(0.001, true)];
-        let refs: Vec<&Cell> = cells.iter().collect();
-        assert_eq!(bracket(&refs).0, EdgeKind::BelowLadder);
+        assert_eq!(of(&[(0.001, false)]).0, EdgeKind::AboveLadder);
+        assert_eq!(of(&[(0.001, true)]).0, EdgeKind::BelowLadder);
     }
 
     #[test]

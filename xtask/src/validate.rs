@@ -389,24 +389,23 @@ pub fn run(args: Args) -> Result<()> {
         session.command
     );
     let labelled: Vec<(String, &Series)> = runs.iter().map(|(r, s)| (r.label(), s)).collect();
-    let charts = [
+    let columns = |probes: &[&str], unit: &str| -> Vec<String> {
+        probes.iter().map(|p| format!("{p}_{unit}")).collect()
+    };
+    for (file, title, columns, grid) in [
         (
             "heights",
             "Water heights H1–H4 (m) against time (s)",
-            HEIGHTS.iter().map(|h| format!("{h}_m")).collect::<Vec<_>>(),
+            columns(&HEIGHTS, "m"),
             (2, 2),
         ),
         (
             "pressures",
             "Pressures P1–P8 on the box (kPa) against time (s)",
-            PRESSURES
-                .iter()
-                .map(|p| format!("{p}_Pa"))
-                .collect::<Vec<_>>(),
+            columns(&PRESSURES, "Pa"),
             (4, 2),
         ),
-    ];
-    for (file, title, columns, grid) in charts {
+    ] {
         let chart = ProbeChart {
             title,
             caption: &caption,
@@ -640,104 +639,97 @@ struct ProbeChart<'a> {
     runs: &'a [(String, &'a Series)],
 }
 
+/// A run's index (its colour), label and decimated points in one panel.
+type RunPoints<'a> = (usize, &'a String, Vec<(f64, f64)>);
+
 impl Chart for ProbeChart<'_> {
     const WHAT: &'static str = "validation chart";
     fn size(&self) -> (u32, u32) {
         (1600, 380 * self.grid.0 as u32 + 120)
     }
     fn render<DB: DrawingBackend>(&self, root: &DrawingArea<DB, Shift>) -> Result<()> {
-        render_panels(root, self)
-    }
-}
-
-/// A run's index (its colour), label and decimated points in one panel.
-type RunPoints<'a> = (usize, &'a String, Vec<(f64, f64)>);
-
-fn render_panels<DB: DrawingBackend>(
-    root: &DrawingArea<DB, Shift>,
-    chart: &ProbeChart<'_>,
-) -> Result<()> {
-    let ProbeChart {
-        title,
-        caption,
-        columns,
-        grid,
-        experiment,
-        runs,
-    } = *chart;
-    root.fill(&WHITE).plot()?;
-    header(root, (title, 30), (caption, 15))?;
-    let (_, body) = root.split_vertically(100);
-    let panels = body.split_evenly(grid);
-    let end = runs
-        .iter()
-        .filter_map(|(_, s)| s.times.last().copied())
-        .fold(0.0f64, f64::max)
-        .clamp(0.5, 6.0);
-    for (panel, column) in panels.iter().zip(columns) {
-        let pressure = column.ends_with("_Pa");
-        let scale = if pressure { 1e-3 } else { 1.0 };
-        let name = column.split('_').next().unwrap_or(column);
-        let exp = experiment.column(column).unwrap_or_default();
-        let exp_points = decimate(&experiment.times, &exp, scale);
-        let mut y_max = exp_points
+        let ProbeChart {
+            title,
+            caption,
+            columns,
+            grid,
+            experiment,
+            runs,
+        } = *self;
+        root.fill(&WHITE).plot()?;
+        header(root, (title, 30), (caption, 15))?;
+        let (_, body) = root.split_vertically(100);
+        let panels = body.split_evenly(grid);
+        let end = runs
             .iter()
-            .filter(|p| p.0 <= end)
-            .fold(0.0f64, |m, p| m.max(p.1));
-        let run_points: Vec<RunPoints> = runs
-            .iter()
-            .enumerate()
-            .filter_map(|(k, (label, s))| {
-                s.column(column)
-                    .map(|v| (k, label, decimate(&s.times, &v, scale)))
-            })
-            .collect();
-        for (_, _, points) in &run_points {
-            y_max = points.iter().fold(y_max, |m, p| m.max(p.1));
-        }
-        let y_max = (y_max * 1.1).max(if pressure { 1.0 } else { 0.1 });
-        let y_min = if pressure { -0.1 * y_max } else { 0.0 };
-        let mut chart = ChartBuilder::on(panel)
-            .margin(12)
-            .caption(name, (FAMILY, 20))
-            .x_label_area_size(30)
-            .y_label_area_size(55)
-            .build_cartesian_2d(0.0..end, y_min..y_max)
-            .plot()?;
-        chart
-            .configure_mesh()
-            .label_style((FAMILY, 13))
-            .light_line_style(RGBColor(235, 235, 235))
-            .draw()
-            .plot()?;
-        chart
-            .draw_series(LineSeries::new(
-                exp_points.into_iter().filter(|p| p.0 <= end),
-                BLACK.stroke_width(1),
-            ))
-            .plot()?
-            .label("experiment")
-            .legend(|(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], BLACK));
-        for (k, label, points) in run_points {
-            let color = RUN_COLORS[k % RUN_COLORS.len()];
+            .filter_map(|(_, s)| s.times.last().copied())
+            .fold(0.0f64, f64::max)
+            .clamp(0.5, 6.0);
+        for (panel, column) in panels.iter().zip(columns) {
+            let pressure = column.ends_with("_Pa");
+            let scale = if pressure { 1e-3 } else { 1.0 };
+            let name = column.split('_').next().unwrap_or(column);
+            let exp = experiment.column(column).unwrap_or_default();
+            let exp_points = decimate(&experiment.times, &exp, scale);
+            let mut y_max = exp_points
+                .iter()
+                .filter(|p| p.0 <= end)
+                .fold(0.0f64, |m, p| m.max(p.1));
+            let run_points: Vec<RunPoints> = runs
+                .iter()
+                .enumerate()
+                .filter_map(|(k, (label, s))| {
+                    s.column(column)
+                        .map(|v| (k, label, decimate(&s.times, &v, scale)))
+                })
+                .collect();
+            for (_, _, points) in &run_points {
+                y_max = points.iter().fold(y_max, |m, p| m.max(p.1));
+            }
+            let y_max = (y_max * 1.1).max(if pressure { 1.0 } else { 0.1 });
+            let y_min = if pressure { -0.1 * y_max } else { 0.0 };
+            let mut chart = ChartBuilder::on(panel)
+                .margin(12)
+                .caption(name, (FAMILY, 20))
+                .x_label_area_size(30)
+                .y_label_area_size(55)
+                .build_cartesian_2d(0.0..end, y_min..y_max)
+                .plot()?;
             chart
-                .draw_series(LineSeries::new(points, color.stroke_width(2)))
+                .configure_mesh()
+                .label_style((FAMILY, 13))
+                .light_line_style(RGBColor(235, 235, 235))
+                .draw()
+                .plot()?;
+            chart
+                .draw_series(LineSeries::new(
+                    exp_points.into_iter().filter(|p| p.0 <= end),
+                    BLACK.stroke_width(1),
+                ))
                 .plot()?
-                .label(label.clone())
-                .legend(move |(x, y)| {
-                    PathElement::new(vec![(x, y), (x + 20, y)], color.stroke_width(2))
-                });
+                .label("experiment")
+                .legend(|(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], BLACK));
+            for (k, label, points) in run_points {
+                let color = RUN_COLORS[k % RUN_COLORS.len()];
+                chart
+                    .draw_series(LineSeries::new(points, color.stroke_width(2)))
+                    .plot()?
+                    .label(label.clone())
+                    .legend(move |(x, y)| {
+                        PathElement::new(vec![(x, y), (x + 20, y)], color.stroke_width(2))
+                    });
+            }
+            chart
+                .configure_series_labels()
+                .label_font((FAMILY, 13))
+                .background_style(WHITE.mix(0.8))
+                .border_style(RGBColor(180, 180, 180))
+                .position(SeriesLabelPosition::UpperRight)
+                .draw()
+                .plot()?;
         }
-        chart
-            .configure_series_labels()
-            .label_font((FAMILY, 13))
-            .background_style(WHITE.mix(0.8))
-            .border_style(RGBColor(180, 180, 180))
-            .position(SeriesLabelPosition::UpperRight)
-            .draw()
-            .plot()?;
+        Ok(())
     }
-    Ok(())
 }
 
 #[cfg(test)]
