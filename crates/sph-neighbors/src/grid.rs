@@ -57,6 +57,9 @@ pub struct UniformGrid {
     max_lanes: usize,
     /// The scan implementation, chosen at the first search.
     lanes: Option<Lanes>,
+    /// The fixed point the cell lattice is laid from ([`UniformGrid::anchored`]); `None`: the
+    /// lattice follows the particles' bounding box.
+    anchor: Option<[f64; 3]>,
 }
 
 impl UniformGrid {
@@ -71,6 +74,18 @@ impl UniformGrid {
     pub fn with_max_lanes(mut self, lanes: usize) -> Self {
         self.max_lanes = lanes;
         self.lanes = None;
+        self
+    }
+
+    /// Lays the cells on one fixed lattice through `anchor` (shifted by a fraction of a cell,
+    /// as the bounding-box lattice is) instead of one that follows the particles' bounding box.
+    ///
+    /// A particle's cell then depends on its own position alone, not on which other particles
+    /// are searched with it: a subset of a cloud (one rank's particles and its halo) is cut into
+    /// the same cells as the whole cloud, and with [`NeighborSearch::search_keyed`] every list
+    /// comes out in the same order. The lists' *sets* are the same either way.
+    pub fn anchored(mut self, anchor: glam::DVec3) -> Self {
+        self.anchor = Some(anchor.to_array());
         self
     }
 
@@ -93,7 +108,12 @@ impl UniformGrid {
     /// Bytes held by the grid's buffers (capacity).
     pub fn heap_bytes(&self) -> usize {
         self.cell_of.capacity() * 12
-            + (self.bucket_of.capacity() + self.bucket_start.capacity() + self.sorted.capacity())
+            + (self.bucket_of.capacity()
+                + self.bucket_start.capacity()
+                + self.sorted.capacity()
+                + self.sorted_x.capacity()
+                + self.sorted_y.capacity()
+                + self.sorted_z.capacity())
                 * 4
             + self
                 .chunk_scratch
@@ -188,29 +208,69 @@ pub(crate) fn inverse_cell_size(radius: f32) -> f64 {
     CELLS_PER_RADIUS as f64 / (radius as f64 * (1.0 + CELL_MARGIN))
 }
 
-/// Where the grid puts the corner of cell (0, 0, 0) for particles whose bounding box starts at
-/// `min`: a fraction of a cell below it. Scenes start particles on a lattice of spacing h/2
-/// from the box's corner, which would put every other lattice plane exactly on a cell face;
-/// after one step half of those particles would have crossed it, leaving each cell's particles
-/// scattered in memory (and the query gathering candidates for nearly every particle instead of
-/// once per cell: measured 0.98 gathers per particle instead of 0.12).
-pub(crate) fn grid_origin(min: Vec3, inv_cell: f64) -> [f64; 3] {
-    const SHIFT: f64 = 0.2887; // of a cell; an irrational-looking fraction, off h/2 and h/3 lattices
-    let shift = SHIFT / inv_cell;
-    [
-        min.x as f64 - shift,
-        min.y as f64 - shift,
-        min.z as f64 - shift,
-    ]
+/// How positions map to cell coordinates in one search: cell `k` along an axis spans
+/// `[base + (k + offset)/inv, base + (k + offset + 1)/inv)`, every coordinate of the searched
+/// particles is ≥ 0, and the same position always gets the same cell for the same `base`.
+#[derive(Clone, Copy, Debug)]
+pub(crate) struct CellMap {
+    pub inv: f64,
+    base: [f64; 3],
+    offset: [i64; 3],
 }
 
-/// The cell coordinate of `v` along one axis whose lowest position is `lo` (≤ v).
+impl CellMap {
+    /// The cells for particles whose finite positions have the minimum `min`: on the lattice
+    /// through `anchor` when there is one (see [`UniformGrid::anchored`]), otherwise on one laid
+    /// from `min`. Either lattice is shifted a fraction of a cell below its reference point:
+    /// scenes start particles on a lattice of spacing h/2 from the box's corner, which would put
+    /// every other lattice plane exactly on a cell face; after one step half of those particles
+    /// would have crossed it, leaving each cell's particles scattered in memory (and the query
+    /// gathering candidates for nearly every particle instead of once per cell: measured 0.98
+    /// gathers per particle instead of 0.12).
+    pub fn new(min: Vec3, inv: f64, anchor: Option<[f64; 3]>) -> Self {
+        const SHIFT: f64 = 0.2887; // of a cell; an irrational-looking fraction, off h/2 and h/3 lattices
+        let shift = SHIFT / inv;
+        let min = min.to_array();
+        match anchor {
+            None => Self {
+                inv,
+                base: min.map(|m| m as f64 - shift),
+                offset: [0; 3],
+            },
+            Some(anchor) => {
+                let base = anchor.map(|a| a - shift);
+                let offset = [0, 1, 2].map(|a| floor_to_i64((min[a] as f64 - base[a]) * inv));
+                Self { inv, base, offset }
+            }
+        }
+    }
+
+    /// The cell coordinate of `v` along `axis` (≥ 0 for `v` at or above the minimum).
+    #[inline]
+    pub fn coordinate(&self, axis: usize, v: f32) -> u32 {
+        // f64 keeps the coordinate exact enough far from the origin; saturating casts keep
+        // enormous extents in range (distance checks still decide). The floor of the lattice
+        // coordinate is taken before the offset is subtracted, in integers, so that a subset's
+        // search (another offset) cuts the same cells.
+        let global = floor_to_i64((v as f64 - self.base[axis]) * self.inv);
+        global
+            .saturating_sub(self.offset[axis])
+            .clamp(0, u32::MAX as i64 - 2) as u32
+    }
+
+    /// The lowest position of cell 0 along `axis` (for where a particle sits inside its cell,
+    /// which only prunes the hashed query and need not be exact).
+    pub fn low(&self, axis: usize) -> f64 {
+        self.base[axis] + self.offset[axis] as f64 / self.inv
+    }
+}
+
+/// `⌊x⌋` as an integer without a libm call (saturating for huge or NaN `x`, which no finite
+/// particle produces).
 #[inline]
-pub(crate) fn cell_coordinate(v: f32, lo: f64, inv_cell: f64) -> u32 {
-    // f64 keeps the coordinate exact enough far from the origin; saturating casts keep enormous
-    // extents in range (distance checks still decide). The value is never negative (`lo` is
-    // below the minimum), so truncation is the floor, without a libm call.
-    ((v as f64 - lo) * inv_cell).min(u32::MAX as f64 - 2.0) as u32
+fn floor_to_i64(x: f64) -> i64 {
+    let t = x as i64;
+    if (t as f64) > x { t - 1 } else { t }
 }
 
 /// The bucket of cell `c` in a dense grid of `dims` cells: `x + dims.x · (y + dims.y · z)`, so
@@ -231,7 +291,36 @@ impl NeighborSearch for UniformGrid {
         "grid"
     }
 
+    fn heap_bytes(&self) -> usize {
+        UniformGrid::heap_bytes(self)
+    }
+
     fn search(&mut self, positions: &[Vec3], radius: f32, lists: &mut NeighborLists) {
+        self.search_with(positions, None, radius, lists);
+    }
+
+    fn search_keyed(
+        &mut self,
+        positions: &[Vec3],
+        keys: &[u32],
+        radius: f32,
+        lists: &mut NeighborLists,
+    ) {
+        assert_eq!(keys.len(), positions.len(), "one key per particle");
+        self.search_with(positions, Some(keys), radius, lists);
+    }
+}
+
+impl UniformGrid {
+    /// The search; with `keys`, the particles of every cell are taken in increasing key order
+    /// instead of storage order.
+    fn search_with(
+        &mut self,
+        positions: &[Vec3],
+        keys: Option<&[u32]>,
+        radius: f32,
+        lists: &mut NeighborLists,
+    ) {
         let n = positions.len();
         lists.reset_empty(n, CHUNK.trailing_zeros());
         if !valid_radius(radius) || n == 0 {
@@ -260,12 +349,11 @@ impl NeighborSearch for UniformGrid {
         // visit ~40 % fewer candidates but were measured 35 % slower at ~33 neighbours: more,
         // shorter rows.)
         let inv_cell = inverse_cell_size(radius);
-        let origin = grid_origin(min, inv_cell);
-        let to_cell = |v: f32, lo: f64| cell_coordinate(v, lo, inv_cell);
+        let cells = CellMap::new(min, inv_cell, self.anchor);
         let dims = [
-            to_cell(max.x, origin[0]) as u64 + 1,
-            to_cell(max.y, origin[1]) as u64 + 1,
-            to_cell(max.z, origin[2]) as u64 + 1,
+            cells.coordinate(0, max.x) as u64 + 1,
+            cells.coordinate(1, max.y) as u64 + 1,
+            cells.coordinate(2, max.z) as u64 + 1,
         ];
         self.cell_of.resize(n, NO_CELL);
         self.cell_of
@@ -274,9 +362,9 @@ impl NeighborSearch for UniformGrid {
             .for_each(|(cell, p)| {
                 *cell = if p.is_finite() {
                     [
-                        to_cell(p.x, origin[0]),
-                        to_cell(p.y, origin[1]),
-                        to_cell(p.z, origin[2]),
+                        cells.coordinate(0, p.x),
+                        cells.coordinate(1, p.y),
+                        cells.coordinate(2, p.z),
                     ]
                 } else {
                     NO_CELL
@@ -337,6 +425,25 @@ impl NeighborSearch for UniformGrid {
                 cursor[k] = cursor[k - 1];
             }
             cursor[0] = 0;
+        }
+        if let Some(keys) = keys {
+            // Each bucket in key order (an insertion sort: after a keyed Z-order reorder the
+            // buckets are already sorted but for the few particles that changed cells since).
+            // A hashed bucket mixes cells, but keeps each cell's particles in key order.
+            for b in 0..bucket_count {
+                let bucket = &mut self.sorted
+                    [self.bucket_start[b] as usize..self.bucket_start[b + 1] as usize];
+                for k in 1..bucket.len() {
+                    let moving = bucket[k];
+                    let key = keys[moving as usize];
+                    let mut at = k;
+                    while at > 0 && keys[bucket[at - 1] as usize] > key {
+                        bucket[at] = bucket[at - 1];
+                        at -= 1;
+                    }
+                    bucket[at] = moving;
+                }
+            }
         }
 
         for axis in [&mut self.sorted_x, &mut self.sorted_y, &mut self.sorted_z] {
@@ -429,9 +536,9 @@ impl NeighborSearch for UniformGrid {
                             (((v as f64 - lo) * inv_cell) - c[a] as f64).clamp(0.0, 1.0)
                         };
                         let frac = [
-                            local(0, p.x, origin[0]),
-                            local(1, p.y, origin[1]),
-                            local(2, p.z, origin[2]),
+                            local(0, p.x, cells.low(0)),
+                            local(1, p.y, cells.low(1)),
+                            local(2, p.z, cells.low(2)),
                         ];
                         // The radius in cell units, rounded up so that nothing reachable is skipped.
                         let reach = CELLS_PER_RADIUS as f64 + 1e-6;

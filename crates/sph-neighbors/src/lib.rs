@@ -56,7 +56,7 @@ mod scan;
 pub use brute_force::BruteForce;
 pub use grid::UniformGrid;
 pub use lists::NeighborLists;
-pub use morton::{morton_code, morton_order};
+pub use morton::{morton_code, morton_order, morton_order_keyed};
 
 use glam::Vec3;
 
@@ -65,6 +65,11 @@ pub trait NeighborSearch: Send {
     /// A short name for reports (`"all-pairs"`, `"grid"`).
     fn name(&self) -> &'static str;
 
+    /// Bytes the search keeps between searches (capacity). Default: none.
+    fn heap_bytes(&self) -> usize {
+        0
+    }
+
     /// Fills `lists` with, for each particle `i`, every `j ≠ i` with `|x_i − x_j| < radius`,
     /// in an order fixed by the positions and their storage order: increasing `j` for the
     /// all-pairs search, grid order (cell z, y, x, then storage index) for the grid. Compare
@@ -72,6 +77,29 @@ pub trait NeighborSearch: Send {
     ///
     /// A radius that is not positive and finite yields empty lists.
     fn search(&mut self, positions: &[Vec3], radius: f32, lists: &mut NeighborLists);
+
+    /// [`NeighborSearch::search`] with ties broken by `keys` (one per particle, e.g. the
+    /// particles' ids) instead of storage indices: the all-pairs search lists neighbours in
+    /// increasing key; the grid in grid order, each cell's particles in increasing key. With
+    /// distinct keys the order no longer depends on where particles are stored, and for an
+    /// [anchored](UniformGrid::anchored) grid not on which other particles are searched with
+    /// them either: a rank that holds its particles plus every particle within the radius of
+    /// them gets its particles' lists in the same order as one search over all. The default
+    /// sorts each list by key after [`NeighborSearch::search`].
+    ///
+    /// # Panics
+    /// When `keys` and `positions` differ in length.
+    fn search_keyed(
+        &mut self,
+        positions: &[Vec3],
+        keys: &[u32],
+        radius: f32,
+        lists: &mut NeighborLists,
+    ) {
+        assert_eq!(keys.len(), positions.len(), "one key per particle");
+        self.search(positions, radius, lists);
+        lists.sort_each_by_key(keys);
+    }
 }
 
 /// True when `j` is a neighbour of `i` at squared radius `radius2`: the one definition that every

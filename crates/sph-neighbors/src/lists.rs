@@ -121,6 +121,38 @@ impl NeighborLists {
         self.offsets.capacity() * 4 + self.segments.iter().map(Found::heap_bytes).sum::<usize>()
     }
 
+    /// Sorts every particle's list (neighbours and distances together) by `keys[j]`.
+    pub fn sort_each_by_key(&mut self, keys: &[u32]) {
+        use rayon::prelude::*;
+        let shift = self.segment_shift;
+        let offsets = &self.offsets;
+        let n = self.len();
+        self.segments[..self.segment_count]
+            .par_iter_mut()
+            .enumerate()
+            .for_each(|(segment, found)| {
+                let first = segment << shift;
+                let last = ((segment + 1) << shift).min(n);
+                let base = offsets[first];
+                let mut pairs: Vec<(u32, u32, f32)> = Vec::new();
+                for i in first..last {
+                    let range = (offsets[i] - base) as usize..(offsets[i + 1] - base) as usize;
+                    pairs.clear();
+                    pairs.extend(
+                        found.ids[range.clone()]
+                            .iter()
+                            .zip(&found.distances_squared[range.clone()])
+                            .map(|(&j, &d2)| (keys[j as usize], j, d2)),
+                    );
+                    pairs.sort_by_key(|&(key, j, _)| (key, j));
+                    for (k, &(_, j, d2)) in range.zip(&pairs) {
+                        found.ids[k] = j;
+                        found.distances_squared[k] = d2;
+                    }
+                }
+            });
+    }
+
     /// Resets to `n` particles with no neighbours, in segments of `2^segment_shift` particles
     /// (at most 31, so that one segment can hold every particle).
     pub(crate) fn reset_empty(&mut self, n: usize, segment_shift: u32) {

@@ -26,6 +26,34 @@ pub fn morton_code(x: u32, y: u32, z: u32) -> u64 {
 /// Non-finite positions sort last. Applying the permutation to every per-particle array before a
 /// neighbour search puts spatial neighbours close in memory.
 pub fn morton_order(positions: &[Vec3], cell_size: f32, order: &mut Vec<u32>) {
+    sort_by_cells(positions, None, None, cell_size, order);
+}
+
+/// [`morton_order`] over the cells of a grid [anchored](crate::UniformGrid::anchored) at
+/// `anchor` (when given), with ties broken by `keys` instead of the original order, so that
+/// each cell's particles come in increasing key, the order a keyed search visits them in
+/// ([`NeighborSearch::search_keyed`](crate::NeighborSearch::search_keyed)).
+///
+/// # Panics
+/// When `keys` and `positions` differ in length.
+pub fn morton_order_keyed(
+    positions: &[Vec3],
+    keys: &[u32],
+    cell_size: f32,
+    anchor: Option<glam::DVec3>,
+    order: &mut Vec<u32>,
+) {
+    assert_eq!(keys.len(), positions.len(), "one key per particle");
+    sort_by_cells(positions, Some(keys), anchor, cell_size, order);
+}
+
+fn sort_by_cells(
+    positions: &[Vec3],
+    keys: Option<&[u32]>,
+    anchor: Option<glam::DVec3>,
+    cell_size: f32,
+    order: &mut Vec<u32>,
+) {
     let min = positions
         .iter()
         .filter(|p| p.is_finite())
@@ -38,23 +66,24 @@ pub fn morton_order(positions: &[Vec3], cell_size: f32, order: &mut Vec<u32>) {
     } else {
         1.0
     };
-    let origin = crate::grid::grid_origin(min, inv);
-    let mut keyed: Vec<(u64, u32)> = positions
+    let cells = crate::grid::CellMap::new(min, inv, anchor.map(|a| a.to_array()));
+    let mut keyed: Vec<(u64, u32, u32)> = positions
         .par_iter()
         .enumerate()
         .map(|(i, p)| {
             let code = if p.is_finite() {
-                let c = |v: f32, lo: f64| crate::grid::cell_coordinate(v, lo, inv).min(0x1f_ffff);
-                morton_code(c(p.x, origin[0]), c(p.y, origin[1]), c(p.z, origin[2]))
+                let c = |axis: usize, v: f32| cells.coordinate(axis, v).min(0x1f_ffff);
+                morton_code(c(0, p.x), c(1, p.y), c(2, p.z))
             } else {
                 u64::MAX
             };
-            (code, i as u32)
+            let tie = keys.map_or(i as u32, |keys| keys[i]);
+            (code, tie, i as u32)
         })
         .collect();
     keyed.par_sort_unstable();
     order.clear();
-    order.extend(keyed.into_iter().map(|(_, i)| i));
+    order.extend(keyed.into_iter().map(|(_, _, i)| i));
 }
 
 #[cfg(test)]

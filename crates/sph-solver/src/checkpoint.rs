@@ -450,7 +450,9 @@ impl Simulation {
             .restore_state(checkpoint.method_state, n)
             .map_err(invalid)?;
         let search: Box<dyn NeighborSearch> = match config.neighbor_search {
-            crate::NeighborAlgorithm::Grid => Box::new(UniformGrid::new()),
+            crate::NeighborAlgorithm::Grid => {
+                Box::new(UniformGrid::new().anchored(crate::simulation::grid_anchor(&config)))
+            }
             crate::NeighborAlgorithm::AllPairs => Box::new(BruteForce),
         };
         let mut simulation = Self {
@@ -467,15 +469,14 @@ impl Simulation {
             last: checkpoint.last_stats,
             timings: StageTimings::default(),
             order: Vec::new(),
+            domain: None,
+            owned: n,
+            global_count: n as u64,
             config,
         };
         // Lists for the current positions, so that `neighbors()` describes the state (the next
         // step searches again before using them).
-        simulation.search.search(
-            &simulation.particles.positions,
-            simulation.config.support_radius,
-            &mut simulation.neighbors,
-        );
+        simulation.search_neighbors();
         Ok(simulation)
     }
 }

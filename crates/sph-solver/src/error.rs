@@ -42,6 +42,18 @@ pub enum ConfigError {
     /// There is nothing to simulate.
     #[error("the fluid has no particles")]
     NoParticles,
+    /// A method that cannot yet run on several processes ([`crate::Simulation::new_part`]).
+    #[error("the {method} method cannot run distributed yet (only wcsph can)")]
+    NotDistributed {
+        /// The method's name.
+        method: &'static str,
+    },
+    /// Another process's part of a distributed fluid is invalid (that process reports why).
+    #[error("the fluid's part on rank {rank} is invalid")]
+    OtherPart {
+        /// The rank whose part was refused.
+        rank: usize,
+    },
     /// Per-particle arrays of different lengths.
     #[error("{positions} positions but {velocities} velocities")]
     LengthMismatch {
@@ -107,14 +119,14 @@ pub enum ConfigError {
 pub enum BlowUpCause {
     /// A position, velocity, density or pressure became NaN or infinite.
     NonFinite {
-        /// Original (stable) id of the first particle found.
+        /// Original (stable) id of the particle: the lowest id of those in this state.
         particle: u32,
         /// Which quantity.
         quantity: &'static str,
     },
     /// A particle moved faster than the scene's speed limit.
     SpeedLimit {
-        /// Original id of the fastest particle.
+        /// Original id of the particle: the lowest id of those over the limit.
         particle: u32,
         /// Its speed.
         speed: f32,
@@ -136,6 +148,18 @@ pub enum BlowUpCause {
         /// The limit it passed, as a fraction.
         limit: f64,
     },
+}
+
+impl BlowUpCause {
+    /// The particle it names, if any (an energy growth names none).
+    pub fn particle(&self) -> Option<u32> {
+        match *self {
+            BlowUpCause::NonFinite { particle, .. }
+            | BlowUpCause::SpeedLimit { particle, .. }
+            | BlowUpCause::Escaped { particle, .. } => Some(particle),
+            BlowUpCause::EnergyGrowth { .. } => None,
+        }
+    }
 }
 
 impl std::fmt::Display for BlowUpCause {

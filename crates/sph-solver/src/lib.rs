@@ -50,6 +50,7 @@ mod checkpoint;
 mod config;
 mod container;
 pub mod diagnostics;
+pub mod domain;
 mod eos;
 mod error;
 pub mod integrator;
@@ -68,6 +69,7 @@ pub use config::{
     TimeStepping, ViscosityModel, WallModel, WallPressure,
 };
 pub use container::{BoxContainer, Contacts, Obstacle};
+pub use domain::{Communication, Domain, Field};
 pub use eos::EquationOfState;
 pub use error::{BlowUp, BlowUpCause, ConfigError};
 pub use methods::{PressureSolver, SolveReport, StepContext, rest_mass};

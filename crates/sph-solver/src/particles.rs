@@ -58,6 +58,29 @@ impl Particles {
         permute_vec(&mut self.accelerations, order);
     }
 
+    /// Keeps only the particles at `indices`, in that order.
+    pub fn select(&mut self, indices: &[u32]) {
+        fn pick<T: Copy>(values: &mut Vec<T>, indices: &[u32]) {
+            *values = indices.iter().map(|&i| values[i as usize]).collect();
+        }
+        pick(&mut self.ids, indices);
+        pick(&mut self.positions, indices);
+        pick(&mut self.velocities, indices);
+        pick(&mut self.densities, indices);
+        pick(&mut self.pressures, indices);
+        pick(&mut self.accelerations, indices);
+    }
+
+    /// Keeps the first `n` particles.
+    pub fn truncate(&mut self, n: usize) {
+        self.ids.truncate(n);
+        self.positions.truncate(n);
+        self.velocities.truncate(n);
+        self.densities.truncate(n);
+        self.pressures.truncate(n);
+        self.accelerations.truncate(n);
+    }
+
     /// Heap bytes held by the arrays (capacity).
     pub fn heap_bytes(&self) -> usize {
         self.ids.capacity() * 4

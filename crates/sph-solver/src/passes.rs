@@ -211,22 +211,139 @@ fn accelerations_impl<const VISCOSITY: bool, G: Kernel>(
         });
 }
 
-/// Sums `f(i)` over all particles in fixed chunks whose partial sums are added in order, so the
-/// result is bit-identical for any thread count.
-pub fn deterministic_sum<T, F>(n: usize, f: F) -> T
+/// A sum of `f64` terms that is exact in fixed point, so that its value does not depend on the
+/// order of the terms: not on the thread count, the storage order of the particles, nor on how
+/// they are split between ranks of a distributed run (whose partial sums add up to the same
+/// bits). Each term is truncated once to a multiple of 2⁻⁶⁴ and held in an `i128`: the sum is
+/// exact while its magnitude stays below 2⁶³ ≈ 9.2·10¹⁸ (10⁸ particles at 10⁴ each would be
+/// 10¹²), with a resolution of 5·10⁻²⁰ per term. Terms must be below 2³¹ ≈ 2.1·10⁹ in magnitude
+/// (a kinetic-energy term |v|² that large is a blow-up's 46 km/s); a non-finite or larger term,
+/// or an overflow, makes the sum invalid: its value is then NaN.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub struct FixedSum {
+    units: i128,
+    invalid: bool,
+}
+
+impl FixedSum {
+    /// 2⁶⁴: units per 1.
+    const SCALE: f64 = 18_446_744_073_709_551_616.0;
+
+    /// The sum of the single term `x`.
+    #[inline]
+    pub fn of(x: f64) -> Self {
+        let (units, fits) = units(x);
+        Self {
+            units,
+            invalid: !fits,
+        }
+    }
+
+    /// The sum of the single whole-number term `count`, exactly.
+    pub fn of_count(count: u64) -> Self {
+        Self {
+            units: (count as i128) << 64,
+            invalid: false,
+        }
+    }
+
+    /// The value of the sum (NaN when invalid).
+    pub fn value(self) -> f64 {
+        if self.invalid {
+            f64::NAN
+        } else {
+            self.units as f64 / Self::SCALE
+        }
+    }
+
+    /// The sum as 17 bytes (little-endian units, then the invalid flag), for exchanging partial
+    /// sums between processes.
+    pub fn to_bytes(self) -> [u8; 17] {
+        let mut bytes = [0u8; 17];
+        bytes[..16].copy_from_slice(&self.units.to_le_bytes());
+        bytes[16] = self.invalid as u8;
+        bytes
+    }
+
+    /// The sum [`FixedSum::to_bytes`] wrote.
+    pub fn from_bytes(bytes: [u8; 17]) -> Self {
+        let mut units = [0u8; 16];
+        units.copy_from_slice(&bytes[..16]);
+        Self {
+            units: i128::from_le_bytes(units),
+            invalid: bytes[16] != 0,
+        }
+    }
+}
+
+/// `x·2⁶⁴` truncated (as two 32-bit halves, each with a native f64 → i64 conversion: a direct
+/// f64 → i128 conversion is a software routine, measured at 3× the cost of the whole statistics
+/// pass; `scaled − whole` is exact), and whether `x` is in range, |x| < 2³¹. In range, 2³² terms
+/// add up to less than 2¹²⁷: a sum of fewer terms cannot overflow.
+#[inline(always)]
+fn units(x: f64) -> (i128, bool) {
+    const TWO_32: f64 = 4_294_967_296.0;
+    let scaled = x * TWO_32;
+    if scaled.abs() < 2_147_483_648.0 * TWO_32 {
+        let whole = scaled as i64;
+        let fraction = ((scaled - whole as f64) * TWO_32) as i64;
+        (((whole as i128) << 32) + fraction as i128, true)
+    } else {
+        (0, false) // NaN lands here too
+    }
+}
+
+impl std::ops::Add for FixedSum {
+    type Output = FixedSum;
+    #[inline]
+    fn add(self, other: FixedSum) -> FixedSum {
+        let (units, overflow) = self.units.overflowing_add(other.units);
+        FixedSum {
+            units,
+            invalid: self.invalid || other.invalid || overflow,
+        }
+    }
+}
+
+impl std::iter::Sum for FixedSum {
+    fn sum<I: Iterator<Item = FixedSum>>(iter: I) -> FixedSum {
+        iter.fold(FixedSum::default(), |a, b| a + b)
+    }
+}
+
+/// `Σ f(i)` for `i` in `0..n` as [`FixedSum`]s, `K` sums at once, in parallel: the same bits for
+/// any thread count and any order.
+pub fn fixed_sums<const K: usize, F>(n: usize, f: F) -> [FixedSum; K]
 where
-    T: Send + Copy + std::ops::Add<Output = T> + Default,
-    F: Fn(usize) -> T + Sync,
+    F: Fn(usize) -> [f64; K] + Sync,
 {
-    let chunks: Vec<T> = (0..n.div_ceil(REDUCTION_CHUNK))
+    // Plain i128 additions (no overflow can occur below 2³² in-range terms, see `units`), in a
+    // local accumulator per chunk (a rayon `fold` moving the accumulator per element measured
+    // 4× slower).
+    let (units, fits) = (0..n.div_ceil(REDUCTION_CHUNK))
         .into_par_iter()
-        .map(|c| {
-            let start = c * REDUCTION_CHUNK;
-            let end = (start + REDUCTION_CHUNK).min(n);
-            (start..end).fold(T::default(), |acc, i| acc + f(i))
+        .map(|chunk| {
+            let mut sums = [0i128; K];
+            let mut fits = true;
+            for i in chunk * REDUCTION_CHUNK..((chunk + 1) * REDUCTION_CHUNK).min(n) {
+                let terms = f(i);
+                for k in 0..K {
+                    let (u, ok) = units(terms[k]);
+                    sums[k] += u;
+                    fits &= ok;
+                }
+            }
+            (sums, fits)
         })
-        .collect();
-    chunks.into_iter().fold(T::default(), |acc, x| acc + x)
+        .reduce(
+            || ([0i128; K], true),
+            |(a, fa), (b, fb)| (std::array::from_fn(|k| a[k] + b[k]), fa && fb),
+        );
+    debug_assert!(n < 1 << 32);
+    units.map(|units| FixedSum {
+        units,
+        invalid: !fits,
+    })
 }
 
 /// Kinetic energy, potential energy and momentum of particles of equal `mass`.
@@ -236,33 +353,41 @@ pub fn energy_and_momentum(
     mass: f32,
     gravity: Vec3,
 ) -> (f64, f64, DVec3) {
-    #[derive(Clone, Copy, Default)]
-    struct Sums {
-        speed2: f64,
-        height: f64,
-        momentum: DVec3,
-    }
-    impl std::ops::Add for Sums {
-        type Output = Sums;
-        fn add(self, o: Sums) -> Sums {
-            Sums {
-                speed2: self.speed2 + o.speed2,
-                height: self.height + o.height,
-                momentum: self.momentum + o.momentum,
-            }
+    EnergySums::of(positions, velocities, gravity).finish(mass)
+}
+
+/// The sums behind [`energy_and_momentum`], exact ([`FixedSum`]) so that the partial sums of
+/// several parts of a fluid add up to the same bits as one sum over all of it.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub struct EnergySums {
+    /// `Σ |v|²`, `Σ −g·x`, `Σ v` (x, y, z).
+    pub sums: [FixedSum; 5],
+}
+
+impl EnergySums {
+    /// The sums over `positions` and `velocities`.
+    pub fn of(positions: &[Vec3], velocities: &[Vec3], gravity: Vec3) -> Self {
+        let g = gravity.as_dvec3();
+        Self {
+            sums: fixed_sums(positions.len(), |i| {
+                let v = velocities[i].as_dvec3();
+                [
+                    v.length_squared(),
+                    -g.dot(positions[i].as_dvec3()),
+                    v.x,
+                    v.y,
+                    v.z,
+                ]
+            }),
         }
     }
-    let g = gravity.as_dvec3();
-    let sums = deterministic_sum(positions.len(), |i| {
-        let v = velocities[i].as_dvec3();
-        Sums {
-            speed2: v.length_squared(),
-            height: -g.dot(positions[i].as_dvec3()),
-            momentum: v,
-        }
-    });
-    let m = mass as f64;
-    (0.5 * m * sums.speed2, m * sums.height, m * sums.momentum)
+
+    /// Kinetic energy, potential energy and momentum for particles of `mass`.
+    pub fn finish(&self, mass: f32) -> (f64, f64, DVec3) {
+        let [speed2, height, px, py, pz] = self.sums.map(FixedSum::value);
+        let m = mass as f64;
+        (0.5 * m * speed2, m * height, m * DVec3::new(px, py, pz))
+    }
 }
 
 /// Mean and max relative compression `max(ρ − ρ0, 0)/ρ0`.
@@ -271,9 +396,10 @@ pub fn density_errors(densities: &[f32], rest_density: f32) -> (f32, f32) {
         return (0.0, 0.0);
     }
     let inv = 1.0 / rest_density;
-    let sum: f64 = deterministic_sum(densities.len(), |i| {
-        ((densities[i] - rest_density).max(0.0) * inv) as f64
+    let [sum] = fixed_sums(densities.len(), |i| {
+        [((densities[i] - rest_density).max(0.0) * inv) as f64]
     });
+    let sum = sum.value();
     let max = densities
         .par_iter()
         .map(|&d| (d - rest_density).max(0.0) * inv)
@@ -425,9 +551,10 @@ pub fn mean_compression(densities: &[f32], rest_density: f32) -> f32 {
     if densities.is_empty() {
         return 0.0;
     }
-    let sum: f64 = deterministic_sum(densities.len(), |i| {
-        (densities[i] - rest_density).max(0.0) as f64
+    let [sum] = fixed_sums(densities.len(), |i| {
+        [(densities[i] - rest_density).max(0.0) as f64]
     });
+    let sum = sum.value();
     (sum / (densities.len() as f64 * rest_density as f64)) as f32
 }
 
@@ -495,4 +622,59 @@ pub fn add_wall_pressure(
                 *a += walls.pressure_acceleration(&walls.sample(x), p, density);
             }
         });
+}
+
+#[cfg(test)]
+mod tests {
+    use super::FixedSum;
+
+    fn terms() -> Vec<f64> {
+        // Magnitudes from 1e-12 to 1e9, both signs.
+        (0..5000)
+            .map(|i| {
+                let t = i as f64 * 0.618_033_988_75;
+                (t.sin() * 10f64.powi(i % 22 - 12)) * if i % 3 == 0 { -1.0 } else { 1.0 }
+            })
+            .collect()
+    }
+
+    #[test]
+    fn fixed_sums_do_not_depend_on_order_or_grouping() {
+        let terms = terms();
+        let forward: FixedSum = terms.iter().map(|&x| FixedSum::of(x)).sum();
+        let backward: FixedSum = terms.iter().rev().map(|&x| FixedSum::of(x)).sum();
+        let halves = terms[..1234]
+            .iter()
+            .map(|&x| FixedSum::of(x))
+            .sum::<FixedSum>()
+            + terms[1234..]
+                .iter()
+                .map(|&x| FixedSum::of(x))
+                .sum::<FixedSum>();
+        assert_eq!(forward, backward);
+        assert_eq!(forward, halves);
+        assert_eq!(FixedSum::from_bytes(forward.to_bytes()), forward);
+        // A plain f64 sum in the two orders differs in the last bits; the fixed sum is within
+        // the f64 sum's own rounding of both.
+        let plain: f64 = terms.iter().sum();
+        assert!((forward.value() - plain).abs() <= 1e-6 * plain.abs());
+    }
+
+    #[test]
+    fn fixed_sums_are_exact_to_their_resolution_and_refuse_what_does_not_fit() {
+        for x in [0.0, 1.0, -1.0, 0.1, -2.5e-7, 12345.678, -2.0e9] {
+            let err = (FixedSum::of(x).value() - x).abs();
+            assert!(err <= x.abs() * 1e-15 + 1e-18, "{x}: off by {err}");
+        }
+        assert_eq!(FixedSum::of_count(7).value(), 7.0);
+        assert!(FixedSum::of(f64::NAN).value().is_nan());
+        assert!(FixedSum::of(f64::INFINITY).value().is_nan());
+        assert!(FixedSum::of(3.0e9).value().is_nan(), "beyond 2³¹");
+        assert!(
+            super::fixed_sums(3, |i| [1.0, if i == 1 { 1e10 } else { 0.0 }])[1]
+                .value()
+                .is_nan()
+        );
+        assert_eq!(super::fixed_sums(3, |i| [i as f64])[0].value(), 3.0);
+    }
 }

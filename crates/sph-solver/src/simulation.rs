@@ -1,6 +1,8 @@
 //! The [`Simulation`]: a fluid, a method, and the loop that steps them.
 
+use crate::domain::{self, Domain};
 use crate::methods::{PressureSolver, StepContext, new_solver};
+use crate::passes::{EnergySums, FixedSum};
 use crate::{
     BlowUp, BlowUpCause, ConfigError, Method, NeighborAlgorithm, Particles, SolverConfig,
     StepStats, TimeStepping, passes,
@@ -8,7 +10,7 @@ use crate::{
 use glam::Vec3;
 use rayon::prelude::*;
 use sph_kernels::MuellerKernels;
-use sph_neighbors::{BruteForce, NeighborLists, NeighborSearch, UniformGrid, morton_order};
+use sph_neighbors::{BruteForce, NeighborLists, NeighborSearch, UniformGrid, morton_order_keyed};
 use std::time::{Duration, Instant};
 
 /// Wall time spent in each stage of the step loop, summed over all steps so far.
@@ -45,7 +47,9 @@ pub struct Snapshot {
 /// the state ([`Simulation::particles`], [`Simulation::snapshot`]) and the statistics
 /// ([`StepStats`]) between steps. It does no I/O. Parallel passes run on the current rayon pool:
 /// wrap calls in `ThreadPool::install` to choose the thread count. Results are bit-identical for
-/// the same inputs, on any number of threads.
+/// the same inputs, on any number of threads, whatever the particles' storage order, and split
+/// over any number of processes ([`Simulation::new_part`]): neighbour lists come in the order of
+/// an anchored grid's cells and the particles' ids, and sums over particles are exact.
 pub struct Simulation {
     // `pub(crate)` for `checkpoint.rs`, which saves and restores a simulation.
     pub(crate) config: SolverConfig,
@@ -66,6 +70,12 @@ pub struct Simulation {
     pub(crate) energy_datum_offset: f64,
     pub(crate) timings: StageTimings,
     pub(crate) order: Vec<u32>,
+    /// This process's share of a distributed fluid; `None` in one process.
+    pub(crate) domain: Option<Box<dyn Domain>>,
+    /// Particles `[0, owned)` are this process's, the rest ghosts (all of them in one process).
+    pub(crate) owned: usize,
+    /// Particles in the whole fluid (over every process).
+    pub(crate) global_count: u64,
 }
 
 impl std::fmt::Debug for Simulation {
@@ -200,61 +210,102 @@ impl Simulation {
         positions: Vec<Vec3>,
         velocities: Vec<Vec3>,
     ) -> Result<Self, ConfigError> {
-        validate_config(&config)?;
-        if positions.is_empty() {
+        let ids = (0..positions.len() as u32).collect();
+        Self::build(config, ids, positions, velocities, None)
+    }
+
+    /// This process's part of a fluid distributed over the processes of `domain`: the
+    /// particles with `ids` (their indices in the whole fluid, every id in `0..n` on exactly one
+    /// process), at `positions` with `velocities`. Any split will do: the first step's
+    /// [`Domain::migrate`] moves each particle to its owner. Collective: every process calls it
+    /// with the same `config`, and every one gets an error when any part is invalid.
+    ///
+    /// Stepping every part gives, bit for bit, the particles (and [`StepStats`]) that
+    /// [`Simulation::new`] over the whole fluid gives. Only WCSPH runs distributed so far: the
+    /// iterative methods need ghost refreshes inside their iterations, which they do not make
+    /// yet (docs/distributed.md).
+    pub fn new_part(
+        config: SolverConfig,
+        ids: Vec<u32>,
+        positions: Vec<Vec3>,
+        velocities: Vec<Vec3>,
+        mut domain: Box<dyn Domain>,
+    ) -> Result<Self, ConfigError> {
+        let local = if config.method != Method::Wcsph {
+            Err(ConfigError::NotDistributed {
+                method: config.method.name(),
+            })
+        } else if ids.len() != positions.len() {
+            Err(ConfigError::LengthMismatch {
+                positions: positions.len(),
+                velocities: ids.len(),
+            })
+        } else {
+            Ok(())
+        };
+        // Agree before any other collective: a process that returned alone would leave the
+        // others waiting for it.
+        let failed = domain::gather_u64(&mut Some(&mut *domain), local.is_err() as u64);
+        local?;
+        if let Some(rank) = failed.iter().position(|&f| f != 0) {
+            return Err(ConfigError::OtherPart { rank });
+        }
+        Self::build(config, ids, positions, velocities, Some(domain))
+    }
+
+    fn build(
+        config: SolverConfig,
+        ids: Vec<u32>,
+        positions: Vec<Vec3>,
+        velocities: Vec<Vec3>,
+        mut domain: Option<Box<dyn Domain>>,
+    ) -> Result<Self, ConfigError> {
+        let local = validate_particles(&config, &ids, &positions, &velocities);
+        if domain.is_some() {
+            let failed = domain::gather_u64(
+                &mut domain.as_mut().map(|d| &mut **d as &mut dyn Domain),
+                local.is_err() as u64,
+            );
+            local?;
+            if let Some(rank) = failed.iter().position(|&f| f != 0) {
+                return Err(ConfigError::OtherPart { rank });
+            }
+        } else {
+            local?;
+        }
+        let global_count: u64 = domain::gather_u64(
+            &mut domain.as_mut().map(|d| &mut **d as &mut dyn Domain),
+            positions.len() as u64,
+        )
+        .iter()
+        .sum();
+        if global_count == 0 {
             return Err(ConfigError::NoParticles);
         }
-        if positions.len() != velocities.len() {
-            return Err(ConfigError::LengthMismatch {
-                positions: positions.len(),
-                velocities: velocities.len(),
-            });
-        }
-        for (index, (p, v)) in positions.iter().zip(&velocities).enumerate() {
-            if !p.is_finite() {
-                return Err(ConfigError::NonFiniteParticle {
-                    index,
-                    quantity: "position",
-                    value: *p,
-                });
-            }
-            if !v.is_finite() {
-                return Err(ConfigError::NonFiniteParticle {
-                    index,
-                    quantity: "velocity",
-                    value: *v,
-                });
-            }
-            if let Some(c) = config.container.as_ref().filter(|c| !c.contains(*p)) {
-                return Err(ConfigError::OutsideContainer {
-                    index,
-                    position: *p,
-                    min: c.min,
-                    max: c.max,
-                });
-            }
-            if let Some(c) = &config.container
-                && let Some(obstacle) = c.obstacles.iter().position(|o| o.contains(*p))
-            {
-                return Err(ConfigError::InsideObstacle {
-                    index,
-                    position: *p,
-                    obstacle,
-                });
-            }
-        }
-        let initial_speed = velocities.iter().map(|v| v.length()).fold(0.0f32, f32::max);
+        let mut extremes = [
+            velocities.iter().map(|v| v.length()).fold(0.0f32, f32::max) as f64,
+            // The lowest height along gravity, negated (for the energy datum without a container).
+            -lowest_height(&config, &positions),
+        ];
+        domain::max(
+            &mut domain.as_mut().map(|d| &mut **d as &mut dyn Domain),
+            &mut extremes,
+        );
+        let [initial_speed, minus_lowest] = extremes;
         let search: Box<dyn NeighborSearch> = match config.neighbor_search {
-            NeighborAlgorithm::Grid => Box::new(UniformGrid::new()),
+            NeighborAlgorithm::Grid => Box::new(UniformGrid::new().anchored(grid_anchor(&config))),
             NeighborAlgorithm::AllPairs => Box::new(BruteForce),
         };
         let speed_limit = config
             .speed_limit
-            .unwrap_or_else(|| derived_speed_limit(&config, initial_speed));
+            .unwrap_or_else(|| derived_speed_limit(&config, initial_speed as f32));
+        let mut particles = Particles::new(positions, velocities);
+        particles.ids = ids;
         let mut simulation = Self {
             kernels: MuellerKernels::new(config.support_radius),
             solver: new_solver(&config),
-            particles: Particles::new(positions, velocities),
+            owned: particles.len(),
+            particles,
             search,
             neighbors: NeighborLists::new(),
             steps: 0,
@@ -265,13 +316,14 @@ impl Simulation {
             energy_datum_offset: 0.0,
             timings: StageTimings::default(),
             order: Vec::new(),
+            domain,
+            global_count,
             config,
         };
-        simulation.search.search(
-            &simulation.particles.positions,
-            simulation.config.support_radius,
-            &mut simulation.neighbors,
-        );
+        if simulation.domain.is_some() {
+            simulation.distribute(false);
+        }
+        simulation.search_neighbors();
         crate::methods::with_kernels!(
             simulation.config.kernel,
             simulation.config.support_radius,
@@ -284,9 +336,64 @@ impl Simulation {
         );
         simulation.last = simulation.statistics(0, simulation.config.time_step);
         simulation.energy_datum_offset =
-            energy_datum_offset(&simulation.config, &simulation.particles.positions);
+            energy_datum_offset(&simulation.config, global_count, -minus_lowest);
         simulation.initial_energy = simulation.energy_above_datum(&simulation.last);
         Ok(simulation)
+    }
+
+    /// The neighbour search over the local particles, in the order of cells and ids.
+    pub(crate) fn search_neighbors(&mut self) {
+        self.search.search_keyed(
+            &self.particles.positions,
+            &self.particles.ids,
+            self.config.support_radius,
+            &mut self.neighbors,
+        );
+    }
+
+    /// Start of a step in a distributed run: drops the ghosts, moves particles to their
+    /// owners with the method's state, Z-orders the owned particles when `reorder`, and appends
+    /// fresh ghosts.
+    fn distribute(&mut self, reorder: bool) {
+        let Some(domain) = self.domain.as_mut() else {
+            return;
+        };
+        let local = self.particles.len();
+        let mut state = self.solver.save_state();
+        let widths: Vec<usize> = state
+            .iter()
+            .map(|a| a.len().checked_div(local).unwrap_or(0))
+            .collect();
+        for (array, &width) in state.iter_mut().zip(&widths) {
+            array.truncate(width * self.owned);
+        }
+        self.particles.truncate(self.owned);
+        domain.migrate(&mut self.particles, &mut state);
+        self.owned = self.particles.len();
+        if reorder {
+            let start = Instant::now();
+            morton_order_keyed(
+                &self.particles.positions,
+                &self.particles.ids,
+                self.config.support_radius,
+                Some(grid_anchor(&self.config)),
+                &mut self.order,
+            );
+            self.particles.permute(&self.order);
+            for array in &mut state {
+                permute_flat(array, &self.order);
+            }
+            self.timings.reorder += start.elapsed();
+        }
+        domain.add_ghosts(
+            &mut self.particles,
+            &mut state,
+            self.config.support_radius * (1.0 + GHOST_MARGIN),
+        );
+        // The arrays were the method's own, cut and extended with their particles: they fit.
+        if let Err(why) = self.solver.restore_state(state, self.particles.len()) {
+            panic!("the method's state no longer matches its particles: {why}");
+        }
     }
 
     /// Advances one time step.
@@ -297,11 +404,16 @@ impl Simulation {
     pub fn step(&mut self) -> Result<StepStats, BlowUp> {
         let dt = self.next_time_step();
         let reorder_every = self.config.reorder_every as u64;
-        if reorder_every > 0 && self.steps.is_multiple_of(reorder_every) {
+        let reorder = reorder_every > 0 && self.steps.is_multiple_of(reorder_every);
+        if self.domain.is_some() {
+            self.distribute(reorder);
+        } else if reorder {
             let start = Instant::now();
-            morton_order(
+            morton_order_keyed(
                 &self.particles.positions,
+                &self.particles.ids,
                 self.config.support_radius,
+                Some(grid_anchor(&self.config)),
                 &mut self.order,
             );
             self.particles.permute(&self.order);
@@ -310,11 +422,7 @@ impl Simulation {
         }
 
         let start = Instant::now();
-        self.search.search(
-            &self.particles.positions,
-            self.config.support_radius,
-            &mut self.neighbors,
-        );
+        self.search_neighbors();
         let searched = Instant::now();
         self.timings.neighbor_search += searched - start;
 
@@ -325,6 +433,7 @@ impl Simulation {
             config: &self.config,
             kernels: &self.kernels,
             dt,
+            domain: self.domain.as_mut().map(|d| &mut **d as &mut dyn Domain),
         });
         let solved = Instant::now();
         self.timings.solver += solved - searched;
@@ -372,47 +481,76 @@ impl Simulation {
         }
     }
 
-    fn statistics(&self, iterations: u32, dt: f32) -> StepStats {
+    /// The statistics of the owned particles, over every process.
+    fn statistics(&mut self, iterations: u32, dt: f32) -> StepStats {
         let p = &self.particles;
-        let max_speed = p
-            .velocities
-            .par_iter()
-            .map(|v| v.length_squared())
-            .reduce(|| 0.0, f32::max)
-            .sqrt();
-        let (kinetic_energy, potential_energy, momentum) = passes::energy_and_momentum(
-            &p.positions,
-            &p.velocities,
-            self.config.particle_mass,
+        let owned = self.owned;
+        let rest = self.config.rest_density;
+        let inv_rest = 1.0 / rest;
+        let compression = |d: f32| (d - rest).max(0.0) * inv_rest;
+        let densities = &p.densities[..owned];
+        let mut maxima = [
+            p.velocities[..owned]
+                .par_iter()
+                .map(|v| v.length_squared())
+                .reduce(|| 0.0, f32::max) as f64,
+            densities
+                .par_iter()
+                .map(|&d| compression(d))
+                .reduce(|| 0.0, f32::max) as f64,
+        ];
+        let energy = EnergySums::of(
+            &p.positions[..owned],
+            &p.velocities[..owned],
             self.config.gravity,
         );
-        let (density_error_mean, density_error_max) =
-            passes::density_errors(&p.densities, self.config.rest_density);
+        let [compression_sum] = passes::fixed_sums(owned, |i| [compression(densities[i]) as f64]);
+        let mut sums = [
+            energy.sums[0],
+            energy.sums[1],
+            energy.sums[2],
+            energy.sums[3],
+            energy.sums[4],
+            compression_sum,
+            // Neighbour pairs of the owned particles (an integer, exact as a FixedSum).
+            FixedSum::of_count(self.neighbors.offsets().get(owned).copied().unwrap_or(0) as u64),
+        ];
+        let mut domain = self.domain.as_mut().map(|d| &mut **d as &mut dyn Domain);
+        domain::max(&mut domain, &mut maxima);
+        domain::sum(&mut domain, &mut sums);
+        let energy = EnergySums {
+            sums: [sums[0], sums[1], sums[2], sums[3], sums[4]],
+        };
+        let (kinetic_energy, potential_energy, momentum) = energy.finish(self.config.particle_mass);
+        let n = self.global_count as f64;
+        let max_speed = (maxima[0] as f32).sqrt();
         StepStats {
             step: self.steps,
             time: self.time,
             dt,
             max_speed,
             cfl: dt * max_speed / self.config.support_radius,
-            density_error_mean,
-            density_error_max,
+            density_error_mean: (sums[5].value() / n) as f32,
+            density_error_max: maxima[1] as f32,
             kinetic_energy,
             potential_energy,
             momentum,
-            mean_neighbors: self.neighbors.mean_count() as f32,
+            mean_neighbors: (sums[6].value() / n) as f32,
             solver_iterations: iterations,
         }
     }
 
-    /// The first particle (lowest storage index) found in an unphysical state, if any.
-    fn check_blow_up(&self) -> Option<BlowUpCause> {
+    /// Of the owned particles in an unphysical state, the one with the lowest id, over every
+    /// process (the lowest id, not the first in storage, so that the answer does not depend on
+    /// the order or the split of the particles).
+    fn check_blow_up(&mut self) -> Option<BlowUpCause> {
         let p = &self.particles;
         let limit2 = self.speed_limit * self.speed_limit;
         let container = self.config.container.as_ref();
-        let found = (0..p.len())
+        let found = (0..self.owned)
             .into_par_iter()
             .with_min_len(1024)
-            .find_first(|&i| {
+            .filter(|&i| {
                 let (x, v) = (p.positions[i], p.velocities[i]);
                 !x.is_finite()
                     || !v.is_finite()
@@ -420,40 +558,47 @@ impl Simulation {
                     || !p.pressures[i].is_finite()
                     || v.length_squared() > limit2
                     || container.is_some_and(|c| !c.contains(x))
-            })?;
-        let (x, v, id) = (p.positions[found], p.velocities[found], p.ids[found]);
-        Some(if !x.is_finite() {
-            BlowUpCause::NonFinite {
-                particle: id,
-                quantity: "position",
+            })
+            .min_by_key(|&i| p.ids[i]);
+        let local = found.map(|found| {
+            let (x, v, id) = (p.positions[found], p.velocities[found], p.ids[found]);
+            if !x.is_finite() {
+                BlowUpCause::NonFinite {
+                    particle: id,
+                    quantity: "position",
+                }
+            } else if !v.is_finite() {
+                BlowUpCause::NonFinite {
+                    particle: id,
+                    quantity: "velocity",
+                }
+            } else if !p.densities[found].is_finite() {
+                BlowUpCause::NonFinite {
+                    particle: id,
+                    quantity: "density",
+                }
+            } else if !p.pressures[found].is_finite() {
+                BlowUpCause::NonFinite {
+                    particle: id,
+                    quantity: "pressure",
+                }
+            } else if v.length_squared() > limit2 {
+                BlowUpCause::SpeedLimit {
+                    particle: id,
+                    speed: v.length(),
+                    limit: self.speed_limit,
+                }
+            } else {
+                BlowUpCause::Escaped {
+                    particle: id,
+                    position: x,
+                }
             }
-        } else if !v.is_finite() {
-            BlowUpCause::NonFinite {
-                particle: id,
-                quantity: "velocity",
-            }
-        } else if !p.densities[found].is_finite() {
-            BlowUpCause::NonFinite {
-                particle: id,
-                quantity: "density",
-            }
-        } else if !p.pressures[found].is_finite() {
-            BlowUpCause::NonFinite {
-                particle: id,
-                quantity: "pressure",
-            }
-        } else if v.length_squared() > limit2 {
-            BlowUpCause::SpeedLimit {
-                particle: id,
-                speed: v.length(),
-                limit: self.speed_limit,
-            }
-        } else {
-            BlowUpCause::Escaped {
-                particle: id,
-                position: x,
-            }
-        })
+        });
+        domain::first_blow_up(
+            &mut self.domain.as_mut().map(|d| &mut **d as &mut dyn Domain),
+            local,
+        )
     }
 
     /// Kinetic + potential energy with the potential measured from the energy datum (see
@@ -490,15 +635,69 @@ impl Simulation {
         self.solver.wall_pressures()
     }
 
-    /// The particles in storage order (which reordering may change; see [`Particles::ids`]).
+    /// The particles in storage order (which reordering may change; see [`Particles::ids`]):
+    /// the owned ones, then, in a part of a distributed fluid, the ghosts.
     pub fn particles(&self) -> &Particles {
         &self.particles
     }
 
-    /// The particle state in original order, for output.
+    /// The whole fluid's state in original order, on every process: each process's owned
+    /// particles, gathered (collective in a distributed run; [`Simulation::snapshot`] in one
+    /// process).
+    pub fn gathered_snapshot(&mut self) -> Snapshot {
+        let mut snapshot = self.snapshot();
+        let Some(domain) = self.domain.as_mut() else {
+            return snapshot;
+        };
+        let p = &self.particles;
+        let mut bytes = Vec::with_capacity(self.owned * 36);
+        for k in 0..self.owned {
+            bytes.extend(p.ids[k].to_le_bytes());
+            for v in p.positions[k]
+                .to_array()
+                .into_iter()
+                .chain(p.velocities[k].to_array())
+            {
+                bytes.extend(v.to_le_bytes());
+            }
+            bytes.extend(p.densities[k].to_le_bytes());
+            bytes.extend(p.pressures[k].to_le_bytes());
+        }
+        for part in domain.all_gather(bytes) {
+            for record in part.chunks_exact(36) {
+                let word = |k: usize| -> [u8; 4] { std::array::from_fn(|b| record[4 * k + b]) };
+                let f = |k: usize| f32::from_le_bytes(word(k));
+                let id = u32::from_le_bytes(word(0)) as usize;
+                snapshot.positions[id] = Vec3::new(f(1), f(2), f(3));
+                snapshot.velocities[id] = Vec3::new(f(4), f(5), f(6));
+                snapshot.densities[id] = f(7);
+                snapshot.pressures[id] = f(8);
+            }
+        }
+        snapshot
+    }
+
+    /// This process's share of a distributed fluid (`None` in one process), e.g. for a caller's
+    /// own collectives between steps.
+    pub fn domain_mut(&mut self) -> Option<&mut (dyn Domain + 'static)> {
+        self.domain.as_deref_mut()
+    }
+
+    /// How many of [`Simulation::particles`] this process owns (all of them in one process).
+    pub fn owned(&self) -> usize {
+        self.owned
+    }
+
+    /// Particles in the whole fluid, over every process.
+    pub fn global_count(&self) -> u64 {
+        self.global_count
+    }
+
+    /// The particle state in original order, for output. In a part of a distributed fluid
+    /// ([`Simulation::new_part`]) only the owned particles' entries are filled, the others zero.
     pub fn snapshot(&self) -> Snapshot {
         let p = &self.particles;
-        let n = p.len();
+        let n = self.global_count as usize;
         let mut s = Snapshot {
             time: self.time,
             positions: vec![Vec3::ZERO; n],
@@ -506,7 +705,7 @@ impl Simulation {
             densities: vec![0.0; n],
             pressures: vec![0.0; n],
         };
-        for (k, &id) in p.ids.iter().enumerate() {
+        for (k, &id) in p.ids[..self.owned].iter().enumerate() {
             let id = id as usize;
             s.positions[id] = p.positions[k];
             s.velocities[id] = p.velocities[k];
@@ -560,13 +759,90 @@ impl Simulation {
 
     /// Approximate heap bytes held by the particle state, neighbour lists and search buffers.
     pub fn heap_bytes(&self) -> usize {
-        self.particles.heap_bytes() + self.neighbors.heap_bytes()
+        self.particles.heap_bytes() + self.neighbors.heap_bytes() + self.search.heap_bytes()
     }
 }
 
+/// Checks the configuration and the initial particles (`index` in an error is the particle's id).
+fn validate_particles(
+    config: &SolverConfig,
+    ids: &[u32],
+    positions: &[Vec3],
+    velocities: &[Vec3],
+) -> Result<(), ConfigError> {
+    validate_config(config)?;
+    if positions.len() != velocities.len() {
+        return Err(ConfigError::LengthMismatch {
+            positions: positions.len(),
+            velocities: velocities.len(),
+        });
+    }
+    for ((&id, p), v) in ids.iter().zip(positions).zip(velocities) {
+        let index = id as usize;
+        if !p.is_finite() {
+            return Err(ConfigError::NonFiniteParticle {
+                index,
+                quantity: "position",
+                value: *p,
+            });
+        }
+        if !v.is_finite() {
+            return Err(ConfigError::NonFiniteParticle {
+                index,
+                quantity: "velocity",
+                value: *v,
+            });
+        }
+        if let Some(c) = config.container.as_ref().filter(|c| !c.contains(*p)) {
+            return Err(ConfigError::OutsideContainer {
+                index,
+                position: *p,
+                min: c.min,
+                max: c.max,
+            });
+        }
+        if let Some(c) = &config.container
+            && let Some(obstacle) = c.obstacles.iter().position(|o| o.contains(*p))
+        {
+            return Err(ConfigError::InsideObstacle {
+                index,
+                position: *p,
+                obstacle,
+            });
+        }
+    }
+    Ok(())
+}
+
+/// Relative margin of the ghost band over the support radius: the f32 test
+/// `(dx² + dy²) + dz² < h²` can accept a pair whose exact distance is a hair above `h`.
+const GHOST_MARGIN: f32 = 1e-4;
+
+/// The point the neighbour grid's cells are laid from: fixed by the configuration (the
+/// container's corner, else the origin), so that a particle's cell depends on its position
+/// alone, the same in every process and after a resume.
+pub(crate) fn grid_anchor(config: &SolverConfig) -> glam::DVec3 {
+    config
+        .container
+        .as_ref()
+        .map_or(glam::DVec3::ZERO, |c| c.min.as_dvec3())
+}
+
+/// The lowest height along gravity (`−ĝ·x`… as `−g·x/|g|²·|g|`, the projection onto −g) of the
+/// finite `positions`, for the energy datum without a container; +∞ for none.
+fn lowest_height(config: &SolverConfig, positions: &[Vec3]) -> f64 {
+    let g = config.gravity.as_dvec3();
+    positions
+        .iter()
+        .filter(|x| x.is_finite())
+        .map(|x| -g.dot(x.as_dvec3()))
+        .fold(f64::INFINITY, f64::min)
+}
+
 /// `M g·x_datum` (J) for the lowest point the fluid can reach: the container's corner lowest along
-/// gravity, or without a container the lowest of the initial `positions`.
-fn energy_datum_offset(config: &SolverConfig, positions: &[Vec3]) -> f64 {
+/// gravity, or without a container the lowest initial particle (`lowest`, from
+/// [`lowest_height`]), for `count` particles.
+fn energy_datum_offset(config: &SolverConfig, count: u64, lowest: f64) -> f64 {
     let g = config.gravity.as_dvec3();
     let datum = match &config.container {
         Some(c) => {
@@ -579,18 +855,31 @@ fn energy_datum_offset(config: &SolverConfig, positions: &[Vec3]) -> f64 {
             )
         }
         None => {
-            let height = positions
-                .iter()
-                .map(|x| -g.dot(x.as_dvec3()))
-                .fold(f64::INFINITY, f64::min);
-            if g == glam::DVec3::ZERO || !height.is_finite() {
+            if g == glam::DVec3::ZERO || !lowest.is_finite() {
                 glam::DVec3::ZERO
             } else {
-                -g * (height / g.length_squared())
+                -g * (lowest / g.length_squared())
             }
         }
     };
-    config.particle_mass as f64 * positions.len() as f64 * g.dot(datum)
+    config.particle_mass as f64 * count as f64 * g.dot(datum)
+}
+
+/// `values`, `width` entries per particle, reordered so that particle `k` holds old `order[k]`.
+fn permute_flat(values: &mut Vec<f32>, order: &[u32]) {
+    let width = values.len().checked_div(order.len()).unwrap_or(0);
+    if width == 0 {
+        return;
+    }
+    let permuted: Vec<f32> = order
+        .iter()
+        .flat_map(|&i| {
+            values[i as usize * width..(i as usize + 1) * width]
+                .iter()
+                .copied()
+        })
+        .collect();
+    *values = permuted;
 }
 
 fn derived_speed_limit(config: &SolverConfig, initial_speed: f32) -> f32 {

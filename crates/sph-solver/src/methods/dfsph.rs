@@ -213,7 +213,8 @@ impl Dfsph {
                     *source = fluid.source(i, velocities_now, solve.divergence, rest, dt);
                     *kappa = *source * scale * alpha[i];
                 });
-            let sum: f64 = passes::deterministic_sum(n, |i| self.source[i] as f64);
+            let [sum] = passes::fixed_sums(n, |i| [self.source[i] as f64]);
+            let sum = sum.value();
             error =
                 (sum / (n as f64 * rest as f64)) as f32 * if solve.divergence { dt } else { 1.0 };
             if iterations >= solve.min_iterations && error < solve.tolerance {

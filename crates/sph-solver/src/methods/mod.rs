@@ -37,6 +37,9 @@ pub struct StepContext<'a> {
     pub kernels: &'a MuellerKernels,
     /// The step's Δt.
     pub dt: f32,
+    /// This process's share of a distributed fluid (`None` in one process): a method refreshes
+    /// the ghosts ([`crate::Domain::refresh`]) of every field a later pass reads at neighbours.
+    pub domain: Option<&'a mut dyn crate::Domain>,
 }
 
 /// What a method reports about its step.

@@ -93,7 +93,7 @@ impl Pbf {
                 *v += gravity * dt;
                 *x = clamp(*x + *v * dt);
             });
-        search.search(&particles.positions, h, neighbors);
+        search.search_keyed(&particles.positions, &particles.ids, h, neighbors);
         let neighbors = &*neighbors;
 
         // Σ_k |∇_k C|² of a full neighbourhood at rest (∇C = m/ρ0 ∇W) sets the scale of λ:

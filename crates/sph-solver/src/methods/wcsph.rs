@@ -45,6 +45,7 @@ impl Wcsph {
             config,
             kernels,
             dt,
+            mut domain,
             ..
         } = ctx;
         let neighbors = &*neighbors;
@@ -71,6 +72,9 @@ impl Wcsph {
                 &mut self.wall_samples,
             );
         }
+        // The one field read at neighbours that this step computes before reading it: the
+        // ghosts then derive p and p/ρ² with the same equation of state, bit for bit.
+        crate::domain::refresh(&mut domain, crate::Field::Scalars(&mut particles.densities));
 
         self.pressure_terms.resize(n, 0.0);
         let eos = config.eos;
