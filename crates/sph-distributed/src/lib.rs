@@ -15,9 +15,12 @@
 //! split (see [`sph_solver::domain`]), the particles after any number of steps are the same bits
 //! on 1, 2 or 3 ranks as in one [`sph_solver::Simulation`]: the tests check it.
 //!
-//! **What it is not.** It knows no scene or file format and does no output; it does not run
-//! PCISPH, DFSPH or PBF yet ([`sph_solver::Simulation::new_part`] refuses them), and it has no
-//! MPI transport yet.
+//! Every method runs distributed: each refreshes its ghosts before every pass that reads a
+//! field it computed at neighbours (PCISPH, DFSPH and PBF inside their iterations too) and tests
+//! convergence over every rank's particles.
+//!
+//! **What it is not.** It knows no scene or file format and does no output, and it has no MPI
+//! transport yet.
 //!
 //! # Example
 //! ```

@@ -1,8 +1,9 @@
 //! Issue 16's correctness goal, on in-process ranks: a fluid split over 1, 2 or 3 ranks steps to
-//! the same bits as one process, for WCSPH with every wall model, the wall pressure that
-//! carries state between steps, leap-frog (whose half-step velocities migrate with their
-//! particles) and obstacles; particles migrate across every rank boundary without being lost or
-//! duplicated, and the balancer keeps the load within 10 % of the mean.
+//! the same bits as one process, for every method (WCSPH, PCISPH, DFSPH with its warm start,
+//! PBF), every wall model, the wall pressure that carries state between steps, leap-frog (whose
+//! half-step velocities migrate with their particles) and obstacles; particles migrate across
+//! every rank boundary without being lost or duplicated, and the balancer keeps the load within
+//! 10 % of the mean.
 
 use glam::Vec3;
 use sph_distributed::run_on_threads;
@@ -17,13 +18,17 @@ struct Fluid {
 }
 
 fn scene(file: &str, spacing: Option<f32>) -> Fluid {
+    scene_with(file, spacing, Method::Wcsph)
+}
+
+fn scene_with(file: &str, spacing: Option<f32>, method: Method) -> Fluid {
     let path = format!("{}/../../scenes/{file}", env!("CARGO_MANIFEST_DIR"));
     let source = std::fs::read_to_string(&path).expect("a bundled scene");
     let setup = sph_scenes::parse(&source, None)
         .expect("it parses")
         .build(&sph_scenes::Overrides {
             spacing,
-            method: Some(Method::Wcsph),
+            method: Some(method),
         })
         .expect("it builds");
     Fluid {
@@ -212,25 +217,19 @@ fn a_rank_that_owns_nothing_takes_part() {
 }
 
 #[test]
-fn iterative_methods_are_refused_until_they_refresh_their_ghosts() {
-    let fluid = scene("dam_break.ron", Some(0.1));
+fn every_method_is_bit_identical_on_one_two_and_three_ranks() {
+    // The iterative methods exchange inside their iterations (PCISPH: predicted positions and
+    // pressures; DFSPH: κ and velocities in both solves; PBF: λ and positions, with a halo
+    // widened by the step's reach) and test convergence on every rank's particles together.
     for method in [Method::Pcisph, Method::Dfsph, Method::Pbf] {
-        let results = run_on_threads(2, |domain| {
-            let mut config = fluid.config.clone();
-            config.method = method;
-            Simulation::new_part(
-                config,
-                (0..fluid.positions.len() as u32).collect(),
-                fluid.positions.clone(),
-                fluid.velocities.clone(),
-                Box::new(domain),
-            )
-            .map(|_| ())
-            .map_err(|e| e.to_string())
-        });
-        for result in results {
-            let error = result.expect_err("refused");
-            assert!(error.contains("cannot run distributed"), "{error}");
-        }
+        let fluid = scene_with("dam_break.ron", None, method);
+        assert_identical(&format!("{method:?} dam break"), &fluid, 25);
+        let mut walls = scene_with("dam_break_obstacle.ron", Some(0.1), method);
+        walls.config.wall_model = WallModel::Particles;
+        assert_identical(
+            &format!("{method:?} obstacle, boundary particles"),
+            &walls,
+            60,
+        );
     }
 }

@@ -97,6 +97,34 @@ pub(crate) fn sum(domain: &mut Option<&mut dyn Domain>, sums: &mut [FixedSum]) {
     }
 }
 
+/// `Σ f(i)` over this process's owned particles `0..owned`, added over every process, and
+/// the number of particles it ran over (every process's `owned`).
+pub(crate) fn owned_sum(
+    domain: &mut Option<&mut dyn Domain>,
+    owned: usize,
+    f: impl Fn(usize) -> f64 + Sync,
+) -> (f64, f64) {
+    let [sum] = crate::passes::fixed_sums(owned, |i| [f(i)]);
+    let mut sums = [sum, FixedSum::of_count(owned as u64)];
+    self::sum(domain, &mut sums);
+    (sums[0].value(), sums[1].value())
+}
+
+/// [`crate::passes::mean_compression`] of the owned particles' `densities`, over every process.
+pub(crate) fn mean_compression(
+    domain: &mut Option<&mut dyn Domain>,
+    densities: &[f32],
+    owned: usize,
+    rest: f32,
+) -> f32 {
+    let (sum, count) = owned_sum(domain, owned, |i| (densities[i] - rest).max(0.0) as f64);
+    if count == 0.0 {
+        0.0
+    } else {
+        (sum / (count * rest as f64)) as f32
+    }
+}
+
 /// The largest of every process's `values`, element by element, in place.
 pub(crate) fn max(domain: &mut Option<&mut dyn Domain>, values: &mut [f64]) {
     let Some(domain) = domain else { return };

@@ -42,12 +42,6 @@ pub enum ConfigError {
     /// There is nothing to simulate.
     #[error("the fluid has no particles")]
     NoParticles,
-    /// A method that cannot yet run on several processes ([`crate::Simulation::new_part`]).
-    #[error("the {method} method cannot run distributed yet (only wcsph can)")]
-    NotDistributed {
-        /// The method's name.
-        method: &'static str,
-    },
     /// Another process's part of a distributed fluid is invalid (that process reports why).
     #[error("the fluid's part on rank {rank} is invalid")]
     OtherPart {

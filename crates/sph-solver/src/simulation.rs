@@ -221,9 +221,9 @@ impl Simulation {
     /// with the same `config`, and every one gets an error when any part is invalid.
     ///
     /// Stepping every part gives, bit for bit, the particles (and [`StepStats`]) that
-    /// [`Simulation::new`] over the whole fluid gives. Only WCSPH runs distributed so far: the
-    /// iterative methods need ghost refreshes inside their iterations, which they do not make
-    /// yet (docs/distributed.md).
+    /// [`Simulation::new`] over the whole fluid gives, for every method, wall model and
+    /// integrator: each method refreshes its ghosts before every pass that reads a field it
+    /// computed at neighbours, and its convergence test is over every process's particles.
     pub fn new_part(
         config: SolverConfig,
         ids: Vec<u32>,
@@ -231,11 +231,7 @@ impl Simulation {
         velocities: Vec<Vec3>,
         mut domain: Box<dyn Domain>,
     ) -> Result<Self, ConfigError> {
-        let local = if config.method != Method::Wcsph {
-            Err(ConfigError::NotDistributed {
-                method: config.method.name(),
-            })
-        } else if ids.len() != positions.len() {
+        let local = if ids.len() != positions.len() {
             Err(ConfigError::LengthMismatch {
                 positions: positions.len(),
                 velocities: ids.len(),
@@ -321,7 +317,7 @@ impl Simulation {
             config,
         };
         if simulation.domain.is_some() {
-            simulation.distribute(false);
+            simulation.distribute(false, 0.0);
         }
         simulation.search_neighbors();
         crate::methods::with_kernels!(
@@ -351,10 +347,10 @@ impl Simulation {
         );
     }
 
-    /// Start of a step in a distributed run: drops the ghosts, moves particles to their
+    /// Start of a step of `dt` in a distributed run: drops the ghosts, moves particles to their
     /// owners with the method's state, Z-orders the owned particles when `reorder`, and appends
     /// fresh ghosts.
-    fn distribute(&mut self, reorder: bool) {
+    fn distribute(&mut self, reorder: bool, dt: f32) {
         let Some(domain) = self.domain.as_mut() else {
             return;
         };
@@ -385,11 +381,16 @@ impl Simulation {
             }
             self.timings.reorder += start.elapsed();
         }
-        domain.add_ghosts(
-            &mut self.particles,
-            &mut state,
-            self.config.support_radius * (1.0 + GHOST_MARGIN),
-        );
+        let mut band = self.config.support_radius * (1.0 + GHOST_MARGIN);
+        if self.config.method == Method::Pbf {
+            // PBF searches at positions predicted by `x + Δt (v + g Δt)` (then confined, which
+            // brings no two particles closer): each of a pair moves by at most
+            // Δt (v_max + |g| Δt), so the pairs within h at the predicted positions are within
+            // this band at the start.
+            let reach = self.last.max_speed + self.config.gravity.length() * dt;
+            band += 2.0 * dt * reach * (1.0 + GHOST_MARGIN);
+        }
+        domain.add_ghosts(&mut self.particles, &mut state, band);
         // The arrays were the method's own, cut and extended with their particles: they fit.
         if let Err(why) = self.solver.restore_state(state, self.particles.len()) {
             panic!("the method's state no longer matches its particles: {why}");
@@ -406,7 +407,7 @@ impl Simulation {
         let reorder_every = self.config.reorder_every as u64;
         let reorder = reorder_every > 0 && self.steps.is_multiple_of(reorder_every);
         if self.domain.is_some() {
-            self.distribute(reorder);
+            self.distribute(reorder, dt);
         } else if reorder {
             let start = Instant::now();
             morton_order_keyed(
@@ -434,6 +435,7 @@ impl Simulation {
             kernels: &self.kernels,
             dt,
             domain: self.domain.as_mut().map(|d| &mut **d as &mut dyn Domain),
+            owned: self.owned,
         });
         let solved = Instant::now();
         self.timings.solver += solved - searched;

@@ -31,6 +31,8 @@
 //! default).
 
 use super::{PressureSolver, SolveReport, StepContext, with_kernels};
+use crate::Field;
+use crate::domain::refresh;
 use crate::particles::permute_vec;
 use crate::passes::{self, MIN_PARTICLES_PER_TASK};
 use crate::{WallBoundary, WallSample};
@@ -156,6 +158,9 @@ struct Solve {
 
 impl Dfsph {
     /// Iterates one of the two solves on `velocities`; returns (iterations, final mean error).
+    /// Distributed, ghosts' κ are refreshed before every velocity update and ghosts'
+    /// velocities after it, and the error is the mean over the owned particles of every process.
+    #[allow(clippy::too_many_arguments)]
     fn solve(
         &mut self,
         fluid: &Fluid<'_>,
@@ -163,6 +168,8 @@ impl Dfsph {
         rest: f32,
         dt: f32,
         solve: Solve,
+        domain: &mut Option<&mut dyn crate::Domain>,
+        owned: usize,
     ) -> (u32, f32) {
         let n = fluid.positions.len();
         self.kappa.resize(n, 0.0);
@@ -193,7 +200,9 @@ impl Dfsph {
                     *kappa = (0.5 * *sum).min(WARM_START_CLAMP * increment);
                     *sum = *kappa;
                 });
+            refresh(domain, Field::Scalars(&mut self.kappa));
             fluid.apply_kappa(&self.kappa, &mut self.kappa_over_density, dt, velocities);
+            refresh(domain, Field::Vectors(velocities));
         } else {
             sums.clear();
             sums.resize(n, 0.0);
@@ -213,10 +222,9 @@ impl Dfsph {
                     *source = fluid.source(i, velocities_now, solve.divergence, rest, dt);
                     *kappa = *source * scale * alpha[i];
                 });
-            let [sum] = passes::fixed_sums(n, |i| [self.source[i] as f64]);
-            let sum = sum.value();
-            error =
-                (sum / (n as f64 * rest as f64)) as f32 * if solve.divergence { dt } else { 1.0 };
+            let source = &self.source;
+            let (sum, count) = crate::domain::owned_sum(domain, owned, |i| source[i] as f64);
+            error = (sum / (count * rest as f64)) as f32 * if solve.divergence { dt } else { 1.0 };
             if iterations >= solve.min_iterations && error < solve.tolerance {
                 break;
             }
@@ -228,7 +236,9 @@ impl Dfsph {
             sums.par_iter_mut()
                 .zip(self.kappa.par_iter())
                 .for_each(|(s, k)| *s += *k);
+            refresh(domain, Field::Scalars(&mut self.kappa));
             fluid.apply_kappa(&self.kappa, &mut self.kappa_over_density, dt, velocities);
+            refresh(domain, Field::Vectors(velocities));
         }
         (iterations, error)
     }
@@ -330,6 +340,8 @@ impl Dfsph {
             config,
             kernels,
             dt,
+            mut domain,
+            owned,
             ..
         } = ctx;
         let neighbors = &*neighbors;
@@ -355,6 +367,8 @@ impl Dfsph {
                 &mut self.wall_samples,
             );
         }
+        // κ_j/ρ_j and the viscosity read neighbours' densities.
+        refresh(&mut domain, Field::Scalars(&mut particles.densities));
         cache_gradients(
             &particles.positions,
             neighbors,
@@ -408,8 +422,15 @@ impl Dfsph {
                 min_iterations: 1,
                 max_iterations: settings.max_iterations,
             };
-            let (div_iterations, _) =
-                self.solve(&fluid, &mut particles.velocities, rest, dt, divergence);
+            let (div_iterations, _) = self.solve(
+                &fluid,
+                &mut particles.velocities,
+                rest,
+                dt,
+                divergence,
+                &mut domain,
+                owned,
+            );
 
             self.accelerations.resize(n, Vec3::ZERO);
             passes::non_pressure_accelerations(
@@ -446,6 +467,8 @@ impl Dfsph {
                 .par_iter_mut()
                 .zip(self.accelerations.par_iter())
                 .for_each(|(v, a)| *v += *a * dt);
+            // Ghosts' accelerations came from incomplete neighbourhoods.
+            refresh(&mut domain, Field::Vectors(&mut particles.velocities));
 
             let density = Solve {
                 divergence: false,
@@ -454,8 +477,15 @@ impl Dfsph {
                 min_iterations: settings.min_iterations,
                 max_iterations: settings.max_iterations,
             };
-            let (density_iterations, error) =
-                self.solve(&fluid, &mut particles.velocities, rest, dt, density);
+            let (density_iterations, error) = self.solve(
+                &fluid,
+                &mut particles.velocities,
+                rest,
+                dt,
+                density,
+                &mut domain,
+                owned,
+            );
             (div_iterations, density_iterations, error)
         };
         self.wall_samples = wall_samples;

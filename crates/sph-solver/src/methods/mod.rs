@@ -40,6 +40,9 @@ pub struct StepContext<'a> {
     /// This process's share of a distributed fluid (`None` in one process): a method refreshes
     /// the ghosts ([`crate::Domain::refresh`]) of every field a later pass reads at neighbours.
     pub domain: Option<&'a mut dyn crate::Domain>,
+    /// Particles `[0, owned)` are this process's, the rest ghosts (all of them in one process):
+    /// global measures (a convergence test) sum over the owned ones, over every process.
+    pub owned: usize,
 }
 
 /// What a method reports about its step.

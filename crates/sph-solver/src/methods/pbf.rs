@@ -18,7 +18,9 @@
 //! iteration's λ is a further displacement): the physical pressure the step applied, in Pa.
 
 use super::{PressureSolver, SolveReport, StepContext, with_consistent_kernels};
+use crate::Field;
 use crate::WallBoundary;
+use crate::domain::refresh;
 use crate::passes::{self, MIN_PARTICLES_PER_TASK};
 use glam::Vec3;
 use rayon::prelude::*;
@@ -67,6 +69,8 @@ impl Pbf {
             search,
             config,
             dt,
+            mut domain,
+            owned,
             ..
         } = ctx;
         let n = particles.len();
@@ -117,7 +121,11 @@ impl Pbf {
             .get_or_insert_with(|| WallBoundary::for_config(config, density_kernel, density_kernel))
             .as_ref();
         let iterations = settings.pbf_iterations.max(1);
-        for _ in 0..iterations {
+        for iteration in 0..iterations {
+            if iteration > 0 {
+                // Ghosts' corrections came from incomplete neighbourhoods.
+                refresh(&mut domain, Field::Vectors(&mut particles.positions));
+            }
             passes::compute_densities(
                 &particles.positions,
                 neighbors,
@@ -151,6 +159,7 @@ impl Pbf {
                         *lambda = -constraint / (grad_i.length_squared() + sum_sq + epsilon);
                     });
             }
+            refresh(&mut domain, Field::Scalars(&mut self.lambda));
             {
                 let positions = &particles.positions;
                 let lambda = &self.lambda;
@@ -188,6 +197,7 @@ impl Pbf {
                 .zip(self.lambda.par_iter())
                 .for_each(|(sum, l)| *sum += *l);
         }
+        refresh(&mut domain, Field::Vectors(&mut particles.positions));
         passes::compute_densities(
             &particles.positions,
             neighbors,
@@ -196,7 +206,10 @@ impl Pbf {
             walls,
             &mut particles.densities,
         );
-        let error = passes::mean_compression(&particles.densities, rest);
+        let error = crate::domain::mean_compression(&mut domain, &particles.densities, owned, rest);
+        // XSPH reads neighbours' densities (ghosts' velocities below are already right: their
+        // positions were refreshed, and their start positions are their owners').
+        refresh(&mut domain, Field::Scalars(&mut particles.densities));
 
         // Velocities from positions (Alg. 1, line 21), then XSPH viscosity (eq. 17).
         let inv_dt = 1.0 / dt;

@@ -14,7 +14,9 @@
 //! the real one.
 
 use super::{PressureSolver, SolveReport, StepContext, with_consistent_kernels};
+use crate::Field;
 use crate::WallBoundary;
+use crate::domain::refresh;
 use crate::passes::{self, MIN_PARTICLES_PER_TASK};
 use glam::Vec3;
 use rayon::prelude::*;
@@ -121,6 +123,8 @@ impl Pcisph {
             config,
             kernels,
             dt,
+            mut domain,
+            owned,
             ..
         } = ctx;
         let neighbors = &*neighbors;
@@ -142,6 +146,9 @@ impl Pcisph {
             walls,
             &mut particles.densities,
         );
+        // Distributed: the viscosity reads neighbours' densities; a ghost's `p` (the warm
+        // start) is its owner's of the last step, exchanged with it.
+        refresh(&mut domain, Field::Scalars(&mut particles.densities));
         self.non_pressure.resize(n, Vec3::ZERO);
         passes::non_pressure_accelerations(
             &particles.velocities,
@@ -241,6 +248,7 @@ impl Pcisph {
                         None => p,
                     };
                 });
+            refresh(&mut domain, Field::Vectors(&mut self.predicted_positions));
             passes::compute_densities(
                 &self.predicted_positions,
                 neighbors,
@@ -249,7 +257,12 @@ impl Pcisph {
                 walls,
                 &mut self.predicted_densities,
             );
-            error = passes::mean_compression(&self.predicted_densities, rest);
+            error = crate::domain::mean_compression(
+                &mut domain,
+                &self.predicted_densities,
+                owned,
+                rest,
+            );
             particles
                 .pressures
                 .par_iter_mut()
@@ -260,6 +273,16 @@ impl Pcisph {
                     *p = (*p + delta * (rho - rest)).max(0.0);
                     *term = *p * inv_rest2;
                 });
+            if domain.is_some() {
+                // Ghosts' pressures came from incomplete predicted densities: take the owners'.
+                refresh(&mut domain, Field::Scalars(&mut particles.pressures));
+                for (term, p) in self.pressure_terms[owned..]
+                    .iter_mut()
+                    .zip(&particles.pressures[owned..])
+                {
+                    *term = *p * inv_rest2;
+                }
+            }
             pressure_force(
                 &particles.positions,
                 &particles.pressures,
