@@ -237,6 +237,14 @@ pub struct RunArgs {
     /// exits at once (frames already on disk stay complete).
     #[arg(long, value_name = "K")]
     pub checkpoint_every: Option<u64>,
+    /// Split the fluid over N ranks in this process (threads exchanging halos, as MPI
+    /// processes would: slabs, migration, ghosts; see docs/distributed.md). The frames and the
+    /// physics in the summary are byte for byte those of one rank; the summary adds `ranks`,
+    /// `halo_fraction` and `communication_s`. For checking and measuring the decomposition on
+    /// one machine (threads alone are faster here). Not yet with probes, `--checkpoint-every`,
+    /// `--mesh` or `--preview`.
+    #[arg(long, value_name = "N", default_value_t = 1)]
+    pub ranks: usize,
 }
 
 /// Runs `sph` with the process's arguments and turns errors into a message and an exit code.

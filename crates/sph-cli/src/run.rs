@@ -83,6 +83,15 @@ pub struct RunSummary {
     pub probe_samples: usize,
     /// Wall time per stage.
     pub stage_seconds: StageSeconds,
+    /// Ranks the fluid was split over (`--ranks`; 1 in one process).
+    pub ranks: usize,
+    /// Ghost particles (halo copies of other ranks' particles) held at the last step, over all
+    /// ranks, per particle of the fluid (0 on one rank).
+    pub halo_fraction: f64,
+    /// Wall time the busiest rank spent exchanging with the others, waiting included (s).
+    pub communication_s: f64,
+    /// Bytes sent per step and rank, averaged over the ranks and the steps of this run.
+    pub bytes_sent_per_step_per_rank: f64,
 }
 
 enum Output {
@@ -201,6 +210,7 @@ fn install_interrupt_handler() {
 
 /// Everything a run needs besides the simulation itself: the scene and the resolved options.
 /// Stored in the checkpoint's metadata, so that `sph resume` rebuilds the same run.
+#[derive(Clone)]
 struct Plan {
     scene_source: String,
     scene_file: Option<PathBuf>,
@@ -218,6 +228,8 @@ struct Plan {
     quiet: bool,
     preview: bool,
     mesh: bool,
+    /// Ranks (`--ranks`); only rank 0 prints, writes frames and the summary.
+    ranks: usize,
 }
 
 /// Running sums for the summary (carried across a resume).
@@ -334,6 +346,8 @@ impl Plan {
             preview: parse("preview", get("preview")?)?,
             // Checkpoints written before `--mesh` existed have no entry.
             mesh: checkpoint.metadata("mesh").is_some_and(|v| v == "true"),
+            // A checkpoint is only written by one process holding the whole fluid.
+            ranks: 1,
         };
         let totals = Totals {
             error_sum: float("error_sum")?,
@@ -370,9 +384,10 @@ impl Plan {
         self.out_dir.join(CHECKPOINT_FILE_NAME)
     }
 
-    /// Whether a Ctrl-C writes a checkpoint (there is a directory for it).
+    /// Whether a Ctrl-C writes a checkpoint (there is a directory for it, and one process holds
+    /// the whole fluid).
     fn checkpoints_on_interrupt(&self) -> bool {
-        self.format != OutputFormat::None || self.checkpoint_every.is_some()
+        self.ranks == 1 && (self.format != OutputFormat::None || self.checkpoint_every.is_some())
     }
 }
 
@@ -400,10 +415,116 @@ pub(crate) fn catch_interrupts() {
 pub(crate) fn run(args: &RunArgs) -> Result<ExitCode> {
     catch_interrupts();
     let threads = args.simulation.threads();
-    pool(threads)?.install(|| run_in_pool(args, threads))
+    if args.ranks == 0 {
+        anyhow::bail!("--ranks must be at least 1");
+    }
+    if args.ranks > 1 {
+        return run_ranks(args, threads);
+    }
+    pool(threads)?.install(|| {
+        let (plan, setup, output, probes) = prepare(args, threads)?;
+        let name = setup.name.clone();
+        let spacing = setup.spacing; // for `--preview`
+        let simulation = Simulation::new(setup.config, setup.positions, setup.velocities)
+            .with_context(|| format!("scene `{name}` cannot be simulated"))?;
+        execute(
+            &plan,
+            simulation,
+            output,
+            probes,
+            Totals::default(),
+            &name,
+            spacing,
+        )
+    })
 }
 
-fn run_in_pool(args: &RunArgs, threads: usize) -> Result<ExitCode> {
+/// `sph run --ranks N`: the fluid split over `N` in-process ranks ([`sph_distributed`]), each
+/// a plain thread whose passes run on one shared pool of `threads` workers (a rank waiting
+/// for another must not occupy a worker that the other needs); rank 0 writes.
+fn run_ranks(args: &RunArgs, threads: usize) -> Result<ExitCode> {
+    for (unsupported, flag) in [
+        (args.checkpoint_every.is_some(), "--checkpoint-every"),
+        (args.mesh, "--mesh"),
+        (args.preview, "--preview"),
+    ] {
+        if unsupported {
+            anyhow::bail!("{flag} does not work with --ranks yet");
+        }
+    }
+    if threads == 0 {
+        anyhow::bail!("--threads must be at least 1");
+    }
+    // The ranks' passes go to the global pool (a rank thread is not a worker of it, so its
+    // waits for messages never hold a worker back); size it once.
+    if rayon::ThreadPoolBuilder::new()
+        .num_threads(threads)
+        .build_global()
+        .is_err()
+        && rayon::current_num_threads() != threads
+    {
+        anyhow::bail!("cannot size the worker threads to --threads {threads}");
+    }
+    let (plan, setup, output, probes) = prepare(args, threads)?;
+    if probes.is_some() {
+        anyhow::bail!("scenes with probes do not run with --ranks yet");
+    }
+    let name = setup.name.clone();
+    let ranks = args.ranks;
+    let rank0_output = std::sync::Mutex::new(Some(output));
+    let results = sph_distributed::run_on_threads(ranks, |domain| -> Result<ExitCode> {
+        use sph_solver::Domain;
+        let rank = domain.rank();
+        let mine: Vec<usize> = (0..setup.positions.len())
+            .filter(|i| i % ranks == rank)
+            .collect();
+        let simulation = Simulation::new_part(
+            setup.config.clone(),
+            mine.iter().map(|&i| i as u32).collect(),
+            mine.iter().map(|&i| setup.positions[i]).collect(),
+            mine.iter().map(|&i| setup.velocities[i]).collect(),
+            Box::new(domain),
+        )
+        .with_context(|| format!("scene `{name}` cannot be simulated"))?;
+        let (plan, output) = if rank == 0 {
+            let output = rank0_output
+                .lock()
+                .map_err(|_| anyhow::anyhow!("another rank panicked"))?
+                .take()
+                .unwrap_or(Output::None);
+            (plan.clone(), output)
+        } else {
+            let quiet = Plan {
+                summary: None,
+                quiet: true,
+                profile: false,
+                ..plan.clone()
+            };
+            (quiet, Output::None)
+        };
+        execute(
+            &plan,
+            simulation,
+            output,
+            None,
+            Totals::default(),
+            &name,
+            setup.spacing,
+        )
+    });
+    let mut results = results.into_iter();
+    let first = results.next().unwrap_or(Ok(ExitCode::FAILURE));
+    // Any rank's error is reported (they fail together, so rank 0's is as good as any).
+    results.try_for_each(|r| r.map(|_| ()))?;
+    first
+}
+
+/// The plan, the set-up, the output and the probe recorder of `sph run`, with every argument
+/// and the output directory checked before the first step.
+fn prepare(
+    args: &RunArgs,
+    threads: usize,
+) -> Result<(Plan, sph_scenes::Setup, Output, Option<ProbeRecorder>)> {
     let loaded = load_scene(&args.scene)?;
     args.simulation.check_dt()?;
     if args.checkpoint_every == Some(0) {
@@ -426,6 +547,7 @@ fn run_in_pool(args: &RunArgs, threads: usize) -> Result<ExitCode> {
         quiet: args.quiet,
         preview: args.preview,
         mesh: args.mesh,
+        ranks: args.ranks,
     };
     let setup = plan.build()?;
     plan.every = match args.every {
@@ -462,19 +584,7 @@ fn run_in_pool(args: &RunArgs, threads: usize) -> Result<ExitCode> {
         write_boundary(&setup.config, writer)?;
     }
     let probes = ProbeRecorder::open(&setup, &plan.out_dir, None)?;
-    let name = setup.name.clone();
-    let spacing = setup.spacing; // for `--preview`
-    let simulation = Simulation::new(setup.config.clone(), setup.positions, setup.velocities)
-        .with_context(|| format!("scene `{name}` cannot be simulated"))?;
-    execute(
-        &plan,
-        simulation,
-        output,
-        probes,
-        Totals::default(),
-        &name,
-        spacing,
-    )
+    Ok((plan, setup, output, probes))
 }
 
 /// Writes the boundary particles (walls made of particles, obstacles) once, as
@@ -590,7 +700,7 @@ fn execute(
     name: &str,
     spacing: f32,
 ) -> Result<ExitCode> {
-    let n = simulation.particles().len();
+    let n = simulation.global_count() as usize;
     let dt = decimal(simulation.config().time_step);
     let first = simulation.steps();
     let steps = plan.target_steps;
@@ -635,13 +745,13 @@ fn execute(
     let mut checkpointed = (first > 0).then_some(first);
     if first == 0 {
         let write_start = Instant::now();
-        output.write(&simulation.snapshot())?;
+        output.write(&simulation.gathered_snapshot())?;
         totals.output_seconds += write_start.elapsed().as_secs_f64();
     }
     let mut blow_up = None;
     let mut interrupted = false;
     for step in first + 1..=steps {
-        if INTERRUPTED.load(Ordering::SeqCst) {
+        if any_rank(&mut simulation, INTERRUPTED.load(Ordering::SeqCst)) {
             interrupted = true;
             break;
         }
@@ -659,7 +769,7 @@ fn execute(
                 }
                 if step % every == 0 || step == steps {
                     let write_start = Instant::now();
-                    output.write(&simulation.snapshot())?;
+                    output.write(&simulation.gathered_snapshot())?;
                     totals.output_seconds += write_start.elapsed().as_secs_f64();
                     framed = Some(step);
                 }
@@ -692,7 +802,7 @@ fn execute(
         // Stopped after a step: its state is the last frame and the checkpoint to resume from.
         let now = Some(simulation.steps());
         if framed != now {
-            output.write(&simulation.snapshot())?;
+            output.write(&simulation.gathered_snapshot())?;
         }
         if checkpointed != now && plan.checkpoints_on_interrupt() {
             write_checkpoint(&simulation, &totals, frames(&output))?;
@@ -707,8 +817,9 @@ fn execute(
     } else {
         taken
     };
-    let timings = simulation.timings();
+    let timings = *simulation.timings();
     let run_steps = taken - first;
+    let communication = Communication::over_ranks(&mut simulation);
     let summary = RunSummary {
         scene: name.to_owned(),
         status: if blow_up.is_some() {
@@ -764,6 +875,11 @@ fn execute(
             diagnostics: timings.diagnostics.as_secs_f64(),
             output: totals.output_seconds,
         },
+        ranks: communication.ranks,
+        halo_fraction: communication.ghosts as f64 / n.max(1) as f64,
+        communication_s: communication.seconds,
+        bytes_sent_per_step_per_rank: communication.bytes_sent as f64
+            / (run_steps.max(1) as f64 * communication.ranks as f64),
     };
     if let Some(path) = &plan.summary {
         let json = serde_json::to_string_pretty(&summary)?;
@@ -837,6 +953,55 @@ fn execute(
         None => {
             preview.transpose()?;
             Ok(ExitCode::SUCCESS)
+        }
+    }
+}
+
+/// Whether `flag` is set on any rank (collective; `flag` in one process), so that every rank
+/// stops at the same step.
+fn any_rank(simulation: &mut Simulation, flag: bool) -> bool {
+    match simulation.domain_mut() {
+        None => flag,
+        Some(domain) => domain
+            .all_gather(vec![flag as u8])
+            .iter()
+            .any(|b| b.first() == Some(&1)),
+    }
+}
+
+/// The decomposition's costs, over every rank (collective).
+struct Communication {
+    ranks: usize,
+    ghosts: u64,
+    /// The busiest rank's.
+    seconds: f64,
+    bytes_sent: u64,
+}
+
+impl Communication {
+    fn over_ranks(simulation: &mut Simulation) -> Self {
+        let Some(domain) = simulation.domain_mut() else {
+            return Self {
+                ranks: 1,
+                ghosts: 0,
+                seconds: 0.0,
+                bytes_sent: 0,
+            };
+        };
+        let mine = domain.communication();
+        let mut bytes = (mine.ghosts as u64).to_le_bytes().to_vec();
+        bytes.extend(mine.seconds.to_le_bytes());
+        bytes.extend(mine.bytes_sent.to_le_bytes());
+        let all = domain.all_gather(bytes);
+        let word = |b: &[u8], k: usize| -> [u8; 8] { std::array::from_fn(|i| b[8 * k + i]) };
+        Self {
+            ranks: all.len(),
+            ghosts: all.iter().map(|b| u64::from_le_bytes(word(b, 0))).sum(),
+            seconds: all
+                .iter()
+                .map(|b| f64::from_le_bytes(word(b, 1)))
+                .fold(0.0, f64::max),
+            bytes_sent: all.iter().map(|b| u64::from_le_bytes(word(b, 2))).sum(),
         }
     }
 }

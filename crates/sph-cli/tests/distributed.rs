@@ -1,0 +1,132 @@
+//! `sph run --ranks N`: the fluid split over in-process ranks (issue 16) writes, byte for byte,
+//! the frames and the physics of one process, for every method; the summary says how many
+//! ranks ran and what the decomposition cost; what does not work distributed yet is refused
+//! with a clear message.
+
+mod common;
+
+use common::{sph, text};
+use std::path::Path;
+
+fn run(dir: &Path, name: &str, extra: &[&str]) -> serde_json::Value {
+    let out = dir.join(name);
+    let summary = dir.join(format!("{name}.json"));
+    let mut args = vec![
+        "run",
+        "dam_break",
+        "--spacing",
+        "0.1",
+        "--steps",
+        "40",
+        "--every",
+        "10",
+        "--out",
+        out.to_str().unwrap(),
+        "--summary",
+        summary.to_str().unwrap(),
+        "--quiet",
+    ];
+    args.extend_from_slice(extra);
+    let o = sph(&args);
+    assert!(o.status.success(), "{name}: {}", text(&o.stderr));
+    serde_json::from_str(&std::fs::read_to_string(summary).unwrap()).unwrap()
+}
+
+fn files(dir: &Path) -> Vec<(String, Vec<u8>)> {
+    let mut files: Vec<_> = std::fs::read_dir(dir)
+        .unwrap()
+        .map(|e| {
+            let path = e.unwrap().path();
+            (
+                path.file_name().unwrap().to_string_lossy().into_owned(),
+                std::fs::read(&path).unwrap(),
+            )
+        })
+        .collect();
+    files.sort();
+    files
+}
+
+#[test]
+fn ranks_write_the_frames_of_one_process_byte_for_byte() {
+    let dir = tempfile::tempdir().unwrap();
+    for method in ["wcsph", "pcisph", "dfsph", "pbf"] {
+        let one = run(dir.path(), &format!("{method}_1"), &["--method", method]);
+        let reference = files(&dir.path().join(format!("{method}_1")));
+        assert_eq!(reference.len(), 6, "{method}: 5 frames and the series");
+        assert_eq!(one["ranks"], 1);
+        assert_eq!(one["halo_fraction"], 0.0);
+        for ranks in ["2", "3"] {
+            let name = format!("{method}_{ranks}");
+            let split = run(dir.path(), &name, &["--method", method, "--ranks", ranks]);
+            assert!(
+                files(&dir.path().join(&name)) == reference,
+                "{method} on {ranks} ranks wrote other files than one process"
+            );
+            for key in [
+                "particles",
+                "steps",
+                "simulated_time_s",
+                "density_error_mean",
+                "density_error_max",
+                "mean_neighbors",
+                "solver_iterations_mean",
+                "max_speed",
+                "frames_written",
+            ] {
+                assert_eq!(split[key], one[key], "{method}, {ranks} ranks: {key}");
+            }
+            assert_eq!(split["ranks"].to_string(), ranks);
+            let halo = split["halo_fraction"].as_f64().unwrap();
+            assert!(halo > 0.0 && halo < 1.5, "{method}: halo fraction {halo}");
+            assert!(split["communication_s"].as_f64().unwrap() >= 0.0);
+            assert!(split["bytes_sent_per_step_per_rank"].as_f64().unwrap() > 0.0);
+        }
+    }
+}
+
+#[test]
+fn what_does_not_run_distributed_yet_is_refused() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("out");
+    for (extra, expected) in [
+        (&["--ranks", "0"][..], "--ranks must be at least 1"),
+        (
+            &["--ranks", "2", "--checkpoint-every", "5"][..],
+            "--checkpoint-every",
+        ),
+        (&["--ranks", "2", "--preview"][..], "--preview"),
+    ] {
+        let mut args = vec![
+            "run",
+            "dam_break",
+            "--steps",
+            "2",
+            "--out",
+            out.to_str().unwrap(),
+        ];
+        args.extend_from_slice(extra);
+        let o = sph(&args);
+        assert_eq!(o.status.code(), Some(1), "{extra:?}");
+        assert!(
+            text(&o.stderr).contains(expected),
+            "{extra:?}: {}",
+            text(&o.stderr)
+        );
+    }
+    let o = sph(&[
+        "run",
+        "validation/hydrostatic_tank",
+        "--steps",
+        "2",
+        "--ranks",
+        "2",
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    let err = text(&o.stderr);
+    assert!(
+        o.status.code() == Some(1) && err.contains("probes"),
+        "a scene with probes: {err}"
+    );
+}
