@@ -241,8 +241,8 @@ pub struct RunArgs {
     /// processes would: slabs, migration, ghosts; see docs/distributed.md). The frames and the
     /// physics in the summary are byte for byte those of one rank; the summary adds `ranks`,
     /// `halo_fraction` and `communication_s`. For checking and measuring the decomposition on
-    /// one machine (threads alone are faster here). Not yet with probes, `--checkpoint-every`,
-    /// `--mesh` or `--preview`.
+    /// one machine (threads alone are faster here). Not yet with `--checkpoint-every`, `--mesh`
+    /// or `--preview`.
     #[arg(long, value_name = "N", default_value_t = 1)]
     pub ranks: usize,
 }

@@ -137,7 +137,8 @@ impl Output {
 /// The scene's probes, read every `every` simulated seconds into `probes.csv`.
 struct ProbeRecorder {
     probes: sph_solver::probes::ProbeSet,
-    writer: sph_io::ProbeWriter,
+    /// `None` on ranks other than 0, which only take part in gathering the state.
+    writer: Option<sph_io::ProbeWriter>,
     schedule: sph_solver::probes::ProbeSchedule,
 }
 
@@ -171,20 +172,40 @@ impl ProbeRecorder {
         };
         Ok(Some(Self {
             probes,
-            writer,
+            writer: Some(writer),
             schedule,
         }))
     }
 
-    /// Samples when the simulation has reached the next sampling time.
-    fn sample_if_due(&mut self, simulation: &Simulation) -> Result<()> {
+    /// The same schedule without a file, for a rank other than 0.
+    fn follower(&self) -> Self {
+        Self {
+            probes: self.probes.clone(),
+            writer: None,
+            schedule: self.schedule,
+        }
+    }
+
+    /// Samples when the simulation has reached the next sampling time (collective in a
+    /// distributed run: every rank gathers the state, rank 0 writes).
+    fn sample_if_due(&mut self, simulation: &mut Simulation) -> Result<()> {
         let time = simulation.time();
         if self.schedule.due(time) {
-            self.writer
-                .write(time, &self.probes.read(simulation))
-                .context("cannot write the probe series")?;
+            let snapshot = simulation.gathered_snapshot();
+            if let Some(writer) = &mut self.writer {
+                writer
+                    .write(
+                        time,
+                        &self.probes.read_snapshot(simulation.config(), &snapshot),
+                    )
+                    .context("cannot write the probe series")?;
+            }
         }
         Ok(())
+    }
+
+    fn rows(&self) -> usize {
+        self.writer.as_ref().map_or(0, sph_io::ProbeWriter::rows)
     }
 }
 
@@ -466,12 +487,10 @@ fn run_ranks(args: &RunArgs, threads: usize) -> Result<ExitCode> {
         anyhow::bail!("cannot size the worker threads to --threads {threads}");
     }
     let (plan, setup, output, probes) = prepare(args, threads)?;
-    if probes.is_some() {
-        anyhow::bail!("scenes with probes do not run with --ranks yet");
-    }
     let name = setup.name.clone();
     let ranks = args.ranks;
-    let rank0_output = std::sync::Mutex::new(Some(output));
+    let follower_probes = probes.as_ref().map(ProbeRecorder::follower);
+    let rank0_output = std::sync::Mutex::new(Some((output, probes)));
     let results = sph_distributed::run_on_threads(ranks, |domain| -> Result<ExitCode> {
         use sph_solver::Domain;
         let rank = domain.rank();
@@ -486,13 +505,13 @@ fn run_ranks(args: &RunArgs, threads: usize) -> Result<ExitCode> {
             Box::new(domain),
         )
         .with_context(|| format!("scene `{name}` cannot be simulated"))?;
-        let (plan, output) = if rank == 0 {
-            let output = rank0_output
+        let (plan, output, probes) = if rank == 0 {
+            let (output, probes) = rank0_output
                 .lock()
                 .map_err(|_| anyhow::anyhow!("another rank panicked"))?
                 .take()
-                .unwrap_or(Output::None);
-            (plan.clone(), output)
+                .unwrap_or((Output::None, None));
+            (plan.clone(), output, probes)
         } else {
             let quiet = Plan {
                 summary: None,
@@ -500,13 +519,14 @@ fn run_ranks(args: &RunArgs, threads: usize) -> Result<ExitCode> {
                 profile: false,
                 ..plan.clone()
             };
-            (quiet, Output::None)
+            let probes = follower_probes.as_ref().map(ProbeRecorder::follower);
+            (quiet, Output::None, probes)
         };
         execute(
             &plan,
             simulation,
             output,
-            None,
+            probes,
             Totals::default(),
             &name,
             setup.spacing,
@@ -764,7 +784,7 @@ fn execute(
                 totals.max_speed = totals.max_speed.max(stats.max_speed as f64);
                 if let Some(probes) = &mut probes {
                     let write_start = Instant::now();
-                    probes.sample_if_due(&simulation)?;
+                    probes.sample_if_due(&mut simulation)?;
                     totals.output_seconds += write_start.elapsed().as_secs_f64();
                 }
                 if step % every == 0 || step == steps {
@@ -866,8 +886,9 @@ fn execute(
         },
         probes_file: probes
             .as_ref()
-            .map(|p| p.writer.path().display().to_string()),
-        probe_samples: probes.as_ref().map_or(0, |p| p.writer.rows()),
+            .and_then(|p| p.writer.as_ref())
+            .map(|w| w.path().display().to_string()),
+        probe_samples: probes.as_ref().map_or(0, ProbeRecorder::rows),
         stage_seconds: StageSeconds {
             reorder: timings.reorder.as_secs_f64(),
             neighbor_search: timings.neighbor_search.as_secs_f64(),

@@ -1,7 +1,7 @@
 //! `sph run --ranks N`: the fluid split over in-process ranks (issue 16) writes, byte for byte,
 //! the frames and the physics of one process, for every method; the summary says how many
-//! ranks ran and what the decomposition cost; what does not work distributed yet is refused
-//! with a clear message.
+//! ranks ran and what the decomposition cost; probes read the same; what does not work
+//! distributed yet is refused with a clear message.
 
 mod common;
 
@@ -114,19 +114,32 @@ fn what_does_not_run_distributed_yet_is_refused() {
             text(&o.stderr)
         );
     }
-    let o = sph(&[
-        "run",
-        "validation/hydrostatic_tank",
-        "--steps",
-        "2",
-        "--ranks",
-        "2",
-        "--out",
-        out.to_str().unwrap(),
-    ]);
-    let err = text(&o.stderr);
-    assert!(
-        o.status.code() == Some(1) && err.contains("probes"),
-        "a scene with probes: {err}"
-    );
+}
+
+#[test]
+fn ranks_write_the_probes_of_one_process_byte_for_byte() {
+    // The resting tank's pressure, height and force probes (the force on the floor reads the
+    // extrapolated walls' filtered pressure too, which travels with the particles).
+    let dir = tempfile::tempdir().unwrap();
+    let mut series = Vec::new();
+    for ranks in ["1", "3"] {
+        let out = dir.path().join(ranks);
+        let o = sph(&[
+            "run",
+            "validation/hydrostatic_tank",
+            "--steps",
+            "250",
+            "--format",
+            "none",
+            "--ranks",
+            ranks,
+            "--out",
+            out.to_str().unwrap(),
+            "--quiet",
+        ]);
+        assert!(o.status.success(), "{ranks} ranks: {}", text(&o.stderr));
+        series.push(std::fs::read_to_string(out.join("probes.csv")).unwrap());
+    }
+    assert!(series[0].lines().count() > 3, "{}", series[0]);
+    assert_eq!(series[0], series[1], "probes.csv on 3 ranks against 1");
 }

@@ -8,8 +8,8 @@
 //! them, carrying the method's per-particle state; each rank then receives *ghosts*, copies of
 //! the particles within one support radius of its slab, and the solver refreshes them before
 //! every pass that reads a field at neighbours. Messages go through a [`Transport`]: in-process
-//! ranks on threads ([`ThreadTransport`], [`run_on_threads`]) today, MPI to come behind a cargo
-//! feature (docs/distributed.md).
+//! ranks on threads ([`ThreadTransport`], [`run_on_threads`]), or processes under `mpirun`
+//! (`MpiTransport`, behind the cargo feature `mpi`; docs/distributed.md).
 //!
 //! Because the solver's neighbour order and sums do not depend on how particles are stored or
 //! split (see [`sph_solver::domain`]), the particles after any number of steps are the same bits
@@ -19,8 +19,13 @@
 //! field it computed at neighbours (PCISPH, DFSPH and PBF inside their iterations too) and tests
 //! convergence over every rank's particles.
 //!
-//! **What it is not.** It knows no scene or file format and does no output, and it has no MPI
-//! transport yet.
+//! **What it is not.** It knows no scene or file format and does no output.
+//!
+//! **Cargo feature `mpi`** (off by default; the default build needs no MPI or libclang): the
+//! MPI transport `MpiTransport` over rsmpi, and `sph-mpi-check`, a driver that runs a bundled
+//! scene with WCSPH under `mpirun -np N` and writes the final state's bits and every step's
+//! statistics (the test `tests/mpi.rs` compares them with one process). It needs an MPI
+//! library and libclang to build: `apt-get install libopenmpi-dev openmpi-bin libclang-dev`.
 //!
 //! # Example
 //! ```
@@ -54,8 +59,12 @@
 
 #![warn(missing_docs)]
 
+#[cfg(feature = "mpi")]
+mod mpi;
 mod slabs;
 mod transport;
 
+#[cfg(feature = "mpi")]
+pub use self::mpi::{MpiError, MpiTransport, Threading};
 pub use slabs::SlabDomain;
 pub use transport::{ThreadTransport, Transport, run_on_threads, thread_transports};

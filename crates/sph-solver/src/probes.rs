@@ -23,9 +23,10 @@
 //!
 //! Probes read the arrays the solver keeps: positions after the last step, densities and
 //! pressures from that step's density pass (one step earlier, as in the frames written).
-//! Every sum runs in particle order in `f64`, so a probe reads the same for the same run.
+//! Every sum runs in original particle order (a [`Snapshot`]'s) in `f64`, so a probe reads the
+//! same for the same run, however the particles are stored or split over processes.
 
-use crate::{Simulation, Solid, SolverConfig, WallBoundary, WallModel};
+use crate::{Simulation, Snapshot, Solid, SolverConfig, WallBoundary, WallModel};
 use glam::{DVec3, Vec3};
 use sph_kernels::Kernel;
 
@@ -234,16 +235,22 @@ impl ProbeSet {
     }
 
     /// Every probe's reading of `simulation`'s present state, in the order of
-    /// [`ProbeSet::columns`].
+    /// [`ProbeSet::columns`] (of one process's simulation: a part of a distributed one reads
+    /// its [`Simulation::gathered_snapshot`] with [`ProbeSet::read_snapshot`]).
     pub fn read(&self, simulation: &Simulation) -> Vec<f64> {
-        let config = simulation.config();
-        let particles = simulation.particles();
+        self.read_snapshot(simulation.config(), &simulation.snapshot())
+    }
+
+    /// Every probe's reading of the fluid in `snapshot` (in original particle order, which is
+    /// the order of every sum, so that the reading does not depend on how the particles were
+    /// stored or split), simulated with `config`.
+    pub fn read_snapshot(&self, config: &SolverConfig, snapshot: &Snapshot) -> Vec<f64> {
         let state = State {
-            positions: &particles.positions,
-            velocities: &particles.velocities,
-            densities: &particles.densities,
-            pressures: &particles.pressures,
-            filtered: simulation.filtered_wall_pressures(),
+            positions: &snapshot.positions,
+            velocities: &snapshot.velocities,
+            densities: &snapshot.densities,
+            pressures: &snapshot.pressures,
+            filtered: snapshot.wall_pressures.as_deref(),
             mass: config.particle_mass,
             rest_density: config.rest_density,
         };

@@ -39,6 +39,9 @@ pub struct Snapshot {
     pub densities: Vec<f32>,
     /// Pressures.
     pub pressures: Vec<f32>,
+    /// The walls' time-filtered pressure per particle
+    /// ([`Simulation::filtered_wall_pressures`]), when the scene extrapolates it.
+    pub wall_pressures: Option<Vec<f32>>,
 }
 
 /// A running SPH simulation that a caller drives step by step.
@@ -700,12 +703,14 @@ impl Simulation {
     pub fn snapshot(&self) -> Snapshot {
         let p = &self.particles;
         let n = self.global_count as usize;
+        let filtered = self.solver.wall_pressures();
         let mut s = Snapshot {
             time: self.time,
             positions: vec![Vec3::ZERO; n],
             velocities: vec![Vec3::ZERO; n],
             densities: vec![0.0; n],
             pressures: vec![0.0; n],
+            wall_pressures: filtered.map(|_| vec![0.0; n]),
         };
         for (k, &id) in p.ids[..self.owned].iter().enumerate() {
             let id = id as usize;
@@ -713,6 +718,9 @@ impl Simulation {
             s.velocities[id] = p.velocities[k];
             s.densities[id] = p.densities[k];
             s.pressures[id] = p.pressures[k];
+            if let (Some(all), Some(filtered)) = (&mut s.wall_pressures, filtered) {
+                all[id] = filtered[k];
+            }
         }
         s
     }
