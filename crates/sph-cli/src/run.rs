@@ -177,6 +177,19 @@ impl ProbeRecorder {
         }))
     }
 
+    /// `setup`'s probes and schedule without a file (none without probes), for a rank other
+    /// than 0.
+    fn schedule_only(setup: &sph_scenes::Setup) -> Result<Option<Self>> {
+        if setup.probes.is_empty() {
+            return Ok(None);
+        }
+        Ok(Some(Self {
+            probes: sph_solver::probes::ProbeSet::new(&setup.config, setup.probes.clone())?,
+            writer: None,
+            schedule: sph_solver::probes::ProbeSchedule::new(setup.probe_every_s),
+        }))
+    }
+
     /// The same schedule without a file, for a rank other than 0.
     fn follower(&self) -> Self {
         Self {
@@ -439,11 +452,15 @@ pub(crate) fn run(args: &RunArgs) -> Result<ExitCode> {
     if args.ranks == 0 {
         anyhow::bail!("--ranks must be at least 1");
     }
+    #[cfg(feature = "mpi")]
+    if launched_by_mpirun() {
+        return run_mpi(args, threads);
+    }
     if args.ranks > 1 {
         return run_ranks(args, threads);
     }
     pool(threads)?.install(|| {
-        let (plan, setup, output, probes) = prepare(args, threads)?;
+        let (plan, setup, output, probes) = prepare(args, threads, true)?;
         let name = setup.name.clone();
         let spacing = setup.spacing; // for `--preview`
         let simulation = Simulation::new(setup.config, setup.positions, setup.velocities)
@@ -460,24 +477,26 @@ pub(crate) fn run(args: &RunArgs) -> Result<ExitCode> {
     })
 }
 
-/// `sph run --ranks N`: the fluid split over `N` in-process ranks ([`sph_distributed`]), each
-/// a plain thread whose passes run on one shared pool of `threads` workers (a rank waiting
-/// for another must not occupy a worker that the other needs); rank 0 writes.
-fn run_ranks(args: &RunArgs, threads: usize) -> Result<ExitCode> {
+/// The flags that do not work on several ranks yet.
+fn refuse_unsupported_on_ranks(args: &RunArgs, how: &str) -> Result<()> {
     for (unsupported, flag) in [
         (args.checkpoint_every.is_some(), "--checkpoint-every"),
         (args.mesh, "--mesh"),
         (args.preview, "--preview"),
     ] {
         if unsupported {
-            anyhow::bail!("{flag} does not work with --ranks yet");
+            anyhow::bail!("{flag} does not work with {how} yet");
         }
     }
-    if threads == 0 {
+    if args.simulation.threads() == 0 {
         anyhow::bail!("--threads must be at least 1");
     }
-    // The ranks' passes go to the global pool (a rank thread is not a worker of it, so its
-    // waits for messages never hold a worker back); size it once.
+    Ok(())
+}
+
+/// Sizes the global rayon pool, which the ranks' passes use (a rank thread is not a worker
+/// of it, so its waits for messages never hold a worker back).
+fn size_global_pool(threads: usize) -> Result<()> {
     if rayon::ThreadPoolBuilder::new()
         .num_threads(threads)
         .build_global()
@@ -486,51 +505,32 @@ fn run_ranks(args: &RunArgs, threads: usize) -> Result<ExitCode> {
     {
         anyhow::bail!("cannot size the worker threads to --threads {threads}");
     }
-    let (plan, setup, output, probes) = prepare(args, threads)?;
-    let name = setup.name.clone();
-    let ranks = args.ranks;
+    Ok(())
+}
+
+/// `sph run --ranks N`: the fluid split over `N` in-process ranks ([`sph_distributed`]), each
+/// a plain thread whose passes run on one shared pool of `threads` workers; rank 0 writes.
+fn run_ranks(args: &RunArgs, threads: usize) -> Result<ExitCode> {
+    refuse_unsupported_on_ranks(args, "--ranks")?;
+    size_global_pool(threads)?;
+    let (plan, setup, output, probes) = prepare(args, threads, true)?;
     let follower_probes = probes.as_ref().map(ProbeRecorder::follower);
     let rank0_output = std::sync::Mutex::new(Some((output, probes)));
-    let results = sph_distributed::run_on_threads(ranks, |domain| -> Result<ExitCode> {
+    let results = sph_distributed::run_on_threads(args.ranks, |domain| -> Result<ExitCode> {
         use sph_solver::Domain;
-        let rank = domain.rank();
-        let mine: Vec<usize> = (0..setup.positions.len())
-            .filter(|i| i % ranks == rank)
-            .collect();
-        let simulation = Simulation::new_part(
-            setup.config.clone(),
-            mine.iter().map(|&i| i as u32).collect(),
-            mine.iter().map(|&i| setup.positions[i]).collect(),
-            mine.iter().map(|&i| setup.velocities[i]).collect(),
-            Box::new(domain),
-        )
-        .with_context(|| format!("scene `{name}` cannot be simulated"))?;
-        let (plan, output, probes) = if rank == 0 {
-            let (output, probes) = rank0_output
+        let (output, probes) = if domain.rank() == 0 {
+            rank0_output
                 .lock()
                 .map_err(|_| anyhow::anyhow!("another rank panicked"))?
                 .take()
-                .unwrap_or((Output::None, None));
-            (plan.clone(), output, probes)
+                .unwrap_or((Output::None, None))
         } else {
-            let quiet = Plan {
-                summary: None,
-                quiet: true,
-                profile: false,
-                ..plan.clone()
-            };
-            let probes = follower_probes.as_ref().map(ProbeRecorder::follower);
-            (quiet, Output::None, probes)
+            (
+                Output::None,
+                follower_probes.as_ref().map(ProbeRecorder::follower),
+            )
         };
-        execute(
-            &plan,
-            simulation,
-            output,
-            probes,
-            Totals::default(),
-            &name,
-            setup.spacing,
-        )
+        run_part(&plan, &setup, Box::new(domain), output, probes)
     });
     let mut results = results.into_iter();
     let first = results.next().unwrap_or(Ok(ExitCode::FAILURE));
@@ -539,11 +539,92 @@ fn run_ranks(args: &RunArgs, threads: usize) -> Result<ExitCode> {
     first
 }
 
+/// One rank's share of `setup` (every `ranks`-th particle; the first step moves each to its
+/// owner), run to the end: rank 0 with the outputs, the others quiet.
+fn run_part(
+    plan: &Plan,
+    setup: &sph_scenes::Setup,
+    domain: Box<dyn sph_solver::Domain>,
+    output: Output,
+    probes: Option<ProbeRecorder>,
+) -> Result<ExitCode> {
+    let (rank, ranks) = (domain.rank(), domain.ranks());
+    let mine: Vec<usize> = (0..setup.positions.len())
+        .filter(|i| i % ranks == rank)
+        .collect();
+    let simulation = Simulation::new_part(
+        setup.config.clone(),
+        mine.iter().map(|&i| i as u32).collect(),
+        mine.iter().map(|&i| setup.positions[i]).collect(),
+        mine.iter().map(|&i| setup.velocities[i]).collect(),
+        domain,
+    )
+    .with_context(|| format!("scene `{}` cannot be simulated", setup.name))?;
+    let plan = if rank == 0 {
+        plan.clone()
+    } else {
+        Plan {
+            summary: None,
+            quiet: true,
+            profile: false,
+            ..plan.clone()
+        }
+    };
+    execute(
+        &plan,
+        simulation,
+        output,
+        probes,
+        Totals::default(),
+        &setup.name,
+        setup.spacing,
+    )
+}
+
+/// Whether this process was started by `mpirun`/`mpiexec` (Open MPI or a PMI launcher such as
+/// Slurm's `srun`) with more than one process.
+#[cfg(feature = "mpi")]
+fn launched_by_mpirun() -> bool {
+    ["OMPI_COMM_WORLD_SIZE", "PMI_SIZE", "PMIX_SIZE"]
+        .iter()
+        .filter_map(|key| std::env::var(key).ok())
+        .any(|size| size.trim().parse::<usize>().is_ok_and(|n| n > 1))
+}
+
+/// `mpirun -np N sph run …`: this process is one rank of `N`; rank 0 writes. The set-up is
+/// built on every rank (each reads the scene), and every rank agrees that it succeeded before
+/// the first collective of the simulation.
+#[cfg(feature = "mpi")]
+fn run_mpi(args: &RunArgs, threads: usize) -> Result<ExitCode> {
+    use sph_distributed::Transport;
+    refuse_unsupported_on_ranks(args, "mpirun")?;
+    if args.ranks > 1 {
+        anyhow::bail!("--ranks and mpirun do not combine: mpirun's processes are the ranks");
+    }
+    size_global_pool(threads)?;
+    let mut transport = sph_distributed::MpiTransport::initialize()
+        .map_err(|e| anyhow::anyhow!("cannot start MPI: {e}"))?;
+    let rank = transport.rank();
+    let prepared = prepare(args, threads, rank == 0);
+    let failed = transport.all_gather(vec![prepared.is_err() as u8]);
+    let (mut plan, setup, output, probes) = prepared?;
+    if let Some(other) = failed.iter().position(|f| f.first() == Some(&1)) {
+        anyhow::bail!("rank {other} could not set the run up (it says why)");
+    }
+    plan.ranks = transport.ranks();
+    let domain = sph_distributed::SlabDomain::new(transport);
+    run_part(&plan, &setup, Box::new(domain), output, probes)
+}
+
 /// The plan, the set-up, the output and the probe recorder of `sph run`, with every argument
 /// and the output directory checked before the first step.
+///
+/// With `writes` false (a rank other than 0) nothing is created on disk: no output, and the
+/// probes' schedule without a file.
 fn prepare(
     args: &RunArgs,
     threads: usize,
+    writes: bool,
 ) -> Result<(Plan, sph_scenes::Setup, Output, Option<ProbeRecorder>)> {
     let loaded = load_scene(&args.scene)?;
     args.simulation.check_dt()?;
@@ -587,6 +668,10 @@ fn prepare(
         .out
         .clone()
         .unwrap_or_else(|| PathBuf::from("out").join(&setup.name));
+    if !writes {
+        let probes = ProbeRecorder::schedule_only(&setup)?;
+        return Ok((plan, setup, Output::None, probes));
+    }
     // The output directory is checked before the (possibly long) set-up and the first step.
     let output = match plan.format {
         OutputFormat::None => Output::None,
