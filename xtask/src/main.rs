@@ -6,6 +6,7 @@
 //! repeats, the tables, the CSV/JSON and charts; `chart.rs`: what every chart shares).
 
 mod accuracy;
+mod bench_mpi;
 mod bench_peers;
 mod bench_sweep;
 mod chart;
@@ -49,6 +50,11 @@ enum Task {
     /// each method at each spacing for 6 s; heights' RMS errors, P1's arrival, P1's and P2's
     /// peaks, wall time; CSV, JSON, summary, charts of every probe.
     Validate(validate::Args),
+    /// What splitting the fluid over ranks costs (issue 16): the dam break at ~100k and ~1M
+    /// particles in one process with all threads, as MPI processes of one thread each (when
+    /// mpirun is installed) and as in-process ranks; throughput ratios, halo fraction, bytes per
+    /// step and rank, communication share; CSV, summary.
+    BenchMpi(bench_mpi::Args),
 }
 
 fn main() -> anyhow::Result<()> {
@@ -58,5 +64,6 @@ fn main() -> anyhow::Result<()> {
         Task::Stability(args) => stability::run(args),
         Task::Accuracy(args) => accuracy::run(args),
         Task::Validate(args) => validate::run(args),
+        Task::BenchMpi(args) => bench_mpi::run(args),
     }
 }

@@ -1,0 +1,225 @@
+//! `cargo xtask bench-mpi`: what splitting the fluid over ranks costs on this machine (issue 16).
+//!
+//! The dam break at each particle count, run by the `sph` command in three ways, alternated
+//! `--repeats` times: one process with `--threads` threads (the reference); `--threads` MPI
+//! processes of one thread each (`mpirun -np T sph run --threads 1`, built with the `mpi`
+//! feature, when `mpirun` is installed); and `--threads` in-process ranks sharing `--threads`
+//! threads (`sph run --ranks T`). Each run's summary gives the throughput, the halo fraction,
+//! the bytes sent per step and rank, and the time spent communicating; the table reports
+//! medians and the ratio of each way's throughput to the reference's (issue 16's target: MPI
+//! keeps ≥ 85 %). Writes `bench_mpi.csv` and `summary.json`.
+
+use crate::harness::{self, Session, SpacingTies, Table, fixed};
+use anyhow::{Context, Result};
+use serde_json::{Value, json};
+use std::path::{Path, PathBuf};
+use std::process::Command;
+
+const SCENE: &str = "scenes/dam_break.ron";
+
+/// Arguments of `cargo xtask bench-mpi`.
+#[derive(clap::Args, Debug)]
+pub struct Args {
+    /// Particle counts (the dam break refined to the nearest count).
+    #[arg(long, value_delimiter = ',', default_values_t = [100_000u64, 1_000_000])]
+    particles: Vec<u64>,
+    /// Steps per run.
+    #[arg(long, default_value_t = 10)]
+    steps: u64,
+    /// Alternations of the three ways (medians reported).
+    #[arg(long, default_value_t = 3)]
+    repeats: usize,
+    /// Threads of the reference, and ranks of the split runs [default: all cores].
+    #[arg(long)]
+    threads: Option<usize>,
+    /// A small, fast run (8000 particles, 5 steps, one repeat) to check that the tool works.
+    #[arg(long)]
+    quick: bool,
+    /// Output folder [default: docs/bench_mpi].
+    #[arg(long)]
+    out: Option<PathBuf>,
+    /// Wait up to this many seconds in all for other processes to leave the machine.
+    #[arg(long, default_value_t = 0.0)]
+    wait_quiet: f64,
+}
+
+/// The medians of one way at one particle count.
+struct Row {
+    particles: u64,
+    way: String,
+    particle_steps_per_s: f64,
+    ratio: f64,
+    halo_fraction: f64,
+    bytes_per_step_per_rank: f64,
+    communication_share: f64,
+}
+
+/// Builds the `sph` command (with the `mpi` feature when `mpi`); its path, if it built.
+fn build_sph(root: &Path, mpi: bool) -> Option<PathBuf> {
+    let cargo = std::env::var("CARGO").unwrap_or_else(|_| "cargo".into());
+    let mut build = Command::new(cargo);
+    build
+        .current_dir(root)
+        .args(["build", "--release", "-p", "sph-cli"]);
+    if mpi {
+        build.args(["--features", "mpi"]);
+    }
+    eprintln!("building the sph command ({build:?}) ...");
+    let sph = root
+        .join("target/release")
+        .join(format!("sph{}", std::env::consts::EXE_SUFFIX));
+    matches!(build.status(), Ok(s) if s.success() && sph.exists()).then_some(sph)
+}
+
+fn mpirun_available() -> bool {
+    Command::new("mpirun")
+        .arg("--version")
+        .output()
+        .is_ok_and(|o| o.status.success())
+}
+
+/// One run's summary JSON.
+fn run_once(mut command: Command, summary: &Path) -> Result<Value> {
+    let output = command
+        .env("OMPI_ALLOW_RUN_AS_ROOT", "1")
+        .env("OMPI_ALLOW_RUN_AS_ROOT_CONFIRM", "1")
+        .output()
+        .with_context(|| format!("running {command:?}"))?;
+    anyhow::ensure!(
+        output.status.success(),
+        "{command:?} failed: {}",
+        String::from_utf8_lossy(&output.stderr)
+    );
+    let text = std::fs::read_to_string(summary)
+        .with_context(|| format!("reading {}", summary.display()))?;
+    Ok(serde_json::from_str(&text)?)
+}
+
+/// Runs the tool.
+pub fn run(args: Args) -> Result<()> {
+    let session = Session::start(args.out.as_deref(), "docs/bench_mpi", args.wait_quiet)?;
+    session.warn_if_busy(|line| eprintln!("{line}"));
+    let threads = session.threads(args.threads);
+    let (counts, steps, repeats) = if args.quick {
+        (vec![8_000], 5, 1)
+    } else {
+        (args.particles.clone(), args.steps, args.repeats.max(1))
+    };
+    let mpi = mpirun_available();
+    let sph = build_sph(&session.root, mpi)
+        .context("the sph command did not build (cargo build --release -p sph-cli)")?;
+    if !mpi {
+        eprintln!(
+            "warning: no mpirun here: the MPI processes are left out (apt-get install openmpi-bin libopenmpi-dev libclang-dev)"
+        );
+    }
+    let scene = harness::load_scene(&session.root, SCENE)?;
+    let summary_file = session.out.join("run.json");
+    let mut rows = Vec::new();
+    for &target in &counts {
+        let (spacing, particles) = harness::spacing_for(&scene, target, SpacingTies::NearestGuess)?;
+        let sph_args = |threads: usize| -> Vec<String> {
+            format!(
+                "run {SCENE} --spacing {spacing} --steps {steps} --format none --quiet --threads {threads} --summary {}",
+                summary_file.display()
+            )
+            .split(' ')
+            .map(str::to_owned)
+            .collect()
+        };
+        let mut ways: Vec<(String, Box<dyn Fn() -> Command>)> = vec![(
+            format!("1 process × {threads} threads"),
+            Box::new(|| {
+                let mut c = Command::new(&sph);
+                c.current_dir(&session.root).args(sph_args(threads));
+                c
+            }),
+        )];
+        if mpi {
+            ways.push((
+                format!("{threads} MPI processes × 1 thread"),
+                Box::new(|| {
+                    let mut c = Command::new("mpirun");
+                    c.current_dir(&session.root)
+                        .args(["--oversubscribe", "-np", &threads.to_string()])
+                        .arg(&sph)
+                        .args(sph_args(1));
+                    c
+                }),
+            ));
+        }
+        ways.push((
+            format!("{threads} in-process ranks on {threads} threads"),
+            Box::new(|| {
+                let mut c = Command::new(&sph);
+                c.current_dir(&session.root)
+                    .args(sph_args(threads))
+                    .args(["--ranks", &threads.to_string()]);
+                c
+            }),
+        ));
+        let mut samples: Vec<Vec<Value>> = vec![Vec::new(); ways.len()];
+        for repeat in 0..repeats {
+            for (k, (way, command)) in ways.iter().enumerate() {
+                eprintln!("{particles} particles, {way}, repeat {}", repeat + 1);
+                samples[k].push(run_once(command(), &summary_file)?);
+            }
+        }
+        let median_of = |k: usize, key: &str| {
+            let mut v: Vec<f64> = samples[k].iter().filter_map(|s| s[key].as_f64()).collect();
+            harness::median(&mut v)
+        };
+        let reference = median_of(0, "particle_steps_per_s");
+        for (k, (way, _)) in ways.iter().enumerate() {
+            let rate = median_of(k, "particle_steps_per_s");
+            rows.push(Row {
+                particles,
+                way: way.clone(),
+                particle_steps_per_s: rate,
+                ratio: rate / reference,
+                halo_fraction: median_of(k, "halo_fraction"),
+                bytes_per_step_per_rank: median_of(k, "bytes_sent_per_step_per_rank"),
+                communication_share: median_of(k, "communication_s") / median_of(k, "wall_time_s"),
+            });
+        }
+    }
+    let _ = std::fs::remove_file(&summary_file);
+    let table = Table::new()
+        .col("particles", |r: &Row| r.particles.to_string())
+        .col("way", |r: &Row| harness::csv_field(&r.way))
+        .col("particle_steps_per_s", |r: &Row| {
+            fixed(r.particle_steps_per_s, 0)
+        })
+        .col("ratio_to_one_process", |r: &Row| fixed(r.ratio, 3))
+        .col("halo_fraction", |r: &Row| fixed(r.halo_fraction, 3))
+        .col("bytes_sent_per_step_per_rank", |r: &Row| {
+            fixed(r.bytes_per_step_per_rank, 0)
+        })
+        .col("communication_share", |r: &Row| {
+            fixed(r.communication_share, 3)
+        });
+    session.write("bench_mpi.csv", &table.csv(&rows))?;
+    println!("{}", table.text(&rows));
+    session.write_json(
+        "summary.json",
+        &session.summary(json!({
+            "scene": SCENE,
+            "steps": steps,
+            "repeats": repeats,
+            "threads": threads,
+            "mpi": mpi,
+            "load": session.load_json(),
+            "rows": rows.iter().map(|r| json!({
+                "particles": r.particles,
+                "way": r.way,
+                "particle_steps_per_s": r.particle_steps_per_s,
+                "ratio_to_one_process": r.ratio,
+                "halo_fraction": r.halo_fraction,
+                "bytes_sent_per_step_per_rank": r.bytes_per_step_per_rank,
+                "communication_share": r.communication_share,
+            })).collect::<Vec<_>>(),
+        })),
+    )?;
+    eprintln!("{:.0} s; wrote {}", session.wall_s(), session.written());
+    Ok(())
+}
