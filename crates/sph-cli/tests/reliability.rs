@@ -439,3 +439,57 @@ fn a_vanished_output_directory_stops_the_run_with_a_clear_error() {
     );
     assert!(!stderr.contains("panicked"), "{stderr}");
 }
+
+#[test]
+fn ctrl_c_stops_every_rank_at_the_same_step_with_a_valid_series() {
+    // `--ranks 3`: the ranks agree on the interrupt every step (an all-gather), so all stop
+    // after the same step; rank 0 writes that step's frame and the summary. No checkpoint:
+    // distributed checkpoints are not built yet, and the message does not offer a resume.
+    let tmp = tempfile::tempdir().unwrap();
+    let out = tmp.path().join("run");
+    let summary = tmp.path().join("summary.json");
+    let mut child = spawn(&[
+        "run",
+        "dam_break",
+        "--out",
+        out.to_str().unwrap(),
+        "--duration",
+        "1000",
+        "--every",
+        "7",
+        "--ranks",
+        "3",
+        "--threads",
+        "2",
+        "--quiet",
+        "--summary",
+        summary.to_str().unwrap(),
+    ]);
+    let pvd = out.join("series.pvd");
+    wait_for(
+        || sph_io::read_pvd(&pvd).is_ok_and(|s| s.len() >= 3),
+        "three frames",
+    );
+    signal(&child, "INT");
+    let status = wait_exit(&mut child);
+    let mut stderr = String::new();
+    std::io::Read::read_to_string(child.stderr.as_mut().unwrap(), &mut stderr).unwrap();
+    assert_eq!(status.code(), Some(130), "stderr: {stderr}");
+    assert!(stderr.contains("interrupted after step"), "{stderr}");
+    assert!(!stderr.contains("sph resume"), "{stderr}");
+    let json: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(&summary).unwrap()).unwrap();
+    assert_eq!(json["status"], "interrupted");
+    assert_eq!(json["ranks"], 3);
+    let steps = json["steps"].as_u64().unwrap();
+    let frames = series(&out);
+    let last = frames.last().unwrap();
+    assert!(
+        (last.time - steps as f64 * 0.00025).abs() < 1e-9,
+        "{}",
+        last.time
+    );
+    assert!(frames.iter().all(|f| f.positions.len() == 8000));
+    assert!(temporary_files(&out).is_empty());
+    assert!(!out.join("checkpoint.bin").exists());
+}
