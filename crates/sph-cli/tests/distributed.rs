@@ -5,7 +5,7 @@
 
 mod common;
 
-use common::{sph, text};
+use common::{files, sph, text};
 use std::path::Path;
 
 fn run(dir: &Path, name: &str, extra: &[&str]) -> serde_json::Value {
@@ -30,21 +30,6 @@ fn run(dir: &Path, name: &str, extra: &[&str]) -> serde_json::Value {
     let o = sph(&args);
     assert!(o.status.success(), "{name}: {}", text(&o.stderr));
     serde_json::from_str(&std::fs::read_to_string(summary).unwrap()).unwrap()
-}
-
-fn files(dir: &Path) -> Vec<(String, Vec<u8>)> {
-    let mut files: Vec<_> = std::fs::read_dir(dir)
-        .unwrap()
-        .map(|e| {
-            let path = e.unwrap().path();
-            (
-                path.file_name().unwrap().to_string_lossy().into_owned(),
-                std::fs::read(&path).unwrap(),
-            )
-        })
-        .collect();
-    files.sort();
-    files
 }
 
 #[test]

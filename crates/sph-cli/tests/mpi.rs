@@ -7,24 +7,9 @@
 
 mod common;
 
-use common::text;
+use common::{files, text};
 use std::path::Path;
 use std::process::Command;
-
-fn files(dir: &Path) -> Vec<(String, Vec<u8>)> {
-    let mut files: Vec<_> = std::fs::read_dir(dir)
-        .unwrap()
-        .map(|e| {
-            let path = e.unwrap().path();
-            (
-                path.file_name().unwrap().to_string_lossy().into_owned(),
-                std::fs::read(&path).unwrap(),
-            )
-        })
-        .collect();
-    files.sort();
-    files
-}
 
 fn run(dir: &Path, processes: usize, method: &str) -> (Vec<(String, Vec<u8>)>, serde_json::Value) {
     let out = dir.join(format!("{method}_{processes}"));

@@ -354,7 +354,7 @@ impl Simulation {
     /// owners with the method's state, Z-orders the owned particles when `reorder`, and appends
     /// fresh ghosts.
     fn distribute(&mut self, reorder: bool, dt: f32) {
-        let Some(domain) = self.domain.as_mut() else {
+        let Some(mut domain) = self.domain.take() else {
             return;
         };
         let local = self.particles.len();
@@ -370,19 +370,10 @@ impl Simulation {
         domain.migrate(&mut self.particles, &mut state);
         self.owned = self.particles.len();
         if reorder {
-            let start = Instant::now();
-            morton_order_keyed(
-                &self.particles.positions,
-                &self.particles.ids,
-                self.config.support_radius,
-                Some(grid_anchor(&self.config)),
-                &mut self.order,
-            );
-            self.particles.permute(&self.order);
+            self.reorder();
             for array in &mut state {
                 permute_flat(array, &self.order);
             }
-            self.timings.reorder += start.elapsed();
         }
         let mut band = self.config.support_radius * (1.0 + GHOST_MARGIN);
         if self.config.method == Method::Pbf {
@@ -394,10 +385,26 @@ impl Simulation {
             band += 2.0 * dt * reach * (1.0 + GHOST_MARGIN);
         }
         domain.add_ghosts(&mut self.particles, &mut state, band);
+        self.domain = Some(domain);
         // The arrays were the method's own, cut and extended with their particles: they fit.
         if let Err(why) = self.solver.restore_state(state, self.particles.len()) {
             panic!("the method's state no longer matches its particles: {why}");
         }
+    }
+
+    /// Z-orders the particles (the grid's cells, id ties), leaving the permutation in
+    /// `self.order` for the per-particle state kept elsewhere.
+    fn reorder(&mut self) {
+        let start = Instant::now();
+        morton_order_keyed(
+            &self.particles.positions,
+            &self.particles.ids,
+            self.config.support_radius,
+            Some(grid_anchor(&self.config)),
+            &mut self.order,
+        );
+        self.particles.permute(&self.order);
+        self.timings.reorder += start.elapsed();
     }
 
     /// Advances one time step.
@@ -412,17 +419,8 @@ impl Simulation {
         if self.domain.is_some() {
             self.distribute(reorder, dt);
         } else if reorder {
-            let start = Instant::now();
-            morton_order_keyed(
-                &self.particles.positions,
-                &self.particles.ids,
-                self.config.support_radius,
-                Some(grid_anchor(&self.config)),
-                &mut self.order,
-            );
-            self.particles.permute(&self.order);
+            self.reorder();
             self.solver.permute(&self.order);
-            self.timings.reorder += start.elapsed();
         }
 
         let start = Instant::now();

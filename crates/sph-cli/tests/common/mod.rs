@@ -27,3 +27,19 @@ pub fn ok(o: &Output) {
         text(&o.stderr)
     );
 }
+
+/// Every file directly in `dir`, by name, with its bytes (sorted by name).
+pub fn files(dir: &std::path::Path) -> Vec<(String, Vec<u8>)> {
+    let mut files: Vec<_> = std::fs::read_dir(dir)
+        .unwrap()
+        .map(|e| {
+            let path = e.unwrap().path();
+            (
+                path.file_name().unwrap().to_string_lossy().into_owned(),
+                std::fs::read(&path).unwrap(),
+            )
+        })
+        .collect();
+    files.sort();
+    files
+}
