@@ -136,6 +136,10 @@ pub struct ResumeArgs {
     /// No progress bar and no summary on stdout.
     #[arg(long, short)]
     pub quiet: bool,
+    /// Continue on N in-process ranks (as `sph run --ranks`); a checkpoint of any number of
+    /// ranks resumes on any number, bit for bit.
+    #[arg(long, value_name = "N", default_value_t = 1)]
+    pub ranks: usize,
 }
 
 /// The flags of `sph run` and `sph view` that change what a scene simulates and for how long.
@@ -241,8 +245,8 @@ pub struct RunArgs {
     /// processes would: slabs, migration, ghosts; see docs/distributed.md). The frames and the
     /// physics in the summary are byte for byte those of one rank; the summary adds `ranks`,
     /// `halo_fraction` and `communication_s`. For checking and measuring the decomposition on
-    /// one machine (threads alone are faster here). Not yet with `--checkpoint-every`, `--mesh`
-    /// or `--preview`.
+    /// one machine (threads alone are faster here). Checkpoints are gathered to rank 0 (and
+    /// resume on any number of ranks). Not yet with `--mesh` or `--preview`.
     #[arg(long, value_name = "N", default_value_t = 1)]
     pub ranks: usize,
 }

@@ -179,14 +179,18 @@ impl ProbeRecorder {
 
     /// `setup`'s probes and schedule without a file (none without probes), for a rank other
     /// than 0.
-    fn schedule_only(setup: &sph_scenes::Setup) -> Result<Option<Self>> {
+    fn schedule_only(setup: &sph_scenes::Setup, resume_at: Option<f64>) -> Result<Option<Self>> {
         if setup.probes.is_empty() {
             return Ok(None);
         }
+        let every = setup.probe_every_s;
         Ok(Some(Self {
             probes: sph_solver::probes::ProbeSet::new(&setup.config, setup.probes.clone())?,
             writer: None,
-            schedule: sph_solver::probes::ProbeSchedule::new(setup.probe_every_s),
+            schedule: match resume_at {
+                None => sph_solver::probes::ProbeSchedule::new(every),
+                Some(time) => sph_solver::probes::ProbeSchedule::resumed(every, time),
+            },
         }))
     }
 
@@ -262,8 +266,8 @@ struct Plan {
     quiet: bool,
     preview: bool,
     mesh: bool,
-    /// Ranks (`--ranks`); only rank 0 prints, writes frames and the summary.
-    ranks: usize,
+    /// This process's rank (0 in one process); only rank 0 prints and writes.
+    rank: usize,
 }
 
 /// Running sums for the summary (carried across a resume).
@@ -380,8 +384,8 @@ impl Plan {
             preview: parse("preview", get("preview")?)?,
             // Checkpoints written before `--mesh` existed have no entry.
             mesh: checkpoint.metadata("mesh").is_some_and(|v| v == "true"),
-            // A checkpoint is only written by one process holding the whole fluid.
-            ranks: 1,
+            // Any number of ranks resumes a checkpoint (`sph resume --ranks`, mpirun).
+            rank: 0,
         };
         let totals = Totals {
             error_sum: float("error_sum")?,
@@ -418,10 +422,9 @@ impl Plan {
         self.out_dir.join(CHECKPOINT_FILE_NAME)
     }
 
-    /// Whether a Ctrl-C writes a checkpoint (there is a directory for it, and one process holds
-    /// the whole fluid).
+    /// Whether a Ctrl-C writes a checkpoint (there is a directory for it).
     fn checkpoints_on_interrupt(&self) -> bool {
-        self.ranks == 1 && (self.format != OutputFormat::None || self.checkpoint_every.is_some())
+        self.format != OutputFormat::None || self.checkpoint_every.is_some()
     }
 }
 
@@ -479,11 +482,7 @@ pub(crate) fn run(args: &RunArgs) -> Result<ExitCode> {
 
 /// The flags that do not work on several ranks yet.
 fn refuse_unsupported_on_ranks(args: &RunArgs, how: &str) -> Result<()> {
-    for (unsupported, flag) in [
-        (args.checkpoint_every.is_some(), "--checkpoint-every"),
-        (args.mesh, "--mesh"),
-        (args.preview, "--preview"),
-    ] {
+    for (unsupported, flag) in [(args.mesh, "--mesh"), (args.preview, "--preview")] {
         if unsupported {
             anyhow::bail!("{flag} does not work with {how} yet");
         }
@@ -560,6 +559,27 @@ fn run_part(
         domain,
     )
     .with_context(|| format!("scene `{}` cannot be simulated", setup.name))?;
+    execute_rank(
+        plan,
+        rank,
+        setup,
+        simulation,
+        output,
+        probes,
+        Totals::default(),
+    )
+}
+
+/// [`execute`] on rank `rank`: rank 0 with the outputs, the others quiet.
+fn execute_rank(
+    plan: &Plan,
+    rank: usize,
+    setup: &sph_scenes::Setup,
+    simulation: Simulation,
+    output: Output,
+    probes: Option<ProbeRecorder>,
+    totals: Totals,
+) -> Result<ExitCode> {
     let plan = if rank == 0 {
         plan.clone()
     } else {
@@ -567,6 +587,7 @@ fn run_part(
             summary: None,
             quiet: true,
             profile: false,
+            rank,
             ..plan.clone()
         }
     };
@@ -575,7 +596,7 @@ fn run_part(
         simulation,
         output,
         probes,
-        Totals::default(),
+        totals,
         &setup.name,
         setup.spacing,
     )
@@ -607,11 +628,10 @@ fn run_mpi(args: &RunArgs, threads: usize) -> Result<ExitCode> {
     let rank = transport.rank();
     let prepared = prepare(args, threads, rank == 0);
     let failed = transport.all_gather(vec![prepared.is_err() as u8]);
-    let (mut plan, setup, output, probes) = prepared?;
+    let (plan, setup, output, probes) = prepared?;
     if let Some(other) = failed.iter().position(|f| f.first() == Some(&1)) {
         anyhow::bail!("rank {other} could not set the run up (it says why)");
     }
-    plan.ranks = transport.ranks();
     let domain = sph_distributed::SlabDomain::new(transport);
     run_part(&plan, &setup, Box::new(domain), output, probes)
 }
@@ -648,7 +668,7 @@ fn prepare(
         quiet: args.quiet,
         preview: args.preview,
         mesh: args.mesh,
-        ranks: args.ranks,
+        rank: 0,
     };
     let setup = plan.build()?;
     plan.every = match args.every {
@@ -669,7 +689,7 @@ fn prepare(
         .clone()
         .unwrap_or_else(|| PathBuf::from("out").join(&setup.name));
     if !writes {
-        let probes = ProbeRecorder::schedule_only(&setup)?;
+        let probes = ProbeRecorder::schedule_only(&setup, None)?;
         return Ok((plan, setup, Output::None, probes));
     }
     // The output directory is checked before the (possibly long) set-up and the first step.
@@ -753,30 +773,24 @@ pub(crate) fn resume(args: &ResumeArgs) -> Result<ExitCode> {
         plan.summary = args.summary.clone();
     }
     plan.quiet = args.quiet;
+    #[cfg(feature = "mpi")]
+    if launched_by_mpirun() {
+        return resume_mpi(&plan, checkpoint, totals, frames, args.ranks);
+    }
+    if args.ranks == 0 {
+        anyhow::bail!("--ranks must be at least 1");
+    }
+    if args.ranks > 1 {
+        return resume_ranks(&plan, checkpoint, totals, frames, args.ranks);
+    }
     pool(plan.threads)?.install(|| {
         let setup = plan
             .build()
             .context("the scene stored in the checkpoint no longer builds")?;
-        let output = match plan.format {
-            OutputFormat::None => Output::None,
-            format => {
-                let format = if format == OutputFormat::Vtk {
-                    Format::Vtk
-                } else {
-                    Format::Csv
-                };
-                Output::Series(
-                    SeriesWriter::resume(&plan.out_dir, format, frames).with_context(|| {
-                        format!("cannot continue the series in {}", plan.out_dir.display())
-                    })?,
-                    None,
-                )
-            }
-        }
-        .with_surfaces(plan.mesh, setup.spacing)?;
+        let time = checkpoint.time;
+        let (output, probes) = resume_outputs(&plan, &setup, frames, time)?;
         let simulation = Simulation::resume(setup.config.clone(), checkpoint)
-            .with_context(|| format!("cannot resume from {}", path.display()))?;
-        let probes = ProbeRecorder::open(&setup, &plan.out_dir, Some(simulation.time()))?;
+            .with_context(|| format!("cannot resume from {}", plan.checkpoint_path().display()))?;
         execute(
             &plan,
             simulation,
@@ -787,6 +801,120 @@ pub(crate) fn resume(args: &ResumeArgs) -> Result<ExitCode> {
             setup.spacing,
         )
     })
+}
+
+/// The series and the probe series a resumed run continues (cut back to `time`).
+fn resume_outputs(
+    plan: &Plan,
+    setup: &sph_scenes::Setup,
+    frames: usize,
+    time: f64,
+) -> Result<(Output, Option<ProbeRecorder>)> {
+    let output = match plan.format {
+        OutputFormat::None => Output::None,
+        format => {
+            let format = if format == OutputFormat::Vtk {
+                Format::Vtk
+            } else {
+                Format::Csv
+            };
+            Output::Series(
+                SeriesWriter::resume(&plan.out_dir, format, frames).with_context(|| {
+                    format!("cannot continue the series in {}", plan.out_dir.display())
+                })?,
+                None,
+            )
+        }
+    }
+    .with_surfaces(plan.mesh, setup.spacing)?;
+    let probes = ProbeRecorder::open(setup, &plan.out_dir, Some(time))?;
+    Ok((output, probes))
+}
+
+/// `sph resume DIR --ranks N`: the checkpoint (of any number of ranks) continued on `N`
+/// in-process ranks, bit for bit.
+fn resume_ranks(
+    plan: &Plan,
+    checkpoint: sph_solver::Checkpoint,
+    totals: Totals,
+    frames: usize,
+    ranks: usize,
+) -> Result<ExitCode> {
+    size_global_pool(plan.threads)?;
+    let setup = plan
+        .build()
+        .context("the scene stored in the checkpoint no longer builds")?;
+    let time = checkpoint.time;
+    let rank0 = std::sync::Mutex::new(Some(resume_outputs(plan, &setup, frames, time)?));
+    let results = sph_distributed::run_on_threads(ranks, |domain| -> Result<ExitCode> {
+        use sph_solver::Domain;
+        let rank = domain.rank();
+        let (output, probes) = if rank == 0 {
+            rank0
+                .lock()
+                .map_err(|_| anyhow::anyhow!("another rank panicked"))?
+                .take()
+                .unwrap_or((Output::None, None))
+        } else {
+            (
+                Output::None,
+                ProbeRecorder::schedule_only(&setup, Some(time))?,
+            )
+        };
+        let simulation =
+            Simulation::resume_part(setup.config.clone(), checkpoint.clone(), Box::new(domain))
+                .with_context(|| {
+                    format!("cannot resume from {}", plan.checkpoint_path().display())
+                })?;
+        execute_rank(plan, rank, &setup, simulation, output, probes, totals)
+    });
+    let mut results = results.into_iter();
+    let first = results.next().unwrap_or(Ok(ExitCode::FAILURE));
+    results.try_for_each(|r| r.map(|_| ()))?;
+    first
+}
+
+/// `mpirun -np N sph resume DIR`: this process is one rank of the resumed run.
+#[cfg(feature = "mpi")]
+fn resume_mpi(
+    plan: &Plan,
+    checkpoint: sph_solver::Checkpoint,
+    totals: Totals,
+    frames: usize,
+    ranks: usize,
+) -> Result<ExitCode> {
+    use sph_distributed::Transport;
+    if ranks > 1 {
+        anyhow::bail!("--ranks and mpirun do not combine: mpirun's processes are the ranks");
+    }
+    size_global_pool(plan.threads)?;
+    let mut transport = sph_distributed::MpiTransport::initialize()
+        .map_err(|e| anyhow::anyhow!("cannot start MPI: {e}"))?;
+    let rank = transport.rank();
+    let time = checkpoint.time;
+    let prepared = plan
+        .build()
+        .context("the scene stored in the checkpoint no longer builds")
+        .and_then(|setup| {
+            let outputs = if rank == 0 {
+                resume_outputs(plan, &setup, frames, time)?
+            } else {
+                (
+                    Output::None,
+                    ProbeRecorder::schedule_only(&setup, Some(time))?,
+                )
+            };
+            Ok((setup, outputs))
+        });
+    let failed = transport.all_gather(vec![prepared.is_err() as u8]);
+    let (setup, (output, probes)) = prepared?;
+    if let Some(other) = failed.iter().position(|f| f.first() == Some(&1)) {
+        anyhow::bail!("rank {other} could not set the run up (it says why)");
+    }
+    let domain = sph_distributed::SlabDomain::new(transport);
+    let simulation = Simulation::resume_part(setup.config.clone(), checkpoint, Box::new(domain))
+        .with_context(|| format!("cannot resume from {}", plan.checkpoint_path().display()))?;
+    execute_rank(plan, rank, &setup, simulation, output, probes, totals)
 }
 
 /// `0.008f32` as `0.008f64`: the decimal the user wrote.
@@ -827,8 +955,12 @@ fn execute(
 
     let start = Instant::now();
     let wall_before = totals.wall_time;
-    let write_checkpoint = |simulation: &Simulation, totals: &Totals, frames: usize| {
-        let mut checkpoint = simulation.checkpoint();
+    // Collective in a distributed run (every rank gathers, rank 0 writes).
+    let write_checkpoint = |simulation: &mut Simulation, totals: &Totals, frames: usize| {
+        let mut checkpoint = simulation.gathered_checkpoint();
+        if plan.rank != 0 {
+            return Ok(());
+        }
         let mut totals = *totals;
         totals.wall_time = wall_before + start.elapsed().as_secs_f64();
         checkpoint.metadata = plan.metadata(&totals, frames);
@@ -883,7 +1015,7 @@ fn execute(
                     .is_some_and(|k| step % k == 0 || step == steps)
                 {
                     let write_start = Instant::now();
-                    write_checkpoint(&simulation, &totals, frames(&output))?;
+                    write_checkpoint(&mut simulation, &totals, frames(&output))?;
                     totals.output_seconds += write_start.elapsed().as_secs_f64();
                     checkpointed = Some(step);
                 }
@@ -910,7 +1042,7 @@ fn execute(
             output.write(&simulation.gathered_snapshot())?;
         }
         if checkpointed != now && plan.checkpoints_on_interrupt() {
-            write_checkpoint(&simulation, &totals, frames(&output))?;
+            write_checkpoint(&mut simulation, &totals, frames(&output))?;
         }
     }
     progress.finish_and_clear();

@@ -76,10 +76,7 @@ fn what_does_not_run_distributed_yet_is_refused() {
     let out = dir.path().join("out");
     for (extra, expected) in [
         (&["--ranks", "0"][..], "--ranks must be at least 1"),
-        (
-            &["--ranks", "2", "--checkpoint-every", "5"][..],
-            "--checkpoint-every",
-        ),
+        (&["--ranks", "2", "--mesh"][..], "--mesh"),
         (&["--ranks", "2", "--preview"][..], "--preview"),
     ] {
         let mut args = vec![
@@ -127,4 +124,65 @@ fn ranks_write_the_probes_of_one_process_byte_for_byte() {
     }
     assert!(series[0].lines().count() > 3, "{}", series[0]);
     assert_eq!(series[0], series[1], "probes.csv on 3 ranks against 1");
+}
+
+#[test]
+fn checkpoints_gather_to_rank_0_and_resume_on_any_number_of_ranks_bit_for_bit() {
+    // An uninterrupted one-process run of 60 steps, against runs stopped at step 30 with a
+    // checkpoint and resumed: written on 3 ranks and resumed on 2, written in one process and
+    // resumed on 3, written on 2 and resumed in one process. Every frame and the series must
+    // be the same bytes.
+    let dir = tempfile::tempdir().unwrap();
+    let base = |out: &Path, steps: &str| {
+        vec![
+            "run".to_owned(),
+            "dam_break".into(),
+            "--spacing".into(),
+            "0.1".into(),
+            "--method".into(),
+            "dfsph".into(),
+            "--steps".into(),
+            steps.into(),
+            "--every".into(),
+            "10".into(),
+            "--checkpoint-every".into(),
+            "30".into(),
+            "--quiet".into(),
+            "--out".into(),
+            out.to_str().unwrap().into(),
+        ]
+    };
+    let whole = dir.path().join("whole");
+    let args = base(&whole, "60");
+    let o = sph(&args.iter().map(String::as_str).collect::<Vec<_>>());
+    assert!(o.status.success(), "{}", text(&o.stderr));
+    let reference: Vec<_> = files(&whole)
+        .into_iter()
+        .filter(|(name, _)| name != "checkpoint.bin")
+        .collect();
+    for (written_on, resumed_on) in [("3", "2"), ("1", "3"), ("2", "1")] {
+        let out = dir.path().join(format!("{written_on}_{resumed_on}"));
+        let mut args = base(&out, "30");
+        args.extend(["--ranks".into(), written_on.into()]);
+        let o = sph(&args.iter().map(String::as_str).collect::<Vec<_>>());
+        assert!(o.status.success(), "{}", text(&o.stderr));
+        let o = sph(&[
+            "resume",
+            out.to_str().unwrap(),
+            "--steps",
+            "60",
+            "--ranks",
+            resumed_on,
+            "--quiet",
+        ]);
+        assert!(o.status.success(), "{}", text(&o.stderr));
+        let resumed: Vec<_> = files(&out)
+            .into_iter()
+            .filter(|(name, _)| name != "checkpoint.bin")
+            .collect();
+        assert!(
+            resumed == reference,
+            "written on {written_on} ranks, resumed on {resumed_on}: other files"
+        );
+    }
 }

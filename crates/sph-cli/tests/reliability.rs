@@ -443,8 +443,8 @@ fn a_vanished_output_directory_stops_the_run_with_a_clear_error() {
 #[test]
 fn ctrl_c_stops_every_rank_at_the_same_step_with_a_valid_series() {
     // `--ranks 3`: the ranks agree on the interrupt every step (an all-gather), so all stop
-    // after the same step; rank 0 writes that step's frame and the summary. No checkpoint:
-    // distributed checkpoints are not built yet, and the message does not offer a resume.
+    // after the same step; rank 0 writes that step's frame, the gathered checkpoint and the
+    // summary, and the run resumes from it.
     let tmp = tempfile::tempdir().unwrap();
     let out = tmp.path().join("run");
     let summary = tmp.path().join("summary.json");
@@ -476,7 +476,7 @@ fn ctrl_c_stops_every_rank_at_the_same_step_with_a_valid_series() {
     std::io::Read::read_to_string(child.stderr.as_mut().unwrap(), &mut stderr).unwrap();
     assert_eq!(status.code(), Some(130), "stderr: {stderr}");
     assert!(stderr.contains("interrupted after step"), "{stderr}");
-    assert!(!stderr.contains("sph resume"), "{stderr}");
+    assert!(stderr.contains("sph resume"), "{stderr}");
     let json: serde_json::Value =
         serde_json::from_str(&std::fs::read_to_string(&summary).unwrap()).unwrap();
     assert_eq!(json["status"], "interrupted");
@@ -491,5 +491,18 @@ fn ctrl_c_stops_every_rank_at_the_same_step_with_a_valid_series() {
     );
     assert!(frames.iter().all(|f| f.positions.len() == 8000));
     assert!(temporary_files(&out).is_empty());
-    assert!(!out.join("checkpoint.bin").exists());
+    assert_eq!(checkpoint(&out).steps, steps);
+    let target = (steps + 3).to_string();
+    let o = sph(&[
+        "resume",
+        out.to_str().unwrap(),
+        "--steps",
+        &target,
+        "--ranks",
+        "2",
+        "--quiet",
+    ]);
+    ok(&o);
+    let last = series(&out).last().unwrap().time;
+    assert!((last - (steps + 3) as f64 * 0.00025).abs() < 1e-9, "{last}");
 }

@@ -400,13 +400,161 @@ impl Simulation {
         }
     }
 
+    /// [`Simulation::checkpoint`] of the whole fluid, on every process: each process's owned
+    /// particles and their method state, gathered in id order (collective in a distributed
+    /// run). Since nothing computed depends on storage order, it resumes bit for bit, in one
+    /// process ([`Simulation::resume`]) or on any number ([`Simulation::resume_part`]).
+    pub fn gathered_checkpoint(&mut self) -> Checkpoint {
+        let mut checkpoint = self.checkpoint();
+        let Some(domain) = self.domain.as_mut() else {
+            return checkpoint;
+        };
+        let local = self.particles.len();
+        let owned = self.owned;
+        let state = &checkpoint.method_state;
+        let widths: Vec<usize> = state
+            .iter()
+            .map(|a| a.len().checked_div(local).unwrap_or(0))
+            .collect();
+        let p = &self.particles;
+        let mut bytes = Vec::new();
+        for k in 0..owned {
+            bytes.extend(p.ids[k].to_le_bytes());
+            let values = p.positions[k]
+                .to_array()
+                .into_iter()
+                .chain(p.velocities[k].to_array())
+                .chain([p.densities[k], p.pressures[k]])
+                .chain(p.accelerations[k].to_array());
+            for v in values {
+                bytes.extend(v.to_le_bytes());
+            }
+            for (array, &w) in state.iter().zip(&widths) {
+                for v in &array[k * w..(k + 1) * w] {
+                    bytes.extend(v.to_le_bytes());
+                }
+            }
+        }
+        let mut widths_bytes = Vec::new();
+        for &w in &widths {
+            widths_bytes.extend((w as u32).to_le_bytes());
+        }
+        // A process that owns nothing knows no widths: take the largest (they agree otherwise).
+        let all_widths = domain.all_gather(widths_bytes);
+        let widths: Vec<usize> = (0..widths.len())
+            .map(|a| {
+                all_widths
+                    .iter()
+                    .map(|b| u32::from_le_bytes(std::array::from_fn(|i| b[4 * a + i])) as usize)
+                    .max()
+                    .unwrap_or(0)
+            })
+            .collect();
+        let n = self.global_count as usize;
+        let mut particles = Particles::new(vec![glam::Vec3::ZERO; n], vec![glam::Vec3::ZERO; n]);
+        let mut method_state: Vec<Vec<f32>> = widths.iter().map(|&w| vec![0.0; w * n]).collect();
+        let record = 4 + 44 + 4 * widths.iter().sum::<usize>();
+        for part in domain.all_gather(bytes) {
+            for r in part.chunks_exact(record) {
+                let f = |k: usize| f32::from_le_bytes(std::array::from_fn(|i| r[4 + 4 * k + i]));
+                let id = u32::from_le_bytes([r[0], r[1], r[2], r[3]]) as usize;
+                particles.positions[id] = glam::Vec3::new(f(0), f(1), f(2));
+                particles.velocities[id] = glam::Vec3::new(f(3), f(4), f(5));
+                particles.densities[id] = f(6);
+                particles.pressures[id] = f(7);
+                particles.accelerations[id] = glam::Vec3::new(f(8), f(9), f(10));
+                let mut at = 11;
+                for (array, &w) in method_state.iter_mut().zip(&widths) {
+                    for c in 0..w {
+                        array[id * w + c] = f(at);
+                        at += 1;
+                    }
+                }
+            }
+        }
+        checkpoint.particles = particles;
+        checkpoint.method_state = method_state;
+        checkpoint
+    }
+
+    /// This process's part of the fluid a checkpoint holds (of one process, or gathered with
+    /// [`Simulation::gathered_checkpoint`]), on `domain`'s processes, which may be more or
+    /// fewer than the run had: every process reads the same checkpoint and keeps every
+    /// `ranks`-th particle with its method state (the first step moves each to its owner).
+    /// Stepping the parts gives bit for bit what the original run would have. Collective.
+    pub fn resume_part(
+        config: SolverConfig,
+        checkpoint: Checkpoint,
+        mut domain: Box<dyn crate::Domain>,
+    ) -> Result<Self, ConfigError> {
+        let checked = Self::checked(&config, &checkpoint);
+        let failed = crate::domain::gather_u64(&mut Some(&mut *domain), checked.is_err() as u64);
+        let mut solver = checked?;
+        if let Some(rank) = failed.iter().position(|&f| f != 0) {
+            return Err(ConfigError::OtherPart { rank });
+        }
+        let (rank, ranks) = (domain.rank(), domain.ranks());
+        let n = checkpoint.particles.len();
+        let mine: Vec<u32> = (0..n as u32)
+            .filter(|k| *k as usize % ranks == rank)
+            .collect();
+        let mut particles = checkpoint.particles;
+        particles.select(&mine);
+        let state: Vec<Vec<f32>> = checkpoint
+            .method_state
+            .iter()
+            .map(|array| {
+                let w = array.len().checked_div(n).unwrap_or(0);
+                mine.iter()
+                    .flat_map(|&k| array[k as usize * w..(k as usize + 1) * w].iter().copied())
+                    .collect()
+            })
+            .collect();
+        solver.restore_state(state, mine.len()).map_err(invalid)?;
+        let mut simulation = Self::restored(config, solver, particles, &checkpoint.last_stats);
+        simulation.steps = checkpoint.steps;
+        simulation.time = checkpoint.time;
+        simulation.speed_limit = checkpoint.speed_limit;
+        simulation.initial_energy = checkpoint.initial_energy;
+        simulation.energy_datum_offset = checkpoint.energy_datum_offset;
+        simulation.global_count = n as u64;
+        simulation.domain = Some(domain);
+        let dt = simulation.config.time_step;
+        simulation.distribute(false, dt);
+        simulation.search_neighbors();
+        Ok(simulation)
+    }
+
     /// The simulation a [`Simulation::checkpoint`] was taken of, ready to take its next step,
     /// given the same `config`: stepping it gives bit for bit what stepping the original would
     /// have. Refuses a checkpoint of another method, with inconsistent arrays, or whose ids are
     /// not a permutation of `0..n`.
     pub fn resume(config: SolverConfig, checkpoint: Checkpoint) -> Result<Self, ConfigError> {
-        validate_config(&config)?;
-        let mut solver = new_solver(&config);
+        let mut solver = Self::checked(&config, &checkpoint)?;
+        let n = checkpoint.particles.len();
+        solver
+            .restore_state(checkpoint.method_state, n)
+            .map_err(invalid)?;
+        let mut simulation =
+            Self::restored(config, solver, checkpoint.particles, &checkpoint.last_stats);
+        simulation.steps = checkpoint.steps;
+        simulation.time = checkpoint.time;
+        simulation.speed_limit = checkpoint.speed_limit;
+        simulation.initial_energy = checkpoint.initial_energy;
+        simulation.energy_datum_offset = checkpoint.energy_datum_offset;
+        // Lists for the current positions, so that `neighbors()` describes the state (the next
+        // step searches again before using them).
+        simulation.search_neighbors();
+        Ok(simulation)
+    }
+
+    /// The method for `config`, once `checkpoint` is found consistent with it.
+    fn checked(
+        config: &SolverConfig,
+        checkpoint: &Checkpoint,
+    ) -> Result<Box<dyn crate::PressureSolver>, ConfigError> {
+        validate_config(config)?;
+        let solver = new_solver(config);
         if solver.name() != checkpoint.method {
             return Err(invalid(format!(
                 "it was taken with the {} method, the configuration asks for {}",
@@ -414,7 +562,7 @@ impl Simulation {
                 solver.name()
             )));
         }
-        let p = checkpoint.particles;
+        let p = &checkpoint.particles;
         let n = p.len();
         if n == 0 {
             return Err(ConfigError::NoParticles);
@@ -446,38 +594,47 @@ impl Simulation {
                 });
             }
         }
-        solver
-            .restore_state(checkpoint.method_state, n)
+        // The state's shape, against a scratch method (the real one is restored by the caller).
+        new_solver(config)
+            .restore_state(checkpoint.method_state.clone(), n)
             .map_err(invalid)?;
+        Ok(solver)
+    }
+
+    /// A simulation of `particles` with `solver`'s restored state, at rest otherwise (the
+    /// caller sets the clock and energies).
+    fn restored(
+        config: SolverConfig,
+        solver: Box<dyn crate::PressureSolver>,
+        p: Particles,
+        last: &crate::StepStats,
+    ) -> Self {
+        let n = p.len();
         let search: Box<dyn NeighborSearch> = match config.neighbor_search {
             crate::NeighborAlgorithm::Grid => {
                 Box::new(UniformGrid::new().anchored(crate::simulation::grid_anchor(&config)))
             }
             crate::NeighborAlgorithm::AllPairs => Box::new(BruteForce),
         };
-        let mut simulation = Self {
+        Self {
             kernels: MuellerKernels::new(config.support_radius),
             solver,
             particles: p,
             search,
             neighbors: NeighborLists::new(),
-            steps: checkpoint.steps,
-            time: checkpoint.time,
-            speed_limit: checkpoint.speed_limit,
-            initial_energy: checkpoint.initial_energy,
-            energy_datum_offset: checkpoint.energy_datum_offset,
-            last: checkpoint.last_stats,
+            steps: 0,
+            time: 0.0,
+            speed_limit: 0.0,
+            initial_energy: 0.0,
+            energy_datum_offset: 0.0,
+            last: *last,
             timings: StageTimings::default(),
             order: Vec::new(),
             domain: None,
             owned: n,
             global_count: n as u64,
             config,
-        };
-        // Lists for the current positions, so that `neighbors()` describes the state (the next
-        // step searches again before using them).
-        simulation.search_neighbors();
-        Ok(simulation)
+        }
     }
 }
 

@@ -353,7 +353,7 @@ impl Simulation {
     /// Start of a step of `dt` in a distributed run: drops the ghosts, moves particles to their
     /// owners with the method's state, Z-orders the owned particles when `reorder`, and appends
     /// fresh ghosts.
-    fn distribute(&mut self, reorder: bool, dt: f32) {
+    pub(crate) fn distribute(&mut self, reorder: bool, dt: f32) {
         let Some(mut domain) = self.domain.take() else {
             return;
         };
