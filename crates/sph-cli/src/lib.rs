@@ -246,7 +246,7 @@ pub struct RunArgs {
     /// physics in the summary are byte for byte those of one rank; the summary adds `ranks`,
     /// `halo_fraction` and `communication_s`. For checking and measuring the decomposition on
     /// one machine (threads alone are faster here). Checkpoints are gathered to rank 0 (and
-    /// resume on any number of ranks). Not yet with `--mesh` or `--preview`.
+    /// resume on any number of ranks).
     #[arg(long, value_name = "N", default_value_t = 1)]
     pub ranks: usize,
 }

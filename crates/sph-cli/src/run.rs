@@ -480,14 +480,9 @@ pub(crate) fn run(args: &RunArgs) -> Result<ExitCode> {
     })
 }
 
-/// The flags that do not work on several ranks yet.
-fn refuse_unsupported_on_ranks(args: &RunArgs, how: &str) -> Result<()> {
-    for (unsupported, flag) in [(args.mesh, "--mesh"), (args.preview, "--preview")] {
-        if unsupported {
-            anyhow::bail!("{flag} does not work with {how} yet");
-        }
-    }
-    if args.simulation.threads() == 0 {
+/// `--threads` as the ranks' shared pool needs it.
+fn check_threads(threads: usize) -> Result<()> {
+    if threads == 0 {
         anyhow::bail!("--threads must be at least 1");
     }
     Ok(())
@@ -510,7 +505,7 @@ fn size_global_pool(threads: usize) -> Result<()> {
 /// `sph run --ranks N`: the fluid split over `N` in-process ranks ([`sph_distributed`]), each
 /// a plain thread whose passes run on one shared pool of `threads` workers; rank 0 writes.
 fn run_ranks(args: &RunArgs, threads: usize) -> Result<ExitCode> {
-    refuse_unsupported_on_ranks(args, "--ranks")?;
+    check_threads(threads)?;
     size_global_pool(threads)?;
     let (plan, setup, output, probes) = prepare(args, threads, true)?;
     let follower_probes = probes.as_ref().map(ProbeRecorder::follower);
@@ -618,7 +613,7 @@ fn launched_by_mpirun() -> bool {
 #[cfg(feature = "mpi")]
 fn run_mpi(args: &RunArgs, threads: usize) -> Result<ExitCode> {
     use sph_distributed::Transport;
-    refuse_unsupported_on_ranks(args, "mpirun")?;
+    check_threads(threads)?;
     if args.ranks > 1 {
         anyhow::bail!("--ranks and mpirun do not combine: mpirun's processes are the ranks");
     }
@@ -1131,9 +1126,10 @@ fn execute(
         print_profile(&summary);
     }
     // --- `--preview`: draw the last state (see render.rs) ---
-    let preview = if plan.preview && !interrupted {
+    // Every rank takes part in gathering the state; rank 0 draws it.
+    let preview_state = (plan.preview && !interrupted).then(|| simulation.gathered_snapshot());
+    let preview = if let Some(snapshot) = preview_state.filter(|_| plan.rank == 0) {
         let path = plan.out_dir.join("preview.png");
-        let snapshot = simulation.snapshot();
         let container = simulation
             .config()
             .container

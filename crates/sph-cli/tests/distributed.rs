@@ -1,7 +1,7 @@
 //! `sph run --ranks N`: the fluid split over in-process ranks (issue 16) writes, byte for byte,
 //! the frames and the physics of one process, for every method; the summary says how many
-//! ranks ran and what the decomposition cost; probes read the same; what does not work
-//! distributed yet is refused with a clear message.
+//! ranks ran and what the decomposition cost; probes, checkpoints, previews and surfaces
+//! come out the same.
 
 mod common;
 
@@ -71,31 +71,57 @@ fn ranks_write_the_frames_of_one_process_byte_for_byte() {
 }
 
 #[test]
-fn what_does_not_run_distributed_yet_is_refused() {
+fn zero_ranks_are_refused_and_previews_and_surfaces_work_on_ranks() {
     let dir = tempfile::tempdir().unwrap();
     let out = dir.path().join("out");
-    for (extra, expected) in [
-        (&["--ranks", "0"][..], "--ranks must be at least 1"),
-        (&["--ranks", "2", "--mesh"][..], "--mesh"),
-        (&["--ranks", "2", "--preview"][..], "--preview"),
-    ] {
-        let mut args = vec![
+    let o = sph(&[
+        "run",
+        "dam_break",
+        "--steps",
+        "2",
+        "--ranks",
+        "0",
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    assert_eq!(o.status.code(), Some(1));
+    assert!(
+        text(&o.stderr).contains("--ranks must be at least 1"),
+        "{}",
+        text(&o.stderr)
+    );
+    // `--preview` and `--mesh` read the gathered state: the same picture and surfaces as one
+    // process draws.
+    let mut outputs = Vec::new();
+    for ranks in ["1", "2"] {
+        let out = dir.path().join(format!("preview_{ranks}"));
+        let o = sph(&[
             "run",
             "dam_break",
+            "--spacing",
+            "0.1",
             "--steps",
-            "2",
+            "10",
+            "--every",
+            "10",
+            "--ranks",
+            ranks,
+            "--preview",
+            "--mesh",
+            "--quiet",
             "--out",
             out.to_str().unwrap(),
-        ];
-        args.extend_from_slice(extra);
-        let o = sph(&args);
-        assert_eq!(o.status.code(), Some(1), "{extra:?}");
-        assert!(
-            text(&o.stderr).contains(expected),
-            "{extra:?}: {}",
-            text(&o.stderr)
-        );
+        ]);
+        assert!(o.status.success(), "{ranks} ranks: {}", text(&o.stderr));
+        outputs.push((
+            std::fs::read(out.join("preview.png")).unwrap(),
+            files(&out.join("surface")),
+        ));
     }
+    assert!(
+        outputs[0] == outputs[1],
+        "preview.png and the surfaces on 2 ranks against 1"
+    );
 }
 
 #[test]
