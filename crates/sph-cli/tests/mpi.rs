@@ -82,3 +82,67 @@ fn mpirun_writes_the_frames_of_one_process_byte_for_byte() {
         }
     }
 }
+
+#[test]
+fn a_rank_that_dies_ends_the_run_and_leaves_a_valid_series() {
+    // Kill -9 one rank of `mpirun -np 2 sph run`: mpirun ends the job with a message naming
+    // the rank, and every frame in `series.pvd` is complete (files are written under a
+    // temporary name and renamed, the series rewritten after each frame). The message is
+    // mpirun's, not rank 0's: rank 0 is stopped by mpirun before it could say more.
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("dies");
+    let mpirun = Command::new("mpirun")
+        .args(["--oversubscribe", "-np", "2", env!("CARGO_BIN_EXE_sph")])
+        .args([
+            "run",
+            "dam_break",
+            "--duration",
+            "1000",
+            "--every",
+            "5",
+            "--threads",
+            "1",
+        ])
+        .args(["--quiet", "--out", out.to_str().unwrap()])
+        .env("OMPI_ALLOW_RUN_AS_ROOT", "1")
+        .env("OMPI_ALLOW_RUN_AS_ROOT_CONFIRM", "1")
+        .stderr(std::process::Stdio::piped())
+        .spawn()
+        .expect("mpirun runs");
+    // Killed if the test fails before the job ends, so that no rank outlives it.
+    struct Job(std::process::Child);
+    impl Drop for Job {
+        fn drop(&mut self) {
+            let _ = self.0.kill();
+        }
+    }
+    let mut mpirun = Job(mpirun);
+    let pvd = out.join("series.pvd");
+    let start = std::time::Instant::now();
+    while !sph_io::read_pvd(&pvd).is_ok_and(|s| s.len() >= 3) {
+        assert!(start.elapsed().as_secs() < 60, "no frames after 60 s");
+        std::thread::sleep(std::time::Duration::from_millis(50));
+    }
+    // The ranks are the processes whose command line starts with sph and names this output
+    // directory (mpirun's starts with mpirun).
+    let pattern = format!("^{} run .*{}", env!("CARGO_BIN_EXE_sph"), out.display());
+    let pids = Command::new("pgrep")
+        .args(["-f", "--", &pattern])
+        .output()
+        .expect("pgrep runs");
+    let pids: Vec<String> = text(&pids.stdout).lines().map(str::to_owned).collect();
+    assert!(pids.len() >= 2, "ranks: {pids:?}");
+    let victim = pids.last().unwrap();
+    Command::new("kill")
+        .args(["-9", victim])
+        .status()
+        .expect("kill runs");
+    let status = mpirun.0.wait().expect("mpirun ends");
+    let mut stderr = String::new();
+    std::io::Read::read_to_string(mpirun.0.stderr.as_mut().unwrap(), &mut stderr).unwrap();
+    assert!(!status.success(), "{stderr}");
+    assert!(stderr.contains("rank"), "mpirun names the rank: {stderr}");
+    let frames = sph_io::read_series(&pvd).expect("the series is valid");
+    assert!(frames.len() >= 3);
+    assert!(frames.iter().all(|f| f.positions.len() == 8000));
+}
