@@ -150,13 +150,12 @@ impl ProbeRecorder {
         dir: &std::path::Path,
         resume_at: Option<f64>,
     ) -> Result<Option<Self>> {
-        if setup.probes.is_empty() {
+        let Some(mut recorder) = Self::schedule_only(setup, resume_at)? else {
             return Ok(None);
-        }
-        let probes = sph_solver::probes::ProbeSet::new(&setup.config, setup.probes.clone())?;
+        };
         let path = dir.join(sph_io::PROBES_FILE_NAME);
-        let columns = probes.columns();
-        let writer = match resume_at {
+        let columns = recorder.probes.columns();
+        recorder.writer = Some(match resume_at {
             None => {
                 std::fs::create_dir_all(dir)
                     .with_context(|| format!("cannot write the probes to {}", dir.display()))?;
@@ -164,17 +163,8 @@ impl ProbeRecorder {
             }
             Some(time) => sph_io::ProbeWriter::resume(&path, &columns, time)
                 .with_context(|| format!("cannot continue the probe series {}", path.display()))?,
-        };
-        let every = setup.probe_every_s;
-        let schedule = match resume_at {
-            None => sph_solver::probes::ProbeSchedule::new(every),
-            Some(time) => sph_solver::probes::ProbeSchedule::resumed(every, time),
-        };
-        Ok(Some(Self {
-            probes,
-            writer: Some(writer),
-            schedule,
-        }))
+        });
+        Ok(Some(recorder))
     }
 
     /// `setup`'s probes and schedule without a file (none without probes), for a rank other
@@ -192,15 +182,6 @@ impl ProbeRecorder {
                 Some(time) => sph_solver::probes::ProbeSchedule::resumed(every, time),
             },
         }))
-    }
-
-    /// The same schedule without a file, for a rank other than 0.
-    fn follower(&self) -> Self {
-        Self {
-            probes: self.probes.clone(),
-            writer: None,
-            schedule: self.schedule,
-        }
     }
 
     /// Samples when the simulation has reached the next sampling time (collective in a
@@ -502,35 +483,78 @@ fn size_global_pool(threads: usize) -> Result<()> {
     Ok(())
 }
 
-/// `sph run --ranks N`: the fluid split over `N` in-process ranks ([`sph_distributed`]), each
-/// a plain thread whose passes run on one shared pool of `threads` workers; rank 0 writes.
+/// `sph run --ranks N`: the fluid split over `N` in-process ranks ([`sph_distributed`]); rank 0
+/// writes.
 fn run_ranks(args: &RunArgs, threads: usize) -> Result<ExitCode> {
     check_threads(threads)?;
-    size_global_pool(threads)?;
     let (plan, setup, output, probes) = prepare(args, threads, true)?;
-    let follower_probes = probes.as_ref().map(ProbeRecorder::follower);
-    let rank0_output = std::sync::Mutex::new(Some((output, probes)));
-    let results = sph_distributed::run_on_threads(args.ranks, |domain| -> Result<ExitCode> {
+    on_thread_ranks(
+        args.ranks,
+        threads,
+        (output, probes),
+        || ProbeRecorder::schedule_only(&setup, None),
+        |domain, output, probes| run_part(&plan, &setup, domain, output, probes),
+    )
+}
+
+/// Runs `work` on `ranks` in-process ranks, each a plain thread whose passes run on one shared
+/// pool of `threads` workers: rank 0 with `rank0`'s outputs, the others with no output and
+/// `follower_probes`' schedule. Returns rank 0's exit code, or a rank's error (they fail
+/// together, so rank 0's is as good as any).
+fn on_thread_ranks(
+    ranks: usize,
+    threads: usize,
+    rank0: (Output, Option<ProbeRecorder>),
+    follower_probes: impl Fn() -> Result<Option<ProbeRecorder>> + Sync,
+    work: impl Fn(Box<dyn sph_solver::Domain>, Output, Option<ProbeRecorder>) -> Result<ExitCode> + Sync,
+) -> Result<ExitCode> {
+    size_global_pool(threads)?;
+    let rank0 = std::sync::Mutex::new(Some(rank0));
+    let results = sph_distributed::run_on_threads(ranks, |domain| -> Result<ExitCode> {
         use sph_solver::Domain;
         let (output, probes) = if domain.rank() == 0 {
-            rank0_output
+            rank0
                 .lock()
                 .map_err(|_| anyhow::anyhow!("another rank panicked"))?
                 .take()
                 .unwrap_or((Output::None, None))
         } else {
-            (
-                Output::None,
-                follower_probes.as_ref().map(ProbeRecorder::follower),
-            )
+            (Output::None, follower_probes()?)
         };
-        run_part(&plan, &setup, Box::new(domain), output, probes)
+        work(Box::new(domain), output, probes)
     });
     let mut results = results.into_iter();
     let first = results.next().unwrap_or(Ok(ExitCode::FAILURE));
-    // Any rank's error is reported (they fail together, so rank 0's is as good as any).
     results.try_for_each(|r| r.map(|_| ()))?;
     first
+}
+
+/// This process as one MPI rank (under `mpirun`): MPI started, `set_up(rank)` run on every
+/// rank, and every rank agreed that it succeeded before the simulation's first collective.
+#[cfg(feature = "mpi")]
+fn on_mpi_rank<T>(
+    threads: usize,
+    ranks_flag: usize,
+    set_up: impl FnOnce(usize) -> Result<T>,
+) -> Result<(Box<dyn sph_solver::Domain>, T)> {
+    use sph_distributed::Transport;
+    check_threads(threads)?;
+    if ranks_flag > 1 {
+        anyhow::bail!("--ranks and mpirun do not combine: mpirun's processes are the ranks");
+    }
+    size_global_pool(threads)?;
+    let mut transport = sph_distributed::MpiTransport::initialize()
+        .map_err(|e| anyhow::anyhow!("cannot start MPI: {e}"))?;
+    let prepared = set_up(transport.rank());
+    let failed = transport.all_gather(vec![prepared.is_err() as u8]);
+    let prepared = prepared?;
+    if let Some(other) = failed.iter().position(|f| f.first() == Some(&1)) {
+        anyhow::bail!("rank {other} could not set the run up (it says why)");
+    }
+    Ok((
+        Box::new(sph_distributed::SlabDomain::new(transport)),
+        prepared,
+    ))
 }
 
 /// One rank's share of `setup` (every `ranks`-th particle; the first step moves each to its
@@ -608,27 +632,13 @@ fn launched_by_mpirun() -> bool {
 }
 
 /// `mpirun -np N sph run …`: this process is one rank of `N`; rank 0 writes. The set-up is
-/// built on every rank (each reads the scene), and every rank agrees that it succeeded before
-/// the first collective of the simulation.
+/// built on every rank (each reads the scene).
 #[cfg(feature = "mpi")]
 fn run_mpi(args: &RunArgs, threads: usize) -> Result<ExitCode> {
-    use sph_distributed::Transport;
-    check_threads(threads)?;
-    if args.ranks > 1 {
-        anyhow::bail!("--ranks and mpirun do not combine: mpirun's processes are the ranks");
-    }
-    size_global_pool(threads)?;
-    let mut transport = sph_distributed::MpiTransport::initialize()
-        .map_err(|e| anyhow::anyhow!("cannot start MPI: {e}"))?;
-    let rank = transport.rank();
-    let prepared = prepare(args, threads, rank == 0);
-    let failed = transport.all_gather(vec![prepared.is_err() as u8]);
-    let (plan, setup, output, probes) = prepared?;
-    if let Some(other) = failed.iter().position(|f| f.first() == Some(&1)) {
-        anyhow::bail!("rank {other} could not set the run up (it says why)");
-    }
-    let domain = sph_distributed::SlabDomain::new(transport);
-    run_part(&plan, &setup, Box::new(domain), output, probes)
+    let (domain, (plan, setup, output, probes)) = on_mpi_rank(threads, args.ranks, |rank| {
+        prepare(args, threads, rank == 0)
+    })?;
+    run_part(&plan, &setup, domain, output, probes)
 }
 
 /// The plan, the set-up, the output and the probe recorder of `sph run`, with every argument
@@ -835,38 +845,43 @@ fn resume_ranks(
     frames: usize,
     ranks: usize,
 ) -> Result<ExitCode> {
-    size_global_pool(plan.threads)?;
     let setup = plan
         .build()
         .context("the scene stored in the checkpoint no longer builds")?;
     let time = checkpoint.time;
-    let rank0 = std::sync::Mutex::new(Some(resume_outputs(plan, &setup, frames, time)?));
-    let results = sph_distributed::run_on_threads(ranks, |domain| -> Result<ExitCode> {
-        use sph_solver::Domain;
-        let rank = domain.rank();
-        let (output, probes) = if rank == 0 {
-            rank0
-                .lock()
-                .map_err(|_| anyhow::anyhow!("another rank panicked"))?
-                .take()
-                .unwrap_or((Output::None, None))
-        } else {
-            (
-                Output::None,
-                ProbeRecorder::schedule_only(&setup, Some(time))?,
+    on_thread_ranks(
+        ranks,
+        plan.threads,
+        resume_outputs(plan, &setup, frames, time)?,
+        || ProbeRecorder::schedule_only(&setup, Some(time)),
+        |domain, output, probes| {
+            resume_part(
+                plan,
+                &setup,
+                checkpoint.clone(),
+                domain,
+                output,
+                probes,
+                totals,
             )
-        };
-        let simulation =
-            Simulation::resume_part(setup.config.clone(), checkpoint.clone(), Box::new(domain))
-                .with_context(|| {
-                    format!("cannot resume from {}", plan.checkpoint_path().display())
-                })?;
-        execute_rank(plan, rank, &setup, simulation, output, probes, totals)
-    });
-    let mut results = results.into_iter();
-    let first = results.next().unwrap_or(Ok(ExitCode::FAILURE));
-    results.try_for_each(|r| r.map(|_| ()))?;
-    first
+        },
+    )
+}
+
+/// One rank's share of a resumed run, run to the end.
+fn resume_part(
+    plan: &Plan,
+    setup: &sph_scenes::Setup,
+    checkpoint: sph_solver::Checkpoint,
+    domain: Box<dyn sph_solver::Domain>,
+    output: Output,
+    probes: Option<ProbeRecorder>,
+    totals: Totals,
+) -> Result<ExitCode> {
+    let rank = domain.rank();
+    let simulation = Simulation::resume_part(setup.config.clone(), checkpoint, domain)
+        .with_context(|| format!("cannot resume from {}", plan.checkpoint_path().display()))?;
+    execute_rank(plan, rank, setup, simulation, output, probes, totals)
 }
 
 /// `mpirun -np N sph resume DIR`: this process is one rank of the resumed run.
@@ -878,38 +893,22 @@ fn resume_mpi(
     frames: usize,
     ranks: usize,
 ) -> Result<ExitCode> {
-    use sph_distributed::Transport;
-    if ranks > 1 {
-        anyhow::bail!("--ranks and mpirun do not combine: mpirun's processes are the ranks");
-    }
-    size_global_pool(plan.threads)?;
-    let mut transport = sph_distributed::MpiTransport::initialize()
-        .map_err(|e| anyhow::anyhow!("cannot start MPI: {e}"))?;
-    let rank = transport.rank();
     let time = checkpoint.time;
-    let prepared = plan
-        .build()
-        .context("the scene stored in the checkpoint no longer builds")
-        .and_then(|setup| {
-            let outputs = if rank == 0 {
-                resume_outputs(plan, &setup, frames, time)?
-            } else {
-                (
-                    Output::None,
-                    ProbeRecorder::schedule_only(&setup, Some(time))?,
-                )
-            };
-            Ok((setup, outputs))
-        });
-    let failed = transport.all_gather(vec![prepared.is_err() as u8]);
-    let (setup, (output, probes)) = prepared?;
-    if let Some(other) = failed.iter().position(|f| f.first() == Some(&1)) {
-        anyhow::bail!("rank {other} could not set the run up (it says why)");
-    }
-    let domain = sph_distributed::SlabDomain::new(transport);
-    let simulation = Simulation::resume_part(setup.config.clone(), checkpoint, Box::new(domain))
-        .with_context(|| format!("cannot resume from {}", plan.checkpoint_path().display()))?;
-    execute_rank(plan, rank, &setup, simulation, output, probes, totals)
+    let (domain, (setup, (output, probes))) = on_mpi_rank(plan.threads, ranks, |rank| {
+        let setup = plan
+            .build()
+            .context("the scene stored in the checkpoint no longer builds")?;
+        let outputs = if rank == 0 {
+            resume_outputs(plan, &setup, frames, time)?
+        } else {
+            (
+                Output::None,
+                ProbeRecorder::schedule_only(&setup, Some(time))?,
+            )
+        };
+        Ok((setup, outputs))
+    })?;
+    resume_part(plan, &setup, checkpoint, domain, output, probes, totals)
 }
 
 /// `0.008f32` as `0.008f64`: the decimal the user wrote.

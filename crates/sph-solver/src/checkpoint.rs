@@ -487,12 +487,8 @@ impl Simulation {
         checkpoint: Checkpoint,
         mut domain: Box<dyn crate::Domain>,
     ) -> Result<Self, ConfigError> {
-        let checked = Self::checked(&config, &checkpoint);
-        let failed = crate::domain::gather_u64(&mut Some(&mut *domain), checked.is_err() as u64);
-        let mut solver = checked?;
-        if let Some(rank) = failed.iter().position(|&f| f != 0) {
-            return Err(ConfigError::OtherPart { rank });
-        }
+        let mut solver =
+            crate::domain::agree(&mut Some(&mut *domain), Self::checked(&config, &checkpoint))?;
         let (rank, ranks) = (domain.rank(), domain.ranks());
         let n = checkpoint.particles.len();
         let mine: Vec<u32> = (0..n as u32)

@@ -14,7 +14,7 @@
 //! partial results. A run on any number of processes is bit-identical to one process.
 
 use crate::passes::FixedSum;
-use crate::{BlowUpCause, Particles};
+use crate::{BlowUpCause, ConfigError, Particles};
 use glam::Vec3;
 
 /// A per-particle field that [`Domain::refresh`] copies from owners to ghosts.
@@ -73,6 +73,25 @@ pub struct Communication {
     pub rebalances: u64,
 }
 
+/// `local`, once every process has learnt whether every other's is `Ok` (collective): a
+/// process that returned an error alone would leave the others waiting for it in their next
+/// collective. A process whose own part is fine but another's is not gets
+/// [`ConfigError::OtherPart`] naming the first such rank.
+pub(crate) fn agree<T>(
+    domain: &mut Option<&mut dyn Domain>,
+    local: Result<T, ConfigError>,
+) -> Result<T, ConfigError> {
+    if domain.is_none() {
+        return local;
+    }
+    let failed = gather_u64(domain, local.is_err() as u64);
+    let value = local?;
+    match failed.iter().position(|&f| f != 0) {
+        Some(rank) => Err(ConfigError::OtherPart { rank }),
+        None => Ok(value),
+    }
+}
+
 /// Refreshes ghosts' entries of `field` when there is a domain (a no-op in one process).
 pub(crate) fn refresh(domain: &mut Option<&mut dyn Domain>, field: Field<'_>) {
     if let Some(domain) = domain {
@@ -110,7 +129,8 @@ pub(crate) fn owned_sum(
     (sums[0].value(), sums[1].value())
 }
 
-/// [`crate::passes::mean_compression`] of the owned particles' `densities`, over every process.
+/// Mean relative compression `Σ max(ρ_i − ρ0, 0) / (n ρ0)` of the owned particles'
+/// `densities` over every process (the convergence measure of the iterative solvers).
 pub(crate) fn mean_compression(
     domain: &mut Option<&mut dyn Domain>,
     densities: &[f32],

@@ -346,18 +346,9 @@ where
     })
 }
 
-/// Kinetic energy, potential energy and momentum of particles of equal `mass`.
-pub fn energy_and_momentum(
-    positions: &[Vec3],
-    velocities: &[Vec3],
-    mass: f32,
-    gravity: Vec3,
-) -> (f64, f64, DVec3) {
-    EnergySums::of(positions, velocities, gravity).finish(mass)
-}
-
-/// The sums behind [`energy_and_momentum`], exact ([`FixedSum`]) so that the partial sums of
-/// several parts of a fluid add up to the same bits as one sum over all of it.
+/// Kinetic energy, potential energy and momentum of particles of equal mass as exact sums
+/// ([`FixedSum`]), so that the partial sums of several parts of a fluid add up to the same bits
+/// as one sum over all of it.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
 pub struct EnergySums {
     /// `Σ |v|²`, `Σ −g·x`, `Σ v` (x, y, z).
@@ -388,23 +379,6 @@ impl EnergySums {
         let m = mass as f64;
         (0.5 * m * speed2, m * height, m * DVec3::new(px, py, pz))
     }
-}
-
-/// Mean and max relative compression `max(ρ − ρ0, 0)/ρ0`.
-pub fn density_errors(densities: &[f32], rest_density: f32) -> (f32, f32) {
-    if densities.is_empty() {
-        return (0.0, 0.0);
-    }
-    let inv = 1.0 / rest_density;
-    let [sum] = fixed_sums(densities.len(), |i| {
-        [((densities[i] - rest_density).max(0.0) * inv) as f64]
-    });
-    let sum = sum.value();
-    let max = densities
-        .par_iter()
-        .map(|&d| (d - rest_density).max(0.0) * inv)
-        .reduce(|| 0.0, f32::max);
-    ((sum / densities.len() as f64) as f32, max)
 }
 
 /// Viscosity (Müller et al. 2003, eq. 14, as in [`wcsph_accelerations`]) plus gravity: the
@@ -543,19 +517,6 @@ pub fn pressure_accelerations<K: Kernel>(
             }
             *acceleration = -sum * mass;
         });
-}
-
-/// Mean relative compression `Σ max(ρ_i − ρ0, 0) / (n ρ0)` (the convergence measure of the
-/// iterative solvers), summed deterministically.
-pub fn mean_compression(densities: &[f32], rest_density: f32) -> f32 {
-    if densities.is_empty() {
-        return 0.0;
-    }
-    let [sum] = fixed_sums(densities.len(), |i| {
-        [(densities[i] - rest_density).max(0.0) as f64]
-    });
-    let sum = sum.value();
-    (sum / (densities.len() as f64 * rest_density as f64)) as f32
 }
 
 /// Adds the walls' density `ρ_b(x_i)` to every particle's density and keeps the walls'

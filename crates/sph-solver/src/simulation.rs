@@ -232,23 +232,8 @@ impl Simulation {
         ids: Vec<u32>,
         positions: Vec<Vec3>,
         velocities: Vec<Vec3>,
-        mut domain: Box<dyn Domain>,
+        domain: Box<dyn Domain>,
     ) -> Result<Self, ConfigError> {
-        let local = if ids.len() != positions.len() {
-            Err(ConfigError::LengthMismatch {
-                positions: positions.len(),
-                velocities: ids.len(),
-            })
-        } else {
-            Ok(())
-        };
-        // Agree before any other collective: a process that returned alone would leave the
-        // others waiting for it.
-        let failed = domain::gather_u64(&mut Some(&mut *domain), local.is_err() as u64);
-        local?;
-        if let Some(rank) = failed.iter().position(|&f| f != 0) {
-            return Err(ConfigError::OtherPart { rank });
-        }
         Self::build(config, ids, positions, velocities, Some(domain))
     }
 
@@ -259,19 +244,10 @@ impl Simulation {
         velocities: Vec<Vec3>,
         mut domain: Option<Box<dyn Domain>>,
     ) -> Result<Self, ConfigError> {
-        let local = validate_particles(&config, &ids, &positions, &velocities);
-        if domain.is_some() {
-            let failed = domain::gather_u64(
-                &mut domain.as_mut().map(|d| &mut **d as &mut dyn Domain),
-                local.is_err() as u64,
-            );
-            local?;
-            if let Some(rank) = failed.iter().position(|&f| f != 0) {
-                return Err(ConfigError::OtherPart { rank });
-            }
-        } else {
-            local?;
-        }
+        domain::agree(
+            &mut domain.as_mut().map(|d| &mut **d as &mut dyn Domain),
+            validate_particles(&config, &ids, &positions, &velocities),
+        )?;
         let global_count: u64 = domain::gather_u64(
             &mut domain.as_mut().map(|d| &mut **d as &mut dyn Domain),
             positions.len() as u64,
@@ -779,11 +755,13 @@ fn validate_particles(
     velocities: &[Vec3],
 ) -> Result<(), ConfigError> {
     validate_config(config)?;
-    if positions.len() != velocities.len() {
-        return Err(ConfigError::LengthMismatch {
-            positions: positions.len(),
-            velocities: velocities.len(),
-        });
+    for len in [velocities.len(), ids.len()] {
+        if positions.len() != len {
+            return Err(ConfigError::LengthMismatch {
+                positions: positions.len(),
+                velocities: len,
+            });
+        }
     }
     for ((&id, p), v) in ids.iter().zip(positions).zip(velocities) {
         let index = id as usize;
