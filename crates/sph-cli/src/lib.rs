@@ -230,6 +230,12 @@ pub struct RunArgs {
     /// defaults) into DIR/surface: `surface_NNNNNN.vtu` and `surface.pvd`.
     #[arg(long)]
     pub mesh: bool,
+    /// Write each frame in pieces, for distributed runs too big to gather on one rank: every
+    /// rank writes its own particles (in id order) to `frame_NNNNNN/piece_RRRR.vtu`, and rank
+    /// 0 writes `frame_NNNNNN.pvtu` naming the pieces, which `series.pvd` lists (ParaView and
+    /// VTK read it as one grid). VTK only; does not combine with `--mesh`.
+    #[arg(long)]
+    pub pieces: bool,
     /// Write `checkpoint.bin` into the output directory every K steps and after the last step
     /// (atomically: an old checkpoint stays intact until the new one is complete), so that
     /// `sph resume DIR` can continue the run bit for bit after it was stopped or killed.

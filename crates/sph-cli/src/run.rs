@@ -95,13 +95,95 @@ pub struct RunSummary {
 }
 
 enum Output {
+    /// No frames here: `--format none`, or a rank other than 0 of a gathered series (it takes
+    /// part in gathering each frame).
     None,
-    /// The frames, and with `--mesh` their surfaces.
+    /// The frames gathered on rank 0, and with `--mesh` their surfaces.
     Series(SeriesWriter, Option<crate::mesh::SurfaceSeries>),
+    /// `--pieces`, on every rank: its own particles as piece `rank` of frame `next`; on rank
+    /// 0 also the `.pvtu` and the series (`series`).
+    Pieces {
+        dir: PathBuf,
+        next: usize,
+        series: Option<SeriesWriter>,
+    },
 }
 
 impl Output {
-    fn write(&mut self, snapshot: &Snapshot) -> Result<()> {
+    /// Writes the simulation's current state as the next frame (collective in a distributed
+    /// run: the ranks gather the state, or each writes its piece and they agree it is there).
+    fn write(&mut self, simulation: &mut Simulation) -> Result<()> {
+        let Output::Pieces { dir, next, series } = self else {
+            let snapshot = simulation.gathered_snapshot();
+            return self.write_gathered(&snapshot);
+        };
+        let (_, mine) = simulation.owned_snapshot();
+        let written = sph_io::write_piece(
+            &*dir,
+            *next,
+            simulation.domain_mut().map_or(0, |d| d.rank()),
+            &Frame {
+                time: mine.time,
+                positions: &mine.positions,
+                velocities: &mine.velocities,
+                densities: &mine.densities,
+                pressures: &mine.pressures,
+            },
+        );
+        let ranks = match simulation.domain_mut() {
+            None => 1,
+            Some(domain) => {
+                let failed = domain.all_gather(vec![written.is_err() as u8]);
+                written.as_ref().map_err(|e| anyhow::anyhow!("{e}"))?;
+                if let Some(rank) = failed.iter().position(|f| f.first() == Some(&1)) {
+                    anyhow::bail!("rank {rank} could not write its piece of frame {next}");
+                }
+                failed.len()
+            }
+        };
+        written?;
+        if let Some(series) = series {
+            series.write_pieces(mine.time, ranks)?;
+        }
+        *next += 1;
+        Ok(())
+    }
+
+    /// The frames written so far.
+    fn frames(&self) -> usize {
+        match self {
+            Output::None => 0,
+            Output::Series(writer, _) => writer.frames_written(),
+            Output::Pieces { next, .. } => *next,
+        }
+    }
+
+    /// `--pieces` on a rank other than 0, from frame `frames` on (`Output::None` without).
+    fn follower(plan: &Plan, frames: usize) -> Self {
+        if plan.pieces {
+            Output::Pieces {
+                dir: plan.out_dir.clone(),
+                next: frames,
+                series: None,
+            }
+        } else {
+            Output::None
+        }
+    }
+
+    /// On rank 0: `--pieces` turns the series into one written in pieces.
+    fn in_pieces(self, pieces: bool) -> Self {
+        match self {
+            Output::Series(writer, None) if pieces => Output::Pieces {
+                dir: writer.dir().to_path_buf(),
+                next: writer.frames_written(),
+                series: Some(writer),
+            },
+            other => other,
+        }
+    }
+
+    fn write_gathered(&mut self, snapshot: &Snapshot) -> Result<()> {
         if let Output::Series(writer, surfaces) = self {
             writer.write_frame(&Frame {
                 time: snapshot.time,
@@ -247,6 +329,8 @@ struct Plan {
     quiet: bool,
     preview: bool,
     mesh: bool,
+    /// `--pieces`: each rank writes its own part of every frame.
+    pieces: bool,
     /// This process's rank (0 in one process); only rank 0 prints and writes.
     rank: usize,
 }
@@ -298,6 +382,7 @@ impl Plan {
             ("profile", self.profile.to_string()),
             ("preview", self.preview.to_string()),
             ("mesh", self.mesh.to_string()),
+            ("pieces", self.pieces.to_string()),
             ("frames_written", frames.to_string()),
             ("error_sum", totals.error_sum.to_string()),
             ("error_max", totals.error_max.to_string()),
@@ -365,6 +450,7 @@ impl Plan {
             preview: parse("preview", get("preview")?)?,
             // Checkpoints written before `--mesh` existed have no entry.
             mesh: checkpoint.metadata("mesh").is_some_and(|v| v == "true"),
+            pieces: checkpoint.metadata("pieces").is_some_and(|v| v == "true"),
             // Any number of ranks resumes a checkpoint (`sph resume --ranks`, mpirun).
             rank: 0,
         };
@@ -492,20 +578,25 @@ fn run_ranks(args: &RunArgs, threads: usize) -> Result<ExitCode> {
         args.ranks,
         threads,
         (output, probes),
-        || ProbeRecorder::schedule_only(&setup, None),
+        || {
+            Ok((
+                Output::follower(&plan, 0),
+                ProbeRecorder::schedule_only(&setup, None)?,
+            ))
+        },
         |domain, output, probes| run_part(&plan, &setup, domain, output, probes),
     )
 }
 
 /// Runs `work` on `ranks` in-process ranks, each a plain thread whose passes run on one shared
-/// pool of `threads` workers: rank 0 with `rank0`'s outputs, the others with no output and
-/// `follower_probes`' schedule. Returns rank 0's exit code, or a rank's error (they fail
+/// pool of `threads` workers: rank 0 with `rank0`'s outputs, the others with `followers`'
+/// (pieces of the frames, the probes' schedule). Returns rank 0's exit code, or a rank's error (they fail
 /// together, so rank 0's is as good as any).
 fn on_thread_ranks(
     ranks: usize,
     threads: usize,
     rank0: (Output, Option<ProbeRecorder>),
-    follower_probes: impl Fn() -> Result<Option<ProbeRecorder>> + Sync,
+    followers: impl Fn() -> Result<(Output, Option<ProbeRecorder>)> + Sync,
     work: impl Fn(Box<dyn sph_solver::Domain>, Output, Option<ProbeRecorder>) -> Result<ExitCode> + Sync,
 ) -> Result<ExitCode> {
     size_global_pool(threads)?;
@@ -519,7 +610,7 @@ fn on_thread_ranks(
                 .take()
                 .unwrap_or((Output::None, None))
         } else {
-            (Output::None, follower_probes()?)
+            followers()?
         };
         work(Box::new(domain), output, probes)
     });
@@ -673,6 +764,7 @@ fn prepare(
         quiet: args.quiet,
         preview: args.preview,
         mesh: args.mesh,
+        pieces: args.pieces,
         rank: 0,
     };
     let setup = plan.build()?;
@@ -693,9 +785,18 @@ fn prepare(
         .out
         .clone()
         .unwrap_or_else(|| PathBuf::from("out").join(&setup.name));
+    if plan.pieces && plan.format != OutputFormat::Vtk {
+        anyhow::bail!("--pieces writes VTK pieces: it needs --format vtk");
+    }
+    if plan.pieces && plan.mesh {
+        anyhow::bail!(
+            "--mesh meshes the gathered frames: it does not combine with --pieces (run \
+             `sph mesh` on a gathered series)"
+        );
+    }
     if !writes {
         let probes = ProbeRecorder::schedule_only(&setup, None)?;
-        return Ok((plan, setup, Output::None, probes));
+        return Ok((plan.clone(), setup, Output::follower(&plan, 0), probes));
     }
     // The output directory is checked before the (possibly long) set-up and the first step.
     let output = match plan.format {
@@ -703,14 +804,20 @@ fn prepare(
         OutputFormat::Vtk => Output::Series(create_series(&plan.out_dir, Format::Vtk)?, None),
         OutputFormat::Csv => Output::Series(create_series(&plan.out_dir, Format::Csv)?, None),
     }
-    .with_surfaces(plan.mesh, setup.spacing)?;
+    .with_surfaces(plan.mesh, setup.spacing)?
+    .in_pieces(plan.pieces);
     if plan.mesh && plan.format == OutputFormat::None {
         anyhow::bail!("--mesh meshes the frames written: it needs --format vtk or csv");
     }
     if plan.format == OutputFormat::None && plan.checkpoint_every.is_some() {
         create_series(&plan.out_dir, Format::Csv)?; // only to check the directory for checkpoints
     }
-    if let Output::Series(writer, _) = &output {
+    if let Output::Series(writer, _)
+    | Output::Pieces {
+        series: Some(writer),
+        ..
+    } = &output
+    {
         write_boundary(&setup.config, writer)?;
     }
     let probes = ProbeRecorder::open(&setup, &plan.out_dir, None)?;
@@ -831,7 +938,8 @@ fn resume_outputs(
             )
         }
     }
-    .with_surfaces(plan.mesh, setup.spacing)?;
+    .with_surfaces(plan.mesh, setup.spacing)?
+    .in_pieces(plan.pieces);
     let probes = ProbeRecorder::open(setup, &plan.out_dir, Some(time))?;
     Ok((output, probes))
 }
@@ -853,7 +961,12 @@ fn resume_ranks(
         ranks,
         plan.threads,
         resume_outputs(plan, &setup, frames, time)?,
-        || ProbeRecorder::schedule_only(&setup, Some(time)),
+        || {
+            Ok((
+                Output::follower(plan, frames),
+                ProbeRecorder::schedule_only(&setup, Some(time))?,
+            ))
+        },
         |domain, output, probes| {
             resume_part(
                 plan,
@@ -902,7 +1015,7 @@ fn resume_mpi(
             resume_outputs(plan, &setup, frames, time)?
         } else {
             (
-                Output::None,
+                Output::follower(plan, frames),
                 ProbeRecorder::schedule_only(&setup, Some(time))?,
             )
         };
@@ -966,17 +1079,13 @@ fn execute(
             })
             .with_context(|| format!("cannot write the checkpoint {}", path.display()))
     };
-    let frames = |output: &Output| match output {
-        Output::None => 0,
-        Output::Series(w, _) => w.frames_written(),
-    };
     // The steps whose state is on disk as a frame and as a checkpoint (a resumed run's
     // starting state is its checkpoint).
     let mut framed = Some(first);
     let mut checkpointed = (first > 0).then_some(first);
     if first == 0 {
         let write_start = Instant::now();
-        output.write(&simulation.gathered_snapshot())?;
+        output.write(&mut simulation)?;
         totals.output_seconds += write_start.elapsed().as_secs_f64();
     }
     let mut blow_up = None;
@@ -1000,7 +1109,7 @@ fn execute(
                 }
                 if step % every == 0 || step == steps {
                     let write_start = Instant::now();
-                    output.write(&simulation.gathered_snapshot())?;
+                    output.write(&mut simulation)?;
                     totals.output_seconds += write_start.elapsed().as_secs_f64();
                     framed = Some(step);
                 }
@@ -1009,7 +1118,7 @@ fn execute(
                     .is_some_and(|k| step % k == 0 || step == steps)
                 {
                     let write_start = Instant::now();
-                    write_checkpoint(&mut simulation, &totals, frames(&output))?;
+                    write_checkpoint(&mut simulation, &totals, output.frames())?;
                     totals.output_seconds += write_start.elapsed().as_secs_f64();
                     checkpointed = Some(step);
                 }
@@ -1033,10 +1142,10 @@ fn execute(
         // Stopped after a step: its state is the last frame and the checkpoint to resume from.
         let now = Some(simulation.steps());
         if framed != now {
-            output.write(&simulation.gathered_snapshot())?;
+            output.write(&mut simulation)?;
         }
         if checkpointed != now && plan.checkpoints_on_interrupt() {
-            write_checkpoint(&mut simulation, &totals, frames(&output))?;
+            write_checkpoint(&mut simulation, &totals, output.frames())?;
         }
     }
     progress.finish_and_clear();
@@ -1090,10 +1199,11 @@ fn execute(
             0.0
         },
         max_speed: totals.max_speed,
-        frames_written: frames(&output),
+        frames_written: output.frames(),
         output_dir: match &output {
             Output::None => None,
             Output::Series(w, _) => Some(w.dir().display().to_string()),
+            Output::Pieces { dir, .. } => Some(dir.display().to_string()),
         },
         probes_file: probes
             .as_ref()

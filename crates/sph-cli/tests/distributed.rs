@@ -222,3 +222,115 @@ fn checkpoints_gather_to_rank_0_and_resume_on_any_number_of_ranks_bit_for_bit() 
         );
     }
 }
+
+/// Every frame of the series in `dir` (`.vtu` or `.pvtu` in pieces) as its time and its rows
+/// (position, velocity, density, pressure as bits), sorted: pieces hold each rank's particles.
+fn frame_rows(dir: &Path) -> Vec<(u64, Vec<[u32; 8]>)> {
+    sph_io::read_series(dir.join("series.pvd"))
+        .unwrap()
+        .into_iter()
+        .map(|f| {
+            let mut rows: Vec<[u32; 8]> = (0..f.len())
+                .map(|i| {
+                    let (p, v) = (f.positions[i], f.velocities[i]);
+                    [p.x, p.y, p.z, v.x, v.y, v.z, f.densities[i], f.pressures[i]].map(f32::to_bits)
+                })
+                .collect();
+            rows.sort_unstable();
+            (f.time.to_bits(), rows)
+        })
+        .collect()
+}
+
+#[test]
+fn pieces_hold_every_particle_of_one_process_once_and_resume_on_other_rank_counts() {
+    let dir = tempfile::tempdir().unwrap();
+    let one = run(dir.path(), "one", &["--method", "pcisph"]);
+    let reference = frame_rows(&dir.path().join("one"));
+    assert_eq!(reference.len(), 5);
+    for ranks in ["1", "3"] {
+        let name = format!("pieces_{ranks}");
+        let split = run(
+            dir.path(),
+            &name,
+            &["--method", "pcisph", "--ranks", ranks, "--pieces"],
+        );
+        let out = dir.path().join(&name);
+        assert_eq!(split["frames_written"], one["frames_written"]);
+        assert!(
+            frame_rows(&out) == reference,
+            "{ranks} ranks: other particles"
+        );
+        let pvtu = std::fs::read_to_string(out.join("frame_000004.pvtu")).unwrap();
+        assert_eq!(pvtu.matches("<Piece ").count().to_string(), ranks);
+        for r in 0..ranks.parse().unwrap() {
+            assert!(out.join(sph_io::piece_name(4, r)).is_file(), "piece {r}");
+        }
+        // Each piece holds its rank's particles only: no piece is the whole fluid.
+        if ranks == "3" {
+            let piece = sph_io::read_vtu(out.join(sph_io::piece_name(4, 1))).unwrap();
+            assert!(piece.len() < reference[4].1.len() / 2, "{}", piece.len());
+        }
+    }
+
+    // Stopped at step 20 on 2 ranks with a checkpoint, resumed on 3: the same frames.
+    let out = dir.path().join("resumed");
+    let stopped = [
+        "run",
+        "dam_break",
+        "--spacing",
+        "0.1",
+        "--method",
+        "pcisph",
+        "--steps",
+        "20",
+        "--every",
+        "10",
+        "--checkpoint-every",
+        "20",
+        "--ranks",
+        "2",
+        "--pieces",
+        "--quiet",
+        "--out",
+        out.to_str().unwrap(),
+    ];
+    let o = sph(&stopped);
+    assert!(o.status.success(), "{}", text(&o.stderr));
+    let o = sph(&[
+        "resume",
+        out.to_str().unwrap(),
+        "--steps",
+        "40",
+        "--ranks",
+        "3",
+        "--quiet",
+    ]);
+    assert!(o.status.success(), "{}", text(&o.stderr));
+    assert!(
+        frame_rows(&out) == reference,
+        "resumed in pieces: other particles"
+    );
+    let pvtu = std::fs::read_to_string(out.join("frame_000004.pvtu")).unwrap();
+    assert_eq!(pvtu.matches("<Piece ").count(), 3, "resumed on 3 ranks");
+
+    for (flags, says) in [
+        (&["--format", "csv"][..], "--pieces writes VTK pieces"),
+        (&["--mesh"][..], "does not combine with --pieces"),
+    ] {
+        let mut args = vec![
+            "run",
+            "dam_break",
+            "--steps",
+            "2",
+            "--pieces",
+            "--quiet",
+            "--out",
+            out.to_str().unwrap(),
+        ];
+        args.extend_from_slice(flags);
+        let o = sph(&args);
+        assert_eq!(o.status.code(), Some(1), "{flags:?}");
+        assert!(text(&o.stderr).contains(says), "{}", text(&o.stderr));
+    }
+}

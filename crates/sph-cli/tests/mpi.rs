@@ -12,8 +12,17 @@ use std::path::Path;
 use std::process::Command;
 
 fn run(dir: &Path, processes: usize, method: &str) -> (Vec<(String, Vec<u8>)>, serde_json::Value) {
-    let out = dir.join(format!("{method}_{processes}"));
-    let summary = dir.join(format!("{method}_{processes}.json"));
+    run_with(dir, processes, method, &[])
+}
+
+fn run_with(
+    dir: &Path,
+    processes: usize,
+    method: &str,
+    extra: &[&str],
+) -> (Vec<(String, Vec<u8>)>, serde_json::Value) {
+    let out = dir.join(format!("{method}_{processes}{}", extra.concat()));
+    let summary = dir.join(format!("{method}_{processes}{}.json", extra.concat()));
     let sph = env!("CARGO_BIN_EXE_sph");
     let args = [
         "run",
@@ -43,6 +52,7 @@ fn run(dir: &Path, processes: usize, method: &str) -> (Vec<(String, Vec<u8>)>, s
     };
     let o = command
         .args(args)
+        .args(extra)
         .current_dir(env!("CARGO_MANIFEST_DIR"))
         .env("OMPI_ALLOW_RUN_AS_ROOT", "1")
         .env("OMPI_ALLOW_RUN_AS_ROOT_CONFIRM", "1")
@@ -81,6 +91,41 @@ fn mpirun_writes_the_frames_of_one_process_byte_for_byte() {
             }
         }
     }
+}
+
+#[test]
+fn mpirun_writes_pieces_that_hold_the_particles_of_one_process() {
+    let dir = tempfile::tempdir().unwrap();
+    let rows = |out: &str| -> Vec<Vec<[u32; 8]>> {
+        sph_io::read_series(dir.path().join(out).join("series.pvd"))
+            .unwrap()
+            .into_iter()
+            .map(|f| {
+                let mut rows: Vec<[u32; 8]> = (0..f.len())
+                    .map(|i| {
+                        let (p, v) = (f.positions[i], f.velocities[i]);
+                        [p.x, p.y, p.z, v.x, v.y, v.z, f.densities[i], f.pressures[i]]
+                            .map(f32::to_bits)
+                    })
+                    .collect();
+                rows.sort_unstable();
+                rows
+            })
+            .collect()
+    };
+    run(dir.path(), 1, "dfsph");
+    let (files, summary) = run_with(dir.path(), 3, "dfsph", &["--pieces"]);
+    assert_eq!(summary["ranks"], 3);
+    assert_eq!(
+        files
+            .iter()
+            .filter(|(name, _)| name.ends_with(".pvtu"))
+            .count(),
+        4
+    );
+    let pieces = dir.path().join("dfsph_3--pieces");
+    assert!(pieces.join(sph_io::piece_name(3, 2)).is_file());
+    assert!(rows("dfsph_3--pieces") == rows("dfsph_1"));
 }
 
 #[test]

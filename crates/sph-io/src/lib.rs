@@ -16,6 +16,9 @@
 //! frame, even if the process is killed mid-write. [`read_vtu`], [`read_csv`], [`read_pvd`] and
 //! [`read_series`] read the files back.
 //!
+//! - **Pieces** ([`write_piece`], [`SeriesWriter::write_pieces`], [`read_pvtu`]): a frame of a
+//!   distributed run as one `.vtu` per process and a `.pvtu` naming them.
+//!
 //! - **Probes** ([`ProbeWriter`]): one `probes.csv` time series of gauges and sensors, `t_s` then
 //!   one column per probe value, appended row by row as a run goes; [`read_probes`] reads it.
 //!
@@ -62,9 +65,11 @@
 
 #![warn(missing_docs)]
 
+mod pieces;
 mod probes;
 mod surface;
 
+pub use pieces::{piece_name, read_pvtu, write_piece, write_pvtu};
 pub use probes::{PROBES_FILE_NAME, ProbeSeries, ProbeWriter, read_probes};
 pub use surface::{MeshFormat, SurfaceMesh, read_surface, write_mesh};
 
@@ -411,6 +416,32 @@ impl SeriesWriter {
             }
         }
         self.entries.push((frame.time, name));
+        Ok(path)
+    }
+
+    /// Writes the next frame as the `.pvtu` naming `pieces` pieces
+    /// ([`piece_name`]`(frame, 0..pieces)`, which their processes wrote with [`write_piece`]
+    /// first) and rewrites the `series.pvd` to list it; returns the `.pvtu`'s path. VTK only.
+    pub fn write_pieces(&mut self, time: f64, pieces: usize) -> Result<PathBuf, IoError> {
+        let index = self.entries.len();
+        let name = format!("frame_{index:06}.pvtu");
+        let path = self.dir.join(&name);
+        if self.format != Format::Vtk {
+            return Err(IoError::Encode {
+                path,
+                message: "frames in pieces are VTK files; CSV series are written whole".into(),
+            });
+        }
+        if !time.is_finite() {
+            return Err(IoError::NonFiniteTime { time, path });
+        }
+        let names: Vec<String> = (0..pieces).map(|r| piece_name(index, r)).collect();
+        write_pvtu(&path, &names)?;
+        self.entries.push((time, name));
+        if let Err(e) = write_pvd(&self.dir.join(PVD_FILE_NAME), &self.entries) {
+            self.entries.pop();
+            return Err(e);
+        }
         Ok(path)
     }
 
@@ -914,13 +945,17 @@ fn parse_attributes(s: &str) -> Option<Vec<(String, String)>> {
     Some(out)
 }
 
-/// Reads a whole VTK series: every frame named by the `.pvd` at `pvd_path`, with its time taken
-/// from the collection.
+/// Reads a whole VTK series: every frame named by the `.pvd` at `pvd_path` (`.vtu`, or `.pvtu`
+/// in pieces), with its time taken from the collection.
 pub fn read_series(pvd_path: impl AsRef<Path>) -> Result<Vec<OwnedFrame>, IoError> {
     read_pvd(pvd_path)?
         .into_iter()
         .map(|(time, file)| {
-            let mut frame = read_vtu(&file)?;
+            let mut frame = if file.extension().is_some_and(|e| e == "pvtu") {
+                read_pvtu(&file)?
+            } else {
+                read_vtu(&file)?
+            };
             frame.time = time;
             Ok(frame)
         })

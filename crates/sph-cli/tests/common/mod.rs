@@ -28,12 +28,13 @@ pub fn ok(o: &Output) {
     );
 }
 
-/// Every file directly in `dir`, by name, with its bytes (sorted by name).
+/// Every file directly in `dir` (not in its folders), by name, with its bytes (sorted by name).
 pub fn files(dir: &std::path::Path) -> Vec<(String, Vec<u8>)> {
     let mut files: Vec<_> = std::fs::read_dir(dir)
         .unwrap()
-        .map(|e| {
-            let path = e.unwrap().path();
+        .map(|e| e.unwrap().path())
+        .filter(|path| path.is_file())
+        .map(|path| {
             (
                 path.file_name().unwrap().to_string_lossy().into_owned(),
                 std::fs::read(&path).unwrap(),
