@@ -5,7 +5,8 @@
 //! processes of one thread each (`mpirun -np T sph run --threads 1`, built with the `mpi`
 //! feature, when `mpirun` is installed); and `--threads` in-process ranks sharing `--threads`
 //! threads (`sph run --ranks T`). Each run's summary gives the throughput, the halo fraction,
-//! the bytes sent per step and rank, and the time spent communicating; the table reports
+//! the bytes sent per step and rank, and the time spent communicating (`--ranks 1,2,3,4` runs
+//! those MPI process counts instead of `--threads`, for the scaling model's check); the table reports
 //! medians and the ratio of each way's throughput to the reference's (issue 16's target: MPI
 //! keeps ≥ 85 %). Writes `bench_mpi.csv` and `summary.json`.
 
@@ -32,6 +33,10 @@ pub struct Args {
     /// Threads of the reference, and ranks of the split runs [default: all cores].
     #[arg(long)]
     threads: Option<usize>,
+    /// MPI process counts to run, one thread each [default: --threads]; more processes than
+    /// cores are oversubscribed (the scaling model's check at 1–4 ranks).
+    #[arg(long, value_delimiter = ',')]
+    ranks: Vec<usize>,
     /// A small, fast run (8000 particles, 5 steps, one repeat) to check that the tool works.
     #[arg(long)]
     quick: bool,
@@ -135,14 +140,20 @@ pub fn run(args: Args) -> Result<()> {
                 c
             }),
         )];
-        if mpi {
+        let processes = if args.ranks.is_empty() {
+            vec![threads]
+        } else {
+            args.ranks.clone()
+        };
+        for &n in processes.iter().filter(|_| mpi) {
+            let (sph, sph_args, root) = (&sph, &sph_args, &session.root);
             ways.push((
-                format!("{threads} MPI processes × 1 thread"),
-                Box::new(|| {
+                format!("{n} MPI processes × 1 thread"),
+                Box::new(move || {
                     let mut c = Command::new("mpirun");
-                    c.current_dir(&session.root)
-                        .args(["--oversubscribe", "-np", &threads.to_string()])
-                        .arg(&sph)
+                    c.current_dir(root)
+                        .args(["--oversubscribe", "-np", &n.to_string()])
+                        .arg(sph)
                         .args(sph_args(1));
                     c
                 }),
