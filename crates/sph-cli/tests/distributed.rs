@@ -5,7 +5,7 @@
 
 mod common;
 
-use common::{files, sph, text};
+use common::{files, frame_rows, sph, text};
 use std::path::Path;
 
 fn run(dir: &Path, name: &str, extra: &[&str]) -> serde_json::Value {
@@ -221,25 +221,6 @@ fn checkpoints_gather_to_rank_0_and_resume_on_any_number_of_ranks_bit_for_bit() 
             "written on {written_on} ranks, resumed on {resumed_on}: other files"
         );
     }
-}
-
-/// Every frame of the series in `dir` (`.vtu` or `.pvtu` in pieces) as its time and its rows
-/// (position, velocity, density, pressure as bits), sorted: pieces hold each rank's particles.
-fn frame_rows(dir: &Path) -> Vec<(u64, Vec<[u32; 8]>)> {
-    sph_io::read_series(dir.join("series.pvd"))
-        .unwrap()
-        .into_iter()
-        .map(|f| {
-            let mut rows: Vec<[u32; 8]> = (0..f.len())
-                .map(|i| {
-                    let (p, v) = (f.positions[i], f.velocities[i]);
-                    [p.x, p.y, p.z, v.x, v.y, v.z, f.densities[i], f.pressures[i]].map(f32::to_bits)
-                })
-                .collect();
-            rows.sort_unstable();
-            (f.time.to_bits(), rows)
-        })
-        .collect()
 }
 
 #[test]

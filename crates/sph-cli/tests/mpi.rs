@@ -7,7 +7,7 @@
 
 mod common;
 
-use common::{files, text};
+use common::{files, frame_rows, text};
 use std::path::Path;
 use std::process::Command;
 
@@ -96,23 +96,6 @@ fn mpirun_writes_the_frames_of_one_process_byte_for_byte() {
 #[test]
 fn mpirun_writes_pieces_that_hold_the_particles_of_one_process() {
     let dir = tempfile::tempdir().unwrap();
-    let rows = |out: &str| -> Vec<Vec<[u32; 8]>> {
-        sph_io::read_series(dir.path().join(out).join("series.pvd"))
-            .unwrap()
-            .into_iter()
-            .map(|f| {
-                let mut rows: Vec<[u32; 8]> = (0..f.len())
-                    .map(|i| {
-                        let (p, v) = (f.positions[i], f.velocities[i]);
-                        [p.x, p.y, p.z, v.x, v.y, v.z, f.densities[i], f.pressures[i]]
-                            .map(f32::to_bits)
-                    })
-                    .collect();
-                rows.sort_unstable();
-                rows
-            })
-            .collect()
-    };
     run(dir.path(), 1, "dfsph");
     let (files, summary) = run_with(dir.path(), 3, "dfsph", &["--pieces"]);
     assert_eq!(summary["ranks"], 3);
@@ -125,7 +108,7 @@ fn mpirun_writes_pieces_that_hold_the_particles_of_one_process() {
     );
     let pieces = dir.path().join("dfsph_3--pieces");
     assert!(pieces.join(sph_io::piece_name(3, 2)).is_file());
-    assert!(rows("dfsph_3--pieces") == rows("dfsph_1"));
+    assert!(frame_rows(&pieces) == frame_rows(&dir.path().join("dfsph_1")));
 }
 
 #[test]

@@ -44,3 +44,22 @@ pub fn files(dir: &std::path::Path) -> Vec<(String, Vec<u8>)> {
     files.sort();
     files
 }
+
+/// Every frame of the series in `dir` (`.vtu` or `.pvtu` in pieces) as its time and its rows
+/// (position, velocity, density, pressure as bits), sorted: pieces hold each rank's particles.
+pub fn frame_rows(dir: &std::path::Path) -> Vec<(u64, Vec<[u32; 8]>)> {
+    sph_io::read_series(dir.join("series.pvd"))
+        .unwrap()
+        .into_iter()
+        .map(|f| {
+            let mut rows: Vec<[u32; 8]> = (0..f.len())
+                .map(|i| {
+                    let (p, v) = (f.positions[i], f.velocities[i]);
+                    [p.x, p.y, p.z, v.x, v.y, v.z, f.densities[i], f.pressures[i]].map(f32::to_bits)
+                })
+                .collect();
+            rows.sort_unstable();
+            (f.time.to_bits(), rows)
+        })
+        .collect()
+}
