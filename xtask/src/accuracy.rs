@@ -405,14 +405,8 @@ fn measure_salva(
     let steps = ((last / f64::from(job.dt)) - 1e-9).ceil().max(1.0) as usize;
     let mut args = crate::bench_peers::salva_args(&setup, job.dt, steps, threads)
         .context("the Martin & Moyce scene: the peer needs a tank")?;
-    args.push("--front-times".into());
-    args.push(
-        times
-            .iter()
-            .map(f64::to_string)
-            .collect::<Vec<_>>()
-            .join(","),
-    );
+    let front_times: Vec<String> = times.iter().map(f64::to_string).collect();
+    args.extend(["--front-times".to_owned(), front_times.join(",")]);
     let mut command = std::process::Command::new(peer);
     command.args(&args);
     let (json, other_cores) = crate::bench_peers::run_child(command, "the salva3d peer")?;
@@ -669,27 +663,17 @@ fn scatter_panel(measure: Measure, points: &[Point]) -> ScatterPanel {
             if let Some(rank) = front_points.iter().position(|&f| f == i) {
                 front.push((rank, chart_points.len()));
             }
-            let dt_label = format!("{}", (p.job.dt as f64 * 1e3 * 1e4).round() / 1e4);
-            let (series, resolution, label) = match p.solver {
-                Solver::Sph => (
-                    method_index(p.job.method),
-                    resolution_rank(points, p),
-                    dt_label,
-                ),
-                Solver::Salva => (
-                    pareto_chart::SALVA_SERIES,
-                    resolution_rank(points, p),
-                    dt_label,
-                ),
-                Solver::SplishSplashQuoted => (
-                    pareto_chart::SPLISHSPLASH_SERIES,
-                    2,
-                    format!(
-                        "{} {}k, quoted",
-                        p.job.method.name().to_uppercase(),
-                        p.particles / 1000
-                    ),
-                ),
+            let series = match p.solver {
+                Solver::Sph => method_index(p.job.method),
+                Solver::Salva => pareto_chart::SALVA_SERIES,
+                Solver::SplishSplashQuoted => pareto_chart::SPLISHSPLASH_SERIES,
+            };
+            let (resolution, label) = if p.solver == Solver::SplishSplashQuoted {
+                let method = p.job.method.name().to_uppercase();
+                (2, format!("{method} {}k, quoted", p.particles / 1000))
+            } else {
+                let dt_ms = (p.job.dt as f64 * 1e3 * 1e4).round() / 1e4;
+                (resolution_rank(points, p), dt_ms.to_string())
             };
             chart_points.push(ChartPoint {
                 cost: p.cost(),

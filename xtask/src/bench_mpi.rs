@@ -59,23 +59,6 @@ struct Row {
     communication_share: f64,
 }
 
-/// Builds the `sph` command (with the `mpi` feature when `mpi`); its path, if it built.
-fn build_sph(root: &Path, mpi: bool) -> Option<PathBuf> {
-    let cargo = std::env::var("CARGO").unwrap_or_else(|_| "cargo".into());
-    let mut build = Command::new(cargo);
-    build
-        .current_dir(root)
-        .args(["build", "--release", "-p", "sph-cli"]);
-    if mpi {
-        build.args(["--features", "mpi"]);
-    }
-    eprintln!("building the sph command ({build:?}) ...");
-    let sph = root
-        .join("target/release")
-        .join(format!("sph{}", std::env::consts::EXE_SUFFIX));
-    matches!(build.status(), Ok(s) if s.success() && sph.exists()).then_some(sph)
-}
-
 fn mpirun_available() -> bool {
     Command::new("mpirun")
         .arg("--version")
@@ -111,8 +94,7 @@ pub fn run(args: Args) -> Result<()> {
         (args.particles.clone(), args.steps, args.repeats.max(1))
     };
     let mpi = mpirun_available();
-    let sph = build_sph(&session.root, mpi)
-        .context("the sph command did not build (cargo build --release -p sph-cli)")?;
+    let sph = harness::build_sph(&session.root, mpi)?;
     if !mpi {
         eprintln!(
             "warning: no mpirun here: the MPI processes are left out (apt-get install openmpi-bin libopenmpi-dev libclang-dev)"

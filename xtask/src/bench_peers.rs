@@ -625,16 +625,12 @@ pub(crate) fn salva_args(
     .collect())
 }
 
-fn cargo() -> String {
-    std::env::var("CARGO").unwrap_or_else(|_| "cargo".to_owned())
-}
-
 /// Builds the salva3d peer (its own lock file, its own target folder); returns its binary and
 /// the build's wall time.
 pub(crate) fn build_peer(root: &Path) -> Result<(PathBuf, f64)> {
     let target_dir = root.join("target").join("peers");
     let started = Instant::now();
-    let status = Command::new(cargo())
+    let status = Command::new(crate::harness::cargo())
         .args(["build", "--release", "--locked", "--manifest-path"])
         .arg(root.join(PEER_MANIFEST))
         .arg("--target-dir")
@@ -672,10 +668,7 @@ fn summarise(runs: &[&Run], threads: usize) -> Row {
             .map(|r| r.u("peak_rss_bytes"))
             .max()
             .unwrap_or(0),
-        other_cores_max: timed
-            .iter()
-            .filter_map(|r| r.other_cores)
-            .fold(None, |a: Option<f64>, b| Some(a.map_or(b, |a| a.max(b)))),
+        other_cores_max: timed.iter().filter_map(|r| r.other_cores).reduce(f64::max),
         cpu_cores: median_of("cpu_cores_used"),
         status: runs
             .iter()
@@ -1046,8 +1039,8 @@ pub fn run(args: Args) -> Result<()> {
         "seconds_waited_for_a_quiet_machine": session.waited_s(),
         "rungs": rungs.iter().map(|r| &r.json).collect::<Vec<_>>(),
         "physics_check": checks.iter().map(|c| &c.0).collect::<Vec<_>>(),
-        "ratio_sph_dfsph_over_salva": ratios(&rows).iter().map(|(n, r)| json!({
-            "target": n, "ratio": finite(*r)
+        "ratio_sph_dfsph_over_salva": rungs.iter().map(|r| json!({
+            "target": r.target, "ratio": finite(ratio_of(&rows, r.target).unwrap_or(f64::NAN))
         })).collect::<Vec<_>>(),
     }));
     summary["machine"]["description"] = json!(session.machine.describe());
@@ -1097,22 +1090,13 @@ pub fn run(args: Args) -> Result<()> {
 
 /// Peak memory of the `sph` command at `spacing` (built here), if it builds.
 fn cli_memory(root: &Path, spacing: f32, count: u64, plan: &Plan) -> Result<Option<MemoryRow>> {
-    eprintln!("building the sph command (cargo build --release -p sph-cli) ...");
-    let built = Command::new(cargo())
-        .current_dir(root)
-        .args(["build", "--release", "-p", "sph-cli"])
-        .status();
-    let sph = root
-        .join("target")
-        .join("release")
-        .join(format!("sph{}", std::env::consts::EXE_SUFFIX));
-    if !matches!(&built, Ok(s) if s.success() && sph.exists()) {
-        eprintln!(
-            "warning: the sph command could not be built ({built:?}); memory measured through \
-             the library only"
-        );
-        return Ok(None);
-    }
+    let sph = match crate::harness::build_sph(root, false) {
+        Ok(sph) => sph,
+        Err(e) => {
+            eprintln!("warning: {e:#}; memory measured through the library only");
+            return Ok(None);
+        }
+    };
     let args =
         format!("run {SCENE} --spacing {spacing} --steps {MEMORY_STEPS} --format none --quiet");
     let mut cmd = Command::new(&sph);
@@ -1132,25 +1116,13 @@ fn cli_memory(root: &Path, spacing: f32, count: u64, plan: &Plan) -> Result<Opti
     }))
 }
 
-/// sph DFSPH's median particle-steps per second over salva's, per rung.
-fn ratios(rows: &[Row]) -> Vec<(u64, f64)> {
-    let mut out = Vec::new();
-    for salva in rows.iter().filter(|r| r.side() == Side::Salva) {
-        if let Some(ours) = rows
-            .iter()
-            .find(|r| r.side() == Side::Dfsph && r.target() == salva.target())
-        {
-            out.push((salva.target(), ours.median() / salva.median()));
-        }
-    }
-    out
-}
-
+/// sph DFSPH's median particle-steps per second over salva's at a rung.
 fn ratio_of(rows: &[Row], target: u64) -> Option<f64> {
-    ratios(rows)
-        .into_iter()
-        .find(|(n, _)| *n == target)
-        .map(|(_, r)| r)
+    let median = |side| {
+        let mut of_side = rows.iter().filter(|r| r.side() == side);
+        of_side.find(|r| r.target() == target).map(Row::median)
+    };
+    Some(median(Side::Dfsph)? / median(Side::Salva)?)
 }
 
 /// The medians of every side at every rung.
@@ -1168,47 +1140,35 @@ fn rows_csv(rows: &[Row]) -> String {
         .col("boundary_particles", |r| {
             r.first.u("boundary_particles").to_string()
         })
-        .col("spacing", |r| fixed(r.first.f("spacing"), 6))
-        .col("dt", |r| fixed(r.first.f("dt"), 7))
+        .fixed("spacing", 6, |r| r.first.f("spacing"))
+        .fixed("dt", 7, |r| r.first.f("dt"))
         .col("steps", |r| r.first.u("steps").to_string())
         .col("runs", |r| r.repeats.to_string())
         .col("timed_runs", |r| r.timed_repeats.to_string())
-        .col("particle_steps_per_s", |r| {
-            fixed(r.particle_steps_per_s[0], 0)
-        })
-        .col("particle_steps_per_s_min", |r| {
-            fixed(r.particle_steps_per_s[1], 0)
-        })
-        .col("particle_steps_per_s_max", |r| {
-            fixed(r.particle_steps_per_s[2], 0)
-        })
-        .col("ms_per_step", |r| fixed(r.ms_per_step(), 4))
-        .col("wall_s_per_simulated_s", |r| {
-            fixed(r.wall_per_simulated_s(), 3)
-        })
-        .col("first_step_s", |r| fixed(r.first_step_s, 4))
-        .col("mean_iterations", |r| {
-            opt_fixed(r.first.opt("mean_iterations"), 2)
-        })
-        .col("mean_density_error", |r| {
-            opt_fixed(r.first.opt("mean_density_error"), 6)
+        .fixed("particle_steps_per_s", 0, |r| r.particle_steps_per_s[0])
+        .fixed("particle_steps_per_s_min", 0, |r| r.particle_steps_per_s[1])
+        .fixed("particle_steps_per_s_max", 0, |r| r.particle_steps_per_s[2])
+        .fixed("ms_per_step", 4, Row::ms_per_step)
+        .fixed("wall_s_per_simulated_s", 3, Row::wall_per_simulated_s)
+        .fixed("first_step_s", 4, |r| r.first_step_s)
+        .opt_fixed("mean_iterations", 2, |r| r.first.opt("mean_iterations"))
+        .opt_fixed("mean_density_error", 6, |r| {
+            r.first.opt("mean_density_error")
         })
         .col("peak_rss_bytes", |r| r.peak_rss.to_string())
         .col("baseline_rss_bytes", |r| {
             r.first.u("baseline_rss_bytes").to_string()
         })
-        .col("bytes_per_particle", |r| fixed(r.bytes_per_particle(), 0))
-        .col("initial_front_x", |r| {
-            fixed(r.first.f("initial_front_x"), 4)
-        })
-        .col("half_front_x", |r| fixed(r.first.f("half_front_x"), 4))
-        .col("front_x", |r| fixed(r.first.f("front_x"), 4))
-        .col("max_speed", |r| fixed(r.first.f("max_speed"), 3))
+        .fixed("bytes_per_particle", 0, Row::bytes_per_particle)
+        .fixed("initial_front_x", 4, |r| r.first.f("initial_front_x"))
+        .fixed("half_front_x", 4, |r| r.first.f("half_front_x"))
+        .fixed("front_x", 4, |r| r.first.f("front_x"))
+        .fixed("max_speed", 3, |r| r.first.f("max_speed"))
         .col("outside", |r| r.first.u("outside").to_string())
-        .col("energy_change", |r| fixed(r.energy_change(), 5))
-        .col("cpu_cores_used", |r| fixed(r.cpu_cores, 2))
-        .col("other_cores_busy_max", |r| opt_fixed(r.other_cores_max, 2))
-        .col("ratio_vs_salva3d", move |r| opt_fixed(ratio(r), 2))
+        .fixed("energy_change", 5, Row::energy_change)
+        .fixed("cpu_cores_used", 2, |r| r.cpu_cores)
+        .opt_fixed("other_cores_busy_max", 2, |r| r.other_cores_max)
+        .opt_fixed("ratio_vs_salva3d", 2, ratio)
         .col("status", |r| r.status.replace(',', ";"))
         .csv(rows)
 }
@@ -1221,16 +1181,14 @@ fn runs_csv() -> Table<'static, Run> {
         .col("repeat", |r| r.repeat.to_string())
         .col("fluid_particles", |r| r.u("fluid_particles").to_string())
         .col("steps", |r| r.u("steps").to_string())
-        .col("wall_s", |r| fixed(r.f("wall_s"), 4))
-        .col("first_step_s", |r| fixed(r.f("first_step_s"), 5))
-        .col("median_step_s", |r| fixed(r.f("median_step_s"), 6))
-        .col("particle_steps_per_s", |r| {
-            fixed(r.f("particle_steps_per_s"), 0)
-        })
-        .col("front_x", |r| fixed(r.f("front_x"), 4))
+        .fixed("wall_s", 4, |r| r.f("wall_s"))
+        .fixed("first_step_s", 5, |r| r.f("first_step_s"))
+        .fixed("median_step_s", 6, |r| r.f("median_step_s"))
+        .fixed("particle_steps_per_s", 0, |r| r.f("particle_steps_per_s"))
+        .fixed("front_x", 4, |r| r.f("front_x"))
         .col("peak_rss_bytes", |r| r.u("peak_rss_bytes").to_string())
-        .col("cpu_cores_used", |r| fixed(r.f("cpu_cores_used"), 2))
-        .col("other_cores_busy", |r| opt_fixed(r.other_cores, 2))
+        .fixed("cpu_cores_used", 2, |r| r.f("cpu_cores_used"))
+        .opt_fixed("other_cores_busy", 2, |r| r.other_cores)
         .col("status", |r| r.status().replace(',', ";"))
 }
 
@@ -1245,10 +1203,10 @@ fn memory_csv() -> Table<'static, MemoryRow> {
         .col("threads", |m| m.threads.to_string())
         .col("steps", |m| m.steps.to_string())
         .col("peak_rss_bytes", |m| m.peak_rss.to_string())
-        .col("bytes_per_particle", |m| {
-            fixed(m.peak_rss as f64 / m.particles as f64, 0)
+        .fixed("bytes_per_particle", 0, |m| {
+            m.peak_rss as f64 / m.particles as f64
         })
-        .col("wall_s", |m| fixed(m.wall_s, 2))
+        .fixed("wall_s", 2, |m| m.wall_s)
 }
 
 /// The printed table of the medians.
@@ -1337,9 +1295,7 @@ impl Chart for PeersChart<'_> {
     fn render<DB: DrawingBackend>(&self, root: &DrawingArea<DB, Shift>) -> Result<()> {
         let (caption, rows, step_ratio) = (self.caption, self.rows, self.step_ratio);
         let title = "Dam break: sph against salva3d, fluid particle-steps per second";
-        root.fill(&WHITE).plot()?;
-        let (header, body) = root.split_vertically(86);
-        chart::header(&header, (title, 28), (caption, 15))?;
+        let body = chart::frame(root, (title, 28), (caption, 15), 86)?;
         let (plot_area, legend_area) = body.split_horizontally(1060);
 
         let points = |side: Side| -> Vec<(f64, f64)> {
@@ -1400,12 +1356,8 @@ impl Chart for PeersChart<'_> {
         ))
         .plot()?;
         // The ratio over salva3d above each sph DFSPH point.
-        for (target, ratio) in ratios(rows) {
-            if let Some(r) = rows
-                .iter()
-                .find(|r| r.side() == Side::Dfsph && r.target() == target)
-                && ratio.is_finite()
-            {
+        for r in rows.iter().filter(|r| r.side() == Side::Dfsph) {
+            if let Some(ratio) = ratio_of(rows, r.target()).filter(|x| x.is_finite()) {
                 plot.draw_series(std::iter::once(
                     EmptyElement::at((r.fluid() as f64, r.median()))
                         + Text::new(

@@ -190,9 +190,10 @@ impl Config {
     /// Expected growth of a step's cost with the particle count (its exponent), before two
     /// points have been measured.
     fn nominal_exponent(&self) -> f64 {
-        match self.name {
-            ConfigName::AllPairs => 2.0,
-            ConfigName::Grid1 | ConfigName::GridAll => 1.0,
+        if self.name == ConfigName::AllPairs {
+            2.0
+        } else {
+            1.0
         }
     }
     /// How its line looks on the chart.
@@ -205,10 +206,14 @@ impl Config {
     }
     /// Range the fitted exponent is clamped to when predicting the next point.
     fn exponent_range(&self) -> (f64, f64) {
-        match self.name {
-            ConfigName::AllPairs => (1.0, 2.0),
-            ConfigName::Grid1 | ConfigName::GridAll => (1.0, 1.5),
-        }
+        (
+            1.0,
+            if self.name == ConfigName::AllPairs {
+                2.0
+            } else {
+                1.5
+            },
+        )
     }
 }
 
@@ -248,13 +253,9 @@ impl Plan {
 
     /// The ladder of target counts: 250, 500, 1000, ... up to `max_particles`.
     fn targets(&self) -> Vec<u64> {
-        let mut targets = Vec::new();
-        let mut n = FIRST_TARGET;
-        while n <= self.max_particles {
-            targets.push(n);
-            n *= 2;
-        }
-        targets
+        std::iter::successors(Some(FIRST_TARGET), |n| Some(n * 2))
+            .take_while(|&n| n <= self.max_particles)
+            .collect()
     }
 }
 
@@ -765,20 +766,16 @@ impl RealTimeLimit {
                 "method": "interpolated",
                 "between": between
                     .iter()
-                    .map(|(n, f)| json!({ "particles": n, "steps_per_s": round3(*f) }))
+                    .map(|(n, f)| json!({ "particles": n, "steps_per_s": round(*f, 3) }))
                     .collect::<Vec<_>>(),
             }),
             Self::LargestMeasured { particles, fps } => json!({
                 "particles": particles,
                 "method": "largest_measured",
-                "steps_per_s": round3(*fps),
+                "steps_per_s": round(*fps, 3),
             }),
         }
     }
-}
-
-fn round3(x: f64) -> f64 {
-    round(x, 3)
 }
 
 fn summary_json(all: &[Series], session: &Session, plan: &Plan) -> serde_json::Value {
@@ -799,8 +796,8 @@ fn summary_json(all: &[Series], session: &Session, plan: &Plan) -> serde_json::V
     session.summary(json!({
         "load_average_1min": session.load_json(),
         "budget_seconds": plan.budget.as_secs_f64(),
-        "wall_seconds": round3(session.wall_s()),
-        "seconds_waited_for_a_quiet_machine": round3(session.waited_s()),
+        "wall_seconds": round(session.wall_s(), 3),
+        "seconds_waited_for_a_quiet_machine": round(session.waited_s(), 3),
         "points_disturbed_by_other_processes": all
             .iter()
             .flat_map(|s| &s.points)
@@ -817,14 +814,7 @@ fn table() -> Table<'static, Point> {
     // Shares of the stages' total, in percent.
     let share = |p: &Point, stage: usize| {
         let total: f64 = p.stages.iter().sum();
-        fixed(
-            if total > 0.0 {
-                100.0 * p.stages[stage] / total
-            } else {
-                0.0
-            },
-            1,
-        )
+        fixed(100.0 * p.stages[stage] / total.max(f64::MIN_POSITIVE), 1)
     };
     Table::new()
         .aligned("case", -10, |p: &Point| p.case.key().to_owned())

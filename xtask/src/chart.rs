@@ -89,20 +89,23 @@ pub fn save<C: Chart>(svg: &Path, png: &Path, chart: &C) -> Result<()> {
     root.present().map_err(|e| failed(&e))
 }
 
-/// Draws a chart's header at the top left of `area`: the title in bold at `title_size` pixels,
-/// the caption in grey at `caption_size` below it.
-pub(crate) fn header<DB: DrawingBackend>(
-    area: &DrawingArea<DB, Shift>,
+/// Fills `root` white and draws a chart's header at its top left: the title in bold at
+/// `title_size` pixels, the caption in grey at `caption_size` below it; returns the area below
+/// the header's `height` pixels.
+pub(crate) fn frame<DB: DrawingBackend>(
+    root: &DrawingArea<DB, Shift>,
     (title, title_size): (&str, u32),
     (caption, caption_size): (&str, u32),
-) -> Result<()> {
-    area.draw(&Text::new(
+    height: u32,
+) -> Result<DrawingArea<DB, Shift>> {
+    root.fill(&WHITE).plot()?;
+    root.draw(&Text::new(
         title.to_owned(),
         (30, 16),
         (FAMILY, title_size).into_font().style(FontStyle::Bold),
     ))
     .plot()?;
-    area.draw(&Text::new(
+    root.draw(&Text::new(
         caption.to_owned(),
         (30, 56),
         (FAMILY, caption_size)
@@ -110,7 +113,7 @@ pub(crate) fn header<DB: DrawingBackend>(
             .color(&RGBColor(70, 70, 70)),
     ))
     .plot()?;
-    Ok(())
+    Ok(root.split_vertically(height).1)
 }
 
 /// The series colours every chart draws with, in order (blue, orange, green, purple, brown,

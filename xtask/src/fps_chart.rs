@@ -2,9 +2,7 @@
 //! particle count on log-log axes, one colour per scene, one line and marker per configuration,
 //! the paper's reported points and the 30 FPS real-time line.
 
-use crate::chart::{
-    self, Chart, FAMILY, Legend, SERIES_COLORS, header, legend_dashes, log_log_chart,
-};
+use crate::chart::{self, Chart, FAMILY, Legend, SERIES_COLORS, legend_dashes, log_log_chart};
 use anyhow::Result;
 use plotters::coord::Shift;
 use plotters::prelude::*;
@@ -83,9 +81,7 @@ impl Chart for FpsChart<'_> {
             paper,
             ..
         } = *self;
-        root.fill(&WHITE).plot()?;
-        let (header_area, body) = root.split_vertically(86);
-        header(&header_area, (title, 28), (caption, 16))?;
+        let body = chart::frame(root, (title, 28), (caption, 16), 86)?;
         let (plot_area, legend_area) = body.split_horizontally(1070);
 
         let all = series

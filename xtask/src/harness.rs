@@ -20,6 +20,7 @@ use std::cell::RefCell;
 use std::fmt::Display;
 use std::io::IsTerminal;
 use std::path::{Path, PathBuf};
+use std::process::Command;
 use std::time::{Duration, Instant};
 
 /// A load average above this before a timed experiment is worth a warning.
@@ -51,6 +52,35 @@ pub fn command_line() -> String {
         }
     }
     line
+}
+
+/// The cargo that runs this task (`$CARGO`), to build the other programs it runs.
+pub fn cargo() -> String {
+    std::env::var("CARGO").unwrap_or_else(|_| "cargo".to_owned())
+}
+
+/// Builds the `sph` command (`cargo build --release -p sph-cli`, with the `mpi` feature when
+/// `mpi`); returns its path.
+pub fn build_sph(root: &Path, mpi: bool) -> Result<PathBuf> {
+    let mut build = Command::new(cargo());
+    build
+        .current_dir(root)
+        .args(["build", "--release", "-p", "sph-cli"]);
+    if mpi {
+        build.args(["--features", "mpi"]);
+    }
+    eprintln!("building the sph command ({build:?}) ...");
+    let status = build
+        .status()
+        .context("running cargo to build the sph command")?;
+    let sph = root
+        .join("target/release")
+        .join(format!("sph{}", std::env::consts::EXE_SUFFIX));
+    anyhow::ensure!(
+        status.success() && sph.exists(),
+        "the sph command did not build ({status})"
+    );
+    Ok(sph)
 }
 
 /// Loads a scene file given relative to the workspace root.
@@ -280,6 +310,21 @@ impl<'a, T> Table<'a, T> {
     /// Adds a column.
     pub fn col(self, name: impl Into<String>, value: impl Fn(&T) -> String + 'a) -> Self {
         self.aligned(name, 0, value)
+    }
+
+    /// Adds a column of numbers written with `digits` decimals.
+    pub fn fixed(self, name: &str, digits: usize, value: impl Fn(&T) -> f64 + 'a) -> Self {
+        self.col(name, move |r| fixed(value(r), digits))
+    }
+
+    /// Adds a column of numbers written with `digits` decimals, empty where absent.
+    pub fn opt_fixed(
+        self,
+        name: &str,
+        digits: usize,
+        value: impl Fn(&T) -> Option<f64> + 'a,
+    ) -> Self {
+        self.col(name, move |r| opt_fixed(value(r), digits))
     }
 
     /// Adds a column `width` characters wide in the text table (negative: left-aligned).

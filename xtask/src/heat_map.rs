@@ -102,8 +102,7 @@ impl Chart for Panels<'_, Panel> {
     }
     fn render<DB: DrawingBackend>(&self, root: &DrawingArea<DB, Shift>) -> Result<()> {
         let (title, caption, panels) = (self.title, self.caption, self.panels);
-        root.fill(&WHITE).plot()?;
-        chart::header(root, (title, 26), (caption, 15))?;
+        chart::frame(root, (title, 26), (caption, 15), HEADER)?;
         let mut y = HEADER as i32;
         for p in panels {
             render_panel(root, p, y)?;

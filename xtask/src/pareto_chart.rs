@@ -71,9 +71,7 @@ impl Chart for Panels<'_, ScatterPanel> {
     }
     fn render<DB: DrawingBackend>(&self, root: &DrawingArea<DB, Shift>) -> Result<()> {
         let (title, caption, panels) = (self.title, self.caption, self.panels);
-        root.fill(&WHITE).plot()?;
-        let (header, rest) = root.split_vertically(HEADER);
-        chart::header(&header, (title, 26), (caption, 14))?;
+        let rest = chart::frame(root, (title, 26), (caption, 14), HEADER)?;
         let (body, legend_area) = rest.split_vertically(PANEL_H);
         let areas = body.split_evenly((1, panels.len().max(1)));
         for (area, panel) in areas.iter().zip(panels) {

@@ -104,14 +104,9 @@ pub enum MethodArg {
 }
 
 impl MethodArg {
-    /// The solver's method.
+    /// The solver's method (the variants follow `Method::ALL`).
     pub fn method(self) -> Method {
-        match self {
-            MethodArg::Wcsph => Method::Wcsph,
-            MethodArg::Pcisph => Method::Pcisph,
-            MethodArg::Dfsph => Method::Dfsph,
-            MethodArg::Pbf => Method::Pbf,
-        }
+        Method::ALL[self as usize]
     }
 }
 
@@ -405,6 +400,17 @@ pub enum EdgeKind {
 }
 
 impl Edge {
+    /// The brackets to refine and to draw, as (is the lower edge, held, failed): the upper
+    /// edge where it is bracketed, then the lower edge if there is one.
+    fn brackets(&self) -> impl Iterator<Item = (bool, f32, f32)> + use<> {
+        let upper = match (self.kind, self.held, self.blew) {
+            (EdgeKind::Bracketed, Some(h), Some(b)) => Some((false, h, b)),
+            _ => None,
+        };
+        let lower = self.lower.map(|(failed, held)| (true, held, failed));
+        upper.into_iter().chain(lower)
+    }
+
     /// The geometric middle of the bracket.
     pub fn middle(&self) -> Option<f64> {
         match (self.held, self.blew) {
@@ -715,14 +721,7 @@ pub fn run(args: Args) -> Result<()> {
         let brackets: Vec<(usize, bool, f32, f32)> = edges
             .iter()
             .enumerate()
-            .flat_map(|(i, e)| {
-                let upper = match (e.kind, e.held, e.blew) {
-                    (EdgeKind::Bracketed, Some(h), Some(b)) => Some((i, false, h, b)),
-                    _ => None,
-                };
-                let lower = e.lower.map(|(failed, held)| (i, true, held, failed));
-                upper.into_iter().chain(lower)
-            })
+            .flat_map(|(i, e)| e.brackets().map(move |(lower, h, f)| (i, lower, h, f)))
             .collect();
         progress.inc_length((brackets.len() * refine as usize) as u64);
         let refined: Vec<(usize, bool, Vec<Cell>, f32, f32)> = pool.install(|| {
@@ -872,16 +871,8 @@ fn panel(m: usize, spec: &MapSpec, cells: &[Cell], edges: &[Edge]) -> Panel {
             .to_owned(),
         edges: row_edges
             .flat_map(|e| {
-                let upper = match (e.kind, e.held, e.blew) {
-                    (EdgeKind::Bracketed, Some(h), Some(b)) => {
-                        Some((e.row, h as f64 * 1e3, b as f64 * 1e3))
-                    }
-                    _ => None,
-                };
-                let lower = e
-                    .lower
-                    .map(|(failed, held)| (e.row, held as f64 * 1e3, failed as f64 * 1e3));
-                upper.into_iter().chain(lower)
+                let ms = |v: f32| v as f64 * 1e3;
+                e.brackets().map(move |(_, h, f)| (e.row, ms(h), ms(f)))
             })
             .collect(),
     }
@@ -935,21 +926,17 @@ fn cells_csv(maps: &[MapSpec]) -> Table<'_, Cell> {
         .col("blow_up_time_s", move |c| blow_up(c)[1].clone())
         .col("blow_up_kind", move |c| blow_up(c)[2].clone())
         .col("blow_up_cause", move |c| blow_up(c)[3].clone())
-        .col("energy_gain_time_s", |c| {
-            c.energy_gain_time.map(|t| fixed(t, 4)).unwrap_or_default()
-        })
+        .opt_fixed("energy_gain_time_s", 4, |c| c.energy_gain_time)
         .col("steps_ok", |c| c.tally.steps.to_string())
-        .col("density_error_mean", |c| {
-            fixed(c.tally.mean_density_error(), 6)
+        .fixed("density_error_mean", 6, |c| c.tally.mean_density_error())
+        .fixed("density_error_peak", 6, |c| {
+            f64::from(c.tally.density_error_peak)
         })
-        .col("density_error_peak", |c| {
-            fixed(f64::from(c.tally.density_error_peak), 6)
-        })
-        .col("max_speed", |c| fixed(f64::from(c.tally.max_speed), 4))
-        .col("speed_limit", |c| fixed(f64::from(c.speed_limit), 2))
-        .col("energy_gain", |c| fixed(c.tally.energy_gain, 5))
-        .col("mean_iterations", |c| fixed(c.tally.mean_iterations(), 2))
-        .col("wall_s", |c| fixed(c.wall_s, 3))
+        .fixed("max_speed", 4, |c| f64::from(c.tally.max_speed))
+        .fixed("speed_limit", 2, |c| f64::from(c.speed_limit))
+        .fixed("energy_gain", 5, |c| c.tally.energy_gain)
+        .fixed("mean_iterations", 2, |c| c.tally.mean_iterations())
+        .fixed("wall_s", 3, |c| c.wall_s)
 }
 
 /// The CSV and JSON name of an edge kind.
@@ -963,25 +950,22 @@ fn edge_kind(kind: EdgeKind) -> &'static str {
 
 /// The columns of `edges.csv`: every row's edge.
 fn edges_csv(maps: &[MapSpec]) -> Table<'_, Edge> {
-    let ms = |v: Option<f32>| opt_ms(v.map(|v| v as f64 * 1e3));
+    let ms = |v: Option<f32>| v.map(|v| v as f64 * 1e3);
     row_columns(|e: &Edge| (&maps[e.map], &maps[e.map].rows[e.row]))
         .col("edge", |e| edge_kind(e.kind).to_owned())
-        .col("held_dt_ms", move |e| ms(e.held))
-        .col("failed_dt_ms", move |e| ms(e.blew))
-        .col("middle_dt_ms", |e| opt_ms(e.middle().map(|v| v * 1e3)))
+        .opt_fixed("held_dt_ms", 4, move |e| ms(e.held))
+        .opt_fixed("failed_dt_ms", 4, move |e| ms(e.blew))
+        .opt_fixed("middle_dt_ms", 4, |e| e.middle().map(|v| v * 1e3))
         .col("bound", |e| csv_field(e.bound_name))
-        .col("bound_dt_ms", |e| fixed(e.bound * 1e3, 4))
-        .col("middle_over_bound", |e| {
-            opt_ms(e.middle().map(|v| v / e.bound))
-        })
+        .fixed("bound_dt_ms", 4, |e| e.bound * 1e3)
+        .opt_fixed("middle_over_bound", 4, |e| e.middle().map(|v| v / e.bound))
         .col("non_monotone", |e| e.non_monotone.to_string())
-        .col("lower_edge_failed_dt_ms", move |e| ms(e.lower.map(|l| l.0)))
-        .col("lower_edge_held_dt_ms", move |e| ms(e.lower.map(|l| l.1)))
-}
-
-/// An edge's figure with 4 decimals, empty when absent.
-fn opt_ms(v: Option<f64>) -> String {
-    crate::harness::opt_fixed(v, 4)
+        .opt_fixed("lower_edge_failed_dt_ms", 4, move |e| {
+            ms(e.lower.map(|l| l.0))
+        })
+        .opt_fixed("lower_edge_held_dt_ms", 4, move |e| {
+            ms(e.lower.map(|l| l.1))
+        })
 }
 
 fn summary_json(

@@ -13,7 +13,7 @@
 //! - `results.csv`, `results.json`, `summary.md`: one row per run, the targets and the verdicts.
 //! - `heights.svg/png` (H1–H4) and `pressures.svg/png` (P1–P8): every run against the experiment.
 
-use crate::chart::{Chart, FAMILY, header};
+use crate::chart::{Chart, FAMILY, frame};
 use crate::harness::{Session, Table, csv_field, opt_fixed};
 use anyhow::{Context, Result, bail};
 use plotters::coord::Shift;
@@ -656,9 +656,7 @@ impl Chart for ProbeChart<'_> {
             experiment,
             runs,
         } = *self;
-        root.fill(&WHITE).plot()?;
-        header(root, (title, 30), (caption, 15))?;
-        let (_, body) = root.split_vertically(100);
+        let body = frame(root, (title, 30), (caption, 15), 100)?;
         let panels = body.split_evenly(grid);
         let end = runs
             .iter()
