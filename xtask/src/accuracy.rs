@@ -127,9 +127,7 @@ impl Case {
 /// One point to run.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Job {
-    /// Scene.
     pub case: Case,
-    /// Method.
     pub method: Method,
     /// Particle spacing (m).
     pub spacing: f32,
@@ -140,11 +138,8 @@ pub struct Job {
 /// A measured point.
 #[derive(Clone, Debug)]
 pub struct Point {
-    /// What ran.
     pub job: Job,
-    /// Particles.
     pub particles: usize,
-    /// Steps taken.
     pub steps: u64,
     /// Simulated seconds.
     pub simulated_s: f64,
@@ -162,7 +157,6 @@ pub struct Point {
     pub energy_gain: f64,
     /// Cores other processes kept busy during the point (`None` under half a second).
     pub other_cores: Option<f64>,
-    /// Who computed it.
     pub solver: Solver,
 }
 
@@ -540,18 +534,10 @@ impl Measure {
 /// Indices (into `points`) of the Pareto front of a measure, cheapest first, among the valid
 /// points (see [`Point::valid`]).
 fn front_of(measure: Measure, points: &[Point]) -> Vec<usize> {
-    let idx: Vec<usize> = (0..points.len())
-        .filter(|&i| points[i].on_chart_front() && measure.value(&points[i]).is_some())
-        .collect();
-    let xy: Vec<(f64, f64)> = idx
-        .iter()
-        .map(|&i| {
-            (
-                points[i].cost(),
-                measure.value(&points[i]).unwrap_or(f64::NAN),
-            )
-        })
-        .collect();
+    let (idx, xy): (Vec<usize>, Vec<(f64, f64)>) = (points.iter().enumerate())
+        .filter(|(_, p)| p.on_chart_front())
+        .filter_map(|(i, p)| Some((i, (p.cost(), measure.value(p)?))))
+        .unzip();
     pareto_front(&xy).into_iter().map(|f| idx[f]).collect()
 }
 

@@ -123,9 +123,7 @@ impl Plan {
             bail!("--max-particles must be at least {}", LADDER[0]);
         }
         let repeats = args.repeats.unwrap_or(quick(1, 3) as usize);
-        if repeats == 0 {
-            bail!("--repeats must be at least 1");
-        }
+        anyhow::ensure!(repeats > 0, "--repeats must be at least 1");
         let duration = args.duration.unwrap_or(if args.quick { 0.1 } else { 0.3 });
         let tolerance = sph_solver::PressureSolverSettings::default().tolerance;
         Ok(Self {
@@ -153,7 +151,7 @@ enum Side {
 }
 
 impl Side {
-    /// Every side, in the order of the enum (the keys and labels below follow it).
+    /// Every side, in the order of the enum (the keys, labels and colours follow it).
     const ALL: [Side; 3] = [Side::Salva, Side::Dfsph, Side::Wcsph];
     fn key(self) -> &'static str {
         ["salva3d_dfsph", "sph_dfsph", "sph_wcsph"][self as usize]
@@ -296,25 +294,15 @@ struct WorkerSpec {
     steps: usize,
     tolerance: f32,
     threads: usize,
-    /// Wall model other than the scene's (a diagnostic of the physics check).
-    walls: Option<WallModel>,
-    /// Divergence-solve tolerance other than sph's default (to match another library's).
-    divergence_tolerance: Option<f32>,
 }
-
-/// The wall models by their names in the worker's JSON.
-const WALL_MODELS: [(WallModel, &str); 3] = [
-    (WallModel::Projection, "projection"),
-    (WallModel::DensityMap, "density_map"),
-    (WallModel::Particles, "particles"),
-];
 
 /// The name of a wall model in the worker's JSON.
 fn wall_model_name(model: WallModel) -> &'static str {
-    WALL_MODELS
-        .iter()
-        .find(|(m, _)| *m == model)
-        .map_or("", |w| w.1)
+    match model {
+        WallModel::Projection => "projection",
+        WallModel::DensityMap => "density_map",
+        WallModel::Particles => "particles",
+    }
 }
 
 impl WorkerSpec {
@@ -327,8 +315,6 @@ impl WorkerSpec {
             "steps": self.steps,
             "tolerance": self.tolerance,
             "threads": self.threads,
-            "walls": self.walls.map(wall_model_name),
-            "divergence_tolerance": self.divergence_tolerance,
         })
         .to_string()
     }
@@ -337,10 +323,6 @@ impl WorkerSpec {
         let num = |k: &str| v.get(k).and_then(Value::as_f64);
         let need = |k: &str| num(k).ok_or_else(|| anyhow!("--worker: missing number {k}"));
         let name = |k: &str| v.get(k).and_then(Value::as_str);
-        let walls = |name: &str| {
-            let found = WALL_MODELS.iter().find(|w| w.1 == name).map(|w| w.0);
-            found.ok_or_else(|| anyhow!("--worker: unknown walls {name:?}"))
-        };
         Ok(Self {
             scene: PathBuf::from(name("scene").context("--worker: missing scene")?),
             method: name("method")
@@ -351,8 +333,6 @@ impl WorkerSpec {
             steps: need("steps")? as usize,
             tolerance: need("tolerance")? as f32,
             threads: need("threads")? as usize,
-            divergence_tolerance: num("divergence_tolerance").map(|t| t as f32),
-            walls: name("walls").map(walls).transpose()?,
         })
     }
 }
@@ -397,12 +377,6 @@ fn worker(spec: &str) -> Result<()> {
     setup.config.time_step = spec.dt;
     setup.config.time_stepping = TimeStepping::Fixed;
     setup.config.solver.tolerance = spec.tolerance;
-    if let Some(t) = spec.divergence_tolerance {
-        setup.config.solver.divergence_tolerance = t;
-    }
-    if let Some(walls) = spec.walls {
-        setup.config.wall_model = walls;
-    }
     let config = setup.config.clone();
     let container = config.container.clone();
     let fluid = setup.positions.len();
@@ -695,11 +669,7 @@ fn check(rung: &Rung, [salva, ours, wcsph]: [&Row; 3], plan: &Plan) -> (Value, S
     let front = |r: &Row| r.first.f("front_x");
     let front_difference = (front(salva) - front(ours)).abs() / front(ours);
     let wcsph_difference = (front(salva) - front(wcsph)).abs() / front(wcsph);
-    let energy_change = [
-        salva.energy_change(),
-        ours.energy_change(),
-        wcsph.energy_change(),
-    ];
+    let energy_change = [salva, ours, wcsph].map(Row::energy_change);
     let mut reasons = Vec::new();
     if !counts_equal {
         reasons.push(format!(
@@ -850,9 +820,7 @@ fn peak_rss_of(mut cmd: Command) -> Result<(u64, f64)> {
         }
         std::thread::sleep(Duration::from_millis(5));
     };
-    if !status.success() {
-        bail!("the memory measurement failed ({status})");
-    }
+    anyhow::ensure!(status.success(), "the memory measurement failed ({status})");
     Ok((peak, started.elapsed().as_secs_f64()))
 }
 
@@ -909,8 +877,6 @@ pub fn run(args: Args) -> Result<()> {
             steps,
             tolerance: plan.tolerance,
             threads: plan.threads,
-            divergence_tolerance: None,
-            walls: None,
         };
         let mut cmd = Command::new(&me);
         cmd.args(["bench-peers", "--worker", &spec.to_json()]);
@@ -1272,11 +1238,8 @@ fn memory_report(memory: &[MemoryRow]) -> String {
 chart::plot_result!("chart");
 
 fn side_color(side: Side) -> RGBColor {
-    match side {
-        Side::Salva => RGBColor(200, 40, 40),
-        Side::Dfsph => RGBColor(31, 119, 180),
-        Side::Wcsph => RGBColor(44, 160, 44),
-    }
+    let [r, g, b] = [[200, 40, 40], [31, 119, 180], [44, 160, 44]][side as usize];
+    RGBColor(r, g, b)
 }
 
 /// Particle-steps per second against fluid particles, one line per solver, ratios annotated.
@@ -1436,15 +1399,12 @@ mod tests {
             steps: 10,
             tolerance: 0.001,
             threads: 2,
-            divergence_tolerance: None,
-            walls: Some(WallModel::Particles),
         };
         let back = WorkerSpec::from_json(&spec.to_json()).unwrap();
         assert_eq!(back.method, Method::Dfsph);
         assert_eq!(back.steps, 10);
         assert_eq!(back.spacing, 0.05);
         assert_eq!(back.scene, spec.scene);
-        assert_eq!(back.walls, Some(WallModel::Particles));
     }
 
     #[test]

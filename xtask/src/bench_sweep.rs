@@ -148,7 +148,6 @@ pub enum ConfigName {
 /// A configuration with its thread count.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub struct Config {
-    /// Which one.
     pub name: ConfigName,
     /// Threads of its rayon pool.
     pub threads: usize,
@@ -262,9 +261,7 @@ impl Plan {
 /// One measured point of a sweep.
 #[derive(Clone, Debug)]
 pub struct Point {
-    /// Scene.
     pub case: CaseName,
-    /// Configuration.
     pub config: Config,
     /// Name the solver reports for its neighbour search.
     pub neighbor_search: &'static str,
@@ -282,7 +279,6 @@ pub struct Point {
     pub median_step_s: f64,
     /// Fastest timed step (s).
     pub min_step_s: f64,
-    /// Steps timed.
     pub timed_steps: usize,
     /// Steps run before timing.
     pub warmup_steps: usize,
@@ -293,7 +289,6 @@ pub struct Point {
     pub stages: [f64; 4],
     /// The first blow-up, if any (the run was restarted from its initial state).
     pub blow_up: Option<String>,
-    /// Restarts after blow-ups.
     pub restarts: usize,
     /// Cores kept busy by other processes while the steps were timed (0 on a quiet machine;
     /// anything near 1 on 2 cores makes the multi-threaded timing meaningless); `None` when the
@@ -315,9 +310,7 @@ impl Point {
 /// The measured ladder of one case and configuration.
 #[derive(Clone, Debug)]
 pub struct Series {
-    /// Scene.
     pub case: CaseName,
-    /// Configuration.
     pub config: Config,
     /// Points in increasing particle count.
     pub points: Vec<Point>,

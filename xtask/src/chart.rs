@@ -23,13 +23,8 @@ pub fn register_fonts() -> Result<()> {
         plotters::style::register_font(FAMILY, FontStyle::Normal, FONT).is_ok()
             && plotters::style::register_font(FAMILY, FontStyle::Bold, FONT).is_ok()
     });
-    if ok {
-        Ok(())
-    } else {
-        Err(anyhow!(
-            "the bundled font DejaVuSans.ttf could not be loaded"
-        ))
-    }
+    anyhow::ensure!(ok, "the bundled font DejaVuSans.ttf could not be loaded");
+    Ok(())
 }
 
 /// Defines a chart module's `PlotResult`: `.plot()` turns plotters' errors into anyhow errors
@@ -67,11 +62,9 @@ pub trait Chart {
 
 /// A chart of panels under a title and a caption (each chart module draws its own panels).
 pub struct Panels<'a, P> {
-    /// Title.
     pub title: &'a str,
     /// Caption (machine, command, date).
     pub caption: &'a str,
-    /// The panels.
     pub panels: &'a [P],
 }
 

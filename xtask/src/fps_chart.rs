@@ -30,7 +30,6 @@ pub struct ChartSeries {
     pub case_index: usize,
     /// Line and marker (the configuration).
     pub style: Style,
-    /// Full name.
     pub label: String,
     /// (particles, steps per second, blew up).
     pub points: Vec<(f64, f64, bool)>,
@@ -41,9 +40,7 @@ pub struct ChartSeries {
 pub struct PaperPoint {
     /// The case it belongs to (its colour); `None` for the paper's general claim.
     pub case_index: Option<usize>,
-    /// Particle count.
     pub particles: f64,
-    /// Frames per second.
     pub fps: f64,
 }
 
@@ -56,13 +53,10 @@ fn case_color(i: usize) -> RGBColor {
 /// The chart: steps per second against particles, a line per case and configuration, with the
 /// paper's points and the real-time line.
 pub struct FpsChart<'a> {
-    /// Title.
     pub title: &'a str,
     /// Caption (machine, command, date).
     pub caption: &'a str,
-    /// The lines.
     pub series: &'a [ChartSeries],
-    /// The paper's points.
     pub paper: &'a [PaperPoint],
     /// Name of each case index, for the legend.
     pub case_names: &'a [&'a str],

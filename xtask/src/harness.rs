@@ -449,13 +449,11 @@ pub fn parse_args<A: clap::Args + clap::FromArgMatches>(args: &[&str]) -> A {
 
 /// The items in order, repeats dropped (a flag given `a,b,a` runs `a,b`).
 pub fn dedup<T: PartialEq + Copy>(items: &[T]) -> Vec<T> {
-    let mut out = Vec::new();
-    for &item in items {
-        if !out.contains(&item) {
-            out.push(item);
-        }
-    }
-    out
+    let firsts = items
+        .iter()
+        .enumerate()
+        .filter(|&(i, x)| !items[..i].contains(x));
+    firsts.map(|(_, &x)| x).collect()
 }
 
 /// Which spacing [`spacing_for`] keeps among those that give the same particle count.

@@ -39,14 +39,9 @@ pub enum Class {
 }
 
 impl Class {
-    /// Fill colour of the class.
+    /// Fill colour of the class (the variants' order).
     fn color(self) -> RGBColor {
-        match self {
-            Class::Stable => STABLE,
-            Class::Inaccurate => INACCURATE,
-            Class::GainsEnergy => GAINS_ENERGY,
-            Class::BlownUp => BLOWN_UP,
-        }
+        [STABLE, INACCURATE, GAINS_ENERGY, BLOWN_UP][self as usize]
     }
 }
 
@@ -57,7 +52,6 @@ pub struct PanelCell {
     pub col: usize,
     /// Row (top = 0).
     pub row: usize,
-    /// Outcome.
     pub class: Class,
     /// First line of text.
     pub text: String,
@@ -68,13 +62,11 @@ pub struct PanelCell {
 /// One map.
 #[derive(Clone, Debug)]
 pub struct Panel {
-    /// Panel title.
     pub title: String,
     /// Time step of each column (ms), increasing.
     pub columns: Vec<f64>,
     /// Row labels, top first.
     pub rows: Vec<String>,
-    /// The cells.
     pub cells: Vec<PanelCell>,
     /// (row, textbook bound in ms).
     pub bounds: Vec<(usize, f64)>,

@@ -50,11 +50,9 @@ pub struct ChartPoint {
 /// One panel: an error measure.
 #[derive(Clone, Debug)]
 pub struct ScatterPanel {
-    /// Title.
     pub title: String,
     /// Y axis description.
     pub y_label: String,
-    /// The points.
     pub points: Vec<ChartPoint>,
     /// Indices into `points` of the Pareto front, cheapest first.
     pub front: Vec<usize>,

@@ -157,7 +157,6 @@ pub struct MapSpec {
     pub key: String,
     /// Which chart it belongs to (one per method).
     pub chart: &'static str,
-    /// The pressure solver.
     pub method: Method,
     /// The integrator (WCSPH; the other methods integrate their own way).
     pub integrator: Integrator,
@@ -340,9 +339,7 @@ pub struct Cell {
     pub dt: f32,
     /// Whether it is a bisection run (not a column of the map).
     pub refinement: bool,
-    /// Particle count.
     pub particles: usize,
-    /// Particle spacing.
     pub spacing: f32,
     /// Kernel support radius h.
     pub support: f32,
@@ -352,7 +349,6 @@ pub struct Cell {
     pub speed_limit: f32,
     /// PBF iterations setting.
     pub pbf_iterations: u32,
-    /// How it ended.
     pub outcome: Outcome,
     /// When the energy first rose past [`ENERGY_GAIN_LIMIT`] (s), if it did (the run went on
     /// to see whether the solver's detector fires).
@@ -366,9 +362,7 @@ pub struct Cell {
 /// The located edge of one row.
 #[derive(Clone, Debug)]
 pub struct Edge {
-    /// Map index.
     pub map: usize,
-    /// Row index.
     pub row: usize,
     /// What the upper bracket is.
     pub kind: EdgeKind,

@@ -268,14 +268,10 @@ fn figures(run: &Series, experiment: &Series) -> Figures {
             run.column(column)?,
             experiment.column(&format!("{gauge}_m"))?,
         );
-        let (mut sum, mut n) = (0.0, 0usize);
-        for (t, v) in run.times.iter().zip(&sim) {
-            if let Some(e) = value_at(experiment, &exp, *t) {
-                sum += (v - e).powi(2);
-                n += 1;
-            }
-        }
-        (n > 0).then(|| (sum / n as f64).sqrt())
+        let squares: Vec<f64> = (run.times.iter().zip(&sim))
+            .filter_map(|(t, v)| Some((v - value_at(experiment, &exp, *t)?).powi(2)))
+            .collect();
+        (!squares.is_empty()).then(|| (squares.iter().sum::<f64>() / squares.len() as f64).sqrt())
     };
     for (k, name) in HEIGHTS.iter().enumerate() {
         f.height_rms[k] = rms(&format!("{name}_m"), name);
@@ -514,12 +510,9 @@ fn write_tables(
         exp_p2.1,
     );
     for (r, f) in rows {
-        let list = |values: &[Option<f64>; 4]| {
-            values
-                .iter()
-                .map(|v| opt_fixed(*v, 3))
-                .collect::<Vec<_>>()
-                .join(" / ")
+        let list = |values: &[Option<f64>; 4], digits| {
+            let values: Vec<String> = values.iter().map(|v| opt_fixed(*v, digits)).collect();
+            values.join(" / ")
         };
         let share = |m: Option<f64>| {
             m.map_or(String::new(), |m| {
@@ -531,9 +524,9 @@ fn write_tables(
             r.label(),
             r.particles,
             r.wall_s,
-            list(&f.height_rms),
+            list(&f.height_rms, 3),
             share(mean_rms(f)),
-            list(&f.wire_rms),
+            list(&f.wire_rms, 3),
             share(mean_wire(f)),
             f.p1_arrival.map_or("never".into(), |t| format!(
                 "{t:.3} ({:+.0})",
@@ -549,11 +542,7 @@ fn write_tables(
                 p / 1e3,
                 100.0 * (p / exp_p2.0 - 1.0)
             )),
-            f.face_ratio
-                .iter()
-                .map(|v| opt_fixed(*v, 2))
-                .collect::<Vec<_>>()
-                .join(" / "),
+            list(&f.face_ratio, 2),
             r.status,
         ));
     }
