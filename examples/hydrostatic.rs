@@ -4,7 +4,7 @@
 //! Run with `cargo run --release --example hydrostatic -- [SPACING] [DURATION] [WINDOW] [METHODS]
 //! [WALLS] [WALL_PRESSURE]` (defaults 0.04 m, 1.0 s, 0.3 s, `wcsph,pcisph,dfsph,pbf`,
 //! `DensityMap,Particles`, the scene's wall pressure; `Akinci` or `Extrapolated[:FILTER_S]`);
-//! one markdown row per run.
+//! one markdown row per run. `PCISPH_WARM_START=0.5` sets PCISPH's warm start.
 
 #[path = "../tests/common/hydrostatic.rs"]
 mod hydrostatic;
@@ -46,6 +46,10 @@ fn main() {
         }),
         Some(other) => panic!("unknown wall pressure {other}"),
     };
+    // PCISPH's warm start (`solver: (pcisph_warm_start: …)`), from the environment.
+    let pcisph_warm_start: Option<f32> = std::env::var("PCISPH_WARM_START")
+        .ok()
+        .map(|s| s.parse().expect("PCISPH_WARM_START is a share in [0, 1)"));
     println!(
         "| spacing | particles | method | walls | dt (ms) | slope / ρ0g mean [min–max] | floor force / weight | max speed / √(gH) | settled after (s) | compression | iterations/step | lowest / s | status |"
     );
@@ -53,7 +57,19 @@ fn main() {
     for &method in &methods {
         for &wall in &walls {
             let start = std::time::Instant::now();
-            let m = hydrostatic::measure(method, wall, wall_pressure, spacing, duration, window);
+            let m = hydrostatic::measure_configured(
+                method,
+                wall,
+                wall_pressure,
+                spacing,
+                duration,
+                window,
+                |config| {
+                    if let Some(share) = pcisph_warm_start {
+                        config.solver.pcisph_warm_start = share;
+                    }
+                },
+            );
             let (lo, hi) = m.slope_range();
             println!(
                 "| {spacing} | {} | {} | {wall:?} | {:.3} | {:.3} [{lo:.3}–{hi:.3}] | {:.4} | {:.4} | {} | {:.3} % | {:.1} | {:.2} | {} ({:.0} s) |",

@@ -3,7 +3,8 @@
 //! and both wall models (`DensityMap`, `Particles`): the interior pressure written to the output
 //! against ρ0 g (H − y), the force of the fluid on the solids against its weight, and rest.
 //!
-//! Averages are over the last 0.3 s of a 1 s run, sampled every 10 ms (≥ 4 periods of the
+//! Averages are over the last 0.3 s of a 1 s run (4 s where the targets are for the settled
+//! tank), sampled every 10 ms (≥ 4 periods of the
 //! column's first acoustic mode 4H/c ≈ 0.065 s). `examples/hydrostatic.rs` prints the same
 //! table at any spacing (docs/validation.md has the finer resolutions, which are too slow here).
 //!
@@ -20,11 +21,12 @@ use sph::solver::{Method, WallModel, WallPressure};
 
 const SPACING: f32 = 0.04;
 
-fn all_runs() -> Vec<(Method, WallModel, Measurement)> {
+/// Every method with both wall models, `duration` seconds, measured over the last 0.3 s.
+fn all_runs(duration: f64) -> Vec<(Method, WallModel, Measurement)> {
     let mut runs = Vec::new();
     for method in Method::ALL {
         for walls in [WallModel::DensityMap, WallModel::Particles] {
-            let m = measure(method, walls, None, SPACING, 1.0, 0.3);
+            let m = measure(method, walls, None, SPACING, duration, 0.3);
             let (lo, hi) = m.slope_range();
             eprintln!(
                 "{method:?} {walls:?}: slope {:.3} [{lo:.3}–{hi:.3}], floor force {:.4} × weight, max speed {:.3} √(gH), compression {:.3} %, {:?}",
@@ -54,7 +56,7 @@ fn every_methods_pressure_is_hydrostatic_in_the_interior() {
     // 0–17 mm it measured 0.964–1.052 (maps) and 0.955–1.073 (particles), floor force
     // 0.93–1.06 (docs/validation.md). It met 5 % by chance before, not by construction.
     let mut failures = Vec::new();
-    for (method, walls, m) in all_runs() {
+    for (method, walls, m) in all_runs(1.0) {
         let name = format!("{method:?} {walls:?}");
         if let Some(f) = &m.failure {
             failures.push(format!("{name}: {f}"));
@@ -85,8 +87,10 @@ fn every_methods_pressure_is_hydrostatic_in_the_interior() {
 #[test]
 #[ignore = "issue 14 targets not met yet: floor force within 1 %, rest under 2 % of √(gH), DFSPH's slope within 5 %; see docs/validation.md"]
 fn issue_14_targets_floor_force_within_one_percent_and_rest() {
+    // Judged once settled: 4 s, the last 0.3 s. Met so far by WCSPH with the extrapolated wall
+    // pressure (the test above) and, with the default Akinci term, by PCISPH on density maps.
     let mut failures = Vec::new();
-    for (method, walls, m) in all_runs() {
+    for (method, walls, m) in all_runs(4.0) {
         let name = format!("{method:?} {walls:?}");
         let slope = m.mean_slope();
         if (slope - 1.0).abs() > 0.05 {
@@ -100,6 +104,48 @@ fn issue_14_targets_floor_force_within_one_percent_and_rest() {
             failures.push(format!(
                 "{name}: max speed {:.3} √(gH)",
                 m.max_speed as f64 / m.natural_speed
+            ));
+        }
+    }
+    assert!(failures.is_empty(), "{failures:#?}");
+}
+
+#[test]
+fn wcsph_with_the_extrapolated_wall_pressure_settles_to_rest_and_the_walls_carry_its_weight() {
+    // Issue 14's item 1 at the bundled resolution, judged once the tank has settled: 4 s, the
+    // last 0.3 s (docs/validation.md, "Settled"). With the extrapolated wall pressure WCSPH
+    // meets all three targets with both wall models: measured slope 1.025 (maps) and 1.018
+    // (particles) ρ0 g, floor force 1.0000 and 0.9999 of the weight, max speed 1.3 % and 1.9 %
+    // of √(gH), under 2 % for good from 2.55 s and 3.63 s. With Akinci's term alone it is still
+    // moving at 4 s (3.1–3.4 %) and the floor force is 0.990–0.992.
+    let extrapolated = WallPressure::Extrapolated { filter_time: 0.2 };
+    let mut failures = Vec::new();
+    for walls in [WallModel::DensityMap, WallModel::Particles] {
+        let m = measure(Method::Wcsph, walls, Some(extrapolated), SPACING, 4.0, 0.3);
+        let rest = m.max_speed as f64 / m.natural_speed;
+        eprintln!(
+            "WCSPH {walls:?}, 4 s: slope {:.3}, floor force {:.4}, max speed {rest:.4} √(gH), settled after {:?} s",
+            m.mean_slope(),
+            m.mean_floor_force(),
+            m.settled_after
+        );
+        if let Some(f) = &m.failure {
+            failures.push(format!("{walls:?}: {f}"));
+            continue;
+        }
+        if (m.mean_slope() - 1.0).abs() > 0.05 {
+            failures.push(format!("{walls:?}: slope {:.3}", m.mean_slope()));
+        }
+        if (m.mean_floor_force() - 1.0).abs() > 0.01 {
+            failures.push(format!(
+                "{walls:?}: floor force {:.4}",
+                m.mean_floor_force()
+            ));
+        }
+        if rest >= 0.02 || m.settled_after.is_none_or(|t| t > 3.7) {
+            failures.push(format!(
+                "{walls:?}: max speed {rest:.4} √(gH), settled after {:?} s",
+                m.settled_after
             ));
         }
     }
