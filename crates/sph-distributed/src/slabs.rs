@@ -2,7 +2,7 @@
 
 use crate::Transport;
 use glam::Vec3;
-use sph_solver::{Communication, Domain, Field, Particles};
+use sph_solver::{Communication, Domain, Field, ParticleRecord, Particles};
 use std::ops::Range;
 use std::time::Instant;
 
@@ -222,21 +222,8 @@ impl Pack {
     fn push(&mut self, p: &Particles, state: &[Vec<f32>], widths: &[usize], i: usize) {
         self.count += 1;
         self.bytes[..4].copy_from_slice(&self.count.to_le_bytes());
-        self.bytes.extend(p.ids[i].to_le_bytes());
-        let scalars = p.positions[i]
-            .to_array()
-            .into_iter()
-            .chain(p.velocities[i].to_array())
-            .chain([p.densities[i], p.pressures[i]])
-            .chain(p.accelerations[i].to_array());
-        for v in scalars {
-            self.bytes.extend(v.to_le_bytes());
-        }
-        for (array, &w) in state.iter().zip(widths) {
-            for v in &array[i * w..(i + 1) * w] {
-                self.bytes.extend(v.to_le_bytes());
-            }
-        }
+        ParticleRecord::of(p, i).encode(&mut self.bytes);
+        sph_solver::encode_state(state, widths, i, &mut self.bytes);
     }
 }
 
@@ -258,21 +245,12 @@ fn unpack(bytes: &[u8], particles: &mut Particles, state: &mut [Vec<f32>]) {
         );
     }
     let mut at = 8 + 4 * arrays;
-    let f = |at: usize| f32::from_le_bytes(word(at));
     for _ in 0..count {
-        particles.ids.push(u32::from_le_bytes(word(at)));
-        let v = |k: usize| f(at + 4 + 4 * k);
-        particles.positions.push(Vec3::new(v(0), v(1), v(2)));
-        particles.velocities.push(Vec3::new(v(3), v(4), v(5)));
-        particles.densities.push(v(6));
-        particles.pressures.push(v(7));
-        particles.accelerations.push(Vec3::new(v(8), v(9), v(10)));
-        at += 48;
+        particles.push_record(&ParticleRecord::decode(&bytes[at..]));
+        at += ParticleRecord::BYTES;
         for (array, &w) in state.iter_mut().zip(&widths) {
-            for _ in 0..w {
-                array.push(f(at));
-                at += 4;
-            }
+            array.extend(sph_solver::decode_f32s(&bytes[at..at + 4 * w]));
+            at += 4 * w;
         }
     }
 }

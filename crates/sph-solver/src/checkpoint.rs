@@ -416,24 +416,10 @@ impl Simulation {
             .iter()
             .map(|a| a.len().checked_div(local).unwrap_or(0))
             .collect();
-        let p = &self.particles;
         let mut bytes = Vec::new();
         for k in 0..owned {
-            bytes.extend(p.ids[k].to_le_bytes());
-            let values = p.positions[k]
-                .to_array()
-                .into_iter()
-                .chain(p.velocities[k].to_array())
-                .chain([p.densities[k], p.pressures[k]])
-                .chain(p.accelerations[k].to_array());
-            for v in values {
-                bytes.extend(v.to_le_bytes());
-            }
-            for (array, &w) in state.iter().zip(&widths) {
-                for v in &array[k * w..(k + 1) * w] {
-                    bytes.extend(v.to_le_bytes());
-                }
-            }
+            crate::ParticleRecord::of(&self.particles, k).encode(&mut bytes);
+            crate::encode_state(state, &widths, k, &mut bytes);
         }
         let mut widths_bytes = Vec::new();
         for &w in &widths {
@@ -453,21 +439,16 @@ impl Simulation {
         let n = self.global_count as usize;
         let mut particles = Particles::new(vec![glam::Vec3::ZERO; n], vec![glam::Vec3::ZERO; n]);
         let mut method_state: Vec<Vec<f32>> = widths.iter().map(|&w| vec![0.0; w * n]).collect();
-        let record = 4 + 44 + 4 * widths.iter().sum::<usize>();
+        let record = crate::ParticleRecord::BYTES + 4 * widths.iter().sum::<usize>();
         for part in domain.all_gather(bytes) {
             for r in part.chunks_exact(record) {
-                let f = |k: usize| f32::from_le_bytes(std::array::from_fn(|i| r[4 + 4 * k + i]));
-                let id = u32::from_le_bytes([r[0], r[1], r[2], r[3]]) as usize;
-                particles.positions[id] = glam::Vec3::new(f(0), f(1), f(2));
-                particles.velocities[id] = glam::Vec3::new(f(3), f(4), f(5));
-                particles.densities[id] = f(6);
-                particles.pressures[id] = f(7);
-                particles.accelerations[id] = glam::Vec3::new(f(8), f(9), f(10));
-                let mut at = 11;
+                let particle = crate::ParticleRecord::decode(r);
+                let id = particle.id as usize;
+                particles.set_record(id, &particle);
+                let mut values = crate::decode_f32s(&r[crate::ParticleRecord::BYTES..]);
                 for (array, &w) in method_state.iter_mut().zip(&widths) {
-                    for c in 0..w {
-                        array[id * w + c] = f(at);
-                        at += 1;
+                    for (slot, v) in array[id * w..(id + 1) * w].iter_mut().zip(&mut values) {
+                        *slot = v;
                     }
                 }
             }

@@ -92,6 +92,112 @@ impl Particles {
     }
 }
 
+/// One particle's state as processes exchange it (migration to a new owner, gathering frames and
+/// checkpoints): [`ParticleRecord::BYTES`] little-endian bytes, its id, position, velocity,
+/// density, pressure and acceleration in that order. A method's per-particle state travels
+/// after it ([`encode_state`], [`decode_f32s`]).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct ParticleRecord {
+    /// Original index.
+    pub id: u32,
+    /// Position.
+    pub position: Vec3,
+    /// Velocity.
+    pub velocity: Vec3,
+    /// Density.
+    pub density: f32,
+    /// Pressure.
+    pub pressure: f32,
+    /// Acceleration.
+    pub acceleration: Vec3,
+}
+
+impl ParticleRecord {
+    /// Bytes of an encoded record.
+    pub const BYTES: usize = 48;
+
+    /// Particle `i` of `particles`.
+    pub fn of(particles: &Particles, i: usize) -> Self {
+        Self {
+            id: particles.ids[i],
+            position: particles.positions[i],
+            velocity: particles.velocities[i],
+            density: particles.densities[i],
+            pressure: particles.pressures[i],
+            acceleration: particles.accelerations[i],
+        }
+    }
+
+    /// Appends the record's [`ParticleRecord::BYTES`] bytes to `out`.
+    pub fn encode(&self, out: &mut Vec<u8>) {
+        out.extend(self.id.to_le_bytes());
+        let values = self
+            .position
+            .to_array()
+            .into_iter()
+            .chain(self.velocity.to_array())
+            .chain([self.density, self.pressure])
+            .chain(self.acceleration.to_array());
+        for v in values {
+            out.extend(v.to_le_bytes());
+        }
+    }
+
+    /// The record at the front of `bytes` (at least [`ParticleRecord::BYTES`] long: bytes this
+    /// crate encoded, never user input).
+    pub fn decode(bytes: &[u8]) -> Self {
+        let word = |k: usize| -> [u8; 4] { std::array::from_fn(|b| bytes[4 * k + b]) };
+        let f = |k: usize| f32::from_le_bytes(word(k));
+        Self {
+            id: u32::from_le_bytes(word(0)),
+            position: Vec3::new(f(1), f(2), f(3)),
+            velocity: Vec3::new(f(4), f(5), f(6)),
+            density: f(7),
+            pressure: f(8),
+            acceleration: Vec3::new(f(9), f(10), f(11)),
+        }
+    }
+}
+
+impl Particles {
+    /// Appends `record` as the last particle.
+    pub fn push_record(&mut self, record: &ParticleRecord) {
+        self.ids.push(record.id);
+        self.positions.push(record.position);
+        self.velocities.push(record.velocity);
+        self.densities.push(record.density);
+        self.pressures.push(record.pressure);
+        self.accelerations.push(record.acceleration);
+    }
+
+    /// Makes particle `i` the one `record` describes.
+    pub fn set_record(&mut self, i: usize, record: &ParticleRecord) {
+        self.ids[i] = record.id;
+        self.positions[i] = record.position;
+        self.velocities[i] = record.velocity;
+        self.densities[i] = record.density;
+        self.pressures[i] = record.pressure;
+        self.accelerations[i] = record.acceleration;
+    }
+}
+
+/// Appends particle `i`'s values of every per-particle `state` array (`widths[a]` values of
+/// array `a`) to `out`, as little-endian f32s.
+pub fn encode_state(state: &[Vec<f32>], widths: &[usize], i: usize, out: &mut Vec<u8>) {
+    for (array, &w) in state.iter().zip(widths) {
+        for v in &array[i * w..(i + 1) * w] {
+            out.extend(v.to_le_bytes());
+        }
+    }
+}
+
+/// The little-endian f32s of `bytes` (whole 4-byte words).
+pub fn decode_f32s(bytes: &[u8]) -> impl Iterator<Item = f32> + '_ {
+    bytes
+        .chunks_exact(4)
+        .map(|w| f32::from_le_bytes([w[0], w[1], w[2], w[3]]))
+}
+
 /// `values[k] ← values[order[k]]` for every `k`.
 pub fn permute_vec<T: Copy>(values: &mut Vec<T>, order: &[u32]) {
     debug_assert_eq!(values.len(), order.len());

@@ -628,29 +628,18 @@ impl Simulation {
         let Some(domain) = self.domain.as_mut() else {
             return snapshot;
         };
-        let p = &self.particles;
-        let mut bytes = Vec::with_capacity(self.owned * 36);
+        let mut bytes = Vec::with_capacity(self.owned * crate::ParticleRecord::BYTES);
         for k in 0..self.owned {
-            bytes.extend(p.ids[k].to_le_bytes());
-            for v in p.positions[k]
-                .to_array()
-                .into_iter()
-                .chain(p.velocities[k].to_array())
-            {
-                bytes.extend(v.to_le_bytes());
-            }
-            bytes.extend(p.densities[k].to_le_bytes());
-            bytes.extend(p.pressures[k].to_le_bytes());
+            crate::ParticleRecord::of(&self.particles, k).encode(&mut bytes);
         }
         for part in domain.all_gather(bytes) {
-            for record in part.chunks_exact(36) {
-                let word = |k: usize| -> [u8; 4] { std::array::from_fn(|b| record[4 * k + b]) };
-                let f = |k: usize| f32::from_le_bytes(word(k));
-                let id = u32::from_le_bytes(word(0)) as usize;
-                snapshot.positions[id] = Vec3::new(f(1), f(2), f(3));
-                snapshot.velocities[id] = Vec3::new(f(4), f(5), f(6));
-                snapshot.densities[id] = f(7);
-                snapshot.pressures[id] = f(8);
+            for record in part.chunks_exact(crate::ParticleRecord::BYTES) {
+                let r = crate::ParticleRecord::decode(record);
+                let id = r.id as usize;
+                snapshot.positions[id] = r.position;
+                snapshot.velocities[id] = r.velocity;
+                snapshot.densities[id] = r.density;
+                snapshot.pressures[id] = r.pressure;
             }
         }
         snapshot
