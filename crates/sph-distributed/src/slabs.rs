@@ -14,8 +14,9 @@ const IMBALANCE_LIMIT: f64 = 1.10;
 /// Rank `r` owns the particles whose (coordinate along the axis, id) lies in
 /// `[cut(r−1), cut(r))`, in lexicographic order (unbounded at both ends): the id breaks ties, so
 /// that a layer of particles on one lattice plane can be split and the counts come out even. The axis is the longest extent of the fluid at the first
-/// migration, unless [`SlabDomain::with_axis`] fixes it. The cuts come from every particle's
-/// coordinate, gathered and sorted, so every rank computes the same ones; they are recomputed
+/// migration, unless [`SlabDomain::with_axis`] fixes it. The cuts are the exact quantiles of
+/// every particle's (coordinate, id), found by a bisection over global counts (no rank gathers
+/// the particles), so every rank computes the same ones; they are recomputed
 /// whenever the busiest rank holds more than 10 % above the mean. Where the cuts lie changes
 /// which rank computes a particle, never its result.
 #[derive(Debug)]
@@ -122,37 +123,74 @@ impl<T: Transport> SlabDomain<T> {
     }
 
     /// New cuts at the quantiles of every owned particle's (coordinate along `axis`, id).
+    ///
+    /// Exact, without gathering the particles: each rank sorts its own (coordinate, id) keys,
+    /// and the `ranks − 1` cut keys are found together by bisection over the 64-bit key space,
+    /// one all-gather of `ranks − 1` counts per halving (64 rounds of `8 (ranks − 1)` bytes
+    /// instead of 8 bytes per particle to every rank: at 100 M particles on 64 ranks, 32 KB
+    /// against 800 MB per rank).
     fn balance(&mut self, particles: &Particles, axis: usize) {
-        let mut bytes = Vec::with_capacity(particles.len() * 8);
-        for (x, id) in particles.positions.iter().zip(&particles.ids) {
-            if x[axis].is_finite() {
-                bytes.extend(x[axis].to_le_bytes());
-                bytes.extend(id.to_le_bytes());
+        let mut keys: Vec<u64> = particles
+            .positions
+            .iter()
+            .zip(&particles.ids)
+            .filter(|(x, _)| x[axis].is_finite())
+            .map(|(x, &id)| (u64::from(order_key(x[axis])) << 32) | u64::from(id))
+            .collect();
+        keys.sort_unstable();
+        let ranks = self.transport.ranks();
+        let total: u64 = self.gather_counts(&[keys.len() as u64]).iter().sum();
+        // Rank r starts at the particle of rank r·n/ranks in (coordinate, id) order: the
+        // smallest key with more than r·n/ranks keys at or below it.
+        let targets: Vec<u64> = (1..ranks as u64)
+            .map(|r| r * total / ranks as u64)
+            .collect();
+        let mut bounds: Vec<(u64, u64)> = vec![(0, u64::MAX); targets.len()];
+        while bounds.iter().any(|(lo, hi)| lo < hi) {
+            let mids: Vec<u64> = bounds.iter().map(|&(lo, hi)| lo + (hi - lo) / 2).collect();
+            let local: Vec<u64> = mids
+                .iter()
+                .map(|&mid| keys.partition_point(|&k| k <= mid) as u64)
+                .collect();
+            let at_or_below = self.gather_counts(&local);
+            for ((bound, &mid), (&count, &target)) in bounds
+                .iter_mut()
+                .zip(&mids)
+                .zip(at_or_below.iter().zip(&targets))
+            {
+                if bound.0 < bound.1 {
+                    if count > target {
+                        bound.1 = mid;
+                    } else {
+                        bound.0 = mid + 1;
+                    }
+                }
             }
         }
-        let mut all: Vec<(f32, u32)> = self
-            .gather(bytes)
+        self.cuts = bounds
             .iter()
-            .flat_map(|part| {
-                part.chunks_exact(8).map(|b| {
-                    (
-                        f32::from_le_bytes([b[0], b[1], b[2], b[3]]),
-                        u32::from_le_bytes([b[4], b[5], b[6], b[7]]),
-                    )
-                })
-            })
-            .collect();
-        all.sort_unstable_by(|a, b| a.0.total_cmp(&b.0).then(a.1.cmp(&b.1)));
-        let ranks = self.transport.ranks();
-        let n = all.len();
-        // Rank r starts at the particle of rank r·n/ranks in that order.
-        self.cuts = (1..ranks)
-            .map(|r| {
-                all.get(r * n / ranks)
-                    .map_or((f64::INFINITY, 0), |&(c, id)| (c as f64, id))
+            .zip(&targets)
+            .map(|(&(key, _), &target)| {
+                if target < total {
+                    (f64::from(from_order_key((key >> 32) as u32)), key as u32)
+                } else {
+                    (f64::INFINITY, 0)
+                }
             })
             .collect();
         self.communication.rebalances += 1;
+    }
+
+    /// `counts` summed element by element over every rank (collective).
+    fn gather_counts(&mut self, counts: &[u64]) -> Vec<u64> {
+        let bytes = counts.iter().flat_map(|c| c.to_le_bytes()).collect();
+        let mut sums = vec![0u64; counts.len()];
+        for part in self.gather(bytes) {
+            for (sum, word) in sums.iter_mut().zip(part.chunks_exact(8)) {
+                *sum += u64::from_le_bytes(std::array::from_fn(|b| word[b]));
+            }
+        }
+        sums
     }
 
     /// Sends every owned particle that another rank owns to it; keeps the rest in order and
@@ -192,6 +230,25 @@ impl<T: Transport> SlabDomain<T> {
             }
         }
     }
+}
+
+/// `x` as an unsigned key in the order of `f32::total_cmp` (−0 before +0).
+fn order_key(x: f32) -> u32 {
+    let bits = x.to_bits();
+    if bits >> 31 == 1 {
+        !bits
+    } else {
+        bits | 0x8000_0000
+    }
+}
+
+/// The `f32` whose [`order_key`] is `key`.
+fn from_order_key(key: u32) -> f32 {
+    f32::from_bits(if key >> 31 == 1 {
+        key & 0x7fff_ffff
+    } else {
+        !key
+    })
 }
 
 /// `width` of each state array for `n` particles (0 for an empty array).
@@ -382,5 +439,82 @@ impl<T: Transport> Domain for SlabDomain<T> {
 
     fn communication(&self) -> Communication {
         self.communication
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::run_on_threads;
+
+    #[test]
+    fn order_keys_sort_as_total_cmp_and_round_trip() {
+        let mut values = vec![
+            -3.5f32,
+            -0.0,
+            0.0,
+            1e-30,
+            -1e-30,
+            2.25,
+            f32::MAX,
+            f32::MIN,
+            7.0,
+        ];
+        let mut by_key = values.clone();
+        values.sort_by(f32::total_cmp);
+        by_key.sort_by_key(|&x| order_key(x));
+        assert_eq!(
+            values.iter().map(|x| x.to_bits()).collect::<Vec<_>>(),
+            by_key.iter().map(|x| x.to_bits()).collect::<Vec<_>>()
+        );
+        for x in values {
+            assert_eq!(from_order_key(order_key(x)).to_bits(), x.to_bits());
+        }
+    }
+
+    #[test]
+    fn the_bisected_cuts_are_the_exact_quantiles_of_every_particle() {
+        // Lattice planes (many particles at one coordinate, split by id), a negative range, a
+        // rank that starts with nothing, and a NaN position that no cut may count.
+        let n = 1000u32;
+        let position = |id: u32| {
+            let x = if id == 17 {
+                f32::NAN
+            } else {
+                -0.3 + 0.05 * (id % 23) as f32
+            };
+            Vec3::new(x, 0.01 * (id % 7) as f32, 0.0)
+        };
+        for ranks in [2, 3, 5] {
+            let mut expected: Vec<(f32, u32)> = (0..n)
+                .map(|id| (position(id).x, id))
+                .filter(|(x, _)| x.is_finite())
+                .collect();
+            expected.sort_by(|a, b| a.0.total_cmp(&b.0).then(a.1.cmp(&b.1)));
+            let expected: Vec<(f64, u32)> = (1..ranks)
+                .map(|r| {
+                    let (x, id) = expected[r * expected.len() / ranks];
+                    (f64::from(x), id)
+                })
+                .collect();
+            let cuts = run_on_threads(ranks, |mut domain| {
+                let rank = domain.transport.rank() as u32;
+                // Rank 1 holds nothing; the others every (ranks − 1)-th particle.
+                let ids: Vec<u32> = (0..n)
+                    .filter(|id| rank != 1 && id % ranks as u32 == rank)
+                    .chain((0..n).filter(|id| rank == 0 && id % ranks as u32 == 1))
+                    .collect();
+                let mut particles = Particles::new(
+                    ids.iter().map(|&id| position(id)).collect(),
+                    vec![Vec3::ZERO; ids.len()],
+                );
+                particles.ids = ids;
+                domain.balance(&particles, 0);
+                domain.cuts().to_vec()
+            });
+            for rank_cuts in cuts {
+                assert_eq!(rank_cuts, expected, "{ranks} ranks");
+            }
+        }
     }
 }
