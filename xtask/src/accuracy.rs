@@ -80,11 +80,7 @@ pub enum Solver {
 impl Solver {
     /// Name in the CSV.
     pub fn name(self) -> &'static str {
-        match self {
-            Solver::Sph => "sph",
-            Solver::Salva => "salva3d 0.11",
-            Solver::SplishSplashQuoted => "SPlisHSPlasH 2.16 (quoted)",
-        }
+        ["sph", "salva3d 0.11", "SPlisHSPlasH 2.16 (quoted)"][self as usize]
     }
 }
 
@@ -110,17 +106,11 @@ pub enum Case {
 impl Case {
     /// Key for the CSV.
     pub fn key(self) -> &'static str {
-        match self {
-            Case::DamBreak => "martin_moyce",
-            Case::Tank => "tank",
-        }
+        ["martin_moyce", "tank"][self as usize]
     }
     /// Scene file, relative to the workspace root.
     fn file(self) -> &'static str {
-        match self {
-            Case::DamBreak => DAM_BREAK,
-            Case::Tank => TANK,
-        }
+        [DAM_BREAK, TANK][self as usize]
     }
 }
 
@@ -559,10 +549,7 @@ pub fn run(args: Args) -> Result<()> {
     let mut points = Vec::new();
     for (k, &job) in jobs.iter().enumerate() {
         session.wait_quiet(&log);
-        let scene = match job.case {
-            Case::DamBreak => &dam,
-            Case::Tank => &tank,
-        };
+        let scene = [&dam, &tank][job.case as usize];
         let (point, other_cores) = busy_during(|| pool.install(|| measure(scene, job, &data)));
         let point = Point {
             other_cores,
@@ -634,11 +621,6 @@ pub fn run(args: Args) -> Result<()> {
     Ok(())
 }
 
-/// Position of a method in `Method::ALL` (its colour).
-fn method_index(m: Method) -> usize {
-    Method::ALL.iter().position(|&x| x == m).unwrap_or(0)
-}
-
 /// The chart panel of one measure.
 fn scatter_panel(measure: Measure, points: &[Point]) -> ScatterPanel {
     let front_points = front_of(measure, points);
@@ -650,7 +632,8 @@ fn scatter_panel(measure: Measure, points: &[Point]) -> ScatterPanel {
                 front.push((rank, chart_points.len()));
             }
             let series = match p.solver {
-                Solver::Sph => method_index(p.job.method),
+                // Its position in `Method::ALL` (the order of the variants).
+                Solver::Sph => p.job.method as usize,
                 Solver::Salva => pareto_chart::SALVA_SERIES,
                 Solver::SplishSplashQuoted => pareto_chart::SPLISHSPLASH_SERIES,
             };

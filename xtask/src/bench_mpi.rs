@@ -10,7 +10,7 @@
 //! medians and the ratio of each way's throughput to the reference's (issue 16's target: MPI
 //! keeps ≥ 85 %). Writes `bench_mpi.csv` and `summary.json`.
 
-use crate::harness::{self, Session, SpacingTies, Table, fixed};
+use crate::harness::{self, Session, SpacingTies, Table};
 use anyhow::{Context, Result};
 use serde_json::{Value, json};
 use std::path::{Path, PathBuf};
@@ -46,17 +46,6 @@ pub struct Args {
     /// Wait up to this many seconds in all for other processes to leave the machine.
     #[arg(long, default_value_t = 0.0)]
     wait_quiet: f64,
-}
-
-/// The medians of one way at one particle count.
-struct Row {
-    particles: u64,
-    way: String,
-    particle_steps_per_s: f64,
-    ratio: f64,
-    halo_fraction: f64,
-    bytes_per_step_per_rank: f64,
-    communication_share: f64,
 }
 
 fn mpirun_available() -> bool {
@@ -162,35 +151,36 @@ pub fn run(args: Args) -> Result<()> {
             let mut v: Vec<f64> = samples[k].iter().filter_map(|s| s[key].as_f64()).collect();
             harness::median(&mut v)
         };
+        // The medians of each way, as the summary records them and the CSV writes them.
         let reference = median_of(0, "particle_steps_per_s");
         for (k, (way, _)) in ways.iter().enumerate() {
             let rate = median_of(k, "particle_steps_per_s");
-            rows.push(Row {
-                particles,
-                way: way.clone(),
-                particle_steps_per_s: rate,
-                ratio: rate / reference,
-                halo_fraction: median_of(k, "halo_fraction"),
-                bytes_per_step_per_rank: median_of(k, "bytes_sent_per_step_per_rank"),
-                communication_share: median_of(k, "communication_s") / median_of(k, "wall_time_s"),
-            });
+            rows.push(json!({
+                "particles": particles,
+                "way": way,
+                "particle_steps_per_s": rate,
+                "ratio_to_one_process": rate / reference,
+                "halo_fraction": median_of(k, "halo_fraction"),
+                "bytes_sent_per_step_per_rank": median_of(k, "bytes_sent_per_step_per_rank"),
+                "communication_share": median_of(k, "communication_s") / median_of(k, "wall_time_s"),
+            }));
         }
     }
     let _ = std::fs::remove_file(&summary_file);
-    let table = Table::new()
-        .col("particles", |r: &Row| r.particles.to_string())
-        .col("way", |r: &Row| harness::csv_field(&r.way))
-        .col("particle_steps_per_s", |r: &Row| {
-            fixed(r.particle_steps_per_s, 0)
-        })
-        .col("ratio_to_one_process", |r: &Row| fixed(r.ratio, 3))
-        .col("halo_fraction", |r: &Row| fixed(r.halo_fraction, 3))
-        .col("bytes_sent_per_step_per_rank", |r: &Row| {
-            fixed(r.bytes_per_step_per_rank, 0)
-        })
-        .col("communication_share", |r: &Row| {
-            fixed(r.communication_share, 3)
+    let mut table = Table::new()
+        .col("particles", |r: &Value| r["particles"].to_string())
+        .col("way", |r| {
+            harness::csv_field(r["way"].as_str().unwrap_or(""))
         });
+    for (key, digits) in [
+        ("particle_steps_per_s", 0),
+        ("ratio_to_one_process", 3),
+        ("halo_fraction", 3),
+        ("bytes_sent_per_step_per_rank", 0),
+        ("communication_share", 3),
+    ] {
+        table = table.fixed(key, digits, move |r| r[key].as_f64().unwrap_or(f64::NAN));
+    }
     session.write("bench_mpi.csv", &table.csv(&rows))?;
     println!("{}", table.text(&rows));
     session.write_json(
@@ -202,15 +192,7 @@ pub fn run(args: Args) -> Result<()> {
             "threads": threads,
             "mpi": mpi,
             "load": session.load_json(),
-            "rows": rows.iter().map(|r| json!({
-                "particles": r.particles,
-                "way": r.way,
-                "particle_steps_per_s": r.particle_steps_per_s,
-                "ratio_to_one_process": r.ratio,
-                "halo_fraction": r.halo_fraction,
-                "bytes_sent_per_step_per_rank": r.bytes_per_step_per_rank,
-                "communication_share": r.communication_share,
-            })).collect::<Vec<_>>(),
+            "rows": rows,
         })),
     )?;
     eprintln!("{:.0} s; wrote {}", session.wall_s(), session.written());

@@ -196,13 +196,10 @@ struct Run {
 
 impl Run {
     fn f(&self, key: &str) -> f64 {
-        self.json
-            .get(key)
-            .and_then(Value::as_f64)
-            .unwrap_or(f64::NAN)
+        self.json[key].as_f64().unwrap_or(f64::NAN)
     }
     fn u(&self, key: &str) -> u64 {
-        self.json.get(key).and_then(Value::as_u64).unwrap_or(0)
+        self.json[key].as_u64().unwrap_or(0)
     }
     /// The number at `key` where it is finite.
     fn opt(&self, key: &str) -> Option<f64> {
@@ -214,10 +211,7 @@ impl Run {
         self.other_cores.is_some_and(|c| c > BUSY_CORES)
     }
     fn status(&self) -> &str {
-        self.json
-            .get("status")
-            .and_then(Value::as_str)
-            .unwrap_or("ok")
+        self.json["status"].as_str().unwrap_or("ok")
     }
 }
 
@@ -320,14 +314,14 @@ impl WorkerSpec {
     }
     fn from_json(text: &str) -> Result<Self> {
         let v: Value = serde_json::from_str(text).context("parsing --worker")?;
-        let num = |k: &str| v.get(k).and_then(Value::as_f64);
-        let need = |k: &str| num(k).ok_or_else(|| anyhow!("--worker: missing number {k}"));
-        let name = |k: &str| v.get(k).and_then(Value::as_str);
+        let need = |k: &str| {
+            v[k].as_f64()
+                .context(format!("--worker: missing number {k}"))
+        };
+        let method = v["method"].as_str().and_then(Method::from_name);
         Ok(Self {
-            scene: PathBuf::from(name("scene").context("--worker: missing scene")?),
-            method: name("method")
-                .and_then(Method::from_name)
-                .context("--worker: missing or unknown method")?,
+            scene: PathBuf::from(v["scene"].as_str().context("--worker: missing scene")?),
+            method: method.context("--worker: missing or unknown method")?,
             spacing: need("spacing")? as f32,
             dt: need("dt")? as f32,
             steps: need("steps")? as usize,
@@ -358,10 +352,6 @@ fn quantile(values: &mut [f32], q: f64) -> f64 {
 fn front(sim: &Simulation) -> f64 {
     let mut xs: Vec<f32> = sim.particles().positions.iter().map(|p| p.x).collect();
     quantile(&mut xs, FRONT_QUANTILE)
-}
-
-fn finite(x: f64) -> Value {
-    if x.is_finite() { json!(x) } else { Value::Null }
 }
 
 /// Runs one sph configuration and prints one JSON line (the salva peer's keys and more).
@@ -448,7 +438,7 @@ fn worker(spec: &str) -> Result<()> {
             "mean_iterations": tally.mean_iterations(),
             "mean_density_error": tally.mean_density_error(),
             "initial_front_x": initial_front,
-            "half_front_x": finite(half_front),
+            "half_front_x": half_front,
             "front_x": front(&sim),
             "max_speed": sim.last_stats().max_speed,
             "initial_energy_j": initial_energy,
@@ -757,18 +747,15 @@ fn check(rung: &Rung, [salva, ours, wcsph]: [&Row; 3], plan: &Plan) -> (Value, S
         "support_equal": support_equal,
         "tolerance_equal": tolerance_equal,
         "initial_front_x": { "salva3d": s.f("initial_front_x"), "sph": o.f("initial_front_x") },
-        "half_front_x": {
-            "salva3d": finite(s.f("half_front_x")),
-            "sph": finite(o.f("half_front_x")),
-        },
+        "half_front_x": { "salva3d": s.f("half_front_x"), "sph": o.f("half_front_x") },
         "front_x": { "salva3d": front(salva), "sph": front(ours) },
-        "front_difference": finite(front_difference),
-        "sph_wcsph_front_x": finite(front(wcsph)),
-        "salva_vs_sph_wcsph_front_difference": finite(wcsph_difference),
+        "front_difference": front_difference,
+        "sph_wcsph_front_x": front(wcsph),
+        "salva_vs_sph_wcsph_front_difference": wcsph_difference,
         "energy_change": {
-            "salva3d": finite(energy_change[0]),
-            "sph_dfsph": finite(energy_change[1]),
-            "sph_wcsph": finite(energy_change[2]),
+            "salva3d": energy_change[0],
+            "sph_dfsph": energy_change[1],
+            "sph_wcsph": energy_change[2],
         },
         "salva_outside": s.u("outside"),
         "note": note,
@@ -1006,7 +993,7 @@ pub fn run(args: Args) -> Result<()> {
         "rungs": rungs.iter().map(|r| &r.json).collect::<Vec<_>>(),
         "physics_check": checks.iter().map(|c| &c.0).collect::<Vec<_>>(),
         "ratio_sph_dfsph_over_salva": rungs.iter().map(|r| json!({
-            "target": r.target, "ratio": finite(ratio_of(&rows, r.target).unwrap_or(f64::NAN))
+            "target": r.target, "ratio": ratio_of(&rows, r.target)
         })).collect::<Vec<_>>(),
     }));
     summary["machine"]["description"] = json!(session.machine.describe());
@@ -1098,17 +1085,19 @@ fn rows_csv(rows: &[Row]) -> String {
         Side::Dfsph => ratio_of(rows, r.target()),
         Side::Wcsph => None,
     };
+    // The first run's figures at `key`: a count, a number, a number where it is finite.
+    let u = |key: &'static str| move |r: &Row| r.first.u(key).to_string();
+    let f = |key: &'static str| move |r: &Row| r.first.f(key);
+    let opt = |key: &'static str| move |r: &Row| r.first.opt(key);
     Table::<Row>::new()
         .col("target_particles", |r| r.target().to_string())
         .col("solver", |r| r.side().key().to_owned())
         .col("threads", |r| r.threads.to_string())
         .col("fluid_particles", |r| r.fluid().to_string())
-        .col("boundary_particles", |r| {
-            r.first.u("boundary_particles").to_string()
-        })
-        .fixed("spacing", 6, |r| r.first.f("spacing"))
-        .fixed("dt", 7, |r| r.first.f("dt"))
-        .col("steps", |r| r.first.u("steps").to_string())
+        .col("boundary_particles", u("boundary_particles"))
+        .fixed("spacing", 6, f("spacing"))
+        .fixed("dt", 7, f("dt"))
+        .col("steps", u("steps"))
         .col("runs", |r| r.repeats.to_string())
         .col("timed_runs", |r| r.timed_repeats.to_string())
         .fixed("particle_steps_per_s", 0, |r| r.particle_steps_per_s[0])
@@ -1117,20 +1106,16 @@ fn rows_csv(rows: &[Row]) -> String {
         .fixed("ms_per_step", 4, Row::ms_per_step)
         .fixed("wall_s_per_simulated_s", 3, Row::wall_per_simulated_s)
         .fixed("first_step_s", 4, |r| r.first_step_s)
-        .opt_fixed("mean_iterations", 2, |r| r.first.opt("mean_iterations"))
-        .opt_fixed("mean_density_error", 6, |r| {
-            r.first.opt("mean_density_error")
-        })
+        .opt_fixed("mean_iterations", 2, opt("mean_iterations"))
+        .opt_fixed("mean_density_error", 6, opt("mean_density_error"))
         .col("peak_rss_bytes", |r| r.peak_rss.to_string())
-        .col("baseline_rss_bytes", |r| {
-            r.first.u("baseline_rss_bytes").to_string()
-        })
+        .col("baseline_rss_bytes", u("baseline_rss_bytes"))
         .fixed("bytes_per_particle", 0, Row::bytes_per_particle)
-        .fixed("initial_front_x", 4, |r| r.first.f("initial_front_x"))
-        .fixed("half_front_x", 4, |r| r.first.f("half_front_x"))
-        .fixed("front_x", 4, |r| r.first.f("front_x"))
-        .fixed("max_speed", 3, |r| r.first.f("max_speed"))
-        .col("outside", |r| r.first.u("outside").to_string())
+        .fixed("initial_front_x", 4, f("initial_front_x"))
+        .fixed("half_front_x", 4, f("half_front_x"))
+        .fixed("front_x", 4, f("front_x"))
+        .fixed("max_speed", 3, f("max_speed"))
+        .col("outside", u("outside"))
         .fixed("energy_change", 5, Row::energy_change)
         .fixed("cpu_cores_used", 2, |r| r.cpu_cores)
         .opt_fixed("other_cores_busy_max", 2, |r| r.other_cores_max)
@@ -1387,6 +1372,8 @@ mod tests {
         assert_eq!(quantile(&mut v, 0.998), 997.0);
         assert_eq!(quantile(&mut [3.0, 1.0, 2.0], 0.5), 2.0);
         assert!(quantile(&mut [], 0.5).is_nan());
+        // The summaries write a missing front as null.
+        assert_eq!(json!({ "x": f64::NAN }), json!({ "x": null }));
     }
 
     #[test]

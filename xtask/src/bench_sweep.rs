@@ -93,39 +93,29 @@ pub enum CaseName {
 impl CaseName {
     /// Key used in the CSV and JSON.
     pub fn key(self) -> &'static str {
-        match self {
-            CaseName::Case1 => "case1",
-            CaseName::Case2 => "case2",
-            CaseName::Case3 => "case3",
-            CaseName::DamBreak => "dam_break",
-        }
+        ["case1", "case2", "case3", "dam_break"][self as usize]
     }
     /// Human name for charts and tables.
     pub fn label(self) -> &'static str {
-        match self {
-            CaseName::Case1 => "case 1 (block)",
-            CaseName::Case2 => "case 2 (front collision)",
-            CaseName::Case3 => "case 3 (side collision)",
-            CaseName::DamBreak => "dam break",
-        }
+        [
+            "case 1 (block)",
+            "case 2 (front collision)",
+            "case 3 (side collision)",
+            "dam break",
+        ][self as usize]
     }
     /// Scene file, relative to the workspace root.
     fn file(self) -> &'static str {
-        match self {
-            CaseName::Case1 => "scenes/paper/case1_block.ron",
-            CaseName::Case2 => "scenes/paper/case2_front_collision.ron",
-            CaseName::Case3 => "scenes/paper/case3_side_collision.ron",
-            CaseName::DamBreak => "scenes/dam_break.ron",
-        }
+        [
+            "scenes/paper/case1_block.ron",
+            "scenes/paper/case2_front_collision.ron",
+            "scenes/paper/case3_side_collision.ron",
+            "scenes/dam_break.ron",
+        ][self as usize]
     }
     /// The paper's minimum FPS at 1000 particles (§4), where it reports one.
     pub fn paper_fps(self) -> Option<f64> {
-        match self {
-            CaseName::Case1 => Some(14.2),
-            CaseName::Case2 => Some(23.9),
-            CaseName::Case3 => Some(23.8),
-            CaseName::DamBreak => None,
-        }
+        [Some(14.2), Some(23.9), Some(23.8), None][self as usize]
     }
     /// Position in the chart's palette.
     pub fn index(self) -> usize {
@@ -186,33 +176,22 @@ impl Config {
             ConfigName::Grid1 | ConfigName::GridAll => NeighborAlgorithm::Grid,
         }
     }
-    /// Expected growth of a step's cost with the particle count (its exponent), before two
-    /// points have been measured.
-    fn nominal_exponent(&self) -> f64 {
-        if self.name == ConfigName::AllPairs {
-            2.0
-        } else {
-            1.0
+    /// Expected growth of a step's cost with the particle count (its exponent) before two
+    /// points have been measured, and the range the fitted exponent is clamped to when
+    /// predicting the next point.
+    fn exponents(&self) -> (f64, (f64, f64)) {
+        match self.name {
+            ConfigName::AllPairs => (2.0, (1.0, 2.0)),
+            ConfigName::Grid1 | ConfigName::GridAll => (1.0, (1.0, 1.5)),
         }
     }
     /// How its line looks on the chart.
     fn style(&self) -> Style {
-        match self.name {
-            ConfigName::AllPairs => Style::DashedTriangles,
-            ConfigName::Grid1 => Style::ThinHollowCircles,
-            ConfigName::GridAll => Style::ThickDots,
-        }
-    }
-    /// Range the fitted exponent is clamped to when predicting the next point.
-    fn exponent_range(&self) -> (f64, f64) {
-        (
-            1.0,
-            if self.name == ConfigName::AllPairs {
-                2.0
-            } else {
-                1.5
-            },
-        )
+        [
+            Style::DashedTriangles,
+            Style::ThinHollowCircles,
+            Style::ThickDots,
+        ][self.name as usize]
     }
 }
 
@@ -442,18 +421,18 @@ fn measure(
 /// Predicted wall time of the next point from the last one (or two) of a series.
 fn predict_next(series: &[Point], config: &Config, next_particles: u64, plan: &Plan) -> f64 {
     let last = series.last().expect("a measured point");
-    let (lo, hi) = config.exponent_range();
-    let exponent = match series {
+    let (nominal, (lo, hi)) = config.exponents();
+    let fit = match series {
         [.., a, b] if b.particles > a.particles => {
-            let fit = (b.median_step_s / a.median_step_s).ln()
-                / (b.particles as f64 / a.particles as f64).ln();
-            if fit.is_finite() {
-                fit.clamp(lo, hi)
-            } else {
-                config.nominal_exponent()
-            }
+            (b.median_step_s / a.median_step_s).ln()
+                / (b.particles as f64 / a.particles as f64).ln()
         }
-        _ => config.nominal_exponent(),
+        _ => f64::NAN,
+    };
+    let exponent = if fit.is_finite() {
+        fit.clamp(lo, hi)
+    } else {
+        nominal
     };
     let growth = (next_particles as f64 / last.particles as f64).powf(exponent);
     let steps = (plan.warmup_steps + plan.min_steps) as f64;

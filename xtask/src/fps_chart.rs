@@ -68,14 +68,8 @@ impl Chart for FpsChart<'_> {
         (1500, 950)
     }
     fn render<DB: DrawingBackend>(&self, root: &DrawingArea<DB, Shift>) -> Result<()> {
-        let FpsChart {
-            title,
-            caption,
-            series,
-            paper,
-            ..
-        } = *self;
-        let body = chart::frame(root, (title, 28), (caption, 16), 86)?;
+        let (series, paper) = (self.series, self.paper);
+        let body = chart::frame(root, (self.title, 28), (self.caption, 16), 86)?;
         let (plot_area, legend_area) = body.split_horizontally(1070);
 
         let all = series
@@ -186,24 +180,24 @@ impl Chart for FpsChart<'_> {
 const LIGHT: [f64; 9] = [1.0, 2.0, 3.0, 4.0, 5.0, 6.0, 7.0, 8.0, 9.0];
 
 /// The key: colours are scenes, lines and markers are configurations.
-fn legend<DB: DrawingBackend>(area: &DrawingArea<DB, Shift>, chart: &FpsChart<'_>) -> Result<()> {
+fn legend<'a, DB: DrawingBackend>(
+    area: &DrawingArea<DB, Shift>,
+    chart: &FpsChart<'a>,
+) -> Result<()> {
     let (series, paper) = (chart.series, chart.paper);
     let mut cases: Vec<usize> = series.iter().map(|s| s.case_index).collect();
     cases.extend(paper.iter().filter_map(|p| p.case_index));
     cases.sort_unstable();
     cases.dedup();
-    let mut configs: Vec<(Style, &str)> = Vec::new();
-    for s in series {
-        if !configs.iter().any(|(c, _)| *c == s.style) {
-            // The label is "case, configuration".
-            let label = s
-                .label
-                .split_once(", ")
-                .map_or(s.label.as_str(), |(_, l)| l);
-            configs.push((s.style, label));
-        }
-    }
+    // Each configuration with the label of its first series ("case, configuration").
+    let label = |s: &'a ChartSeries| {
+        s.label
+            .split_once(", ")
+            .map_or(s.label.as_str(), |(_, l)| l)
+    };
+    let mut configs: Vec<(Style, &str)> = series.iter().map(|s| (s.style, label(s))).collect();
     configs.sort_by_key(|(c, _)| *c);
+    configs.dedup_by_key(|(c, _)| *c);
     const SAMPLE_W: i32 = 46;
     let line = |color: RGBColor, width: u32| {
         move |area: &DrawingArea<DB, Shift>, (x, y): (i32, i32)| {

@@ -5,7 +5,8 @@
 //!   average, wall time), the waits for a quiet machine and the repeats of a measurement that
 //!   other processes disturbed ([`Session::repeat_while_disturbed`]); it writes the CSV, JSON
 //!   and charts ([`Session::write`], [`Session::write_json`], [`Session::draw`]);
-//! - [`Table`]: result rows declared once as named columns, written as CSV or as a text table;
+//! - [`Table`]: result rows declared once as named columns, written as CSV, as a text table or
+//!   as a markdown table;
 //! - [`Tally`]: what a run's steps add up to (compression, iterations, energy gain);
 //! - the small pieces every tool needs: [`median`], [`dedup`], [`spacing_for`], number formats.
 
@@ -285,8 +286,8 @@ pub fn log_above(bar: &ProgressBar, line: String) {
     }
 }
 
-/// Result rows declared as named columns, each a function of a row, written as CSV or as an
-/// aligned text table: the header and the values cannot drift apart.
+/// Result rows declared as named columns, each a function of a row, written as CSV, as an
+/// aligned text table or as a markdown table: the header and the values cannot drift apart.
 pub struct Table<'a, T> {
     columns: Vec<Column<'a, T>>,
 }
@@ -360,6 +361,18 @@ impl<'a, T> Table<'a, T> {
             w => format!("{text:>w$}", w = w as usize),
         };
         self.lines(rows, " ", pad, true)
+    }
+
+    /// The rows as a markdown table: the header, its rule, then the rows.
+    pub fn markdown<'r>(&self, rows: impl IntoIterator<Item = &'r T>) -> String
+    where
+        T: 'r,
+    {
+        let rule = vec!["---"; self.columns.len()].join("|");
+        let cells = self.lines(rows, " | ", |_, text| text, false);
+        let mut lines: Vec<String> = cells.lines().map(|l| format!("| {l} |\n")).collect();
+        lines.insert(1, format!("|{rule}|\n"));
+        lines.concat()
     }
 
     fn lines<'r>(

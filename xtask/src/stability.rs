@@ -33,7 +33,6 @@ use crate::harness::{
 };
 use crate::heat_map::{Class, Panel, PanelCell};
 use anyhow::Result;
-use indicatif::ProgressBar;
 use rayon::prelude::*;
 use sph_scenes::{LoadedScene, Overrides};
 use sph_solver::{EquationOfState, Integrator, Method, Simulation};
@@ -252,21 +251,17 @@ pub fn plan(quick: bool, methods: &[MethodArg]) -> Vec<MapSpec> {
                     });
                 }
             }
-            MethodArg::Pcisph | MethodArg::Dfsph => maps.push(MapSpec {
+            MethodArg::Pcisph | MethodArg::Dfsph | MethodArg::Pbf => maps.push(MapSpec {
                 key: m.method().name().to_owned(),
                 chart: m.method().name(),
                 method: m.method(),
                 integrator: Integrator::SymplecticEuler,
                 dts: iterative_dts.clone(),
-                rows: resolution_rows.clone(),
-            }),
-            MethodArg::Pbf => maps.push(MapSpec {
-                key: "pbf".to_owned(),
-                chart: "pbf",
-                method: Method::Pbf,
-                integrator: Integrator::SymplecticEuler,
-                dts: iterative_dts.clone(),
-                rows: iteration_rows.clone(),
+                rows: if m == MethodArg::Pbf {
+                    iteration_rows.clone()
+                } else {
+                    resolution_rows.clone()
+                },
             }),
         }
     }
@@ -505,12 +500,8 @@ fn run_cell(
     if let Some(i) = params.pbf_iterations {
         config.solver.pbf_iterations = i;
     }
-    let sound_speed = config.eos.sound_speed(config.rest_density);
-    let tolerance = config.solver.tolerance;
-    let pbf_iterations = config.solver.pbf_iterations;
-    let particles = setup.positions.len();
-    let support = config.support_radius;
-    let spacing = setup.spacing;
+    let config = setup.config.clone();
+    let (particles, spacing) = (setup.positions.len(), setup.spacing);
     let mut sim = Simulation::new(setup.config, setup.positions, setup.velocities)?;
     let mut tally = Tally::new(&sim);
     let steps = (duration / dt as f64).round().max(1.0) as u64;
@@ -545,7 +536,9 @@ fn run_cell(
     let outcome = match (blow_up, gained) {
         (Some(b), _) => b,
         (None, Some((step, time))) => Outcome::GainsEnergy { step, time },
-        (None, None) if density_error_mean > (INACCURATE_FACTOR * tolerance) as f64 => {
+        (None, None)
+            if density_error_mean > (INACCURATE_FACTOR * config.solver.tolerance) as f64 =>
+        {
             Outcome::Inaccurate
         }
         (None, None) => Outcome::Stable,
@@ -557,10 +550,10 @@ fn run_cell(
         refinement,
         particles,
         spacing,
-        support,
-        sound_speed,
+        support: config.support_radius,
+        sound_speed: config.eos.sound_speed(config.rest_density),
         speed_limit: sim.speed_limit(),
-        pbf_iterations,
+        pbf_iterations: config.solver.pbf_iterations,
         outcome,
         energy_gain_time: gained.map(|(_, t)| t),
         tally,
@@ -607,58 +600,6 @@ fn bracket(cells: &[&Cell]) -> (EdgeKind, Option<f32>, Option<f32>, Option<(f32,
     }
 }
 
-/// Runs `cells` jobs on the pool, in parallel, most expensive first.
-fn run_jobs(
-    base: &Base,
-    maps: &[MapSpec],
-    jobs: Vec<(usize, usize, f32)>,
-    duration: f64,
-    progress: &ProgressBar,
-) -> Result<Vec<Cell>> {
-    let mut jobs = jobs;
-    let cost = |&(m, r, dt): &(usize, usize, f32)| {
-        let row = &maps[m].rows[r];
-        let n = row.edge.pow(3) as f64;
-        let h = row.h_over_spacing.unwrap_or(3.9) as f64;
-        n * h.powi(3) * duration / dt as f64
-    };
-    jobs.sort_by(|a, b| cost(b).total_cmp(&cost(a)));
-    jobs.par_iter()
-        .with_max_len(1)
-        .map(|&(m, r, dt)| {
-            let cell = run_cell(base, &maps[m], (m, r), dt, duration, false)?;
-            progress.inc(1);
-            Ok(cell)
-        })
-        .collect()
-}
-
-/// Bisects one bracket (a step that held, one that failed; either may be the larger) `steps`
-/// times in log Δt, returning the runs and the final (held, failed).
-fn bisect(
-    base: &Base,
-    spec: &MapSpec,
-    (map, row): (usize, usize),
-    (mut held, mut blew): (f32, f32),
-    steps: u32,
-    duration: f64,
-    progress: &ProgressBar,
-) -> Result<(Vec<Cell>, f32, f32)> {
-    let mut runs = Vec::new();
-    for _ in 0..steps {
-        let mid = (held * blew).sqrt();
-        let cell = run_cell(base, spec, (map, row), mid, duration, true)?;
-        if cell.outcome.failed() {
-            blew = mid;
-        } else {
-            held = mid;
-        }
-        runs.push(cell);
-        progress.inc(1);
-    }
-    Ok((runs, held, blew))
-}
-
 /// Runs `cargo xtask stability`.
 pub fn run(args: Args) -> Result<()> {
     let session = Session::start(args.out.as_deref(), "target/stability", 0.0)?;
@@ -672,20 +613,37 @@ pub fn run(args: Args) -> Result<()> {
     let base = Base::load(&session.root)?;
     let maps = plan(args.quick, &args.methods);
 
-    let jobs: Vec<(usize, usize, f32)> = maps
+    let mut jobs: Vec<(usize, usize, f32)> = maps
         .iter()
         .enumerate()
         .flat_map(|(m, spec)| {
             (0..spec.rows.len()).flat_map(move |r| spec.dts.iter().map(move |&dt| (m, r, dt)))
         })
         .collect();
+    // The most expensive cells first, so that the pool does not end waiting on one of them.
+    let cost = |&(m, r, dt): &(usize, usize, f32)| {
+        let row = &maps[m].rows[r];
+        let n = row.edge.pow(3) as f64;
+        let h = row.h_over_spacing.unwrap_or(3.9) as f64;
+        n * h.powi(3) * duration / dt as f64
+    };
+    jobs.sort_by(|a, b| cost(b).total_cmp(&cost(a)));
     let progress = progress_bar(jobs.len(), "{elapsed_precise} [{bar:40}] {pos}/{len} runs");
     eprintln!(
         "stability: {} maps, {} cells of {duration} s on {SCENE}, {threads} threads",
         maps.len(),
         jobs.len()
     );
-    let mut cells = pool.install(|| run_jobs(&base, &maps, jobs, duration, &progress))?;
+    let mut cells = pool.install(|| {
+        jobs.par_iter()
+            .with_max_len(1)
+            .map(|&(m, r, dt)| {
+                let cell = run_cell(&base, &maps[m], (m, r), dt, duration, false)?;
+                progress.inc(1);
+                Ok(cell)
+            })
+            .collect::<Result<Vec<_>>>()
+    })?;
 
     // Edges: bracket each row from its columns, then bisect the brackets (rows in parallel).
     let mut edges: Vec<Edge> = Vec::new();
@@ -722,17 +680,22 @@ pub fn run(args: Args) -> Result<()> {
             brackets
                 .par_iter()
                 .with_max_len(1)
-                .map(|&(i, is_lower, held, failed)| {
+                .map(|&(i, is_lower, mut held, mut failed)| {
+                    // Bisects the bracket (either step may be the larger) in log Δt.
                     let e = &edges[i];
-                    let (runs, held, failed) = bisect(
-                        &base,
-                        &maps[e.map],
-                        (e.map, e.row),
-                        (held, failed),
-                        refine,
-                        duration,
-                        &progress,
-                    )?;
+                    let mut runs = Vec::new();
+                    for _ in 0..refine {
+                        let mid = (held * failed).sqrt();
+                        let cell =
+                            run_cell(&base, &maps[e.map], (e.map, e.row), mid, duration, true)?;
+                        if cell.outcome.failed() {
+                            failed = mid;
+                        } else {
+                            held = mid;
+                        }
+                        runs.push(cell);
+                        progress.inc(1);
+                    }
                     Ok((i, is_lower, runs, held, failed))
                 })
                 .collect::<Result<Vec<_>>>()
@@ -935,11 +898,7 @@ fn cells_csv(maps: &[MapSpec]) -> Table<'_, Cell> {
 
 /// The CSV and JSON name of an edge kind.
 fn edge_kind(kind: EdgeKind) -> &'static str {
-    match kind {
-        EdgeKind::Bracketed => "bracketed",
-        EdgeKind::AboveLadder => "above_ladder",
-        EdgeKind::BelowLadder => "below_ladder",
-    }
+    ["bracketed", "above_ladder", "below_ladder"][kind as usize]
 }
 
 /// The columns of `edges.csv`: every row's edge.

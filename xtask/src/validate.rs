@@ -162,11 +162,6 @@ impl RunRecord {
     }
 }
 
-fn method_of(name: &str) -> Result<Method> {
-    Method::from_name(name)
-        .with_context(|| format!("unknown method {name:?} (wcsph, pcisph, dfsph, pbf)"))
-}
-
 fn run_file(out: &Path, method: &str, spacing: f32, ext: &str) -> PathBuf {
     out.join("runs").join(format!("{method}_{spacing}.{ext}"))
 }
@@ -338,7 +333,10 @@ pub fn run(args: Args) -> Result<()> {
     }
     let methods: Vec<Method> = methods
         .iter()
-        .map(|m| method_of(m))
+        .map(|m| {
+            Method::from_name(m)
+                .with_context(|| format!("unknown method {m:?} (wcsph, pcisph, dfsph, pbf)"))
+        })
         .collect::<Result<_>>()?;
     let session = Session::start(args.out.as_deref(), default_out, 0.0)?;
     let out = session.out.clone();
@@ -467,8 +465,6 @@ fn write_tables(
 ) -> Result<()> {
     session.write("results.csv", &results_csv().csv(rows))?;
     let mut json = Vec::new();
-    let mean_rms = |f: &Figures| mean(&f.height_rms);
-    let mean_wire = |f: &Figures| mean(&f.wire_rms);
     for (r, f) in rows {
         let mut record = r.to_json();
         record["height_rms_m"] = serde_json::json!(f.height_rms);
@@ -498,9 +494,7 @@ fn write_tables(
         "# SPHERIC Test 2: measured\n\n`{}` on {} ({}). Experiment: P1 above 1 kPa at {exp_arrival:.3} s, \
          P1 peak {:.2} kPa at {:.3} s, P2 peak {:.2} kPa at {:.3} s.\n\n\
          Heights: the RMS of each gauge against the experiment over the run, read as the highest crossing of the \
-         fluid fraction 0.5 (DualSPHysics) and as the water connected to the floor (\"wire\", as a wave probe reads it).\n\n\
-         | run | particles | wall s | H1–H4 RMS (m) | mean (m, % of 0.55 m) | wire H1–H4 RMS (m) | wire mean (m, %) | P1 arrival (s, error ms) | P1 peak (kPa, error) | P2 peak (kPa, error) | P1–P4 mean 0.6–3 s / experiment | status |\n\
-         |---|---|---|---|---|---|---|---|---|---|---|---|\n",
+         fluid fraction 0.5 (DualSPHysics) and as the water connected to the floor (\"wire\", as a wave probe reads it).\n\n",
         session.command,
         session.machine.describe(),
         session.date,
@@ -509,43 +503,46 @@ fn write_tables(
         exp_p2.0 / 1e3,
         exp_p2.1,
     );
-    for (r, f) in rows {
-        let list = |values: &[Option<f64>; 4], digits| {
-            let values: Vec<String> = values.iter().map(|v| opt_fixed(*v, digits)).collect();
-            values.join(" / ")
-        };
-        let share = |m: Option<f64>| {
-            m.map_or(String::new(), |m| {
-                format!("{m:.3} ({:.1} %)", 100.0 * m / DEPTH)
-            })
-        };
-        md.push_str(&format!(
-            "| {} | {} | {:.0} | {} | {} | {} | {} | {} | {} | {} | {} | {} |\n",
-            r.label(),
-            r.particles,
-            r.wall_s,
-            list(&f.height_rms, 3),
-            share(mean_rms(f)),
-            list(&f.wire_rms, 3),
-            share(mean_wire(f)),
-            f.p1_arrival.map_or("never".into(), |t| format!(
-                "{t:.3} ({:+.0})",
-                1e3 * (t - exp_arrival)
-            )),
-            f.p1_peak.map_or(String::new(), |(p, _)| format!(
-                "{:.2} ({:+.0} %)",
-                p / 1e3,
-                100.0 * (p / exp_p1.0 - 1.0)
-            )),
-            f.p2_peak.map_or(String::new(), |(p, _)| format!(
-                "{:.2} ({:+.0} %)",
-                p / 1e3,
-                100.0 * (p / exp_p2.0 - 1.0)
-            )),
-            list(&f.face_ratio, 2),
-            r.status,
-        ));
-    }
+    let list = |values: &[Option<f64>; 4], digits| {
+        let values: Vec<String> = values.iter().map(|v| opt_fixed(*v, digits)).collect();
+        values.join(" / ")
+    };
+    let share = |m: Option<f64>| {
+        m.map_or(String::new(), |m| {
+            format!("{m:.3} ({:.1} %)", 100.0 * m / DEPTH)
+        })
+    };
+    // A peak in kPa and its error against the experiment's `exp` (Pa).
+    let against = |peak: Option<(f64, f64)>, exp: f64| {
+        peak.map_or(String::new(), |(p, _)| {
+            format!("{:.2} ({:+.0} %)", p / 1e3, 100.0 * (p / exp - 1.0))
+        })
+    };
+    let arrival = move |t: Option<f64>| {
+        t.map_or("never".into(), |t| {
+            format!("{t:.3} ({:+.0})", 1e3 * (t - exp_arrival))
+        })
+    };
+    md += &Table::<(RunRecord, Figures)>::new()
+        .col("run", |(r, _)| r.label())
+        .col("particles", |(r, _)| r.particles.to_string())
+        .fixed("wall s", 0, |(r, _)| r.wall_s)
+        .col("H1–H4 RMS (m)", |(_, f)| list(&f.height_rms, 3))
+        .col("mean (m, % of 0.55 m)", |(_, f)| share(mean(&f.height_rms)))
+        .col("wire H1–H4 RMS (m)", |(_, f)| list(&f.wire_rms, 3))
+        .col("wire mean (m, %)", |(_, f)| share(mean(&f.wire_rms)))
+        .col("P1 arrival (s, error ms)", |(_, f)| arrival(f.p1_arrival))
+        .col("P1 peak (kPa, error)", |(_, f)| {
+            against(f.p1_peak, exp_p1.0)
+        })
+        .col("P2 peak (kPa, error)", |(_, f)| {
+            against(f.p2_peak, exp_p2.0)
+        })
+        .col("P1–P4 mean 0.6–3 s / experiment", |(_, f)| {
+            list(&f.face_ratio, 2)
+        })
+        .col("status", |(r, _)| r.status.clone())
+        .markdown(rows);
     md.push_str(&format!(
         "\nTargets (issue 15): every height's RMS ≤ {TARGET_HEIGHT_RMS} m at the finest run; P1 arrival within \
          {:.0} ms; P2 peak within {:.0} %; results converge as the spacing halves.\n\n",
@@ -637,22 +634,15 @@ impl Chart for ProbeChart<'_> {
         (1600, 380 * self.grid.0 as u32 + 120)
     }
     fn render<DB: DrawingBackend>(&self, root: &DrawingArea<DB, Shift>) -> Result<()> {
-        let ProbeChart {
-            title,
-            caption,
-            columns,
-            grid,
-            experiment,
-            runs,
-        } = *self;
-        let body = frame(root, (title, 30), (caption, 15), 100)?;
-        let panels = body.split_evenly(grid);
+        let (experiment, runs) = (self.experiment, self.runs);
+        let body = frame(root, (self.title, 30), (self.caption, 15), 100)?;
+        let panels = body.split_evenly(self.grid);
         let end = runs
             .iter()
             .filter_map(|(_, s)| s.times.last().copied())
             .fold(0.0f64, f64::max)
             .clamp(0.5, 6.0);
-        for (panel, column) in panels.iter().zip(columns) {
+        for (panel, column) in panels.iter().zip(self.columns) {
             let pressure = column.ends_with("_Pa");
             let scale = if pressure { 1e-3 } else { 1.0 };
             let name = column.split('_').next().unwrap_or(column);
