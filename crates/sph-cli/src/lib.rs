@@ -363,10 +363,20 @@ fn check(scene: &str, spacing: Option<f32>) -> Result<()> {
         config.method.name(),
         config.integrator.name()
     );
-    println!(
-        "time step        {} s, {steps} steps for {} s",
-        config.time_step, setup.duration
-    );
+    let adaptive = match config.time_stepping {
+        sph_solver::TimeStepping::Adaptive { cfl, min, max } => Some((cfl, min, max)),
+        sph_solver::TimeStepping::Fixed => None,
+    };
+    match adaptive {
+        Some((cfl, min, max)) => println!(
+            "time step        adaptive, {cfl}·h/(v_max + c) in [{min:e}, {max:e}] s: at least {steps} steps for {} s (the run ends at that time)",
+            setup.duration
+        ),
+        None => println!(
+            "time step        {} s, {steps} steps for {} s",
+            config.time_step, setup.duration
+        ),
+    }
     println!(
         "CFL estimate     acoustic Δt·c/h = {:.3} (c = {sound:.2} m/s; WCSPH wants ≲ 0.4), flow Δt·v/h = {:.3} (v = max(initial, √(2gH)) = {:.2} m/s)",
         config.time_step * sound / config.support_radius,
@@ -418,7 +428,8 @@ fn check(scene: &str, spacing: Option<f32>) -> Result<()> {
     } else {
         advective.min(viscous)
     };
-    if config.time_step > limit {
+    // An adaptive step includes c for WCSPH (and v_max for every method) as it goes.
+    if config.time_step > limit && adaptive.is_none() {
         println!(
             "warning          the time step {} s is above the {} limit {limit:.3e} s: expect energy gain or a blow-up",
             config.time_step,

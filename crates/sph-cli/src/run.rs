@@ -321,6 +321,9 @@ struct Plan {
     format: OutputFormat,
     every: u64,
     target_steps: u64,
+    /// With adaptive time stepping (a scene's `cfl`), the simulated time the run ends at:
+    /// `target_steps` is then only the estimate at the largest step.
+    target_time: Option<f64>,
     checkpoint_every: Option<u64>,
     out_dir: PathBuf,
     threads: usize,
@@ -370,6 +373,7 @@ impl Plan {
             ("format", format_name(self.format).to_owned()),
             ("every", self.every.to_string()),
             ("target_steps", self.target_steps.to_string()),
+            ("target_time", opt(self.target_time.map(|t| t.to_string()))),
             (
                 "checkpoint_every",
                 opt(self.checkpoint_every.map(|k| k.to_string())),
@@ -439,6 +443,12 @@ impl Plan {
             },
             every: parse("every", get("every")?)?,
             target_steps: parse("target_steps", get("target_steps")?)?,
+            // Checkpoints written before adaptive runs ended on time have no entry.
+            target_time: checkpoint
+                .metadata("target_time")
+                .filter(|v| !v.is_empty())
+                .map(|v| parse("target_time", v))
+                .transpose()?,
             checkpoint_every: optional("checkpoint_every")?
                 .map(|v| parse("checkpoint_every", &v))
                 .transpose()?,
@@ -756,6 +766,7 @@ fn prepare(
         format: args.format,
         every: 0,
         target_steps: 0,
+        target_time: None,
         checkpoint_every: args.checkpoint_every,
         out_dir: PathBuf::new(),
         threads,
@@ -775,12 +786,25 @@ fn prepare(
     } as u64;
     // The f32 step as the shortest decimal (0.008, not 0.00800000037997961).
     let dt = decimal(setup.config.time_step);
-    plan.target_steps = match (args.simulation.steps, args.simulation.duration) {
-        (Some(n), _) => n,
-        (None, Some(d)) if d.is_finite() && d > 0.0 => (d / dt).round() as u64,
+    let duration = match (args.simulation.steps, args.simulation.duration) {
+        (Some(_), _) => None,
+        (None, Some(d)) if d.is_finite() && d > 0.0 => Some(d),
         (None, Some(d)) => anyhow::bail!("--duration must be positive and finite, got {d}"),
-        (None, None) => (setup.duration / dt).round() as u64,
+        (None, None) => Some(setup.duration),
     };
+    plan.target_steps = match (args.simulation.steps, duration) {
+        (Some(n), _) => n,
+        (None, Some(d)) => (d / dt).round() as u64,
+        (None, None) => 0,
+    };
+    // An adaptive step is at most the scene's: the duration, not a count of largest steps,
+    // says when the run ends.
+    if matches!(
+        setup.config.time_stepping,
+        sph_solver::TimeStepping::Adaptive { .. }
+    ) {
+        plan.target_time = duration;
+    }
     plan.out_dir = args
         .out
         .clone()
@@ -877,6 +901,7 @@ pub(crate) fn resume(args: &ResumeArgs) -> Result<ExitCode> {
             );
         }
         plan.target_steps = steps;
+        plan.target_time = None;
     }
     if let Some(threads) = args.threads {
         plan.threads = threads;
@@ -1090,13 +1115,21 @@ fn execute(
     }
     let mut blow_up = None;
     let mut interrupted = false;
-    for step in first + 1..=steps {
+    // The same on every rank: the step and the time are global.
+    let finished = |simulation: &Simulation, step: u64| match plan.target_time {
+        Some(end) => simulation.time() >= end - 1e-9,
+        None => step >= steps,
+    };
+    let mut step = first;
+    while !finished(&simulation, step) {
+        step += 1;
         if any_rank(&mut simulation, INTERRUPTED.load(Ordering::SeqCst)) {
             interrupted = true;
             break;
         }
         match simulation.step() {
             Ok(stats) => {
+                let last = finished(&simulation, step);
                 totals.error_sum += stats.density_error_mean as f64;
                 totals.error_max = totals.error_max.max(stats.density_error_max as f64);
                 totals.neighbor_sum += stats.mean_neighbors as f64;
@@ -1107,7 +1140,7 @@ fn execute(
                     probes.sample_if_due(&mut simulation)?;
                     totals.output_seconds += write_start.elapsed().as_secs_f64();
                 }
-                if step % every == 0 || step == steps {
+                if step.is_multiple_of(every) || last {
                     let write_start = Instant::now();
                     output.write(&mut simulation)?;
                     totals.output_seconds += write_start.elapsed().as_secs_f64();
@@ -1115,7 +1148,7 @@ fn execute(
                 }
                 if plan
                     .checkpoint_every
-                    .is_some_and(|k| step % k == 0 || step == steps)
+                    .is_some_and(|k| step.is_multiple_of(k) || last)
                 {
                     let write_start = Instant::now();
                     write_checkpoint(&mut simulation, &totals, output.frames())?;

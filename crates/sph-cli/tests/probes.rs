@@ -88,3 +88,51 @@ fn a_resumed_run_continues_the_probes_as_an_uninterrupted_one_writes_them() {
     ok(&resumed);
     assert_eq!(probes(&a), probes(&b), "{}", text(&resumed.stderr));
 }
+
+#[test]
+fn an_adaptive_step_run_ends_at_its_duration_not_at_a_count_of_largest_steps() {
+    // SPHERIC Test 2 steps adaptively (`cfl`), at most 5 ms at 0.1 m, but WCSPH's acoustic
+    // limit keeps the steps near 1 ms: `--duration 0.05` must simulate 0.05 s, not the 10
+    // steps that 0.05 s makes at the largest step (which stopped the 6 s benchmark at 1.06 s).
+    let dir = tempfile::tempdir().unwrap();
+    let summary = dir.path().join("run.json");
+    let o = sph(&[
+        "run",
+        concat!(
+            env!("CARGO_MANIFEST_DIR"),
+            "/../../scenes/validation/spheric_test2.ron"
+        ),
+        "--spacing",
+        "0.1",
+        "--duration",
+        "0.05",
+        "--format",
+        "none",
+        "--out",
+        dir.path().to_str().unwrap(),
+        "--summary",
+        summary.to_str().unwrap(),
+        "--quiet",
+    ]);
+    ok(&o);
+    let s: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(&summary).unwrap()).unwrap();
+    let t = s["simulated_time_s"].as_f64().unwrap();
+    let steps = s["steps"].as_u64().unwrap();
+    assert!(
+        (0.05 - 1e-9..0.0551).contains(&t),
+        "simulated {t} s in {steps} steps"
+    );
+    assert!(
+        steps > 20,
+        "{steps} steps: the step is the acoustic limit's"
+    );
+    let rows = probes(dir.path());
+    let last: f64 = rows
+        .lines()
+        .last()
+        .and_then(|l| l.split(',').next())
+        .and_then(|t| t.parse().ok())
+        .unwrap();
+    assert!(last > 0.049, "probes end at {last} s: {}", text(&o.stderr));
+}
