@@ -1155,7 +1155,7 @@ fn execute(
                     totals.output_seconds += write_start.elapsed().as_secs_f64();
                     checkpointed = Some(step);
                 }
-                if step % 50 == 0 {
+                if step.is_multiple_of(50) {
                     progress.set_position(step);
                     progress.set_message(format!(
                         "t = {:.3} s, v_max = {:.2} m/s, ρ err {:.2} %",
