@@ -394,12 +394,10 @@ fn measure_salva(
     let mut command = std::process::Command::new(peer);
     command.args(&args);
     let (json, other_cores) = crate::bench_peers::run_child(command, "the salva3d peer")?;
-    let number = |k: &str| json.get(k).and_then(serde_json::Value::as_f64);
+    let number = |k: &str| json[k].as_f64();
     let list = |k: &str| -> Vec<f64> {
-        json.get(k)
-            .and_then(serde_json::Value::as_array)
-            .map(|v| v.iter().map(|x| x.as_f64().unwrap_or(f64::NAN)).collect())
-            .unwrap_or_default()
+        let values = json[k].as_array().into_iter().flatten();
+        values.map(|x| x.as_f64().unwrap_or(f64::NAN)).collect()
     };
     let fronts = list("fronts");
     let front_error = (fronts.len() == data.len() && fronts.iter().all(|f| f.is_finite()))

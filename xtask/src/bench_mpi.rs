@@ -10,9 +10,10 @@
 //! medians and the ratio of each way's throughput to the reference's (issue 16's target: MPI
 //! keeps ≥ 85 %). Writes `bench_mpi.csv` and `summary.json`.
 
-use crate::harness::{self, Session, SpacingTies, Table};
+use crate::harness::{self, Session, SpacingTies, Table, csv_field};
 use anyhow::{Context, Result};
 use serde_json::{Value, json};
+use std::ffi::OsString;
 use std::path::{Path, PathBuf};
 use std::process::Command;
 
@@ -48,13 +49,6 @@ pub struct Args {
     wait_quiet: f64,
 }
 
-fn mpirun_available() -> bool {
-    Command::new("mpirun")
-        .arg("--version")
-        .output()
-        .is_ok_and(|o| o.status.success())
-}
-
 /// One run's summary JSON.
 fn run_once(mut command: Command, summary: &Path) -> Result<Value> {
     let output = command
@@ -82,7 +76,8 @@ pub fn run(args: Args) -> Result<()> {
     } else {
         (args.particles.clone(), args.steps, args.repeats.max(1))
     };
-    let mpi = mpirun_available();
+    let mpirun = Command::new("mpirun").arg("--version").output();
+    let mpi = mpirun.is_ok_and(|o| o.status.success());
     let sph = harness::build_sph(&session.root, mpi)?;
     if !mpi {
         eprintln!(
@@ -94,22 +89,20 @@ pub fn run(args: Args) -> Result<()> {
     let mut rows = Vec::new();
     for &target in &counts {
         let (spacing, particles) = harness::spacing_for(&scene, target, SpacingTies::NearestGuess)?;
-        let sph_args = |threads: usize| -> Vec<String> {
+        let sph_args = |threads: usize| -> Vec<OsString> {
             format!(
                 "run {SCENE} --spacing {spacing} --steps {steps} --format none --quiet --threads {threads} --summary {}",
                 summary_file.display()
             )
             .split(' ')
-            .map(str::to_owned)
+            .map(OsString::from)
             .collect()
         };
-        let mut ways: Vec<(String, Box<dyn Fn() -> Command>)> = vec![(
+        // Each way: its name, its program and the program's arguments.
+        let mut ways = vec![(
             format!("1 process × {threads} threads"),
-            Box::new(|| {
-                let mut c = Command::new(&sph);
-                c.current_dir(&session.root).args(sph_args(threads));
-                c
-            }),
+            sph.clone().into_os_string(),
+            sph_args(threads),
         )];
         let processes = if args.ranks.is_empty() {
             vec![threads]
@@ -117,34 +110,25 @@ pub fn run(args: Args) -> Result<()> {
             args.ranks.clone()
         };
         for &n in processes.iter().filter(|_| mpi) {
-            let (sph, sph_args, root) = (&sph, &sph_args, &session.root);
-            ways.push((
-                format!("{n} MPI processes × 1 thread"),
-                Box::new(move || {
-                    let mut c = Command::new("mpirun");
-                    c.current_dir(root)
-                        .args(["--oversubscribe", "-np", &n.to_string()])
-                        .arg(sph)
-                        .args(sph_args(1));
-                    c
-                }),
-            ));
+            let mut line: Vec<OsString> = ["--oversubscribe", "-np", &n.to_string()]
+                .map(OsString::from)
+                .into();
+            line.push(sph.clone().into_os_string());
+            line.extend(sph_args(1));
+            let way = format!("{n} MPI processes × 1 thread");
+            ways.push((way, "mpirun".into(), line));
         }
-        ways.push((
-            format!("{threads} in-process ranks on {threads} threads"),
-            Box::new(|| {
-                let mut c = Command::new(&sph);
-                c.current_dir(&session.root)
-                    .args(sph_args(threads))
-                    .args(["--ranks", &threads.to_string()]);
-                c
-            }),
-        ));
+        let mut line = sph_args(threads);
+        line.extend(["--ranks".into(), threads.to_string().into()]);
+        let way = format!("{threads} in-process ranks on {threads} threads");
+        ways.push((way, sph.clone().into_os_string(), line));
         let mut samples: Vec<Vec<Value>> = vec![Vec::new(); ways.len()];
         for repeat in 0..repeats {
-            for (k, (way, command)) in ways.iter().enumerate() {
+            for (k, (way, program, line)) in ways.iter().enumerate() {
                 eprintln!("{particles} particles, {way}, repeat {}", repeat + 1);
-                samples[k].push(run_once(command(), &summary_file)?);
+                let mut command = Command::new(program);
+                command.current_dir(&session.root).args(line);
+                samples[k].push(run_once(command, &summary_file)?);
             }
         }
         let median_of = |k: usize, key: &str| {
@@ -153,7 +137,7 @@ pub fn run(args: Args) -> Result<()> {
         };
         // The medians of each way, as the summary records them and the CSV writes them.
         let reference = median_of(0, "particle_steps_per_s");
-        for (k, (way, _)) in ways.iter().enumerate() {
+        for (k, (way, ..)) in ways.iter().enumerate() {
             let rate = median_of(k, "particle_steps_per_s");
             rows.push(json!({
                 "particles": particles,
@@ -169,9 +153,7 @@ pub fn run(args: Args) -> Result<()> {
     let _ = std::fs::remove_file(&summary_file);
     let mut table = Table::new()
         .col("particles", |r: &Value| r["particles"].to_string())
-        .col("way", |r| {
-            harness::csv_field(r["way"].as_str().unwrap_or(""))
-        });
+        .col("way", |r| csv_field(r["way"].as_str().unwrap_or("")));
     for (key, digits) in [
         ("particle_steps_per_s", 0),
         ("ratio_to_one_process", 3),

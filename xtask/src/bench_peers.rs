@@ -779,10 +779,9 @@ fn report_run(run: &Run, retrying: bool) {
             .filter(|&c| c > BUSY_CORES)
             .map(|c| format!("  (other processes busy on {c:.2} cores)"))
             .unwrap_or_default(),
-        if run.status() == "ok" {
-            String::new()
-        } else {
-            format!("  {}", run.status())
+        match run.status() {
+            "ok" => String::new(),
+            status => format!("  {status}"),
         },
         if retrying { "  -> once more" } else { "" }
     );
@@ -951,7 +950,7 @@ pub fn run(args: Args) -> Result<()> {
             eprintln!("{what} ...");
             let t = Instant::now();
             let (json, _) = run_child(command(side, &r), &what)?;
-            let number = |k: &str| json.get(k).and_then(Value::as_u64);
+            let number = |k: &str| json[k].as_u64();
             memory.push(MemoryRow {
                 how: match side {
                     Side::Salva => format!(
@@ -1188,12 +1187,9 @@ fn table(rows: &[Row]) -> Table<'_, Row> {
         .aligned("cores", 5, |r| fixed(r.cpu_cores, 2))
         .aligned("busy", 6, |r| opt_fixed(r.other_cores_max, 2))
         .aligned("ratio", 7, move |r| ratio(r).unwrap_or_default())
-        .aligned("", 0, |r| {
-            if r.status == "ok" {
-                String::new()
-            } else {
-                format!(" {}", r.status)
-            }
+        .aligned("", 0, |r| match r.status.as_str() {
+            "ok" => String::new(),
+            status => format!(" {status}"),
         })
 }
 
@@ -1256,12 +1252,11 @@ impl Chart for PeersChart<'_> {
         let [(xmin, xmax), (ymin, ymax)] =
             chart::log_extent(all).unwrap_or([(1e3, 1e5), (1e5, 1e7)]);
         let x_range = (xmin / 1.6)..(xmax * 1.6);
-        let ymax = ymax.max(
-            10.0 * points(Side::Salva)
-                .iter()
-                .map(|p| p.1)
-                .fold(0.0f64, f64::max),
-        );
+        // Issue #7's target: 10x salva3d's DFSPH.
+        let target: Vec<(f64, f64)> = (points(Side::Salva).into_iter())
+            .map(|(x, y)| (x, 10.0 * y))
+            .collect();
+        let ymax = target.iter().map(|p| p.1).fold(ymax, f64::max);
         let y_range = (ymin / 2.0)..(ymax * 3.0);
         let mut plot = chart::log_log_chart(
             &plot_area,
@@ -1291,11 +1286,6 @@ impl Chart for PeersChart<'_> {
                     .plot()?,
             };
         }
-        // Issue #7's target: 10x salva3d's DFSPH.
-        let target: Vec<(f64, f64)> = points(Side::Salva)
-            .into_iter()
-            .map(|(x, y)| (x, 10.0 * y))
-            .collect();
         plot.draw_series(DashedLineSeries::new(
             target,
             10,

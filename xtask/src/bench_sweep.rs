@@ -654,9 +654,7 @@ fn results_csv(all: &[Series]) -> String {
         .col("median_step_ms", |p| fixed(p.median_step_s * 1e3, 6))
         .col("min_step_ms", |p| fixed(p.min_step_s * 1e3, 6))
         .col("steps_per_s", |p| fixed(p.steps_per_s(), 4))
-        .col("particle_steps_per_s", |p| {
-            fixed(p.particle_steps_per_s(), 1)
-        })
+        .fixed("particle_steps_per_s", 1, Point::particle_steps_per_s)
         .col("timed_steps", |p| p.timed_steps.to_string())
         .col("warmup_steps", |p| p.warmup_steps.to_string())
         .col("setup_s", |p| fixed(p.setup_s, 4))
