@@ -140,21 +140,14 @@ fn render_panel<DB: DrawingBackend>(
     let y_of = |row: usize| grid_top + row as i32 * ROW_HEIGHT;
 
     for (r, label) in p.rows.iter().enumerate() {
-        chart::text(
-            root,
-            label.clone(),
-            (20, y_of(r) + ROW_HEIGHT / 2 - 8),
-            (FAMILY, 14).into_font(),
-        )?;
+        let y = y_of(r) + ROW_HEIGHT / 2 - 8;
+        chart::text(root, label, (20, y), (FAMILY, 14))?;
     }
     for c in &p.cells {
         let (x0, y0) = (x_of(c.col as f64), y_of(c.row));
-        let (x1, y1) = (x0 + cell_w, y0 + ROW_HEIGHT);
-        root.draw(&Rectangle::new(
-            [(x0, y0), (x1, y1)],
-            c.class.color().filled(),
-        ))
-        .plot()?;
+        let corners = [(x0, y0), (x0 + cell_w, y0 + ROW_HEIGHT)];
+        root.draw(&Rectangle::new(corners, c.class.color().filled()))
+            .plot()?;
         chart::text(root, c.text.clone(), (x0 + 6, y0 + 7), text.clone())?;
         if !c.detail.is_empty() {
             chart::text(root, c.detail.clone(), (x0 + 6, y0 + 29), small.clone())?;
@@ -177,19 +170,11 @@ fn render_panel<DB: DrawingBackend>(
     let bottom = y_of(p.rows.len());
     for (col, dt) in p.columns.iter().enumerate() {
         let label = format!("{}", (dt * 1e4).round() / 1e4);
-        chart::text(
-            root,
-            label,
-            (x_of(col as f64 + 0.5) - 8, bottom + 8),
-            text.clone(),
-        )?;
+        let at = (x_of(col as f64 + 0.5) - 8, bottom + 8);
+        chart::text(root, label, at, text.clone())?;
     }
-    chart::text(
-        root,
-        "time step (ms)",
-        (LEFT + ncols * cell_w / 2 - 50, bottom + 32),
-        (FAMILY, 16).into_font(),
-    )?;
+    let at = (LEFT + ncols * cell_w / 2 - 50, bottom + 32);
+    chart::text(root, "time step (ms)", at, (FAMILY, 16))?;
     // Textbook bound: a black dashed line across each row; measured edge: a blue bar.
     for &(row, bound) in &p.bounds {
         let x = x_of(column_position(&p.columns, bound));
@@ -236,11 +221,9 @@ fn legend<DB: DrawingBackend>(
         ),
         (Class::BlownUp, "blown up: solver's detector (time, cause)"),
     ] {
-        root.draw(&Rectangle::new(
-            [(x, y), (x + 28, y + 20)],
-            class.color().filled(),
-        ))
-        .plot()?;
+        let corners = [(x, y), (x + 28, y + 20)];
+        root.draw(&Rectangle::new(corners, class.color().filled()))
+            .plot()?;
         chart::text(root, label, (x + 36, y + 2), text.clone())?;
         x += 330;
     }
@@ -255,12 +238,8 @@ fn legend<DB: DrawingBackend>(
             BOUND.stroke_width(3),
         )?;
     }
-    chart::text(
-        root,
-        format!("textbook bound: {}", labels.join("; ")),
-        (x + 20, y2 + 2),
-        text.clone(),
-    )?;
+    let bound = format!("textbook bound: {}", labels.join("; "));
+    chart::text(root, bound, (x + 20, y2 + 2), text.clone())?;
     x += 600;
     chart::path(
         root,
