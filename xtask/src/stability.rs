@@ -269,9 +269,10 @@ pub fn plan(quick: bool, methods: &[MethodArg]) -> Vec<MapSpec> {
 }
 
 /// How a cell ended.
-#[derive(Clone, Debug, PartialEq)]
+#[derive(Clone, Debug, Default, PartialEq)]
 pub enum Outcome {
     /// Ran to the end with the density error under the threshold.
+    #[default]
     Stable,
     /// Ran to the end with the density error over the threshold.
     Inaccurate,
@@ -324,7 +325,7 @@ impl Outcome {
 }
 
 /// One run of the map.
-#[derive(Clone, Debug)]
+#[derive(Clone, Debug, Default)]
 pub struct Cell {
     /// Index of its map.
     pub map: usize,
@@ -1020,30 +1021,20 @@ mod tests {
 
     /// A minimal cell that held or failed.
     fn cell(dt: f32, blew: bool) -> Cell {
+        let outcome = if blew {
+            Outcome::BlownUp {
+                step: 1,
+                time: 0.1,
+                kind: "non_finite",
+                cause: String::new(),
+            }
+        } else {
+            Outcome::Stable
+        };
         Cell {
-            map: 0,
-            row: 0,
             dt,
-            refinement: false,
-            particles: 1,
-            spacing: 1.0,
-            support: 1.0,
-            sound_speed: 1.0,
-            speed_limit: 1.0,
-            pbf_iterations: 4,
-            energy_gain_time: None,
-            outcome: if blew {
-                Outcome::BlownUp {
-                    step: 1,
-                    time: 0.1,
-                    kind: "non_finite",
-                    cause: String::new(),
-                }
-            } else {
-                Outcome::Stable
-            },
-            tally: Tally::default(),
-            wall_s: 0.0,
+            outcome,
+            ..Cell::default()
         }
     }
 
