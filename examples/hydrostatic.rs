@@ -4,7 +4,8 @@
 //! Run with `cargo run --release --example hydrostatic -- [SPACING] [DURATION] [WINDOW] [METHODS]
 //! [WALLS] [WALL_PRESSURE]` (defaults 0.04 m, 1.0 s, 0.3 s, `wcsph,pcisph,dfsph,pbf`,
 //! `DensityMap,Particles`, the scene's wall pressure; `Akinci` or `Extrapolated[:FILTER_S]`);
-//! one markdown row per run. `PCISPH_WARM_START=0.5` sets PCISPH's warm start.
+//! one markdown row per run. `PCISPH_WARM_START=0.5` sets PCISPH's warm start, `TOLERANCE=0.0001`
+//! the iterative solvers' density tolerance.
 
 #[path = "../tests/common/hydrostatic.rs"]
 mod hydrostatic;
@@ -50,6 +51,11 @@ fn main() {
     let pcisph_warm_start: Option<f32> = std::env::var("PCISPH_WARM_START")
         .ok()
         .map(|s| s.parse().expect("PCISPH_WARM_START is a share in [0, 1)"));
+    // The iterative solvers' density tolerance (`solver: (tolerance: …)`), from the environment.
+    let tolerance: Option<f32> = std::env::var("TOLERANCE").ok().map(|s| {
+        s.parse()
+            .expect("TOLERANCE is a relative compression, e.g. 0.0001")
+    });
     println!(
         "| spacing | particles | method | walls | dt (ms) | slope / ρ0g mean [min–max] | floor force / weight | max speed / √(gH) | settled after (s) | compression | iterations/step | lowest / s | status |"
     );
@@ -67,6 +73,9 @@ fn main() {
                 |config| {
                     if let Some(share) = pcisph_warm_start {
                         config.solver.pcisph_warm_start = share;
+                    }
+                    if let Some(tolerance) = tolerance {
+                        config.solver.tolerance = tolerance;
                     }
                 },
             );

@@ -153,6 +153,50 @@ fn wcsph_with_the_extrapolated_wall_pressure_settles_to_rest_and_the_walls_carry
 }
 
 #[test]
+fn dfsph_at_a_tenth_of_the_tolerance_with_the_extrapolated_wall_pressure_settles_to_rest() {
+    // DFSPH at its default 0.1 % never comes to rest (its κ pulses, docs/validation.md); at
+    // 0.01 % with the extrapolated wall pressure it meets item 1's targets on density maps:
+    // measured slope 1.027 ρ0 g [0.967–1.093 per frame], floor force 1.0005, max speed 1.84 %
+    // of √(gH), settled from 3.28 s, in 8.5 iterations a step instead of 3.5 (at 12k: 1.015,
+    // 1.0019, 1.66 %, 11.4 iterations; docs/validation.md, "Settled").
+    let m = measure_configured(
+        Method::Dfsph,
+        WallModel::DensityMap,
+        Some(WallPressure::Extrapolated { filter_time: 0.2 }),
+        SPACING,
+        4.0,
+        0.3,
+        |config| config.solver.tolerance = 1e-4,
+    );
+    let rest = m.max_speed as f64 / m.natural_speed;
+    let (lo, hi) = m.slope_range();
+    eprintln!(
+        "DFSPH at 0.01 %, 4 s: slope {:.3} [{lo:.3}–{hi:.3}], floor force {:.4}, max speed {rest:.4} √(gH), settled after {:?} s, {:.1} iterations",
+        m.mean_slope(),
+        m.mean_floor_force(),
+        m.settled_after,
+        m.iterations
+    );
+    assert!(m.failure.is_none(), "{:?}", m.failure);
+    assert!(
+        (m.mean_slope() - 1.0).abs() <= 0.05,
+        "slope {:.3}",
+        m.mean_slope()
+    );
+    assert!(lo > 0.9 && hi < 1.15, "frames {lo:.3}–{hi:.3}");
+    assert!(
+        (m.mean_floor_force() - 1.0).abs() <= 0.01,
+        "floor force {:.4}",
+        m.mean_floor_force()
+    );
+    assert!(
+        rest < 0.02 && m.settled_after.is_some_and(|t| t <= 3.7),
+        "max speed {rest:.4} √(gH), settled after {:?} s",
+        m.settled_after
+    );
+}
+
+#[test]
 fn the_extrapolated_wall_pressure_holds_the_bottom_layer_and_steadies_wcsph() {
     // Adami et al. 2012's wall pressure from the filtered pressure (docs/validation.md,
     // "Extrapolated wall pressure"): on the 1500-particle tank WCSPH's bottom layer stays near
