@@ -117,7 +117,7 @@ impl Output {
             let snapshot = simulation.gathered_snapshot();
             return self.write_gathered(&snapshot);
         };
-        let (_, mine) = simulation.owned_snapshot();
+        let mine = simulation.owned_snapshot();
         let written = sph_io::write_piece(
             &*dir,
             *next,
@@ -130,20 +130,17 @@ impl Output {
                 pressures: &mine.pressures,
             },
         );
-        let ranks = match simulation.domain_mut() {
-            None => 1,
-            Some(domain) => {
-                let failed = domain.all_gather(vec![written.is_err() as u8]);
-                written.as_ref().map_err(|e| anyhow::anyhow!("{e}"))?;
-                if let Some(rank) = failed.iter().position(|f| f.first() == Some(&1)) {
-                    anyhow::bail!("rank {rank} could not write its piece of frame {next}");
-                }
-                failed.len()
-            }
+        let flag = vec![written.is_err() as u8];
+        let failed = match simulation.domain_mut() {
+            None => vec![flag],
+            Some(domain) => domain.all_gather(flag),
         };
         written?;
+        if let Some(rank) = failed.iter().position(|f| f.first() == Some(&1)) {
+            anyhow::bail!("rank {rank} could not write its piece of frame {next}");
+        }
         if let Some(series) = series {
-            series.write_pieces(mine.time, ranks)?;
+            series.write_pieces(mine.time, failed.len())?;
         }
         *next += 1;
         Ok(())
@@ -155,19 +152,6 @@ impl Output {
             Output::None => 0,
             Output::Series(writer, _) => writer.frames_written(),
             Output::Pieces { next, .. } => *next,
-        }
-    }
-
-    /// `--pieces` on a rank other than 0, from frame `frames` on (`Output::None` without).
-    fn follower(plan: &Plan, frames: usize) -> Self {
-        if plan.pieces {
-            Output::Pieces {
-                dir: plan.out_dir.clone(),
-                next: frames,
-                series: None,
-            }
-        } else {
-            Output::None
         }
     }
 
@@ -588,12 +572,7 @@ fn run_ranks(args: &RunArgs, threads: usize) -> Result<ExitCode> {
         args.ranks,
         threads,
         (output, probes),
-        || {
-            Ok((
-                Output::follower(&plan, 0),
-                ProbeRecorder::schedule_only(&setup, None)?,
-            ))
-        },
+        || follower_outputs(&plan, &setup, 0, None),
         |domain, output, probes| run_part(&plan, &setup, domain, output, probes),
     )
 }
@@ -819,8 +798,8 @@ fn prepare(
         );
     }
     if !writes {
-        let probes = ProbeRecorder::schedule_only(&setup, None)?;
-        return Ok((plan.clone(), setup, Output::follower(&plan, 0), probes));
+        let (output, probes) = follower_outputs(&plan, &setup, 0, None)?;
+        return Ok((plan, setup, output, probes));
     }
     // The output directory is checked before the (possibly long) set-up and the first step.
     let output = match plan.format {
@@ -940,6 +919,26 @@ pub(crate) fn resume(args: &ResumeArgs) -> Result<ExitCode> {
     })
 }
 
+/// What a rank other than 0 writes from frame `frames` on: its pieces with `--pieces` (nothing
+/// otherwise), and the probes' schedule without a file (resumed at `resume_at`).
+fn follower_outputs(
+    plan: &Plan,
+    setup: &sph_scenes::Setup,
+    frames: usize,
+    resume_at: Option<f64>,
+) -> Result<(Output, Option<ProbeRecorder>)> {
+    let output = if plan.pieces {
+        Output::Pieces {
+            dir: plan.out_dir.clone(),
+            next: frames,
+            series: None,
+        }
+    } else {
+        Output::None
+    };
+    Ok((output, ProbeRecorder::schedule_only(setup, resume_at)?))
+}
+
 /// The series and the probe series a resumed run continues (cut back to `time`).
 fn resume_outputs(
     plan: &Plan,
@@ -986,12 +985,7 @@ fn resume_ranks(
         ranks,
         plan.threads,
         resume_outputs(plan, &setup, frames, time)?,
-        || {
-            Ok((
-                Output::follower(plan, frames),
-                ProbeRecorder::schedule_only(&setup, Some(time))?,
-            ))
-        },
+        || follower_outputs(plan, &setup, frames, Some(time)),
         |domain, output, probes| {
             resume_part(
                 plan,
@@ -1039,10 +1033,7 @@ fn resume_mpi(
         let outputs = if rank == 0 {
             resume_outputs(plan, &setup, frames, time)?
         } else {
-            (
-                Output::follower(plan, frames),
-                ProbeRecorder::schedule_only(&setup, Some(time))?,
-            )
+            follower_outputs(plan, &setup, frames, Some(time))?
         };
         Ok((setup, outputs))
     })?;

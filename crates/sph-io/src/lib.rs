@@ -894,14 +894,7 @@ pub fn read_pvd(path: impl AsRef<Path>) -> Result<Vec<(f64, PathBuf)>, IoError> 
     }
     let base = path.parent().unwrap_or_else(|| Path::new(""));
     let mut out = Vec::new();
-    let mut rest = text.as_str();
-    while let Some(start) = rest.find("<DataSet") {
-        let after = &rest[start + "<DataSet".len()..];
-        let end = after
-            .find('>')
-            .ok_or_else(|| parse_err(path, "unterminated <DataSet> element"))?;
-        let attrs = parse_attributes(after[..end].trim_end_matches('/'))
-            .ok_or_else(|| parse_err(path, "malformed attributes in a <DataSet> element"))?;
+    for attrs in element_attributes(path, &text, "DataSet")? {
         let get = |key: &str| {
             attrs
                 .iter()
@@ -919,11 +912,32 @@ pub fn read_pvd(path: impl AsRef<Path>) -> Result<Vec<(f64, PathBuf)>, IoError> 
             .trim()
             .parse()
             .map_err(|_| parse_err(path, format!("timestep `{ts}` is not a number")))?;
-        let file = get("file")?;
-        out.push((time, base.join(file)));
-        rest = &after[end..];
+        out.push((time, base.join(get("file")?)));
     }
     Ok(out)
+}
+
+/// The attributes of every `<tag …>` element of `text`, in order (`path` names the file in
+/// errors). A small scanner for the files this crate writes, not a general XML parser.
+fn element_attributes(
+    path: &Path,
+    text: &str,
+    tag: &str,
+) -> Result<Vec<Vec<(String, String)>>, IoError> {
+    let open = format!("<{tag}");
+    let mut elements = Vec::new();
+    let mut rest = text;
+    while let Some(start) = rest.find(&open) {
+        let after = &rest[start + open.len()..];
+        let end = after
+            .find('>')
+            .ok_or_else(|| parse_err(path, format!("unterminated <{tag}> element")))?;
+        let attrs = parse_attributes(after[..end].trim_end_matches('/'))
+            .ok_or_else(|| parse_err(path, format!("malformed attributes in a <{tag}> element")))?;
+        elements.push(attrs);
+        rest = &after[end..];
+    }
+    Ok(elements)
 }
 
 /// Parses `key="value" key2='value2'` pairs; `None` on malformed input.

@@ -87,14 +87,7 @@ pub fn read_pvtu(path: impl AsRef<Path>) -> Result<OwnedFrame, IoError> {
         densities: Vec::new(),
         pressures: Vec::new(),
     };
-    let mut rest = text.as_str();
-    while let Some(start) = rest.find("<Piece") {
-        let after = &rest[start + "<Piece".len()..];
-        let end = after
-            .find('>')
-            .ok_or_else(|| parse_err(path, "unterminated <Piece> element"))?;
-        let attrs = crate::parse_attributes(after[..end].trim_end_matches('/'))
-            .ok_or_else(|| parse_err(path, "malformed attributes in a <Piece> element"))?;
+    for attrs in crate::element_attributes(path, &text, "Piece")? {
         let source = attrs
             .iter()
             .find(|(k, _)| k == "Source")
@@ -105,7 +98,6 @@ pub fn read_pvtu(path: impl AsRef<Path>) -> Result<OwnedFrame, IoError> {
         frame.velocities.extend(piece.velocities);
         frame.densities.extend(piece.densities);
         frame.pressures.extend(piece.pressures);
-        rest = &after[end..];
     }
     Ok(frame)
 }

@@ -645,23 +645,22 @@ impl Simulation {
         snapshot
     }
 
-    /// The particles this process owns, in id order, and their ids: what one piece of a
-    /// distributed frame holds (`sph run --pieces`). Not collective; in one process, the whole
-    /// fluid ([`Simulation::snapshot`] with the ids `0..n`).
-    pub fn owned_snapshot(&self) -> (Vec<u32>, Snapshot) {
+    /// The particles this process owns, in id order: what one piece of a distributed frame
+    /// holds (`sph run --pieces`). Not collective; in one process, the whole fluid (as
+    /// [`Simulation::snapshot`]).
+    pub fn owned_snapshot(&self) -> Snapshot {
         let p = &self.particles;
         let mut order: Vec<usize> = (0..self.owned).collect();
         order.sort_unstable_by_key(|&k| p.ids[k]);
         let filtered = self.solver.wall_pressures();
-        let snapshot = Snapshot {
+        Snapshot {
             time: self.time,
             positions: order.iter().map(|&k| p.positions[k]).collect(),
             velocities: order.iter().map(|&k| p.velocities[k]).collect(),
             densities: order.iter().map(|&k| p.densities[k]).collect(),
             pressures: order.iter().map(|&k| p.pressures[k]).collect(),
             wall_pressures: filtered.map(|f| order.iter().map(|&k| f[k]).collect()),
-        };
-        (order.iter().map(|&k| p.ids[k]).collect(), snapshot)
+        }
     }
 
     /// This process's share of a distributed fluid (`None` in one process), e.g. for a caller's
