@@ -287,6 +287,8 @@ struct WorkerSpec {
     dt: f32,
     steps: usize,
     tolerance: f32,
+    /// The divergence solve's tolerance; `None`: the scene's (older parents send none).
+    divergence_tolerance: Option<f32>,
     threads: usize,
 }
 
@@ -308,6 +310,7 @@ impl WorkerSpec {
             "dt": self.dt,
             "steps": self.steps,
             "tolerance": self.tolerance,
+            "divergence_tolerance": self.divergence_tolerance,
             "threads": self.threads,
         })
         .to_string()
@@ -326,6 +329,7 @@ impl WorkerSpec {
             dt: need("dt")? as f32,
             steps: need("steps")? as usize,
             tolerance: need("tolerance")? as f32,
+            divergence_tolerance: v["divergence_tolerance"].as_f64().map(|t| t as f32),
             threads: need("threads")? as usize,
         })
     }
@@ -367,6 +371,9 @@ fn worker(spec: &str) -> Result<()> {
     setup.config.time_step = spec.dt;
     setup.config.time_stepping = TimeStepping::Fixed;
     setup.config.solver.tolerance = spec.tolerance;
+    if let Some(tolerance) = spec.divergence_tolerance {
+        setup.config.solver.divergence_tolerance = tolerance;
+    }
     let config = setup.config.clone();
     let container = config.container.clone();
     let fluid = setup.positions.len();
@@ -862,6 +869,7 @@ pub fn run(args: Args) -> Result<()> {
             dt,
             steps,
             tolerance: plan.tolerance,
+            divergence_tolerance: None,
             threads: plan.threads,
         };
         let mut cmd = Command::new(&me);
@@ -1375,9 +1383,11 @@ mod tests {
             dt: 0.002,
             steps: 10,
             tolerance: 0.001,
+            divergence_tolerance: Some(0.001),
             threads: 2,
         };
         let back = WorkerSpec::from_json(&spec.to_json()).unwrap();
+        assert_eq!(back.divergence_tolerance, Some(0.001));
         assert_eq!(back.method, Method::Dfsph);
         assert_eq!(back.steps, 10);
         assert_eq!(back.spacing, 0.05);
