@@ -280,8 +280,10 @@ struct MemoryRow {
 // The worker: one sph run in this process.
 
 /// One sph run, as the parent asks for it.
+#[derive(serde::Serialize, serde::Deserialize)]
 struct WorkerSpec {
     scene: PathBuf,
+    #[serde(with = "method_name")]
     method: Method,
     spacing: f32,
     dt: f32,
@@ -290,6 +292,21 @@ struct WorkerSpec {
     /// The divergence solve's tolerance; `None`: the scene's (older parents send none).
     divergence_tolerance: Option<f32>,
     threads: usize,
+}
+
+/// A method as its name in the worker's JSON (`"dfsph"`).
+mod method_name {
+    use serde::{Deserialize, Deserializer, Serializer, de::Error};
+    use sph_solver::Method;
+
+    pub fn serialize<S: Serializer>(method: &Method, s: S) -> Result<S::Ok, S::Error> {
+        s.serialize_str(method.name())
+    }
+
+    pub fn deserialize<'de, D: Deserializer<'de>>(d: D) -> Result<Method, D::Error> {
+        let name = String::deserialize(d)?;
+        Method::from_name(&name).ok_or_else(|| D::Error::custom(format!("unknown method {name:?}")))
+    }
 }
 
 /// The name of a wall model in the worker's JSON.
@@ -302,36 +319,14 @@ fn wall_model_name(model: WallModel) -> &'static str {
 }
 
 impl WorkerSpec {
+    /// The spec as the `--worker` flag carries it (keys sorted, as `json!` writes them).
     fn to_json(&self) -> String {
-        json!({
-            "scene": self.scene,
-            "method": self.method.name(),
-            "spacing": self.spacing,
-            "dt": self.dt,
-            "steps": self.steps,
-            "tolerance": self.tolerance,
-            "divergence_tolerance": self.divergence_tolerance,
-            "threads": self.threads,
-        })
-        .to_string()
+        serde_json::to_value(self)
+            .expect("a worker spec is JSON")
+            .to_string()
     }
     fn from_json(text: &str) -> Result<Self> {
-        let v: Value = serde_json::from_str(text).context("parsing --worker")?;
-        let need = |k: &str| {
-            v[k].as_f64()
-                .context(format!("--worker: missing number {k}"))
-        };
-        let method = v["method"].as_str().and_then(Method::from_name);
-        Ok(Self {
-            scene: PathBuf::from(v["scene"].as_str().context("--worker: missing scene")?),
-            method: method.context("--worker: missing or unknown method")?,
-            spacing: need("spacing")? as f32,
-            dt: need("dt")? as f32,
-            steps: need("steps")? as usize,
-            tolerance: need("tolerance")? as f32,
-            divergence_tolerance: v["divergence_tolerance"].as_f64().map(|t| t as f32),
-            threads: need("threads")? as usize,
-        })
+        serde_json::from_str(text).context("parsing --worker")
     }
 }
 

@@ -153,10 +153,12 @@ impl Config {
     }
     /// Key used in the CSV and JSON (`all_pairs_1t`, `grid_1t`, `grid_2t`).
     pub fn key(&self) -> String {
-        match self.name {
-            ConfigName::AllPairs => format!("all_pairs_{}t", self.threads),
-            ConfigName::Grid1 | ConfigName::GridAll => format!("grid_{}t", self.threads),
-        }
+        let search = ["all_pairs", "grid"][self.grid() as usize];
+        format!("{search}_{}t", self.threads)
+    }
+    /// Whether it searches with the grid (not all pairs).
+    fn grid(&self) -> bool {
+        self.name != ConfigName::AllPairs
     }
     /// Human name for charts and tables.
     pub fn label(&self) -> String {
@@ -165,25 +167,20 @@ impl Config {
         } else {
             format!("{} threads", self.threads)
         };
-        match self.name {
-            ConfigName::AllPairs => format!("all-pairs, {threads} (paper's algorithm)"),
-            ConfigName::Grid1 | ConfigName::GridAll => format!("grid, {threads}"),
+        if self.grid() {
+            format!("grid, {threads}")
+        } else {
+            format!("all-pairs, {threads} (paper's algorithm)")
         }
     }
     fn algorithm(&self) -> NeighborAlgorithm {
-        match self.name {
-            ConfigName::AllPairs => NeighborAlgorithm::AllPairs,
-            ConfigName::Grid1 | ConfigName::GridAll => NeighborAlgorithm::Grid,
-        }
+        [NeighborAlgorithm::AllPairs, NeighborAlgorithm::Grid][self.grid() as usize]
     }
     /// Expected growth of a step's cost with the particle count (its exponent) before two
     /// points have been measured, and the range the fitted exponent is clamped to when
     /// predicting the next point.
     fn exponents(&self) -> (f64, (f64, f64)) {
-        match self.name {
-            ConfigName::AllPairs => (2.0, (1.0, 2.0)),
-            ConfigName::Grid1 | ConfigName::GridAll => (1.0, (1.0, 1.5)),
-        }
+        [(2.0, (1.0, 2.0)), (1.0, (1.0, 1.5))][self.grid() as usize]
     }
     /// How its line looks on the chart.
     fn style(&self) -> Style {

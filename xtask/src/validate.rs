@@ -117,10 +117,11 @@ fn experiment(root: &Path) -> Result<Series> {
     })
 }
 
-/// One run's record beside its probe series.
-#[derive(Clone, Debug)]
+/// One run's record beside its probe series (`runs/METHOD_SPACING.json`).
+#[derive(Clone, Debug, serde::Serialize, serde::Deserialize)]
 struct RunRecord {
     method: String,
+    #[serde(rename = "spacing_m")]
     spacing: f32,
     particles: usize,
     steps: u64,
@@ -131,30 +132,9 @@ struct RunRecord {
 }
 
 impl RunRecord {
+    /// The record as JSON (its keys sorted, as every summary writes them).
     fn to_json(&self) -> serde_json::Value {
-        serde_json::json!({
-            "method": self.method,
-            "spacing_m": self.spacing,
-            "particles": self.particles,
-            "steps": self.steps,
-            "simulated_s": self.simulated_s,
-            "wall_s": self.wall_s,
-            "threads": self.threads,
-            "status": self.status,
-        })
-    }
-
-    fn from_json(v: &serde_json::Value) -> Option<Self> {
-        Some(Self {
-            method: v["method"].as_str()?.to_owned(),
-            spacing: v["spacing_m"].as_f64()? as f32,
-            particles: v["particles"].as_u64()? as usize,
-            steps: v["steps"].as_u64()?,
-            simulated_s: v["simulated_s"].as_f64()?,
-            wall_s: v["wall_s"].as_f64()?,
-            threads: v["threads"].as_u64()? as usize,
-            status: v["status"].as_str()?.to_owned(),
-        })
+        serde_json::to_value(self).expect("a run record is JSON")
     }
 
     fn label(&self) -> String {
@@ -346,10 +326,8 @@ pub fn run(args: Args) -> Result<()> {
     let mut runs = Vec::new();
     for &method in &methods {
         for &spacing in &spacings {
-            let (csv, json) = (
-                run_file(&out, method.name(), spacing, "csv"),
-                run_file(&out, method.name(), spacing, "json"),
-            );
+            let [csv, json] =
+                ["csv", "json"].map(|ext| run_file(&out, method.name(), spacing, ext));
             let present = csv.exists() && json.exists();
             if args.skip_missing && !present {
                 eprintln!(
@@ -361,7 +339,7 @@ pub fn run(args: Args) -> Result<()> {
             }
             let record = if args.reuse && present {
                 let text = std::fs::read_to_string(&json)?;
-                RunRecord::from_json(&serde_json::from_str(&text)?)
+                serde_json::from_str::<RunRecord>(&text)
                     .with_context(|| format!("{} is not a run record", json.display()))?
             } else {
                 pool.install(|| simulate(&root, &out, method, spacing, duration, threads))?
@@ -430,14 +408,8 @@ fn results_csv() -> Table<'static, (RunRecord, Figures)> {
         .col("status", |(r, _)| csv_field(&r.status))
         .col("steps", |(r, _)| r.steps.to_string())
         .col("wall_s", |(r, _)| format!("{:.1}", r.wall_s));
-    for (figures, name) in [(0, ""), (1, "_wire")] {
-        let rms = move |f: &Figures| {
-            if figures == 0 {
-                f.height_rms
-            } else {
-                f.wire_rms
-            }
-        };
+    for (wire, name) in [(false, ""), (true, "_wire")] {
+        let rms = move |f: &Figures| if wire { f.wire_rms } else { f.height_rms };
         for k in 0..4 {
             let column = format!("H{}{name}_rms_m", k + 1);
             table = table.col(column, move |(_, f)| opt_fixed(rms(f)[k], 4));
