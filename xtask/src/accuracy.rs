@@ -175,19 +175,17 @@ impl Point {
             job.dt as f64 * 1e3,
             self.cost(),
         );
-        if self.density_error.is_finite() {
-            let _ = write!(line, ", density {:.3} %", self.density_error * 100.0);
-        }
-        if let Some(e) = self.front_error {
-            let _ = write!(line, ", front {:.1} %", e * 100.0);
-        }
-        let _ = write!(line, ", energy {:+.2} %", self.energy_gain * 100.0);
-        if let Some(c) = self.other_cores.filter(|&c| c > BUSY_CORES) {
-            let _ = write!(line, " [other processes: {c:.2} cores]");
-        }
-        if let Some(b) = &self.blow_up {
-            let _ = write!(line, " BLEW UP: {b}");
-        }
+        let busy = self.other_cores.filter(|&c| c > BUSY_CORES);
+        let notes = [
+            (self.density_error.is_finite())
+                .then(|| format!(", density {:.3} %", self.density_error * 100.0)),
+            self.front_error
+                .map(|e| format!(", front {:.1} %", e * 100.0)),
+            Some(format!(", energy {:+.2} %", self.energy_gain * 100.0)),
+            busy.map(|c| format!(" [other processes: {c:.2} cores]")),
+            self.blow_up.as_ref().map(|b| format!(" BLEW UP: {b}")),
+        ];
+        line.extend(notes.into_iter().flatten());
         line
     }
 }

@@ -160,10 +160,7 @@ impl Side {
         ["salva3d 0.11 DFSPH", "sph DFSPH", "sph WCSPH"][self as usize]
     }
     fn method(self) -> Method {
-        match self {
-            Side::Salva | Side::Dfsph => Method::Dfsph,
-            Side::Wcsph => Method::Wcsph,
-        }
+        [Method::Dfsph, Method::Dfsph, Method::Wcsph][self as usize]
     }
 }
 
@@ -508,10 +505,8 @@ fn rung(scene: &LoadedScene, target: u64, plan: &Plan) -> Result<Rung> {
     let c = &setup.config;
     let scale = |dt: f32| dt * spacing / base_spacing;
     let steps = |dt: f32| ((plan.duration / f64::from(dt)).round() as usize).max(2);
-    let dfsph_dt = scale(plan.dfsph_dt);
-    let wcsph_dt = scale(scene.scene.time.dt);
-    let dfsph = (dfsph_dt, steps(dfsph_dt));
-    let wcsph = (wcsph_dt, steps(wcsph_dt));
+    let [dfsph, wcsph] =
+        [plan.dfsph_dt, scene.scene.time.dt].map(|dt| (scale(dt), steps(scale(dt))));
     let s = &c.solver;
     let salva_args = salva_args(&setup, dfsph.0, dfsph.1, plan.threads)
         .with_context(|| format!("{SCENE}: the peer needs a tank"))?;
@@ -662,29 +657,30 @@ fn check(rung: &Rung, [salva, ours, wcsph]: [&Row; 3], plan: &Plan) -> (Value, S
     let front_difference = (front(salva) - front(ours)).abs() / front(ours);
     let wcsph_difference = (front(salva) - front(wcsph)).abs() / front(wcsph);
     let energy_change = [salva, ours, wcsph].map(Row::energy_change);
-    let mut reasons = Vec::new();
-    if !counts_equal {
-        reasons.push(format!(
-            "fluid particle counts differ ({} vs {})",
-            salva.fluid(),
-            ours.fluid()
-        ));
-    }
-    if !spacing_equal || !support_equal {
-        reasons.push("spacing or kernel radius differ".to_owned());
-    }
-    if !tolerance_equal {
-        reasons.push("tolerances differ".to_owned());
-    }
-    if s.u("outside") > 0 {
-        reasons.push(format!(
-            "{} salva3d particles leaked through its one-layer walls",
-            s.u("outside")
-        ));
-    }
-    if salva.status != "ok" || ours.status != "ok" {
-        reasons.push(format!("a run failed: {} / {}", salva.status, ours.status));
-    }
+    let (n_salva, n_ours, outside) = (salva.fluid(), ours.fluid(), s.u("outside"));
+    let (salva_status, our_status) = (&salva.status, &ours.status);
+    let mut reasons: Vec<String> = [
+        (
+            !counts_equal,
+            format!("fluid particle counts differ ({n_salva} vs {n_ours})"),
+        ),
+        (
+            !spacing_equal || !support_equal,
+            "spacing or kernel radius differ".to_owned(),
+        ),
+        (!tolerance_equal, "tolerances differ".to_owned()),
+        (
+            outside > 0,
+            format!("{outside} salva3d particles leaked through its one-layer walls"),
+        ),
+        (
+            salva_status != "ok" || our_status != "ok",
+            format!("a run failed: {salva_status} / {our_status}"),
+        ),
+    ]
+    .into_iter()
+    .filter_map(|(differ, reason)| differ.then_some(reason))
+    .collect();
     let fronts_agree = front_difference.is_finite() && front_difference <= FRONT_AGREEMENT;
     if !fronts_agree {
         // Nothing in the scene adds energy (gravity, walls and viscosity only take it): a side
@@ -936,11 +932,9 @@ pub fn run(args: Args) -> Result<()> {
             r.salva_args[i + 1] = MEMORY_STEPS.to_string();
         }
         let count = r.fluid_particles;
-        let sides = if plan.memory_with_cli {
-            &[Side::Wcsph, Side::Dfsph, Side::Salva][..]
-        } else {
-            &[Side::Wcsph, Side::Dfsph]
-        };
+        // A smoke run measures sph only.
+        let sides =
+            &[Side::Wcsph, Side::Dfsph, Side::Salva][..if plan.memory_with_cli { 3 } else { 2 }];
         for &side in sides {
             let (name, method) = match side {
                 Side::Salva => ("salva3d".to_owned(), side.key()),
