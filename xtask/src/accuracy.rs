@@ -14,13 +14,13 @@
 
 use crate::chart::Panels;
 use crate::harness::{
-    Session, Table, Tally, busy_during, csv_field, dedup, fixed, opt_fixed, round,
+    Session, Table, Tally, busy_during, csv_field, dedup, fixed, opt_fixed, overrides, round,
 };
 use crate::machine::BUSY_CORES;
 use crate::pareto_chart::{self, ChartPoint, ScatterPanel};
 use crate::stability::ENERGY_GAIN_LIMIT;
 use anyhow::{Context, Result, bail};
-use sph_scenes::{LoadedScene, Overrides};
+use sph_scenes::LoadedScene;
 use sph_solver::{Method, Simulation};
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
@@ -302,10 +302,7 @@ impl Column {
 
 /// Runs one point on the current thread pool.
 fn measure(scene: &LoadedScene, job: Job, data: &[(f64, f64)]) -> Result<Point> {
-    let mut setup = scene.build(&Overrides {
-        spacing: Some(job.spacing),
-        method: Some(job.method),
-    })?;
+    let mut setup = scene.build(&overrides(job.spacing, Some(job.method)))?;
     setup.config.time_step = job.dt;
     let particles = setup.positions.len();
     let column = Column::of(&setup);
@@ -377,10 +374,7 @@ fn measure_salva(
     data: &[(f64, f64)],
     threads: usize,
 ) -> Result<Point> {
-    let mut setup = scene.build(&Overrides {
-        spacing: Some(job.spacing),
-        method: Some(Method::Dfsph),
-    })?;
+    let mut setup = scene.build(&overrides(job.spacing, Some(Method::Dfsph)))?;
     setup.config.time_step = job.dt;
     let times = Column::of(&setup).times(data);
     let last = times.last().copied().unwrap_or(0.0);

@@ -22,7 +22,8 @@
 
 use crate::chart::{self, Chart, FAMILY, Legend, legend_dashes};
 use crate::harness::{
-    Session, SpacingTies, Table, Tally, energy, fixed, median, opt_fixed, positive, spacing_for,
+    Session, SpacingTies, Table, Tally, energy, fixed, median, opt_fixed, overrides, positive,
+    spacing_for,
 };
 use crate::machine::{BUSY_CORES, CpuSample};
 use anyhow::{Context, Result, anyhow, bail};
@@ -356,10 +357,7 @@ fn worker(spec: &str) -> Result<()> {
     let spec = WorkerSpec::from_json(spec)?;
     let scene = sph_scenes::load(&spec.scene)
         .with_context(|| format!("loading {}", spec.scene.display()))?;
-    let mut setup = scene.build(&Overrides {
-        spacing: Some(spec.spacing),
-        method: Some(spec.method),
-    })?;
+    let mut setup = scene.build(&overrides(spec.spacing, Some(spec.method)))?;
     setup.config.time_step = spec.dt;
     setup.config.time_stepping = TimeStepping::Fixed;
     setup.config.solver.tolerance = spec.tolerance;
@@ -497,10 +495,7 @@ fn vec_arg(v: [f32; 3]) -> String {
 fn rung(scene: &LoadedScene, target: u64, plan: &Plan) -> Result<Rung> {
     let (spacing, _) = spacing_for(scene, target, SpacingTies::NearestGuess)?;
     let base_spacing = scene.spacing(&Overrides::default());
-    let mut setup = scene.build(&Overrides {
-        spacing: Some(spacing),
-        method: Some(Method::Dfsph),
-    })?;
+    let mut setup = scene.build(&overrides(spacing, Some(Method::Dfsph)))?;
     setup.config.solver.tolerance = plan.tolerance;
     let c = &setup.config;
     let scale = |dt: f32| dt * spacing / base_spacing;

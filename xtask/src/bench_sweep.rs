@@ -2,26 +2,26 @@
 //! machine, for the paper's algorithm and for ours.
 //!
 //! Each case (the paper's three and the dam break) is refined to a ladder of particle counts with
-//! [`Overrides::spacing`]: the fluid keeps its volume, the support radius scales with the spacing
-//! (same neighbour count) and the particle mass with its cube (same density). At every count the
-//! step loop is timed one step at a time after a warm-up, and the median gives the steps per
-//! second (the paper's FPS: simulation only, no output). Three configurations are compared in one
-//! run: the paper's all-pairs search on one thread, the grid on one thread, and the grid on all
-//! threads. A configuration climbs the ladder until the next point is predicted not to fit its
-//! share of the time budget, or `--max-particles`.
+//! [`sph_scenes::Overrides::spacing`]: the fluid keeps its volume, the support radius scales with
+//! the spacing (same neighbour count) and the particle mass with its cube (same density). At every
+//! count the step loop is timed one step at a time after a warm-up, and the median gives the
+//! steps per second (the paper's FPS: simulation only, no output). Three configurations are
+//! compared in one run: the paper's all-pairs search on one thread, the grid on one thread, and
+//! the grid on all threads. A configuration climbs the ladder until the next point is predicted
+//! not to fit its share of the time budget, or `--max-particles`.
 //!
 //! Writes `results.csv`, `fps_vs_particles.{svg,png}` and `summary.json` to the output folder
 //! and prints a table.
 
 use crate::fps_chart::{ChartSeries, FpsChart, PaperPoint, REAL_TIME_FPS, Style};
 use crate::harness::{
-    Session, SpacingTies, Table, csv_field, dedup, fixed, log_above, median, opt_fixed, positive,
-    progress_bar, round, spacing_for,
+    Session, SpacingTies, Table, csv_field, dedup, fixed, log_above, median, opt_fixed, overrides,
+    positive, progress_bar, round, spacing_for,
 };
 use crate::machine::{BUSY_CORES, CpuSample};
 use anyhow::{Context, Result, bail};
 use clap::ValueEnum;
-use sph_scenes::{LoadedScene, Overrides};
+use sph_scenes::LoadedScene;
 use sph_solver::{NeighborAlgorithm, Simulation};
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
@@ -323,10 +323,7 @@ fn measure(
     point_budget: Duration,
 ) -> Result<Point> {
     let started = Instant::now();
-    let mut setup = case.scene.build(&Overrides {
-        spacing: Some(spacing),
-        ..Default::default()
-    })?;
+    let mut setup = case.scene.build(&overrides(spacing, None))?;
     setup.config.neighbor_search = config.algorithm();
     let particles = setup.positions.len() as u64;
     let support = setup.config.support_radius;
@@ -902,13 +899,7 @@ mod tests {
             let (spacing, count) = case.spacing_for(target).unwrap();
             let ratio = count as f64 / target as f64;
             assert!((0.8..1.25).contains(&ratio), "{target}: {count}");
-            let setup = case
-                .scene
-                .build(&Overrides {
-                    spacing: Some(spacing),
-                    ..Default::default()
-                })
-                .unwrap();
+            let setup = case.scene.build(&overrides(spacing, None)).unwrap();
             assert_eq!(setup.positions.len() as u64, count);
             let h_over_s = setup.config.support_radius / spacing;
             assert!((h_over_s - 1.0 / 0.2554).abs() < 1e-3, "{h_over_s}");

@@ -16,7 +16,7 @@ use anyhow::{Context, Result};
 use indicatif::{ProgressBar, ProgressStyle};
 use serde_json::{Value, json};
 use sph_scenes::{LoadedScene, Overrides};
-use sph_solver::{Simulation, StepStats};
+use sph_solver::{Method, Simulation, StepStats};
 use std::cell::RefCell;
 use std::fmt::Display;
 use std::io::IsTerminal;
@@ -82,6 +82,14 @@ pub fn build_sph(root: &Path, mpi: bool) -> Result<PathBuf> {
         "the sph command did not build ({status})"
     );
     Ok(sph)
+}
+
+/// The overrides of a scene's spacing and, where given, its method.
+pub fn overrides(spacing: f32, method: Option<Method>) -> Overrides {
+    Overrides {
+        spacing: Some(spacing),
+        method,
+    }
 }
 
 /// Loads a scene file given relative to the workspace root.
@@ -493,10 +501,7 @@ pub fn spacing_for(scene: &LoadedScene, target: u64, ties: SpacingTies) -> Resul
     let mut best: Option<(f32, u64)> = None;
     for k in tries {
         let spacing = guess * (1.0 + 0.01 * k as f32);
-        let count = scene.particle_count(&Overrides {
-            spacing: Some(spacing),
-            ..Default::default()
-        })?;
+        let count = scene.particle_count(&overrides(spacing, None))?;
         if best.is_none_or(|(_, c)| error(count) < error(c)) {
             best = Some((spacing, count));
         }

@@ -14,7 +14,7 @@
 //! - `heights.svg/png` (H1–H4) and `pressures.svg/png` (P1–P8): every run against the experiment.
 
 use crate::chart::{Chart, FAMILY, frame};
-use crate::harness::{Session, Table, csv_field, opt_fixed};
+use crate::harness::{Session, Table, csv_field, opt_fixed, overrides};
 use anyhow::{Context, Result, bail};
 use plotters::coord::Shift;
 use plotters::prelude::*;
@@ -156,10 +156,7 @@ fn simulate(
     threads: usize,
 ) -> Result<RunRecord> {
     let scene = sph_scenes::load(root.join(SCENE))?;
-    let setup = scene.build(&sph_scenes::Overrides {
-        spacing: Some(spacing),
-        method: Some(method),
-    })?;
+    let setup = scene.build(&overrides(spacing, Some(method)))?;
     let probes = ProbeSet::new(&setup.config, setup.probes.clone())?;
     let path = run_file(out, method.name(), spacing, "csv");
     std::fs::create_dir_all(path.parent().unwrap_or(out))?;
