@@ -5,7 +5,8 @@
 //! [WALLS] [WALL_PRESSURE]` (defaults 0.04 m, 1.0 s, 0.3 s, `wcsph,pcisph,dfsph,pbf`,
 //! `DensityMap,Particles`, the scene's wall pressure; `Akinci` or `Extrapolated[:FILTER_S]`);
 //! one markdown row per run. `PCISPH_WARM_START=0.5` sets PCISPH's warm start, `TOLERANCE=0.0001`
-//! the iterative solvers' density tolerance.
+//! the iterative solvers' density tolerance, `DT=0.004` the step in s (default: the method's
+//! tank step, scaled with the spacing).
 
 #[path = "../tests/common/hydrostatic.rs"]
 mod hydrostatic;
@@ -56,6 +57,10 @@ fn main() {
         s.parse()
             .expect("TOLERANCE is a relative compression, e.g. 0.0001")
     });
+    // The step (`time: (dt: …)`), from the environment.
+    let dt: Option<f32> = std::env::var("DT")
+        .ok()
+        .map(|s| s.parse().expect("DT is a step in s, e.g. 0.004"));
     println!(
         "| spacing | particles | method | walls | dt (ms) | slope / ρ0g mean [min–max] | floor force / weight | max speed / √(gH) | settled after (s) | compression | iterations/step | lowest / s | status |"
     );
@@ -76,6 +81,9 @@ fn main() {
                     }
                     if let Some(tolerance) = tolerance {
                         config.solver.tolerance = tolerance;
+                    }
+                    if let Some(dt) = dt {
+                        config.time_step = dt;
                     }
                 },
             );

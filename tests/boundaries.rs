@@ -15,16 +15,21 @@ const TANK: &str = "validation/hydrostatic_tank";
 #[test]
 fn particle_walls_hold_a_resting_column_for_every_method() {
     // The bounds of tests/methods.rs (density-map walls), with the measured values here.
+    // DFSPH at the tank's step (2 ms) with its default warm start, and at twice that with the
+    // warm start bounded (`warm_start_bound: 4`): unbounded at 4 ms the column moves at 0.27
+    // m/s, over this bound (SPlisHSPlasH's form; the bound costs iterations on dam breaks).
     let rest_speed = 0.1 * (9.81f32 * 0.6).sqrt();
-    for (method, dt, speed_bound, density_bound) in [
-        (Method::Wcsph, 0.0005, rest_speed, 0.01),
-        (Method::Pcisph, 0.002, rest_speed, 0.0011),
-        (Method::Dfsph, 0.004, rest_speed, 0.0011),
-        (Method::Pbf, 0.004, 1.5 * rest_speed, 0.005),
+    for (method, dt, bound, speed_bound, density_bound) in [
+        (Method::Wcsph, 0.0005, None, rest_speed, 0.01),
+        (Method::Pcisph, 0.002, None, rest_speed, 0.0011),
+        (Method::Dfsph, 0.002, None, rest_speed, 0.0011),
+        (Method::Dfsph, 0.004, Some(4.0), rest_speed, 0.0011),
+        (Method::Pbf, 0.004, None, 1.5 * rest_speed, 0.005),
     ] {
         let mut setup = setup_with(TANK, method);
         setup.config.wall_model = WallModel::Particles;
         setup.config.time_step = dt;
+        setup.config.solver.warm_start_bound = bound;
         let mut sim = simulation(setup);
         let steps = (2.0 / dt as f64).round() as usize;
         let stats = run(&mut sim, steps).unwrap_or_else(|e| panic!("{method:?}: {e}"));
@@ -32,7 +37,7 @@ fn particle_walls_hold_a_resting_column_for_every_method() {
         let mean_error =
             stats.iter().map(|s| s.density_error_mean).sum::<f32>() / stats.len() as f32;
         eprintln!(
-            "{method:?} dt = {dt}: max speed {:.3} m/s, mean density error {:.3} %",
+            "{method:?} dt = {dt}, warm start bound {bound:?}: max speed {:.3} m/s, mean density error {:.3} %",
             last.max_speed,
             mean_error * 100.0
         );

@@ -156,9 +156,10 @@ fn wcsph_with_the_extrapolated_wall_pressure_settles_to_rest_and_the_walls_carry
 fn dfsph_at_a_tenth_of_the_tolerance_with_the_extrapolated_wall_pressure_settles_to_rest() {
     // DFSPH at its default 0.1 % never comes to rest (its κ pulses, docs/validation.md); at
     // 0.01 % with the extrapolated wall pressure it meets item 1's targets on density maps:
-    // measured slope 1.027 ρ0 g [0.967–1.093 per frame], floor force 1.0005, max speed 1.84 %
-    // of √(gH), settled from 3.28 s, in 8.5 iterations a step instead of 3.5 (at 12k: 1.015,
-    // 1.0019, 1.66 %, 11.4 iterations; docs/validation.md, "Settled").
+    // measured slope 1.028 ρ0 g [1.000–1.064 per frame], floor force 1.0004, max speed 1.70 %
+    // of √(gH), settled from 3.43 s, in 8.0 iterations a step instead of 3.8 (at 12k on maps it
+    // misses the rest bound, 3.7 %, and meets it with particle walls, 1.9 %; with the warm
+    // start bounded, `warm_start_bound: 4`, 1.7 % on maps; docs/validation.md, "Settled").
     let m = measure_configured(
         Method::Dfsph,
         WallModel::DensityMap,

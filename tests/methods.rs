@@ -35,13 +35,20 @@ fn run_for(sim: &mut Simulation, seconds: f64) -> Result<Vec<StepStats>, BlowUp>
 #[test]
 fn every_method_holds_a_resting_column() {
     let rest_speed = 0.1 * (9.81 * COLUMN_HEIGHT).sqrt();
-    for (method, dt, speed_bound, density_bound) in [
-        (Method::Wcsph, 0.001, rest_speed, 0.01),
-        (Method::Pcisph, 0.004, rest_speed, 0.001),
-        (Method::Dfsph, 0.004, rest_speed, 0.001),
-        (Method::Pbf, 0.004, 1.5 * rest_speed, 0.005),
+    // DFSPH at the tank's step (2 ms) with its default warm start, and at twice that with the
+    // warm start bounded (`warm_start_bound: 4`): unbounded at 4 ms the column moves at 0.26
+    // m/s, over this bound (SPlisHSPlasH's form; the bound costs iterations on dam breaks).
+    for (method, dt, bound, speed_bound, density_bound) in [
+        (Method::Wcsph, 0.001, None, rest_speed, 0.01),
+        (Method::Pcisph, 0.004, None, rest_speed, 0.001),
+        (Method::Dfsph, 0.002, None, rest_speed, 0.001),
+        (Method::Dfsph, 0.004, Some(4.0), rest_speed, 0.001),
+        (Method::Pbf, 0.004, None, 1.5 * rest_speed, 0.005),
     ] {
-        let mut sim = tank(method, dt);
+        let mut setup = setup_with(TANK, method);
+        setup.config.time_step = dt;
+        setup.config.solver.warm_start_bound = bound;
+        let mut sim = simulation(setup);
         let stats = run_for(&mut sim, 2.0).unwrap_or_else(|e| panic!("{method:?} at {dt} s: {e}"));
         let last = stats.last().unwrap();
         let mean_error = stats
@@ -55,7 +62,7 @@ fn every_method_holds_a_resting_column() {
             .sum::<f64>()
             / stats.len() as f64;
         eprintln!(
-            "{method:?} dt = {dt}: final max speed {:.3} m/s, mean density error {:.4} %, {iterations:.1} iterations/step",
+            "{method:?} dt = {dt}, warm start bound {bound:?}: final max speed {:.3} m/s, mean density error {:.4} %, {iterations:.1} iterations/step",
             last.max_speed,
             mean_error * 100.0
         );

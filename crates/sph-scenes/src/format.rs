@@ -442,6 +442,10 @@ pub struct SolverSettings {
     /// DFSPH: warm-start both solves from the last step's stiffness (default true).
     #[serde(default)]
     pub warm_start: Option<bool>,
+    /// DFSPH: bound the warm start by this many Jacobi increments of the present compression
+    /// (default none: SPlisHSPlasH's form; see `sph_solver::PressureSolverSettings`).
+    #[serde(default)]
+    pub warm_start_bound: Option<f32>,
     /// PCISPH: start each solve from this share of the last step's pressure, in [0, 1)
     /// (default 0, the paper's restart at zero; see `sph_solver::PressureSolverSettings`).
     #[serde(default)]

@@ -663,6 +663,7 @@ impl LoadedScene {
                 .unwrap_or(defaults.pbf_artificial_pressure),
             xsph_viscosity: given.xsph_viscosity.unwrap_or(defaults.xsph_viscosity),
             warm_start: given.warm_start.unwrap_or(defaults.warm_start),
+            warm_start_bound: given.warm_start_bound.or(defaults.warm_start_bound),
             pcisph_warm_start: given
                 .pcisph_warm_start
                 .unwrap_or(defaults.pcisph_warm_start),
@@ -699,6 +700,9 @@ impl LoadedScene {
                     format!("must be zero or positive, got {value}"),
                 ));
             }
+        }
+        if let Some(bound) = solver.warm_start_bound {
+            self.positive_f32(&[Field("solver"), Field("warm_start_bound")], bound)?;
         }
         if !(0.0..1.0).contains(&solver.pcisph_warm_start) {
             return Err(self.invalid(

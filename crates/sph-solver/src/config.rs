@@ -91,6 +91,13 @@ pub struct PressureSolverSettings {
     /// DFSPH: start each solve from half the last step's stiffness where the prediction is
     /// compressed (see `methods/dfsph.rs`); `false` starts every solve from zero.
     pub warm_start: bool,
+    /// DFSPH: bound each particle's warm start by this many first Jacobi increments of the
+    /// compression it has now (`κ ≤ bound · s α / Δt^k`); `None`, the default, is SPlisHSPlasH's
+    /// unbounded form. A bound of 4 holds a resting tank between particle walls at Δt = 4 ms
+    /// better (0.10 m/s instead of 0.27) but cuts the warm start wherever a particle carries more
+    /// pressure than its present compression, the interior of every column: 25–55 % more
+    /// iterations on the dam breaks (docs/performance.md, issue 14 item 7).
+    pub warm_start_bound: Option<f32>,
     /// PCISPH: the share of the last step's pressure each solve starts from (0 restarts at zero,
     /// Solenthaler & Pajarola's Alg. 2). 0.5 carries a resting column's pressure across steps:
     /// on the 12k tank with the extrapolated wall pressure the slope goes from 0.908 to 1.011
@@ -111,6 +118,7 @@ impl Default for PressureSolverSettings {
             pbf_artificial_pressure: 0.0,
             xsph_viscosity: 0.01,
             warm_start: true,
+            warm_start_bound: None,
             pcisph_warm_start: 0.0,
         }
     }

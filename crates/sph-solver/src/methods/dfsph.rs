@@ -11,19 +11,22 @@
 //! `v_i −= Δt Σ_j m (κ_i/ρ_i + κ_j/ρ_j) ∇W_ij` (eq. 9). Kernel: the cubic spline for density and
 //! gradient.
 //!
-//! Warm start (§4, in SPlisHSPlasH's form, clamped): each solve begins by applying half the
-//! stiffness it summed last step, but only where the prediction *before* the warm start is
-//! compressed (density solve: `ρ*_i > ρ0`; divergence solve: `Dρ_i/Dt > 0`), and never more than
-//! four times the first Jacobi increment that compression alone would give. The solve corrects
-//! only compression, so a push applied to a particle that is separating could never be taken
-//! back: the first warm start here applied half the last κ to every particle and gained 48 %
-//! energy in 0.3 s on the 27,000-particle dam break at Δt = 0.67 ms. SPlisHSPlasH's
-//! compressed-only form keeps the energy but shook the corners of the resting tank between
-//! particle walls (0.29 m/s at Δt = 4 ms, against 0.16 without warm start); the clamp, which
-//! bounds the push by the compression present, brings that to 0.10 m/s. Against no warm start
-//! the pressure no longer pulses (interior slope per frame 0.62–1.35 ρ0 g instead of 0.03–4.3)
-//! and the solves need fewer iterations (docs/validation.md). `κ` here is `p/ρ` (a pressure
-//! over density, independent of Δt), so an adaptive step needs no rescaling.
+//! Warm start (§4, in SPlisHSPlasH's form): each solve begins by applying half the stiffness
+//! it summed last step, but only where the prediction *before* the warm start is compressed
+//! (density solve: `ρ*_i > ρ0`; divergence solve: `Dρ_i/Dt > 0`). The solve corrects only
+//! compression, so a push applied to a particle that is separating could never be taken back:
+//! the first warm start here applied half the last κ to every particle and gained 48 % energy
+//! in 0.3 s on the 27,000-particle dam break at Δt = 0.67 ms; with the compression test its
+//! energy peaks 0.09 % above the start there (issue 14's bound: 0.5 %).
+//! `solver: (warm_start_bound: B)` also bounds it by `B` first Jacobi increments of the
+//! compression the particle has now (the default from 2026-12-15 to 2026-12-20, with B = 4):
+//! that holds a resting tank between walls at Δt = 4 ms (0.09 m/s instead of 0.27), but it cuts
+//! the warm start wherever a particle carries more pressure than its present compression would
+//! give, the interior of every column, and costs 25–55 % more iterations on the dam breaks of
+//! issue 14 item 7 (9.9 instead of 8.0 a step at 59k, 20.4 instead of 13.1 at 118k;
+//! docs/performance.md). A larger share than ½ cuts iterations further (6.2 at 0.7) but shakes
+//! the resting tank. `κ` here is `p/ρ` (a pressure over density, independent of Δt), so an
+//! adaptive step needs no rescaling.
 //!
 //! The `pressures` written are the physical pressure of the step, `p_i = ρ_i (κ_i + κ^v_i)` with
 //! both solves' summed stiffnesses, warm start included (`p/ρ² = κ/ρ`: eq. 9 against the
@@ -143,14 +146,15 @@ impl Fluid<'_> {
     }
 }
 
-/// The warm start applies at most this many times the first Jacobi increment `κ = s α / Δt^k`
-/// of the particle's present compression `s` (see the module's doc).
-const WARM_START_CLAMP: f32 = 4.0;
+/// The share of the last step's summed stiffness a solve starts from (SPlisHSPlasH's 0.5; 0.7
+/// leaves the 1500-particle tank at 0.01 % moving at 0.046 √(gH) instead of 0.017).
+const WARM_START_SHARE: f32 = 0.5;
 
 /// One solve's parameters.
 struct Solve {
     divergence: bool,
     warm_start: bool,
+    warm_start_bound: Option<f32>,
     tolerance: f32,
     min_iterations: u32,
     max_iterations: u32,
@@ -194,10 +198,12 @@ impl Dfsph {
                 .with_min_len(MIN_PARTICLES_PER_TASK)
                 .for_each(|(i, (sum, kappa))| {
                     let source = fluid.source(i, velocities_now, solve.divergence, rest, dt);
-                    // Never more than WARM_START_CLAMP Jacobi increments for the compression
-                    // the particle has now (zero where it has none).
-                    let increment = source * scale * alpha[i];
-                    *kappa = (0.5 * *sum).min(WARM_START_CLAMP * increment);
+                    let warm = WARM_START_SHARE * *sum;
+                    *kappa = match solve.warm_start_bound {
+                        _ if source <= 0.0 => 0.0,
+                        None => warm,
+                        Some(bound) => warm.min(bound * source * scale * alpha[i]),
+                    };
                     *sum = *kappa;
                 });
             refresh(domain, Field::Scalars(&mut self.kappa));
@@ -418,6 +424,7 @@ impl Dfsph {
             let divergence = Solve {
                 divergence: true,
                 warm_start: settings.warm_start,
+                warm_start_bound: settings.warm_start_bound,
                 tolerance: settings.divergence_tolerance,
                 min_iterations: 1,
                 max_iterations: settings.max_iterations,
@@ -473,6 +480,7 @@ impl Dfsph {
             let density = Solve {
                 divergence: false,
                 warm_start: settings.warm_start,
+                warm_start_bound: settings.warm_start_bound,
                 tolerance: settings.tolerance,
                 min_iterations: settings.min_iterations,
                 max_iterations: settings.max_iterations,
