@@ -3,6 +3,7 @@
 //! edge of every row drawn over the cells. SVG and PNG with the bundled font.
 
 use crate::chart::{self, Chart, FAMILY, Panels};
+use crate::stability::{Cell, Edge, MapSpec};
 use anyhow::Result;
 use plotters::coord::Shift;
 use plotters::prelude::*;
@@ -45,48 +46,31 @@ impl Class {
     }
 }
 
-/// One cell of a panel.
-#[derive(Clone, Debug)]
-pub struct PanelCell {
-    /// Column (time step index).
-    pub col: usize,
-    /// Row (top = 0).
-    pub row: usize,
-    pub class: Class,
-    /// First line of text.
-    pub text: String,
-    /// Second, smaller line (may be empty).
-    pub detail: String,
+/// One map: its runs (the cells of map `map`, refinements left out) and its rows' edges.
+#[derive(Clone, Copy, Debug)]
+pub struct Panel<'a> {
+    /// Index of the map (the cells' and edges' `map`).
+    pub map: usize,
+    pub spec: &'a MapSpec,
+    pub cells: &'a [Cell],
+    pub edges: &'a [Edge],
 }
 
-/// One map.
-#[derive(Clone, Debug)]
-pub struct Panel {
-    pub title: String,
-    /// Time step of each column (ms), increasing.
-    pub columns: Vec<f64>,
-    /// Row labels, top first.
-    pub rows: Vec<String>,
-    pub cells: Vec<PanelCell>,
-    /// (row, textbook bound in ms).
-    pub bounds: Vec<(usize, f64)>,
-    /// What the bound is ("acoustic CFL 0.4 h/c").
-    pub bound_label: String,
-    /// (row, largest step that held, smallest that blew up), in ms, after bisection.
-    pub edges: Vec<(usize, f64, f64)>,
-}
-
-impl Panel {
+impl Panel<'_> {
     /// Height of the panel in pixels.
     fn height(&self) -> i32 {
-        PANEL_TITLE + ROW_HEIGHT * self.rows.len() as i32 + X_LABELS
+        PANEL_TITLE + ROW_HEIGHT * self.spec.rows.len() as i32 + X_LABELS
+    }
+    /// Its rows' edges.
+    fn edges(&self) -> impl Iterator<Item = &Edge> {
+        self.edges.iter().filter(move |e| e.map == self.map)
     }
 }
 
 chart::plot_result!("heat map");
 
 /// The maps stacked under the title.
-impl Chart for Panels<'_, Panel> {
+impl Chart for Panels<'_, Panel<'_>> {
     const WHAT: &'static str = "heat map";
     fn size(&self) -> (u32, u32) {
         let panels = self.panels.iter().map(|p| p.height() as u32 + 20);
@@ -129,37 +113,44 @@ fn render_panel<DB: DrawingBackend>(
     p: &Panel,
     top: i32,
 ) -> Result<()> {
+    let (spec, rows) = (p.spec, p.spec.rows.len());
+    // Time step of each column (ms), increasing.
+    let columns: Vec<f64> = spec.dts.iter().map(|&d| d as f64 * 1e3).collect();
     let bold = (FAMILY, 19).into_font().style(FontStyle::Bold);
     let text = (FAMILY, 15).into_font();
     let small = (FAMILY, 12).into_font().color(&RGBColor(60, 60, 60));
-    chart::text(root, p.title.clone(), (30, top + 8), bold)?;
+    chart::text(root, spec.title(), (30, top + 8), bold)?;
     let grid_top = top + PANEL_TITLE;
-    let ncols = p.columns.len().max(1) as i32;
+    let ncols = columns.len().max(1) as i32;
     let cell_w = (WIDTH as i32 - LEFT - RIGHT) / ncols;
     let x_of = |col: f64| LEFT + (col * cell_w as f64).round() as i32;
     let y_of = |row: usize| grid_top + row as i32 * ROW_HEIGHT;
 
-    for (r, label) in p.rows.iter().enumerate() {
+    for (r, row) in spec.rows.iter().enumerate() {
         let y = y_of(r) + ROW_HEIGHT / 2 - 8;
-        chart::text(root, label, (20, y), (FAMILY, 14))?;
+        chart::text(root, row.label(spec.method), (20, y), (FAMILY, 14))?;
     }
-    for c in &p.cells {
-        let (x0, y0) = (x_of(c.col as f64), y_of(c.row));
+    for c in p.cells.iter().filter(|c| c.map == p.map && !c.refinement) {
+        let Some(col) = spec.dts.iter().position(|&d| d == c.dt) else {
+            continue;
+        };
+        let (x0, y0) = (x_of(col as f64), y_of(c.row));
         let corners = [(x0, y0), (x0 + cell_w, y0 + ROW_HEIGHT)];
-        root.draw(&Rectangle::new(corners, c.class.color().filled()))
-            .plot()?;
-        chart::text(root, c.text.clone(), (x0 + 6, y0 + 7), text.clone())?;
-        if !c.detail.is_empty() {
-            chart::text(root, c.detail.clone(), (x0 + 6, y0 + 29), small.clone())?;
+        let fill = c.outcome.class().color().filled();
+        root.draw(&Rectangle::new(corners, fill)).plot()?;
+        let (line, detail) = c.heat_map_text(spec.method);
+        chart::text(root, line, (x0 + 6, y0 + 7), text.clone())?;
+        if !detail.is_empty() {
+            chart::text(root, detail, (x0 + 6, y0 + 29), small.clone())?;
         }
     }
     // Grid lines.
     let grid = RGBColor(255, 255, 255).stroke_width(2);
     for col in 0..=ncols {
         let x = LEFT + col * cell_w;
-        chart::path(root, [(x, grid_top), (x, y_of(p.rows.len()))], grid)?;
+        chart::path(root, [(x, grid_top), (x, y_of(rows))], grid)?;
     }
-    for r in 0..=p.rows.len() {
+    for r in 0..=rows {
         chart::path(
             root,
             [(LEFT, y_of(r)), (LEFT + ncols * cell_w, y_of(r))],
@@ -167,8 +158,8 @@ fn render_panel<DB: DrawingBackend>(
         )?;
     }
     // Column labels and axis title.
-    let bottom = y_of(p.rows.len());
-    for (col, dt) in p.columns.iter().enumerate() {
+    let bottom = y_of(rows);
+    for (col, dt) in columns.iter().enumerate() {
         let label = format!("{}", (dt * 1e4).round() / 1e4);
         let at = (x_of(col as f64 + 0.5) - 8, bottom + 8);
         chart::text(root, label, at, text.clone())?;
@@ -176,21 +167,22 @@ fn render_panel<DB: DrawingBackend>(
     let at = (LEFT + ncols * cell_w / 2 - 50, bottom + 32);
     chart::text(root, "time step (ms)", at, (FAMILY, 16))?;
     // Textbook bound: a black dashed line across each row; measured edge: a blue bar.
-    for &(row, bound) in &p.bounds {
-        let x = x_of(column_position(&p.columns, bound));
-        let (y0, y1) = (y_of(row) + 2, y_of(row) + ROW_HEIGHT - 2);
+    for e in p.edges() {
+        let x = x_of(column_position(&columns, e.bound * 1e3));
+        let (y0, y1) = (y_of(e.row) + 2, y_of(e.row) + ROW_HEIGHT - 2);
         let mut y = y0;
         while y < y1 {
             chart::path(root, [(x, y), (x, (y + 6).min(y1))], BOUND.stroke_width(3))?;
             y += 10;
         }
     }
-    for &(row, held, blew) in &p.edges {
-        let (xa, xb) = (
-            x_of(column_position(&p.columns, held)),
-            x_of(column_position(&p.columns, blew)),
-        );
-        let xm = x_of(column_position(&p.columns, (held * blew).sqrt()));
+    let brackets = p
+        .edges()
+        .flat_map(|e| e.brackets().map(|(_, h, f)| (e.row, h, f)));
+    for (row, held, blew) in brackets {
+        let x = |dt: f64| x_of(column_position(&columns, dt));
+        let (held, blew) = (held as f64 * 1e3, blew as f64 * 1e3);
+        let (xa, xb, xm) = (x(held), x(blew), x((held * blew).sqrt()));
         let (y0, y1) = (y_of(row) + 6, y_of(row) + ROW_HEIGHT - 6);
         chart::path(root, [(xm, y0), (xm, y1)], EDGE.stroke_width(4))?;
         let ym = (y0 + y1) / 2;
@@ -229,7 +221,9 @@ fn legend<DB: DrawingBackend>(
     }
     let y2 = y + 32;
     let mut x = 30;
-    let mut labels: Vec<String> = panels.iter().map(|p| p.bound_label.clone()).collect();
+    // Each panel's bound (all of its rows share one).
+    let bound_label = |p: &Panel| p.edges().next().map_or("", |e| e.bound_name);
+    let mut labels: Vec<&str> = panels.iter().map(bound_label).collect();
     labels.dedup();
     for k in 0..3 {
         chart::path(

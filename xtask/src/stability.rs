@@ -31,7 +31,7 @@ use crate::chart::Panels;
 use crate::harness::{
     Session, Table, Tally, csv_field, dedup, fixed, opt, positive, progress_bar, round,
 };
-use crate::heat_map::{Class, Panel, PanelCell};
+use crate::heat_map::{Class, Panel};
 use anyhow::Result;
 use rayon::prelude::*;
 use sph_scenes::{LoadedScene, Overrides};
@@ -299,14 +299,18 @@ pub enum Outcome {
 }
 
 impl Outcome {
+    /// Its class on the heat maps (the variants follow each other in the same order).
+    pub(crate) fn class(&self) -> Class {
+        match self {
+            Outcome::Stable => Class::Stable,
+            Outcome::Inaccurate => Class::Inaccurate,
+            Outcome::GainsEnergy { .. } => Class::GainsEnergy,
+            Outcome::BlownUp { .. } => Class::BlownUp,
+        }
+    }
     /// Short name for the CSV.
     pub fn name(&self) -> &'static str {
-        match self {
-            Outcome::Stable => "stable",
-            Outcome::Inaccurate => "inaccurate",
-            Outcome::GainsEnergy { .. } => "gains_energy",
-            Outcome::BlownUp { .. } => "blown_up",
-        }
+        ["stable", "inaccurate", "gains_energy", "blown_up"][self.class() as usize]
     }
     /// Whether the run failed: blew up or gained energy (the edge is between these and the
     /// rest).
@@ -315,12 +319,7 @@ impl Outcome {
     }
     /// One letter for the text maps.
     fn letter(&self) -> &'static str {
-        match self {
-            Outcome::Stable => "S",
-            Outcome::Inaccurate => "i",
-            Outcome::GainsEnergy { .. } => "E",
-            Outcome::BlownUp { .. } => "X",
-        }
+        ["S", "i", "E", "X"][self.class() as usize]
     }
 }
 
@@ -392,7 +391,7 @@ pub enum EdgeKind {
 impl Edge {
     /// The brackets to refine and to draw, as (is the lower edge, held, failed): the upper
     /// edge where it is bracketed, then the lower edge if there is one.
-    fn brackets(&self) -> impl Iterator<Item = (bool, f32, f32)> + use<> {
+    pub(crate) fn brackets(&self) -> impl Iterator<Item = (bool, f32, f32)> + use<> {
         let upper = match (self.kind, self.held, self.blew) {
             (EdgeKind::Bracketed, Some(h), Some(b)) => Some((false, h, b)),
             _ => None,
@@ -724,11 +723,15 @@ pub fn run(args: Args) -> Result<()> {
     let caption = format!("{SCENE}, {duration} s per cell; {}", session.caption());
     let charts = dedup(&maps.iter().map(|m| m.chart).collect::<Vec<_>>());
     for &chart in &charts {
-        let panels: Vec<Panel> = maps
-            .iter()
-            .enumerate()
+        let (cells, edges) = (&cells[..], &edges[..]);
+        let panels: Vec<Panel> = (maps.iter().enumerate())
             .filter(|(_, m)| m.chart == chart)
-            .map(|(m, spec)| panel(m, spec, &cells, &edges))
+            .map(|(map, spec)| Panel {
+                map,
+                spec,
+                cells,
+                edges,
+            })
             .collect();
         let title = format!(
             "Stability map, {}: stable, inaccurate (mean compression > {} %), gains energy or blows up",
@@ -767,16 +770,14 @@ fn ms_label(dt: f32) -> String {
     format!("{v}")
 }
 
-/// The heat-map panel of one map.
-fn panel(m: usize, spec: &MapSpec, cells: &[Cell], edges: &[Edge]) -> Panel {
-    let mut panel_cells = Vec::new();
-    for c in cells.iter().filter(|c| c.map == m && !c.refinement) {
-        let Some(col) = spec.dts.iter().position(|&d| d == c.dt) else {
-            continue;
-        };
-        let (class, text, detail) = match &c.outcome {
+impl Cell {
+    /// The two lines of text of its heat-map cell: when it blew up and why, when it gained
+    /// energy and how much, or its mean compression and (WCSPH) its energy drift or (the
+    /// others) its iterations.
+    pub(crate) fn heat_map_text(&self, method: Method) -> (String, String) {
+        let tally = &self.tally;
+        match &self.outcome {
             Outcome::BlownUp { time, kind, .. } => (
-                Class::BlownUp,
                 format!("t={time:.2}"),
                 match *kind {
                     "speed_limit" => "speed limit".to_owned(),
@@ -785,54 +786,22 @@ fn panel(m: usize, spec: &MapSpec, cells: &[Cell], edges: &[Edge]) -> Panel {
                 },
             ),
             Outcome::GainsEnergy { time, .. } => (
-                Class::GainsEnergy,
                 format!("t={time:.2}"),
-                format!("E +{:.0}%", c.tally.energy_gain * 100.0),
+                format!("E +{:.0}%", tally.energy_gain * 100.0),
             ),
-            outcome => (
-                if *outcome == Outcome::Stable {
-                    Class::Stable
-                } else {
-                    Class::Inaccurate
-                },
-                format!("{:.2}%", c.tally.mean_density_error() * 100.0),
-                if spec.method == Method::Wcsph {
-                    if c.tally.energy_gain > 0.001 {
-                        format!("E +{:.1}%", c.tally.energy_gain * 100.0)
+            _ => (
+                format!("{:.2}%", tally.mean_density_error() * 100.0),
+                if method == Method::Wcsph {
+                    if tally.energy_gain > 0.001 {
+                        format!("E +{:.1}%", tally.energy_gain * 100.0)
                     } else {
                         String::new()
                     }
                 } else {
-                    format!("{:.1} it", c.tally.mean_iterations())
+                    format!("{:.1} it", tally.mean_iterations())
                 },
             ),
-        };
-        panel_cells.push(PanelCell {
-            col,
-            row: c.row,
-            class,
-            text,
-            detail,
-        });
-    }
-    let row_edges = edges.iter().filter(|e| e.map == m);
-    Panel {
-        title: spec.title(),
-        columns: spec.dts.iter().map(|&d| d as f64 * 1e3).collect(),
-        rows: spec.rows.iter().map(|r| r.label(spec.method)).collect(),
-        cells: panel_cells,
-        bounds: row_edges.clone().map(|e| (e.row, e.bound * 1e3)).collect(),
-        bound_label: edges
-            .iter()
-            .find(|e| e.map == m)
-            .map_or("", |e| e.bound_name)
-            .to_owned(),
-        edges: row_edges
-            .flat_map(|e| {
-                let ms = |v: f32| v as f64 * 1e3;
-                e.brackets().map(move |(_, h, f)| (e.row, ms(h), ms(f)))
-            })
-            .collect(),
+        }
     }
 }
 
