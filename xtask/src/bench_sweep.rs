@@ -13,14 +13,13 @@
 //! Writes `results.csv`, `fps_vs_particles.{svg,png}` and `summary.json` to the output folder
 //! and prints a table.
 
-use crate::fps_chart::{ChartSeries, FpsChart, PaperPoint, REAL_TIME_FPS, Style};
+use crate::fps_chart::{FpsChart, REAL_TIME_FPS, Style};
 use crate::harness::{
     Session, SpacingTies, Table, csv_field, dedup, fixed, log_above, median, opt_fixed, overrides,
     positive, progress_bar, round, spacing_for,
 };
 use crate::machine::{BUSY_CORES, CpuSample};
 use anyhow::{Context, Result, bail};
-use clap::ValueEnum;
 use sph_scenes::LoadedScene;
 use sph_solver::{NeighborAlgorithm, Simulation};
 use std::fmt::Write as _;
@@ -183,7 +182,7 @@ impl Config {
         [(2.0, (1.0, 2.0)), (1.0, (1.0, 1.5))][self.grid() as usize]
     }
     /// How its line looks on the chart.
-    fn style(&self) -> Style {
+    pub fn style(&self) -> Style {
         [
             Style::DashedTriangles,
             Style::ThinHollowCircles,
@@ -577,47 +576,14 @@ pub fn run(args: Args) -> Result<()> {
     });
 
     session.write("results.csv", &results_csv(&all))?;
-    let chart_series: Vec<ChartSeries> = all
-        .iter()
-        .filter(|s| !s.points.is_empty())
-        .map(|s| ChartSeries {
-            case_index: s.case.index(),
-            style: s.config.style(),
-            label: format!("{}, {}", s.case.label(), s.config.label()),
-            points: s
-                .points
-                .iter()
-                .map(|p| (p.particles as f64, p.steps_per_s(), p.blow_up.is_some()))
-                .collect(),
-        })
-        .collect();
-    let mut paper: Vec<PaperPoint> = cases
-        .iter()
-        .filter_map(|c| {
-            c.name.paper_fps().map(|fps| PaperPoint {
-                case_index: Some(c.name.index()),
-                particles: 1000.0,
-                fps,
-            })
-        })
-        .collect();
-    paper.push(PaperPoint {
-        case_index: None,
-        particles: 700.0,
-        fps: REAL_TIME_FPS,
-    });
-    let case_names: Vec<&str> = CaseName::value_variants()
-        .iter()
-        .map(|c| c.label())
-        .collect();
+    let swept: Vec<CaseName> = cases.iter().map(|c| c.name).collect();
     session.draw(
         "fps_vs_particles",
         &FpsChart {
             title: "SPH solver speed: simulation steps per second against particle count",
             caption: &session.caption(),
-            series: &chart_series,
-            paper: &paper,
-            case_names: &case_names,
+            series: &all,
+            cases: &swept,
         },
     )?;
     session.write_json("summary.json", &summary_json(&all, &session, &plan))?;

@@ -2,6 +2,7 @@
 //! particle count on log-log axes, one colour per scene, one line and marker per configuration,
 //! the paper's reported points and the 30 FPS real-time line.
 
+use crate::bench_sweep::{CaseName, Point, Series};
 use crate::chart::{self, Chart, FAMILY, Legend, SERIES_COLORS, legend_dashes, log_log_chart};
 use anyhow::Result;
 use plotters::coord::Shift;
@@ -23,31 +24,14 @@ pub enum Style {
     ThickDots,
 }
 
-/// One line of the chart: a case (its colour) in one configuration (its line and marker).
-#[derive(Clone, Debug)]
-pub struct ChartSeries {
-    /// Index of the case, for its colour.
-    pub case_index: usize,
-    /// Line and marker (the configuration).
-    pub style: Style,
-    pub label: String,
-    /// (particles, steps per second, blew up).
-    pub points: Vec<(f64, f64, bool)>,
-}
-
-/// A point the seed paper reports.
-#[derive(Clone, Debug)]
-pub struct PaperPoint {
-    /// The case it belongs to (its colour); `None` for the paper's general claim.
-    pub case_index: Option<usize>,
-    pub particles: f64,
-    pub fps: f64,
-}
+/// A point the seed paper reports: the case it belongs to (its colour; `None` for the paper's
+/// general claim), particles and FPS.
+type PaperPoint = (Option<CaseName>, f64, f64);
 
 const REF_COLOR: RGBColor = RGBColor(200, 30, 30);
 
-fn case_color(i: usize) -> RGBColor {
-    SERIES_COLORS[i % 4]
+fn case_color(case: CaseName) -> RGBColor {
+    SERIES_COLORS[case.index() % 4]
 }
 
 /// The chart: steps per second against particles, a line per case and configuration, with the
@@ -56,10 +40,30 @@ pub struct FpsChart<'a> {
     pub title: &'a str,
     /// Caption (machine, command, date).
     pub caption: &'a str,
-    pub series: &'a [ChartSeries],
-    pub paper: &'a [PaperPoint],
-    /// Name of each case index, for the legend.
-    pub case_names: &'a [&'a str],
+    /// Every case and configuration's ladder (those without points are not drawn).
+    pub series: &'a [Series],
+    /// The cases swept: the paper's points are drawn for those it reports.
+    pub cases: &'a [CaseName],
+}
+
+impl FpsChart<'_> {
+    /// The series drawn.
+    fn drawn(&self) -> impl Iterator<Item = &Series> {
+        self.series.iter().filter(|s| !s.points.is_empty())
+    }
+
+    /// The paper's points: the minimum FPS at 1000 particles of each case swept that it
+    /// reports, and its general claim (real time below about 700 particles).
+    fn paper(&self) -> Vec<PaperPoint> {
+        let cases = self.cases.iter();
+        let cases = cases.filter_map(|&c| Some((Some(c), 1000.0, c.paper_fps()?)));
+        cases.chain([(None, 700.0, REAL_TIME_FPS)]).collect()
+    }
+}
+
+/// A point's particles and steps per second.
+fn xy(p: &Point) -> (f64, f64) {
+    (p.particles as f64, p.steps_per_s())
 }
 
 impl Chart for FpsChart<'_> {
@@ -68,14 +72,12 @@ impl Chart for FpsChart<'_> {
         (1500, 950)
     }
     fn render<DB: DrawingBackend>(&self, root: &DrawingArea<DB, Shift>) -> Result<()> {
-        let (series, paper) = (self.series, self.paper);
+        let paper = self.paper();
         let body = chart::frame(root, (self.title, 28), (self.caption, 16), 86)?;
         let (plot_area, legend_area) = body.split_horizontally(1070);
 
-        let all = series
-            .iter()
-            .flat_map(|s| s.points.iter().map(|p| (p.0, p.1)));
-        let refs = paper.iter().map(|p| (p.particles, p.fps));
+        let all = self.drawn().flat_map(|s| s.points.iter().map(xy));
+        let refs = paper.iter().map(|p| (p.1, p.2));
         // The y range always includes the real-time line.
         let fps = REAL_TIME_FPS;
         let [(xmin, xmax), (ymin, ymax)] = chart::log_extent(all.chain(refs))
@@ -108,10 +110,10 @@ impl Chart for FpsChart<'_> {
         )))
         .plot()?;
 
-        for s in series {
-            let color = case_color(s.case_index);
-            let line: Vec<(f64, f64)> = s.points.iter().map(|p| (p.0, p.1)).collect();
-            match s.style {
+        for s in self.drawn() {
+            let color = case_color(s.case);
+            let line: Vec<(f64, f64)> = s.points.iter().map(xy).collect();
+            match s.config.style() {
                 Style::DashedTriangles => {
                     plot.draw_series(DashedLineSeries::new(
                         line.clone(),
@@ -147,8 +149,8 @@ impl Chart for FpsChart<'_> {
             plot.draw_series(
                 s.points
                     .iter()
-                    .filter(|p| p.2)
-                    .map(|p| Cross::new((p.0, p.1), 8, BLACK.stroke_width(2))),
+                    .filter(|p| p.blow_up.is_some())
+                    .map(|p| Cross::new(xy(p), 8, BLACK.stroke_width(2))),
             )
             .plot()?;
         }
@@ -156,23 +158,23 @@ impl Chart for FpsChart<'_> {
         // The paper's reported points: squares in the case's colour, black for the general claim.
         // Cases 2 and 3 report nearly the same FPS: their squares are nudged sideways (in pixels)
         // so that both stay visible.
-        for p in paper {
-            let fill = p.case_index.map_or(BLACK, case_color);
-            let dx = match p.case_index {
-                Some(1) => -8,
-                Some(2) => 8,
+        for &(case, particles, fps) in &paper {
+            let fill = case.map_or(BLACK, case_color);
+            let dx = match case {
+                Some(CaseName::Case2) => -8,
+                Some(CaseName::Case3) => 8,
                 _ => 0,
             };
             let corners = [(dx - 7, -7), (dx + 7, 7)];
             plot.draw_series(std::iter::once(
-                EmptyElement::at((p.particles, p.fps))
+                EmptyElement::at((particles, fps))
                     + Rectangle::new(corners, fill.filled())
                     + Rectangle::new(corners, BLACK.stroke_width(1)),
             ))
             .plot()?;
         }
 
-        legend(&legend_area, self)?;
+        legend(&legend_area, self, &paper)?;
         Ok(())
     }
 }
@@ -180,22 +182,18 @@ impl Chart for FpsChart<'_> {
 const LIGHT: [f64; 9] = [1.0, 2.0, 3.0, 4.0, 5.0, 6.0, 7.0, 8.0, 9.0];
 
 /// The key: colours are scenes, lines and markers are configurations.
-fn legend<'a, DB: DrawingBackend>(
+fn legend<DB: DrawingBackend>(
     area: &DrawingArea<DB, Shift>,
-    chart: &FpsChart<'a>,
+    chart: &FpsChart,
+    paper: &[PaperPoint],
 ) -> Result<()> {
-    let (series, paper) = (chart.series, chart.paper);
-    let mut cases: Vec<usize> = series.iter().map(|s| s.case_index).collect();
-    cases.extend(paper.iter().filter_map(|p| p.case_index));
-    cases.sort_unstable();
+    let mut cases: Vec<CaseName> = chart.drawn().map(|s| s.case).collect();
+    cases.extend(paper.iter().filter_map(|p| p.0));
+    cases.sort_unstable_by_key(|c| c.index());
     cases.dedup();
-    // Each configuration with the label of its first series ("case, configuration").
-    let label = |s: &'a ChartSeries| {
-        s.label
-            .split_once(", ")
-            .map_or(s.label.as_str(), |(_, l)| l)
-    };
-    let mut configs: Vec<(Style, &str)> = series.iter().map(|s| (s.style, label(s))).collect();
+    // Each configuration with its label.
+    let configs = chart.drawn().map(|s| (s.config.style(), s.config.label()));
+    let mut configs: Vec<(Style, String)> = configs.collect();
     configs.sort_by_key(|(c, _)| *c);
     configs.dedup_by_key(|(c, _)| *c);
     const SAMPLE_W: i32 = 46;
@@ -218,14 +216,13 @@ fn legend<'a, DB: DrawingBackend>(
     let mut legend = Legend::new(area, 30, (30, 26));
     legend.heading("Scene (colour)")?;
     for &c in &cases {
-        let name = chart.case_names.get(c).copied().unwrap_or("scene");
-        legend.entry(&[name], line(case_color(c), 4))?;
+        legend.entry(&[c.label()], line(case_color(c), 4))?;
     }
     legend.gap(14);
     legend.heading("Configuration (line, marker)")?;
     let grey = RGBColor(60, 60, 60);
-    for &(style, label) in &configs {
-        legend.entry(&[label], |area, at| {
+    for (style, label) in configs {
+        legend.entry(&[label.as_str()], |area, at| {
             let centre = mid(at);
             match style {
                 Style::DashedTriangles => {
@@ -252,18 +249,21 @@ fn legend<'a, DB: DrawingBackend>(
     legend.entry(&[&real_time], |area, at| {
         legend_dashes(area, at, REF_COLOR.stroke_width(2))
     })?;
-    if let Some(c) = paper.iter().find_map(|p| p.case_index) {
+    if let Some(c) = paper.iter().find_map(|p| p.0) {
         let lines = [
             "seed paper (Unity, C#): min FPS",
             "at 1000 particles, per case",
         ];
         legend.entry(&lines, square(case_color(c)))?;
     }
-    if paper.iter().any(|p| p.case_index.is_none()) {
+    if paper.iter().any(|p| p.0.is_none()) {
         let lines = ["seed paper: real time below", "about 700 particles"];
         legend.entry(&lines, square(BLACK))?;
     }
-    if series.iter().any(|s| s.points.iter().any(|p| p.2)) {
+    if chart
+        .drawn()
+        .any(|s| s.points.iter().any(|p| p.blow_up.is_some()))
+    {
         legend.entry(&["blew up (timed from restarts)"], |area, at| {
             area.draw(&Cross::new(mid(at), 8, BLACK.stroke_width(2)))
                 .plot()
