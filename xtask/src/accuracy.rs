@@ -17,7 +17,7 @@ use crate::harness::{
     Session, Table, Tally, busy_during, csv_field, dedup, fixed, opt_fixed, overrides, round,
 };
 use crate::machine::BUSY_CORES;
-use crate::pareto_chart::{self, ChartPoint, ScatterPanel};
+use crate::pareto_chart::ScatterPanel;
 use crate::stability::ENERGY_GAIN_LIMIT;
 use anyhow::{Context, Result, bail};
 use sph_scenes::LoadedScene;
@@ -468,7 +468,7 @@ pub fn pareto_front(points: &[(f64, f64)]) -> Vec<usize> {
 
 /// The measures a panel plots.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
-enum Measure {
+pub enum Measure {
     Front,
     DamDensity,
     TankDensity,
@@ -486,7 +486,7 @@ impl Measure {
         }
     }
     /// Panel title.
-    fn title(self) -> &'static str {
+    pub fn title(self) -> &'static str {
         match self {
             Measure::Front => "Dam break: surge front vs Martin & Moyce (relative RMS)",
             Measure::DamDensity => "Dam break: mean compression",
@@ -494,7 +494,7 @@ impl Measure {
         }
     }
     /// The point's value, in percent, if it belongs to this panel (blown-up runs do not).
-    fn value(self, p: &Point) -> Option<f64> {
+    pub fn value(self, p: &Point) -> Option<f64> {
         if p.blow_up.is_some() {
             return None;
         }
@@ -513,7 +513,7 @@ impl Measure {
 
 /// Indices (into `points`) of the Pareto front of a measure, cheapest first, among the valid
 /// points (see [`Point::valid`]).
-fn front_of(measure: Measure, points: &[Point]) -> Vec<usize> {
+pub fn front_of(measure: Measure, points: &[Point]) -> Vec<usize> {
     let (idx, xy): (Vec<usize>, Vec<(f64, f64)>) = (points.iter().enumerate())
         .filter(|(_, p)| p.on_chart_front())
         .filter_map(|(i, p)| Some((i, (p.cost(), measure.value(p)?))))
@@ -581,10 +581,10 @@ pub fn run(args: Args) -> Result<()> {
             points.len()
         ));
     }
-    let panels: Vec<ScatterPanel> = Measure::ALL
-        .iter()
-        .map(|&m| scatter_panel(m, &points))
-        .collect();
+    let panels = Measure::ALL.map(|measure| ScatterPanel {
+        measure,
+        points: &points,
+    });
     session.draw(
         "pareto",
         &Panels {
@@ -609,63 +609,6 @@ pub fn run(args: Args) -> Result<()> {
         session.written()
     );
     Ok(())
-}
-
-/// The chart panel of one measure.
-fn scatter_panel(measure: Measure, points: &[Point]) -> ScatterPanel {
-    let front_points = front_of(measure, points);
-    let mut chart_points = Vec::new();
-    let mut front = Vec::new();
-    for (i, p) in points.iter().enumerate() {
-        if let Some(v) = measure.value(p) {
-            if let Some(rank) = front_points.iter().position(|&f| f == i) {
-                front.push((rank, chart_points.len()));
-            }
-            let series = match p.solver {
-                // Its position in `Method::ALL` (the order of the variants).
-                Solver::Sph => p.job.method as usize,
-                Solver::Salva => pareto_chart::SALVA_SERIES,
-                Solver::SplishSplashQuoted => pareto_chart::SPLISHSPLASH_SERIES,
-            };
-            let (resolution, label) = if p.solver == Solver::SplishSplashQuoted {
-                let method = p.job.method.name().to_uppercase();
-                (2, format!("{method} {}k, quoted", p.particles / 1000))
-            } else {
-                let dt_ms = (p.job.dt as f64 * 1e3 * 1e4).round() / 1e4;
-                (resolution_rank(points, p), dt_ms.to_string())
-            };
-            chart_points.push(ChartPoint {
-                cost: p.cost(),
-                error: v,
-                series,
-                resolution,
-                valid: p.valid(),
-                label,
-            });
-        }
-    }
-    front.sort_unstable();
-    ScatterPanel {
-        title: measure.title().to_owned(),
-        y_label: "error (%)".to_owned(),
-        points: chart_points,
-        front: front.into_iter().map(|(_, k)| k).collect(),
-    }
-}
-
-/// 0 for the coarsest spacing of the point's scene, 1 for the next, ...
-fn resolution_rank(points: &[Point], p: &Point) -> usize {
-    let mut spacings: Vec<f32> = points
-        .iter()
-        .filter(|q| q.job.case == p.job.case && q.solver != Solver::SplishSplashQuoted)
-        .map(|q| q.job.spacing)
-        .collect();
-    spacings.sort_by(|a, b| b.total_cmp(a));
-    spacings.dedup();
-    spacings
-        .iter()
-        .position(|&s| s == p.job.spacing)
-        .unwrap_or(0)
 }
 
 /// Every point as CSV, with whether it is on each panel's Pareto front.

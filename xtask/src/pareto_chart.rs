@@ -3,6 +3,7 @@
 //! (the points no other point beats on both axes) drawn as a black staircase with ringed points.
 //! SVG and PNG with the bundled font.
 
+use crate::accuracy::{Measure, Point, Solver, front_of};
 use crate::chart::{self, Chart, FAMILY, Panels, decade_points};
 use anyhow::Result;
 use plotters::coord::Shift;
@@ -26,42 +27,91 @@ const METHOD_NAMES: [&str; 6] = [
     "SPlisHSPlasH 2.16 (quoted)",
 ];
 /// The series of salva3d's points (run by `cargo xtask accuracy --peers`).
-pub const SALVA_SERIES: usize = 4;
+const SALVA_SERIES: usize = 4;
 /// The series of SPlisHSPlasH's quoted points.
-pub const SPLISHSPLASH_SERIES: usize = 5;
+const SPLISHSPLASH_SERIES: usize = 5;
 
-/// One measured point.
+/// One measured point as drawn.
 #[derive(Clone, Debug)]
-pub struct ChartPoint {
+struct ChartPoint {
     /// Wall seconds per simulated second.
-    pub cost: f64,
+    cost: f64,
     /// Error (%).
-    pub error: f64,
-    /// Method index (colour), as in `Method::ALL`.
-    pub series: usize,
+    error: f64,
+    /// Method index (colour), as in `Method::ALL`, then the peers.
+    series: usize,
     /// Resolution rank (marker): 0 coarsest.
-    pub resolution: usize,
+    resolution: usize,
     /// Whether the run is physically valid (drawn hollow and kept off the front if not).
-    pub valid: bool,
+    valid: bool,
     /// Time step label (ms), drawn next to the point.
-    pub label: String,
+    label: String,
 }
 
-/// One panel: an error measure.
-#[derive(Clone, Debug)]
-pub struct ScatterPanel {
-    pub title: String,
-    /// Y axis description.
-    pub y_label: String,
-    pub points: Vec<ChartPoint>,
-    /// Indices into `points` of the Pareto front, cheapest first.
-    pub front: Vec<usize>,
+/// One panel: an error measure of every point that has it.
+#[derive(Clone, Copy, Debug)]
+pub struct ScatterPanel<'a> {
+    pub measure: Measure,
+    pub points: &'a [Point],
+}
+
+impl ScatterPanel<'_> {
+    /// The points that have the panel's measure, as drawn, and the Pareto front's (indices
+    /// into them, cheapest first).
+    fn chart_points(&self) -> (Vec<ChartPoint>, Vec<usize>) {
+        let (measure, points) = (self.measure, self.points);
+        let shown: Vec<(usize, f64)> = (points.iter().enumerate())
+            .filter_map(|(i, p)| Some((i, measure.value(p)?)))
+            .collect();
+        let front = front_of(measure, points).into_iter();
+        let front = front.filter_map(|f| shown.iter().position(|&(i, _)| i == f));
+        let chart_points = shown.iter().map(|&(i, error)| {
+            let p = &points[i];
+            let series = match p.solver {
+                // Its position in `Method::ALL` (the order of the variants).
+                Solver::Sph => p.job.method as usize,
+                Solver::Salva => SALVA_SERIES,
+                Solver::SplishSplashQuoted => SPLISHSPLASH_SERIES,
+            };
+            let (resolution, label) = if p.solver == Solver::SplishSplashQuoted {
+                let method = p.job.method.name().to_uppercase();
+                (2, format!("{method} {}k, quoted", p.particles / 1000))
+            } else {
+                let dt_ms = (p.job.dt as f64 * 1e3 * 1e4).round() / 1e4;
+                (resolution_rank(points, p), dt_ms.to_string())
+            };
+            ChartPoint {
+                cost: p.cost(),
+                error,
+                series,
+                resolution,
+                valid: p.valid(),
+                label,
+            }
+        });
+        (chart_points.collect(), front.collect())
+    }
+}
+
+/// 0 for the coarsest spacing of the point's scene, 1 for the next, ...
+fn resolution_rank(points: &[Point], p: &Point) -> usize {
+    let mut spacings: Vec<f32> = points
+        .iter()
+        .filter(|q| q.job.case == p.job.case && q.solver != Solver::SplishSplashQuoted)
+        .map(|q| q.job.spacing)
+        .collect();
+    spacings.sort_by(|a, b| b.total_cmp(a));
+    spacings.dedup();
+    spacings
+        .iter()
+        .position(|&s| s == p.job.spacing)
+        .unwrap_or(0)
 }
 
 chart::plot_result!("scatter chart");
 
 /// The panels side by side under the title.
-impl Chart for Panels<'_, ScatterPanel> {
+impl Chart for Panels<'_, ScatterPanel<'_>> {
     const WHAT: &'static str = "scatter chart";
     fn size(&self) -> (u32, u32) {
         let width = (PANEL_W * self.panels.len().max(1) as u32).max(1200);
@@ -122,14 +172,14 @@ fn marker<DB: DrawingBackend>(
 
 /// Draws one panel: log-log axes, the front's staircase, the points and their rings.
 fn render_panel<DB: DrawingBackend>(area: &DrawingArea<DB, Shift>, p: &ScatterPanel) -> Result<()> {
-    let [(xmin, xmax), (ymin, ymax)] =
-        chart::log_extent(p.points.iter().map(|c| (c.cost, c.error)))
-            .unwrap_or([(0.1, 10.0), (0.1, 10.0)]);
+    let (points, front) = p.chart_points();
+    let [(xmin, xmax), (ymin, ymax)] = chart::log_extent(points.iter().map(|c| (c.cost, c.error)))
+        .unwrap_or([(0.1, 10.0), (0.1, 10.0)]);
     let x_range = (xmin / 1.6)..(xmax * 1.6);
     let y_range = (ymin / 1.6)..(ymax * 1.6);
     let mut chart = ChartBuilder::on(area)
         .caption(
-            p.title.clone(),
+            p.measure.title(),
             (FAMILY, 17).into_font().style(FontStyle::Bold),
         )
         .margin(14)
@@ -143,7 +193,7 @@ fn render_panel<DB: DrawingBackend>(area: &DrawingArea<DB, Shift>, p: &ScatterPa
     chart
         .configure_mesh()
         .x_desc("wall seconds per simulated second")
-        .y_desc(p.y_label.clone())
+        .y_desc("error (%)")
         .axis_desc_style((FAMILY, 16))
         .label_style((FAMILY, 13))
         .x_label_formatter(&|v| number(*v))
@@ -154,13 +204,10 @@ fn render_panel<DB: DrawingBackend>(area: &DrawingArea<DB, Shift>, p: &ScatterPa
         .plot()?;
     // The front: a staircase (each front point is the best error at its cost and above).
     let mut stairs = Vec::new();
-    for (k, &i) in p.front.iter().enumerate() {
-        let c = &p.points[i];
+    for (k, &i) in front.iter().enumerate() {
+        let c = &points[i];
         stairs.push((c.cost, c.error));
-        let next_x = p
-            .front
-            .get(k + 1)
-            .map_or(x_range.end, |&j| p.points[j].cost);
+        let next_x = front.get(k + 1).map_or(x_range.end, |&j| points[j].cost);
         stairs.push((next_x, c.error));
     }
     chart
@@ -177,7 +224,7 @@ fn render_panel<DB: DrawingBackend>(area: &DrawingArea<DB, Shift>, p: &ScatterPa
     };
     chart
         .draw_series(
-            p.points
+            points
                 .iter()
                 .filter(|c| c.resolution == 0)
                 .map(|c| EmptyElement::at((c.cost, c.error)) + Circle::new((0, 0), 6, color(c))),
@@ -186,7 +233,7 @@ fn render_panel<DB: DrawingBackend>(area: &DrawingArea<DB, Shift>, p: &ScatterPa
     // (plotters' TriangleMarker always fills: hollow triangles are drawn as closed paths.)
     chart
         .draw_series(
-            p.points
+            points
                 .iter()
                 .filter(|c| c.resolution == 1 && c.valid)
                 .map(|c| {
@@ -196,7 +243,7 @@ fn render_panel<DB: DrawingBackend>(area: &DrawingArea<DB, Shift>, p: &ScatterPa
         .plot()?;
     chart
         .draw_series(
-            p.points
+            points
                 .iter()
                 .filter(|c| c.resolution == 1 && !c.valid)
                 .map(|c| {
@@ -206,19 +253,19 @@ fn render_panel<DB: DrawingBackend>(area: &DrawingArea<DB, Shift>, p: &ScatterPa
         )
         .plot()?;
     chart
-        .draw_series(p.points.iter().filter(|c| c.resolution >= 2).map(|c| {
+        .draw_series(points.iter().filter(|c| c.resolution >= 2).map(|c| {
             EmptyElement::at((c.cost, c.error)) + Rectangle::new([(-6, -6), (6, 6)], color(c))
         }))
         .plot()?;
     chart
-        .draw_series(p.points.iter().map(|c| {
+        .draw_series(points.iter().map(|c| {
             EmptyElement::at((c.cost, c.error))
                 + Text::new(c.label.clone(), (8, -14), label_font.clone())
         }))
         .plot()?;
     chart
-        .draw_series(p.front.iter().map(|&i| {
-            let c = &p.points[i];
+        .draw_series(front.iter().map(|&i| {
+            let c = &points[i];
             EmptyElement::at((c.cost, c.error)) + Circle::new((0, 0), 11, BLACK.stroke_width(2))
         }))
         .plot()?;
@@ -233,7 +280,7 @@ fn legend<DB: DrawingBackend>(
     let text = (FAMILY, 15).into_font();
     let mut methods: Vec<usize> = panels
         .iter()
-        .flat_map(|p| p.points.iter().map(|c| c.series))
+        .flat_map(|p| p.chart_points().0.into_iter().map(|c| c.series))
         .collect();
     methods.sort_unstable();
     methods.dedup();
