@@ -5,7 +5,7 @@
 use crate::bench_sweep::{CaseName, Point, Series};
 use crate::chart::{self, Chart, FAMILY, Legend, SERIES_COLORS, legend_dashes, log_log_chart};
 use anyhow::Result;
-use plotters::coord::Shift;
+use plotters::coord::{CoordTranslate, Shift};
 use plotters::prelude::*;
 
 /// The paper's threshold for real time.
@@ -22,6 +22,37 @@ pub enum Style {
     ThinHollowCircles,
     /// Thick, filled circles (the grid on all threads).
     ThickDots,
+}
+
+impl Style {
+    /// Width of its line.
+    fn width(self) -> u32 {
+        [2, 2, 4][self as usize]
+    }
+
+    /// Draws its markers at `points` of `area` (a chart's plotting area, or a legend's pixels):
+    /// triangles, hollow circles (the white fills, then the rings) or dots.
+    fn marks<DB: DrawingBackend, CT: CoordTranslate>(
+        self,
+        area: &DrawingArea<DB, CT>,
+        points: &[CT::From],
+        color: RGBColor,
+    ) -> Result<()>
+    where
+        CT::From: Copy,
+    {
+        let each = |draw: &dyn Fn(CT::From) -> Result<()>| points.iter().try_for_each(|&p| draw(p));
+        match self {
+            Style::DashedTriangles => {
+                each(&|p| area.draw(&TriangleMarker::new(p, 7, color.filled())).plot())
+            }
+            Style::ThinHollowCircles => {
+                each(&|p| area.draw(&Circle::new(p, 5, WHITE.filled())).plot())?;
+                each(&|p| area.draw(&Circle::new(p, 5, color.stroke_width(2))).plot())
+            }
+            Style::ThickDots => each(&|p| area.draw(&Circle::new(p, 5, color.filled())).plot()),
+        }
+    }
 }
 
 /// A point the seed paper reports: the case it belongs to (its colour; `None` for the paper's
@@ -113,39 +144,16 @@ impl Chart for FpsChart<'_> {
         for s in self.drawn() {
             let color = case_color(s.case);
             let line: Vec<(f64, f64)> = s.points.iter().map(xy).collect();
-            match s.config.style() {
-                Style::DashedTriangles => {
-                    plot.draw_series(DashedLineSeries::new(
-                        line.clone(),
-                        9,
-                        6,
-                        color.stroke_width(2),
-                    ))
+            let style = s.config.style();
+            let stroke = color.stroke_width(style.width());
+            if style == Style::DashedTriangles {
+                plot.draw_series(DashedLineSeries::new(line.clone(), 9, 6, stroke))
                     .plot()?;
-                    plot.draw_series(
-                        line.iter()
-                            .map(|&p| TriangleMarker::new(p, 7, color.filled())),
-                    )
+            } else {
+                plot.draw_series(LineSeries::new(line.clone(), stroke))
                     .plot()?;
-                }
-                Style::ThinHollowCircles => {
-                    plot.draw_series(LineSeries::new(line.clone(), color.stroke_width(2)))
-                        .plot()?;
-                    plot.draw_series(line.iter().map(|&p| Circle::new(p, 5, WHITE.filled())))
-                        .plot()?;
-                    plot.draw_series(
-                        line.iter()
-                            .map(|&p| Circle::new(p, 5, color.stroke_width(2))),
-                    )
-                    .plot()?;
-                }
-                Style::ThickDots => {
-                    plot.draw_series(LineSeries::new(line.clone(), color.stroke_width(4)))
-                        .plot()?;
-                    plot.draw_series(line.iter().map(|&p| Circle::new(p, 5, color.filled())))
-                        .plot()?;
-                }
             }
+            style.marks(plot.plotting_area(), &line, color)?;
             plot.draw_series(
                 s.points
                     .iter()
@@ -223,24 +231,12 @@ fn legend<DB: DrawingBackend>(
     let grey = RGBColor(60, 60, 60);
     for (style, label) in configs {
         legend.entry(&[label.as_str()], |area, at| {
-            let centre = mid(at);
-            match style {
-                Style::DashedTriangles => {
-                    legend_dashes(area, at, grey.stroke_width(2))?;
-                    area.draw(&TriangleMarker::new(centre, 7, grey.filled()))
-                        .plot()
-                }
-                Style::ThinHollowCircles => {
-                    line(grey, 2)(area, at)?;
-                    area.draw(&Circle::new(centre, 5, WHITE.filled())).plot()?;
-                    area.draw(&Circle::new(centre, 5, grey.stroke_width(2)))
-                        .plot()
-                }
-                Style::ThickDots => {
-                    line(grey, 4)(area, at)?;
-                    area.draw(&Circle::new(centre, 5, grey.filled())).plot()
-                }
+            if style == Style::DashedTriangles {
+                legend_dashes(area, at, grey.stroke_width(2))?;
+            } else {
+                line(grey, style.width())(area, at)?;
             }
+            style.marks(area, &[mid(at)], grey)
         })?;
     }
     legend.gap(14);
