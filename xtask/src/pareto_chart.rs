@@ -6,7 +6,7 @@
 use crate::accuracy::{Measure, Point, Solver, front_of};
 use crate::chart::{self, Chart, FAMILY, Panels, decade_points};
 use anyhow::Result;
-use plotters::coord::Shift;
+use plotters::coord::{CoordTranslate, Shift};
 use plotters::prelude::*;
 use plotters::style::FontStyle;
 
@@ -150,24 +150,25 @@ fn number(v: f64) -> String {
     }
 }
 
-/// A legend marker: circle, triangle or square by resolution rank.
-fn marker<DB: DrawingBackend>(
-    area: &DrawingArea<DB, Shift>,
-    center: (i32, i32),
+/// Draws the markers of resolution rank `resolution` at `points` of `area` (a panel's plotting
+/// area, or a legend's pixels), each in its style: circles, triangles or squares.
+fn markers<DB: DrawingBackend, CT: CoordTranslate>(
+    area: &DrawingArea<DB, CT>,
     resolution: usize,
-    color: RGBColor,
+    points: impl IntoIterator<Item = (CT::From, ShapeStyle)>,
 ) -> Result<()> {
-    let style = color.filled();
-    match resolution {
-        0 => area.draw(&Circle::new(center, 6, style)).plot(),
-        1 => area.draw(&TriangleMarker::new(center, 8, style)).plot(),
-        _ => area
-            .draw(&Rectangle::new(
-                [(center.0 - 6, center.1 - 6), (center.0 + 6, center.1 + 6)],
-                style,
-            ))
-            .plot(),
+    for (p, style) in points {
+        let at = EmptyElement::at(p);
+        match resolution {
+            0 => area.draw(&(at + Circle::new((0, 0), 6, style))),
+            1 if style.filled => area.draw(&(at + TriangleMarker::new((0, 0), 8, style))),
+            // (plotters' TriangleMarker always fills: hollow triangles are closed paths.)
+            1 => area.draw(&(at + PathElement::new([(0, -8), (7, 4), (-7, 4), (0, -8)], style))),
+            _ => area.draw(&(at + Rectangle::new([(-6, -6), (6, 6)], style))),
+        }
+        .plot()?;
     }
+    Ok(())
 }
 
 /// Draws one panel: log-log axes, the front's staircase, the points and their rings.
@@ -222,41 +223,13 @@ fn render_panel<DB: DrawingBackend>(area: &DrawingArea<DB, Shift>, p: &ScatterPa
             rgb.stroke_width(2)
         }
     };
-    chart
-        .draw_series(
-            points
-                .iter()
-                .filter(|c| c.resolution == 0)
-                .map(|c| EmptyElement::at((c.cost, c.error)) + Circle::new((0, 0), 6, color(c))),
-        )
-        .plot()?;
-    // (plotters' TriangleMarker always fills: hollow triangles are drawn as closed paths.)
-    chart
-        .draw_series(
-            points
-                .iter()
-                .filter(|c| c.resolution == 1 && c.valid)
-                .map(|c| {
-                    EmptyElement::at((c.cost, c.error)) + TriangleMarker::new((0, 0), 8, color(c))
-                }),
-        )
-        .plot()?;
-    chart
-        .draw_series(
-            points
-                .iter()
-                .filter(|c| c.resolution == 1 && !c.valid)
-                .map(|c| {
-                    EmptyElement::at((c.cost, c.error))
-                        + PathElement::new(vec![(0, -8), (7, 4), (-7, 4), (0, -8)], color(c))
-                }),
-        )
-        .plot()?;
-    chart
-        .draw_series(points.iter().filter(|c| c.resolution >= 2).map(|c| {
-            EmptyElement::at((c.cost, c.error)) + Rectangle::new([(-6, -6), (6, 6)], color(c))
-        }))
-        .plot()?;
+    // By marker: circles, filled triangles, hollow ones, squares.
+    for (resolution, valid) in [(0, None), (1, Some(true)), (1, Some(false)), (2, None)] {
+        let drawn = points.iter().filter(|c| c.resolution.min(2) == resolution);
+        let drawn = drawn.filter(|c| valid.is_none_or(|v| c.valid == v));
+        let drawn = drawn.map(|c| ((c.cost, c.error), color(c)));
+        markers(chart.plotting_area(), resolution, drawn)?;
+    }
     chart
         .draw_series(points.iter().map(|c| {
             EmptyElement::at((c.cost, c.error))
@@ -297,7 +270,7 @@ fn legend<DB: DrawingBackend>(
     let grey = RGBColor(80, 80, 80);
     x += 30;
     for (rank, label) in [(0, "coarse"), (1, "medium"), (2, "fine")] {
-        marker(area, (x + 8, y + 8), rank, grey)?;
+        markers(area, rank, [((x + 8, y + 8), grey.filled())])?;
         chart::text(area, label, (x + 22, y), text.clone())?;
         x += 110;
     }
