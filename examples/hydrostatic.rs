@@ -5,7 +5,8 @@
 //! [WALLS] [WALL_PRESSURE]` (defaults 0.04 m, 1.0 s, 0.3 s, `wcsph,pcisph,dfsph,pbf`,
 //! `DensityMap,Particles`, the scene's wall pressure; `Akinci` or `Extrapolated[:FILTER_S]`);
 //! one markdown row per run. `PCISPH_WARM_START=0.5` sets PCISPH's warm start, `TOLERANCE=0.0001`
-//! the iterative solvers' density tolerance, `DT=0.004` the step in s (default: the method's
+//! the iterative solvers' density tolerance, `PBF_ITERATIONS=16` PBF's constraint iterations,
+//! `DT=0.004` the step in s (default: the method's
 //! tank step, scaled with the spacing).
 
 #[path = "../tests/common/hydrostatic.rs"]
@@ -57,6 +58,10 @@ fn main() {
         s.parse()
             .expect("TOLERANCE is a relative compression, e.g. 0.0001")
     });
+    // PBF's constraint iterations (`solver: (pbf_iterations: …)`), from the environment.
+    let pbf_iterations: Option<u32> = std::env::var("PBF_ITERATIONS")
+        .ok()
+        .map(|s| s.parse().expect("PBF_ITERATIONS is a count, e.g. 16"));
     // The step (`time: (dt: …)`), from the environment.
     let dt: Option<f32> = std::env::var("DT")
         .ok()
@@ -84,6 +89,9 @@ fn main() {
                     }
                     if let Some(dt) = dt {
                         config.time_step = dt;
+                    }
+                    if let Some(count) = pbf_iterations {
+                        config.solver.pbf_iterations = count;
                     }
                 },
             );
