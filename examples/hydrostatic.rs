@@ -6,8 +6,7 @@
 //! `DensityMap,Particles`, the scene's wall pressure; `Akinci` or `Extrapolated[:FILTER_S]`);
 //! one markdown row per run. `PCISPH_WARM_START=0.5` sets PCISPH's warm start, `TOLERANCE=0.0001`
 //! the iterative solvers' density tolerance, `PBF_ITERATIONS=16` PBF's constraint iterations,
-//! `DT=0.004` the step in s (default: the method's
-//! tank step, scaled with the spacing).
+//! `DT=0.004` the step in s (default: the method's tank step, scaled with the spacing).
 
 #[path = "../tests/common/hydrostatic.rs"]
 mod hydrostatic;
@@ -49,23 +48,12 @@ fn main() {
         }),
         Some(other) => panic!("unknown wall pressure {other}"),
     };
-    // PCISPH's warm start (`solver: (pcisph_warm_start: …)`), from the environment.
-    let pcisph_warm_start: Option<f32> = std::env::var("PCISPH_WARM_START")
-        .ok()
-        .map(|s| s.parse().expect("PCISPH_WARM_START is a share in [0, 1)"));
-    // The iterative solvers' density tolerance (`solver: (tolerance: …)`), from the environment.
-    let tolerance: Option<f32> = std::env::var("TOLERANCE").ok().map(|s| {
-        s.parse()
-            .expect("TOLERANCE is a relative compression, e.g. 0.0001")
-    });
-    // PBF's constraint iterations (`solver: (pbf_iterations: …)`), from the environment.
-    let pbf_iterations: Option<u32> = std::env::var("PBF_ITERATIONS")
-        .ok()
-        .map(|s| s.parse().expect("PBF_ITERATIONS is a count, e.g. 16"));
-    // The step (`time: (dt: …)`), from the environment.
-    let dt: Option<f32> = std::env::var("DT")
-        .ok()
-        .map(|s| s.parse().expect("DT is a step in s, e.g. 0.004"));
+    // Scene settings from the environment: `solver: (pcisph_warm_start, tolerance,
+    // pbf_iterations)` and `time: (dt)`.
+    let pcisph_warm_start: Option<f32> = from_env("PCISPH_WARM_START", "a share in [0, 1)");
+    let tolerance: Option<f32> = from_env("TOLERANCE", "a relative compression, e.g. 0.0001");
+    let pbf_iterations: Option<u32> = from_env("PBF_ITERATIONS", "a count, e.g. 16");
+    let dt: Option<f32> = from_env("DT", "a step in s, e.g. 0.004");
     println!(
         "| spacing | particles | method | walls | dt (ms) | slope / ρ0g mean [min–max] | floor force / weight | max speed / √(gH) | settled after (s) | compression | iterations/step | lowest / s | status |"
     );
@@ -114,4 +102,14 @@ fn main() {
             );
         }
     }
+}
+
+/// The variable `name` parsed, `None` when unset; panics naming `what` it should be otherwise.
+fn from_env<T: std::str::FromStr>(name: &str, what: &str) -> Option<T> {
+    let value = std::env::var(name).ok()?;
+    Some(
+        value
+            .parse()
+            .unwrap_or_else(|_| panic!("{name} is {what}, got {value:?}")),
+    )
 }

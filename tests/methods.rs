@@ -16,14 +16,20 @@
 mod common;
 
 use common::*;
-use sph::solver::{BlowUp, Method, Simulation, StepStats};
+use sph::solver::{BlowUp, Method, Simulation, SolverConfig, StepStats};
 
 const TANK: &str = "validation/hydrostatic_tank";
 const COLUMN_HEIGHT: f64 = 0.6;
 
 fn tank(method: Method, dt: f32) -> Simulation {
+    tank_with(method, dt, |_| {})
+}
+
+/// [`tank`] with `configure` applied to the solver configuration last.
+fn tank_with(method: Method, dt: f32, configure: impl FnOnce(&mut SolverConfig)) -> Simulation {
     let mut setup = setup_with(TANK, method);
     setup.config.time_step = dt;
+    configure(&mut setup.config);
     simulation(setup)
 }
 
@@ -45,10 +51,7 @@ fn every_method_holds_a_resting_column() {
         (Method::Dfsph, 0.004, Some(4.0), rest_speed, 0.001),
         (Method::Pbf, 0.004, None, 1.5 * rest_speed, 0.005),
     ] {
-        let mut setup = setup_with(TANK, method);
-        setup.config.time_step = dt;
-        setup.config.solver.warm_start_bound = bound;
-        let mut sim = simulation(setup);
+        let mut sim = tank_with(method, dt, |config| config.solver.warm_start_bound = bound);
         let stats = run_for(&mut sim, 2.0).unwrap_or_else(|e| panic!("{method:?} at {dt} s: {e}"));
         let last = stats.last().unwrap();
         let mean_error = stats

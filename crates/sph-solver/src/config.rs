@@ -94,7 +94,7 @@ pub struct PressureSolverSettings {
     /// DFSPH: bound each particle's warm start by this many first Jacobi increments of the
     /// compression it has now (`κ ≤ bound · s α / Δt^k`); `None`, the default, is SPlisHSPlasH's
     /// unbounded form. A bound of 4 holds a resting tank between particle walls at Δt = 4 ms
-    /// better (0.10 m/s instead of 0.27) but cuts the warm start wherever a particle carries more
+    /// better (0.08–0.09 m/s instead of 0.26–0.27) but cuts the warm start wherever a particle carries more
     /// pressure than its present compression, the interior of every column: 25–55 % more
     /// iterations on the dam breaks (docs/performance.md, issue 14 item 7).
     pub warm_start_bound: Option<f32>,
