@@ -15,15 +15,15 @@
 
 use crate::fps_chart::{FpsChart, REAL_TIME_FPS, Style};
 use crate::harness::{
-    Session, SpacingTies, Table, csv_field, dedup, fixed, log_above, median, opt_fixed, overrides,
-    positive, progress_bar, round, spacing_for,
+    Session, SpacingTies, Table, csv_field, dedup, fixed, load_scene, log_above, median, opt_fixed,
+    overrides, positive, progress_bar, round, spacing_for,
 };
 use crate::machine::{BUSY_CORES, CpuSample};
 use anyhow::{Context, Result, bail};
 use sph_scenes::LoadedScene;
 use sph_solver::{NeighborAlgorithm, Simulation};
 use std::fmt::Write as _;
-use std::path::{Path, PathBuf};
+use std::path::PathBuf;
 use std::time::{Duration, Instant};
 /// A point timed while other processes kept more than [`BUSY_CORES`] busy is re-measured at
 /// most this many times (only points that take under 10 s).
@@ -76,13 +76,10 @@ pub struct Args {
 #[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum)]
 pub enum CaseName {
     /// Paper case 1: a 1000-particle block falls in a box.
-    #[value(name = "case1")]
     Case1,
     /// Paper case 2: two 500-particle blocks collide head on.
-    #[value(name = "case2")]
     Case2,
     /// Paper case 3: two 500-particle blocks collide off-axis.
-    #[value(name = "case3")]
     Case3,
     /// The SI dam break (8000 particles).
     #[value(name = "dam_break")]
@@ -115,10 +112,6 @@ impl CaseName {
     /// The paper's minimum FPS at 1000 particles (§4), where it reports one.
     pub fn paper_fps(self) -> Option<f64> {
         [Some(14.2), Some(23.9), Some(23.8), None][self as usize]
-    }
-    /// Position in the chart's palette.
-    pub fn index(self) -> usize {
-        self as usize
     }
 }
 
@@ -293,27 +286,9 @@ pub struct Series {
     pub stopped: String,
 }
 
-/// A case's loaded scene.
-struct CaseScene {
-    name: CaseName,
-    scene: LoadedScene,
-}
-
-impl CaseScene {
-    fn load(root: &Path, name: CaseName) -> Result<Self> {
-        let scene = crate::harness::load_scene(root, name.file())?;
-        Ok(Self { name, scene })
-    }
-
-    /// The spacing whose particle count is closest to `target`, and that count.
-    fn spacing_for(&self, target: u64) -> Result<(f32, u64)> {
-        spacing_for(&self.scene, target, SpacingTies::Smallest)
-    }
-}
-
 /// Times one point: warm-up, then steps one at a time until the point's budget or the step cap.
 fn measure(
-    case: &CaseScene,
+    (case, scene): (CaseName, &LoadedScene),
     config: Config,
     pool: &rayon::ThreadPool,
     target: u64,
@@ -322,7 +297,7 @@ fn measure(
     point_budget: Duration,
 ) -> Result<Point> {
     let started = Instant::now();
-    let mut setup = case.scene.build(&overrides(spacing, None))?;
+    let mut setup = scene.build(&overrides(spacing, None))?;
     setup.config.neighbor_search = config.algorithm();
     let particles = setup.positions.len() as u64;
     let support = setup.config.support_radius;
@@ -390,7 +365,7 @@ fn measure(
         let n = times.len() as f64;
         let median_step_s = median(&mut times);
         Ok(Point {
-            case: case.name,
+            case,
             config,
             neighbor_search,
             target,
@@ -439,7 +414,7 @@ pub fn run(args: Args) -> Result<()> {
     let all_threads = session.threads(args.threads);
     let cases = dedup(&args.cases)
         .into_iter()
-        .map(|name| CaseScene::load(&session.root, name))
+        .map(|name| Ok((name, load_scene(&session.root, name.file())?)))
         .collect::<Result<Vec<_>>>()?;
     let configs: Vec<Config> = dedup(&args.configs)
         .into_iter()
@@ -452,9 +427,9 @@ pub fn run(args: Args) -> Result<()> {
 
     // Configuration-major order: the all-pairs series, which stop early, leave their unused
     // share to the grid series after them.
-    let jobs: Vec<(&CaseScene, Config)> = configs
+    let jobs: Vec<((CaseName, &LoadedScene), Config)> = configs
         .iter()
-        .flat_map(|&config| cases.iter().map(move |case| (case, config)))
+        .flat_map(|&config| cases.iter().map(move |(c, s)| ((*c, s), config)))
         .collect();
     let template = "{elapsed_precise} [{bar:30}] {pos}/{len} points  {msg}";
     let progress = progress_bar(jobs.len() * targets.len(), template);
@@ -489,7 +464,7 @@ pub fn run(args: Args) -> Result<()> {
         let mut stopped = format!("reached --max-particles {}", plan.max_particles);
         let mut done_points = 0;
         for &target in &targets {
-            let (spacing, count) = case.spacing_for(target)?;
+            let (spacing, count) = spacing_for(case.1, target, SpacingTies::Smallest)?;
             if points.last().is_some_and(|p| p.particles >= count) {
                 done_points += 1;
                 progress.inc(1);
@@ -515,7 +490,7 @@ pub fn run(args: Args) -> Result<()> {
                 stopped = "time budget: no time left for this series".to_owned();
                 break;
             }
-            let what = format!("{} {} {count} particles", case.name.key(), config.key());
+            let what = format!("{} {} {count} particles", case.0.key(), config.key());
             progress.set_message(what.clone());
             // Other processes on the machine distort the timing (on 2 cores, one busy process
             // halves a 2-thread run): a cheap point measured while the machine was busy is
@@ -534,7 +509,7 @@ pub fn run(args: Args) -> Result<()> {
                 .context("measured at least once")?;
             log(format!(
                 "{:<10} {:<13} {:>9} particles {:>7.1} neighbours {:>10.3} ms/step {:>9.1} FPS {:>4} steps{}{}",
-                case.name.key(),
+                case.0.key(),
                 config.key(),
                 point.particles,
                 point.mean_neighbors,
@@ -558,7 +533,7 @@ pub fn run(args: Args) -> Result<()> {
         }
         progress.inc((targets.len() - done_points) as u64);
         all.push(Series {
-            case: case.name,
+            case: case.0,
             config,
             points,
             stopped,
@@ -570,13 +545,13 @@ pub fn run(args: Args) -> Result<()> {
     // Series in case-major order for the outputs.
     all.sort_by_key(|s| {
         (
-            s.case.index(),
+            s.case as usize,
             configs.iter().position(|c| *c == s.config).unwrap_or(0),
         )
     });
 
     session.write("results.csv", &results_csv(&all))?;
-    let swept: Vec<CaseName> = cases.iter().map(|c| c.name).collect();
+    let swept: Vec<CaseName> = cases.iter().map(|c| c.0).collect();
     session.draw(
         "fps_vs_particles",
         &FpsChart {
@@ -860,12 +835,12 @@ mod tests {
 
     #[test]
     fn spacing_hits_the_targets_and_keeps_the_neighbour_ratio() {
-        let case = CaseScene::load(&crate::harness::workspace_root(), CaseName::Case1).unwrap();
+        let scene = load_scene(&crate::harness::workspace_root(), CaseName::Case1.file()).unwrap();
         for target in [250, 1000, 8000, 64_000] {
-            let (spacing, count) = case.spacing_for(target).unwrap();
+            let (spacing, count) = spacing_for(&scene, target, SpacingTies::Smallest).unwrap();
             let ratio = count as f64 / target as f64;
             assert!((0.8..1.25).contains(&ratio), "{target}: {count}");
-            let setup = case.scene.build(&overrides(spacing, None)).unwrap();
+            let setup = scene.build(&overrides(spacing, None)).unwrap();
             assert_eq!(setup.positions.len() as u64, count);
             let h_over_s = setup.config.support_radius / spacing;
             assert!((h_over_s - 1.0 / 0.2554).abs() < 1e-3, "{h_over_s}");

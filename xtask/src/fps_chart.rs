@@ -62,7 +62,7 @@ type PaperPoint = (Option<CaseName>, f64, f64);
 const REF_COLOR: RGBColor = RGBColor(200, 30, 30);
 
 fn case_color(case: CaseName) -> RGBColor {
-    SERIES_COLORS[case.index() % 4]
+    SERIES_COLORS[case as usize % 4]
 }
 
 /// The chart: steps per second against particles, a line per case and configuration, with the
@@ -197,7 +197,7 @@ fn legend<DB: DrawingBackend>(
 ) -> Result<()> {
     let mut cases: Vec<CaseName> = chart.drawn().map(|s| s.case).collect();
     cases.extend(paper.iter().filter_map(|p| p.0));
-    cases.sort_unstable_by_key(|c| c.index());
+    cases.sort_unstable_by_key(|&c| c as usize);
     cases.dedup();
     // Each configuration with its label.
     let configs = chart.drawn().map(|s| (s.config.style(), s.config.label()));

@@ -19,32 +19,16 @@ const X_LABELS: i32 = 64;
 const LEFT: i32 = 250;
 const RIGHT: i32 = 30;
 
-const STABLE: RGBColor = RGBColor(166, 219, 160);
-const INACCURATE: RGBColor = RGBColor(253, 208, 120);
-const BLOWN_UP: RGBColor = RGBColor(239, 122, 110);
-const GAINS_ENERGY: RGBColor = RGBColor(196, 160, 230);
+/// Fill colours of the outcomes, in the order of `Outcome::class`: stable, inaccurate, gains
+/// energy, blown up.
+const CLASS_COLORS: [RGBColor; 4] = [
+    RGBColor(166, 219, 160),
+    RGBColor(253, 208, 120),
+    RGBColor(196, 160, 230),
+    RGBColor(239, 122, 110),
+];
 const BOUND: RGBColor = RGBColor(0, 0, 0);
 const EDGE: RGBColor = RGBColor(30, 70, 200);
-
-/// A cell's outcome, for its colour.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
-pub enum Class {
-    /// Ran to the end, accurate.
-    Stable,
-    /// Ran to the end, density error over the threshold.
-    Inaccurate,
-    /// Gained energy, undetected by the solver.
-    GainsEnergy,
-    /// Blew up.
-    BlownUp,
-}
-
-impl Class {
-    /// Fill colour of the class (the variants' order).
-    fn color(self) -> RGBColor {
-        [STABLE, INACCURATE, GAINS_ENERGY, BLOWN_UP][self as usize]
-    }
-}
 
 /// One map: its runs (the cells of map `map`, refinements left out) and its rows' edges.
 #[derive(Clone, Copy, Debug)]
@@ -136,7 +120,7 @@ fn render_panel<DB: DrawingBackend>(
         };
         let (x0, y0) = (x_of(col as f64), y_of(c.row));
         let corners = [(x0, y0), (x0 + cell_w, y0 + ROW_HEIGHT)];
-        let fill = c.outcome.class().color().filled();
+        let fill = CLASS_COLORS[c.outcome.class()].filled();
         root.draw(&Rectangle::new(corners, fill)).plot()?;
         let (line, detail) = c.heat_map_text(spec.method);
         chart::text(root, line, (x0 + 6, y0 + 7), text.clone())?;
@@ -204,18 +188,14 @@ fn legend<DB: DrawingBackend>(
     let text = (FAMILY, 15).into_font();
     let mut x = 30;
     let y = top + 10;
-    for (class, label) in [
-        (Class::Stable, "stable (mean compression)"),
-        (Class::Inaccurate, "inaccurate (> 10 x tolerance)"),
-        (
-            Class::GainsEnergy,
-            "gains energy > 5 % (solver did not stop it)",
-        ),
-        (Class::BlownUp, "blown up: solver's detector (time, cause)"),
-    ] {
+    for (color, label) in CLASS_COLORS.into_iter().zip([
+        "stable (mean compression)",
+        "inaccurate (> 10 x tolerance)",
+        "gains energy > 5 % (solver did not stop it)",
+        "blown up: solver's detector (time, cause)",
+    ]) {
         let corners = [(x, y), (x + 28, y + 20)];
-        root.draw(&Rectangle::new(corners, class.color().filled()))
-            .plot()?;
+        root.draw(&Rectangle::new(corners, color.filled())).plot()?;
         chart::text(root, label, (x + 36, y + 2), text.clone())?;
         x += 330;
     }

@@ -31,7 +31,7 @@ use crate::chart::Panels;
 use crate::harness::{
     Session, Table, Tally, csv_field, dedup, fixed, opt, positive, progress_bar, round,
 };
-use crate::heat_map::{Class, Panel};
+use crate::heat_map::Panel;
 use anyhow::Result;
 use rayon::prelude::*;
 use sph_scenes::{LoadedScene, Overrides};
@@ -299,18 +299,18 @@ pub enum Outcome {
 }
 
 impl Outcome {
-    /// Its class on the heat maps (the variants follow each other in the same order).
-    pub(crate) fn class(&self) -> Class {
+    /// Its class: the index of its name, letter and heat-map colour (the variants' order).
+    pub(crate) fn class(&self) -> usize {
         match self {
-            Outcome::Stable => Class::Stable,
-            Outcome::Inaccurate => Class::Inaccurate,
-            Outcome::GainsEnergy { .. } => Class::GainsEnergy,
-            Outcome::BlownUp { .. } => Class::BlownUp,
+            Outcome::Stable => 0,
+            Outcome::Inaccurate => 1,
+            Outcome::GainsEnergy { .. } => 2,
+            Outcome::BlownUp { .. } => 3,
         }
     }
     /// Short name for the CSV.
     pub fn name(&self) -> &'static str {
-        ["stable", "inaccurate", "gains_energy", "blown_up"][self.class() as usize]
+        ["stable", "inaccurate", "gains_energy", "blown_up"][self.class()]
     }
     /// Whether the run failed: blew up or gained energy (the edge is between these and the
     /// rest).
@@ -319,7 +319,7 @@ impl Outcome {
     }
     /// One letter for the text maps.
     fn letter(&self) -> &'static str {
-        ["S", "i", "E", "X"][self.class() as usize]
+        ["S", "i", "E", "X"][self.class()]
     }
 }
 

@@ -76,12 +76,8 @@ pub struct Args {
     quick: bool,
 }
 
-/// A time series of one run or of the experiment: `t_s` then one column per probe (the layout of
-/// `probes.csv`, which the experiment's files share).
-type Series = ProbeSeries;
-
 /// The value of `column` of `series` at `t`, linearly interpolated (`None` outside the series).
-fn value_at(series: &Series, column: &[f64], t: f64) -> Option<f64> {
+fn value_at(series: &ProbeSeries, column: &[f64], t: f64) -> Option<f64> {
     let times = &series.times;
     let k = times.partition_point(|&x| x < t);
     if k == 0 {
@@ -96,7 +92,7 @@ fn value_at(series: &Series, column: &[f64], t: f64) -> Option<f64> {
 }
 
 /// The experiment with columns named like the probes (`H1_m`, `P1_Pa`).
-fn experiment(root: &Path) -> Result<Series> {
+fn experiment(root: &Path) -> Result<ProbeSeries> {
     let heights = read_probes(root.join(DATA).join("kleefsman_2005_heights.csv"))?;
     let pressures = read_probes(root.join(DATA).join("kleefsman_2005_pressures.csv"))?;
     if heights.times != pressures.times {
@@ -110,7 +106,7 @@ fn experiment(root: &Path) -> Result<Series> {
         .zip(&pressures.values)
         .map(|(h, p)| h.iter().chain(p).copied().collect())
         .collect();
-    Ok(Series {
+    Ok(ProbeSeries {
         times: heights.times,
         columns,
         values,
@@ -223,7 +219,7 @@ struct Figures {
     p2_peak: Option<(f64, f64)>,
 }
 
-fn peak(series: &Series, column: &[f64]) -> Option<(f64, f64)> {
+fn peak(series: &ProbeSeries, column: &[f64]) -> Option<(f64, f64)> {
     series
         .times
         .iter()
@@ -233,7 +229,7 @@ fn peak(series: &Series, column: &[f64]) -> Option<(f64, f64)> {
         .max_by(|a, b| a.0.total_cmp(&b.0))
 }
 
-fn figures(run: &Series, experiment: &Series) -> Figures {
+fn figures(run: &ProbeSeries, experiment: &ProbeSeries) -> Figures {
     let mut f = Figures::default();
     let rms = |column: &str, gauge: &str| -> Option<f64> {
         let (sim, exp) = (
@@ -251,7 +247,7 @@ fn figures(run: &Series, experiment: &Series) -> Figures {
         f.wire_rms[k] = rms(&format!("{name}_wire_m"), name)
             .or_else(|| std::ptr::eq(run, experiment).then_some(0.0));
     }
-    let window_mean = |series: &Series, column: &[f64]| {
+    let window_mean = |series: &ProbeSeries, column: &[f64]| {
         let values: Vec<f64> = series
             .times
             .iter()
@@ -288,27 +284,21 @@ fn figures(run: &Series, experiment: &Series) -> Figures {
     f
 }
 
-pub fn run(args: Args) -> Result<()> {
+pub fn run(mut args: Args) -> Result<()> {
     let root = crate::harness::workspace_root();
-    let (spacings, methods, duration, default_out) = if args.quick {
-        (
-            vec![0.05],
-            vec!["wcsph".to_owned()],
-            0.6,
-            "target/validate-quick",
-        )
+    if args.quick {
+        (args.spacings, args.methods, args.duration) = (vec![0.05], vec!["wcsph".to_owned()], 0.6);
+    }
+    let default_out = if args.quick {
+        "target/validate-quick"
     } else {
-        (
-            args.spacings.clone(),
-            args.methods.clone(),
-            args.duration,
-            "docs/validation/spheric_test2",
-        )
+        "docs/validation/spheric_test2"
     };
-    if spacings.iter().any(|s| !(s.is_finite() && *s > 0.0)) {
+    if args.spacings.iter().any(|s| !(s.is_finite() && *s > 0.0)) {
         bail!("--spacings must be positive");
     }
-    let methods: Vec<Method> = methods
+    let methods: Vec<Method> = args
+        .methods
         .iter()
         .map(|m| {
             Method::from_name(m)
@@ -322,7 +312,7 @@ pub fn run(args: Args) -> Result<()> {
     let pool = crate::harness::thread_pool(threads)?;
     let mut runs = Vec::new();
     for &method in &methods {
-        for &spacing in &spacings {
+        for &spacing in &args.spacings {
             let [csv, json] =
                 ["csv", "json"].map(|ext| run_file(&out, method.name(), spacing, ext));
             let present = csv.exists() && json.exists();
@@ -339,7 +329,7 @@ pub fn run(args: Args) -> Result<()> {
                 serde_json::from_str::<RunRecord>(&text)
                     .with_context(|| format!("{} is not a run record", json.display()))?
             } else {
-                pool.install(|| simulate(&root, &out, method, spacing, duration, threads))?
+                pool.install(|| simulate(&root, &out, method, spacing, args.duration, threads))?
             };
             let series = read_probes(&csv)?;
             runs.push((record, series));
@@ -357,7 +347,7 @@ pub fn run(args: Args) -> Result<()> {
         session.date,
         session.command
     );
-    let labelled: Vec<(String, &Series)> = runs.iter().map(|(r, s)| (r.label(), s)).collect();
+    let labelled: Vec<(String, &ProbeSeries)> = runs.iter().map(|(r, s)| (r.label(), s)).collect();
     let columns = |probes: &[&str], unit: &str| -> Vec<String> {
         probes.iter().map(|p| format!("{p}_{unit}")).collect()
     };
@@ -590,8 +580,8 @@ struct ProbeChart<'a> {
     columns: &'a [String],
     /// Panel rows and columns.
     grid: (usize, usize),
-    experiment: &'a Series,
-    runs: &'a [(String, &'a Series)],
+    experiment: &'a ProbeSeries,
+    runs: &'a [(String, &'a ProbeSeries)],
 }
 
 /// A run's index (its colour), label and decimated points in one panel.
