@@ -198,6 +198,51 @@ fn dfsph_at_a_tenth_of_the_tolerance_with_the_extrapolated_wall_pressure_settles
 }
 
 #[test]
+fn pbf_with_sixteen_iterations_settles_to_rest_with_both_wall_models() {
+    // PBF applied only XSPH until 2026-12-21 and ignored the scene's viscosity: the tank's
+    // start-up motion then rang for seconds (0.02 m/s rms at 4 s) and 16 or 64 iterations still
+    // left it at 4.7-4.8 % of sqrt(gH). With the scene's viscosity on the projected velocities
+    // and 16 iterations (0.06 % compression instead of 0.3 % with the default 4) it meets item
+    // 1 at the bundled resolution with both wall models: measured slope 1.010 (maps) and 1.026
+    // (particles) rho0 g, floor force 0.9964 and 0.9956 of the weight, max speed 1.4 % and
+    // 1.8 % of sqrt(gH), settled from 1.62 s and 3.18 s (docs/validation.md, "Settled"). With
+    // the default 4 iterations it is still moving (4.6 %, 6.1 %).
+    let mut failures = Vec::new();
+    for walls in [WallModel::DensityMap, WallModel::Particles] {
+        let m = measure_configured(Method::Pbf, walls, None, SPACING, 4.0, 0.3, |config| {
+            config.solver.pbf_iterations = 16;
+        });
+        let rest = m.max_speed as f64 / m.natural_speed;
+        eprintln!(
+            "PBF, 16 iterations, {walls:?}, 4 s: slope {:.3}, floor force {:.4}, max speed {rest:.4} sqrt(gH), settled after {:?} s",
+            m.mean_slope(),
+            m.mean_floor_force(),
+            m.settled_after
+        );
+        if let Some(f) = &m.failure {
+            failures.push(format!("{walls:?}: {f}"));
+            continue;
+        }
+        if (m.mean_slope() - 1.0).abs() > 0.05 {
+            failures.push(format!("{walls:?}: slope {:.3}", m.mean_slope()));
+        }
+        if (m.mean_floor_force() - 1.0).abs() > 0.01 {
+            failures.push(format!(
+                "{walls:?}: floor force {:.4}",
+                m.mean_floor_force()
+            ));
+        }
+        if rest >= 0.02 || m.settled_after.is_none_or(|t| t > 3.7) {
+            failures.push(format!(
+                "{walls:?}: max speed {rest:.4} sqrt(gH), settled after {:?} s",
+                m.settled_after
+            ));
+        }
+    }
+    assert!(failures.is_empty(), "{failures:#?}");
+}
+
+#[test]
 fn the_extrapolated_wall_pressure_holds_the_bottom_layer_and_steadies_wcsph() {
     // Adami et al. 2012's wall pressure from the filtered pressure (docs/validation.md,
     // "Extrapolated wall pressure"): on the 1500-particle tank WCSPH's bottom layer stays near

@@ -425,8 +425,8 @@ pub fn non_pressure_accelerations(
 /// [`crate::ViscosityModel::MuellerLaplacian`]
 /// (which the force passes fuse into their own loops): Morris et al. 1997's laminar term or
 /// Monaghan 1992's artificial viscosity (see [`crate::ViscosityModel`]), with `gradient_kernel`
-/// for `∇W_ij` and the pair distances from the lists' stored r² (so the particles must still be
-/// at the positions the lists were built from). Every pair term is antisymmetric in `i, j` and
+/// for `∇W_ij` and the pair distances from `positions` (so PBF can call it after its
+/// projection has moved the particles off the positions the lists were built from). Every pair term is antisymmetric in `i, j` and
 /// removes relative velocity along the pair, so momentum is conserved and energy only lost.
 /// The scene's μ, particle mass and (for the artificial term) the equation of state's speed of
 /// sound come from `config`.
@@ -463,13 +463,10 @@ pub fn add_viscosity<G: Kernel>(
         .for_each(|(i, acceleration)| {
             let (x_i, v_i, rho_i) = (positions[i], velocities[i], densities[i]);
             let mut sum = Vec3::ZERO;
-            for (&j, &r2) in neighbors
-                .neighbors(i)
-                .iter()
-                .zip(neighbors.distances_squared(i))
-            {
+            for &j in neighbors.neighbors(i) {
                 let j = j as usize;
                 let x_ij = x_i - positions[j];
+                let r2 = x_ij.length_squared();
                 let v_ij = v_i - velocities[j];
                 let r = r2.sqrt();
                 if r <= 0.0 {

@@ -10,7 +10,12 @@
 //! `Δx_i = (1/ρ0) Σ_j m (λ_i + λ_j + s_corr) ∇W(x_ij)` (eq. 12) with the artificial
 //! pressure `s_corr = −k (W(r)/W(0.2h))⁴` (eq. 13, off by default: a fixed displacement per
 //! step, it adds energy as 1/Δt², see [`crate::PressureSolverSettings::pbf_artificial_pressure`]),
-//! the walls clamping positions → velocities from the position change → XSPH viscosity (eq. 17).
+//! the walls clamping positions → velocities from the position change → the scene's viscosity
+//! (any [`crate::ViscosityModel`], explicit on those velocities) and XSPH (eq. 17).
+//!
+//! Macklin & Müller apply XSPH alone; we add the scene's viscosity so that PBF dissipates what
+//! the other methods do: without it a resting tank's start-up motion never died (0.02 m/s rms
+//! after 4 s; docs/validation.md, "Settled").
 //!
 //! PBF has no pressure variable, but its corrections are the displacement a pressure would
 //! cause in one step: `Δx_i = −Δt² Σ_j m (p_i/ρ0² + p_j/ρ0²) ∇W_ij` matches eq. 12 term by term
@@ -24,7 +29,7 @@ use crate::domain::refresh;
 use crate::passes::{self, MIN_PARTICLES_PER_TASK};
 use glam::Vec3;
 use rayon::prelude::*;
-use sph_kernels::Kernel;
+use sph_kernels::{Kernel, KernelLaplacian};
 
 /// The PBF method and its scratch arrays.
 #[derive(Debug, Default)]
@@ -35,6 +40,8 @@ pub struct Pbf {
     lambda_sum: Vec<f32>,
     corrections: Vec<Vec3>,
     xsph: Vec<Vec3>,
+    /// Accelerations of a viscosity model other than Müller's Laplacian.
+    viscous: Vec<Vec3>,
     /// The walls (density and gradient from the density kernel), built on the first step.
     walls: Option<Option<WallBoundary>>,
 }
@@ -68,6 +75,7 @@ impl Pbf {
             neighbors,
             search,
             config,
+            kernels,
             dt,
             mut domain,
             owned,
@@ -219,26 +227,54 @@ impl Pbf {
             .zip(particles.positions.par_iter())
             .zip(self.start_positions.par_iter())
             .for_each(|((v, x), x0)| *v = (*x - *x0) * inv_dt);
+        // The scene's viscosity, explicit on the projected velocities (Macklin & Müller apply
+        // only XSPH, eq. 17; without the physical term a tank never came to rest: the start-up
+        // motion rang for seconds at 0.02 m/s rms, see docs/validation.md), and XSPH. Both read
+        // the velocities before either changes them (a distributed ghost's are its owner's).
         let c = settings.xsph_viscosity;
-        if c > 0.0 {
+        let mueller_mu = config.viscosity_model.mueller_viscosity(config.viscosity);
+        let other_model = config.viscosity_model != crate::ViscosityModel::MuellerLaplacian;
+        if c > 0.0 || mueller_mu > 0.0 || other_model {
             self.xsph.resize(n, Vec3::ZERO);
+            self.viscous.clear();
+            self.viscous.resize(n, Vec3::ZERO);
+            if other_model {
+                passes::add_viscosity(
+                    config,
+                    &particles.positions,
+                    &particles.velocities,
+                    &particles.densities,
+                    neighbors,
+                    gradient_kernel,
+                    &mut self.viscous,
+                );
+            }
             let positions = &particles.positions;
             let velocities = &particles.velocities;
             let densities = &particles.densities;
+            let viscous = &self.viscous;
+            let laplacian = &kernels.viscosity;
             self.xsph
                 .par_iter_mut()
                 .enumerate()
                 .with_min_len(MIN_PARTICLES_PER_TASK)
                 .for_each(|(i, out)| {
                     let (x_i, v_i) = (positions[i], velocities[i]);
-                    let mut sum = Vec3::ZERO;
+                    let mut smoothing = Vec3::ZERO;
+                    let mut friction = Vec3::ZERO;
                     for &j in neighbors.neighbors(i) {
                         let j = j as usize;
-                        sum += (velocities[j] - v_i)
-                            * (mass / densities[j]
-                                * density_kernel.value_r2((x_i - positions[j]).length_squared()));
+                        let r2 = (x_i - positions[j]).length_squared();
+                        let v_ji = velocities[j] - v_i;
+                        let volume = mass / densities[j];
+                        smoothing += v_ji * (volume * density_kernel.value_r2(r2));
+                        if mueller_mu > 0.0 {
+                            // Müller et al. 2003, eq. 14, as the other methods apply it.
+                            friction += v_ji * (volume * laplacian.laplacian(r2.sqrt()));
+                        }
                     }
-                    *out = v_i + sum * c;
+                    let friction = friction * (mueller_mu / densities[i]);
+                    *out = v_i + smoothing * c + (friction + viscous[i]) * dt;
                 });
             particles.velocities.copy_from_slice(&self.xsph);
         }
