@@ -281,8 +281,8 @@ struct MemoryRow {
 #[derive(serde::Serialize, serde::Deserialize)]
 struct WorkerSpec {
     scene: PathBuf,
-    #[serde(with = "method_name")]
-    method: Method,
+    /// The method's name (`"dfsph"`).
+    method: String,
     spacing: f32,
     dt: f32,
     steps: usize,
@@ -290,21 +290,6 @@ struct WorkerSpec {
     /// The divergence solve's tolerance; `None`: the scene's (older parents send none).
     divergence_tolerance: Option<f32>,
     threads: usize,
-}
-
-/// A method as its name in the worker's JSON (`"dfsph"`).
-mod method_name {
-    use serde::{Deserialize, Deserializer, Serializer, de::Error};
-    use sph_solver::Method;
-
-    pub fn serialize<S: Serializer>(method: &Method, s: S) -> Result<S::Ok, S::Error> {
-        s.serialize_str(method.name())
-    }
-
-    pub fn deserialize<'de, D: Deserializer<'de>>(d: D) -> Result<Method, D::Error> {
-        let name = String::deserialize(d)?;
-        Method::from_name(&name).ok_or_else(|| D::Error::custom(format!("unknown method {name:?}")))
-    }
 }
 
 /// The name of a wall model in the worker's JSON.
@@ -355,9 +340,11 @@ fn front(sim: &Simulation) -> f64 {
 fn worker(spec: &str) -> Result<()> {
     let baseline_rss = proc_status_bytes("self", "VmRSS:");
     let spec = WorkerSpec::from_json(spec)?;
+    let method = Method::from_name(&spec.method)
+        .with_context(|| format!("parsing --worker: unknown method {:?}", spec.method))?;
     let scene = sph_scenes::load(&spec.scene)
         .with_context(|| format!("loading {}", spec.scene.display()))?;
-    let mut setup = scene.build(&overrides(spec.spacing, Some(spec.method)))?;
+    let mut setup = scene.build(&overrides(spec.spacing, Some(method)))?;
     setup.config.time_step = spec.dt;
     setup.config.time_stepping = TimeStepping::Fixed;
     setup.config.solver.tolerance = spec.tolerance;
@@ -412,7 +399,7 @@ fn worker(spec: &str) -> Result<()> {
                 .count()
         });
         Ok(json!({
-            "solver": format!("sph {}", spec.method.name()),
+            "solver": format!("sph {}", spec.method),
             "status": status,
             "fluid_particles": fluid,
             "boundary_particles": 0,
@@ -614,24 +601,17 @@ fn summarise(runs: &[&Run], threads: usize) -> Row {
     let pss: Vec<f64> = timed.iter().map(|r| r.f("particle_steps_per_s")).collect();
     let min = pss.iter().copied().fold(f64::INFINITY, f64::min);
     let max = pss.iter().copied().fold(f64::NEG_INFINITY, f64::max);
+    let peak_rss = runs.iter().map(|r| r.u("peak_rss_bytes")).max();
+    let failed = runs.iter().map(|r| r.status()).find(|s| *s != "ok");
     Row {
         first: runs[0].clone(),
         threads,
         particle_steps_per_s: [median_of("particle_steps_per_s"), min, max],
         first_step_s: median_of("first_step_s"),
-        peak_rss: runs
-            .iter()
-            .map(|r| r.u("peak_rss_bytes"))
-            .max()
-            .unwrap_or(0),
+        peak_rss: peak_rss.unwrap_or(0),
         other_cores_max: timed.iter().filter_map(|r| r.other_cores).reduce(f64::max),
         cpu_cores: median_of("cpu_cores_used"),
-        status: runs
-            .iter()
-            .map(|r| r.status())
-            .find(|s| *s != "ok")
-            .unwrap_or("ok")
-            .to_owned(),
+        status: failed.unwrap_or("ok").to_owned(),
         repeats: runs.len(),
         timed_repeats: timed.len(),
     }
@@ -850,7 +830,7 @@ pub fn run(args: Args) -> Result<()> {
         };
         let spec = WorkerSpec {
             scene: scene_path.clone(),
-            method: side.method(),
+            method: side.method().name().to_owned(),
             spacing: r.spacing,
             dt,
             steps,
@@ -1261,22 +1241,17 @@ impl Chart for PeersChart<'_> {
             let line = points(side);
             plot.draw_series(LineSeries::new(line.clone(), color.stroke_width(3)))
                 .plot()?;
-            match side {
-                Side::Salva => plot
-                    .draw_series(line.iter().map(|&p| {
-                        EmptyElement::at(p) + Rectangle::new([(-6, -6), (6, 6)], color.filled())
-                    }))
-                    .plot()?,
-                Side::Dfsph => plot
-                    .draw_series(line.iter().map(|&p| Circle::new(p, 6, color.filled())))
-                    .plot()?,
-                Side::Wcsph => plot
-                    .draw_series(
-                        line.iter()
-                            .map(|&p| TriangleMarker::new(p, 7, color.filled())),
-                    )
-                    .plot()?,
-            };
+            let area = plot.plotting_area();
+            for &p in &line {
+                match side {
+                    Side::Salva => area.draw(
+                        &(EmptyElement::at(p) + Rectangle::new([(-6, -6), (6, 6)], color.filled())),
+                    ),
+                    Side::Dfsph => area.draw(&Circle::new(p, 6, color.filled())),
+                    Side::Wcsph => area.draw(&TriangleMarker::new(p, 7, color.filled())),
+                }
+                .plot()?;
+            }
         }
         plot.draw_series(DashedLineSeries::new(
             target,
@@ -1362,7 +1337,7 @@ mod tests {
     fn worker_spec_round_trips() {
         let spec = WorkerSpec {
             scene: PathBuf::from("scenes/dam_break.ron"),
-            method: Method::Dfsph,
+            method: "dfsph".to_owned(),
             spacing: 0.05,
             dt: 0.002,
             steps: 10,
@@ -1372,7 +1347,7 @@ mod tests {
         };
         let back = WorkerSpec::from_json(&spec.to_json()).unwrap();
         assert_eq!(back.divergence_tolerance, Some(0.001));
-        assert_eq!(back.method, Method::Dfsph);
+        assert_eq!(back.method, "dfsph");
         assert_eq!(back.steps, 10);
         assert_eq!(back.spacing, 0.05);
         assert_eq!(back.scene, spec.scene);

@@ -73,9 +73,10 @@ pub struct Args {
 }
 
 /// A bundled scene of the sweep.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum)]
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, clap::ValueEnum)]
 pub enum CaseName {
     /// Paper case 1: a 1000-particle block falls in a box.
+    #[default]
     Case1,
     /// Paper case 2: two 500-particle blocks collide head on.
     Case2,
@@ -116,9 +117,10 @@ impl CaseName {
 }
 
 /// A configuration of the solver to time.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum)]
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, clap::ValueEnum)]
 pub enum ConfigName {
     /// The seed paper's algorithm: all-pairs neighbour search, one thread.
+    #[default]
     AllPairs,
     /// The uniform grid on one thread.
     #[value(name = "grid-1")]
@@ -128,7 +130,7 @@ pub enum ConfigName {
 }
 
 /// A configuration with its thread count.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
 pub struct Config {
     pub name: ConfigName,
     /// Threads of its rayon pool.
@@ -154,11 +156,8 @@ impl Config {
     }
     /// Human name for charts and tables.
     pub fn label(&self) -> String {
-        let threads = if self.threads == 1 {
-            "1 thread".to_owned()
-        } else {
-            format!("{} threads", self.threads)
-        };
+        let plural = if self.threads == 1 { "" } else { "s" };
+        let threads = format!("{} thread{plural}", self.threads);
         if self.grid() {
             format!("grid, {threads}")
         } else {
@@ -227,7 +226,7 @@ impl Plan {
 }
 
 /// One measured point of a sweep.
-#[derive(Clone, Debug)]
+#[derive(Clone, Debug, Default)]
 pub struct Point {
     pub case: CaseName,
     pub config: Config,
@@ -786,23 +785,9 @@ mod tests {
 
     fn point(particles: u64, fps: f64) -> Point {
         Point {
-            case: CaseName::Case1,
-            config: Config::new(ConfigName::Grid1, 1),
-            neighbor_search: "grid",
-            target: particles,
             particles,
-            spacing: 0.1,
-            support: 0.4,
-            mean_neighbors: 100.0,
             median_step_s: 1.0 / fps,
-            min_step_s: 1.0 / fps,
-            timed_steps: 5,
-            warmup_steps: 1,
-            setup_s: 0.0,
-            stages: [0.0; 4],
-            blow_up: None,
-            restarts: 0,
-            other_cores: None,
+            ..Point::default()
         }
     }
 

@@ -45,12 +45,12 @@ pub fn thread_pool(threads: usize) -> Result<rayon::ThreadPool> {
 pub fn command_line() -> String {
     let mut line = String::from("cargo xtask");
     for a in std::env::args().skip(1) {
-        line.push(' ');
-        if a.is_empty() || a.contains(char::is_whitespace) {
-            line.push_str(&format!("'{a}'"));
+        let quoted = a.is_empty() || a.contains(char::is_whitespace);
+        line += &if quoted {
+            format!(" '{a}'")
         } else {
-            line.push_str(&a);
-        }
+            format!(" {a}")
+        };
     }
     line
 }

@@ -29,11 +29,8 @@ impl Machine {
 
     /// One line: "2 cores, AMD EPYC".
     pub fn describe(&self) -> String {
-        let cores = if self.cores == 1 {
-            "1 core".to_owned()
-        } else {
-            format!("{} cores", self.cores)
-        };
+        let plural = if self.cores == 1 { "" } else { "s" };
+        let cores = format!("{} core{plural}", self.cores);
         match &self.cpu {
             Some(cpu) => format!("{cores}, {cpu}"),
             None => cores,

@@ -9,6 +9,7 @@ use anyhow::Result;
 use plotters::coord::{CoordTranslate, Shift};
 use plotters::prelude::*;
 use plotters::style::FontStyle;
+use std::ops::Range;
 
 // Layout (pixels) and the series colours: the methods in the order of `Method::ALL`, then the
 // peers.
@@ -16,6 +17,8 @@ const PANEL_W: u32 = 620;
 const PANEL_H: u32 = 620;
 const HEADER: u32 = 86;
 const LEGEND: u32 = 110;
+/// The axes' ticks: 1, 2, 5 × 10^k.
+const TICKS: &[f64] = &[1.0, 2.0, 5.0];
 
 const METHOD_COLORS: [RGBColor; 6] = chart::SERIES_COLORS;
 const METHOD_NAMES: [&str; 6] = [
@@ -130,11 +133,6 @@ impl Chart for Panels<'_, ScatterPanel<'_>> {
     }
 }
 
-/// Decade ticks (1, 2, 5 × 10^k) inside a range.
-fn ticks(range: &std::ops::Range<f64>) -> Vec<f64> {
-    decade_points(range, &[1.0, 2.0, 5.0])
-}
-
 /// An axis label: `0.05`, `2`, `20`.
 fn number(v: f64) -> String {
     if v >= 10.0 {
@@ -178,6 +176,11 @@ fn render_panel<DB: DrawingBackend>(area: &DrawingArea<DB, Shift>, p: &ScatterPa
         .unwrap_or([(0.1, 10.0), (0.1, 10.0)]);
     let x_range = (xmin / 1.6)..(xmax * 1.6);
     let y_range = (ymin / 1.6)..(ymax * 1.6);
+    let axis = |r: &Range<f64>| {
+        r.clone()
+            .log_scale()
+            .with_key_points(decade_points(r, TICKS))
+    };
     let mut chart = ChartBuilder::on(area)
         .caption(
             p.measure.title(),
@@ -186,10 +189,7 @@ fn render_panel<DB: DrawingBackend>(area: &DrawingArea<DB, Shift>, p: &ScatterPa
         .margin(14)
         .x_label_area_size(50)
         .y_label_area_size(70)
-        .build_cartesian_2d(
-            x_range.clone().log_scale().with_key_points(ticks(&x_range)),
-            y_range.clone().log_scale().with_key_points(ticks(&y_range)),
-        )
+        .build_cartesian_2d(axis(&x_range), axis(&y_range))
         .plot()?;
     chart
         .configure_mesh()
@@ -295,11 +295,12 @@ fn legend<DB: DrawingBackend>(
 
 #[cfg(test)]
 mod tests {
-    use super::{number, ticks};
+    use super::{TICKS, decade_points, number};
 
     #[test]
     fn ticks_and_labels() {
-        assert_eq!(ticks(&(0.3..30.0)), vec![0.5, 1.0, 2.0, 5.0, 10.0, 20.0]);
+        let ticks = decade_points(&(0.3..30.0), TICKS);
+        assert_eq!(ticks, vec![0.5, 1.0, 2.0, 5.0, 10.0, 20.0]);
         assert_eq!(number(0.05), "0.05");
         assert_eq!(number(2.0), "2");
         assert_eq!(number(20.0), "20");

@@ -988,15 +988,10 @@ fn text_maps(maps: &[MapSpec], cells: &[Cell], edges: &[Edge]) -> String {
 mod tests {
     use super::*;
 
-    /// A minimal cell that held or failed.
-    fn cell(dt: f32, blew: bool) -> Cell {
-        let outcome = if blew {
-            Outcome::BlownUp {
-                step: 1,
-                time: 0.1,
-                kind: "non_finite",
-                cause: String::new(),
-            }
+    /// A minimal cell that held or failed (gained energy).
+    fn cell(dt: f32, failed: bool) -> Cell {
+        let outcome = if failed {
+            Outcome::GainsEnergy { step: 1, time: 0.1 }
         } else {
             Outcome::Stable
         };
@@ -1011,7 +1006,7 @@ mod tests {
     fn brackets_find_the_first_blow_up_and_flag_holes() {
         // Each case: the time steps of the cells and whether they failed.
         let of = |dts: &[(f32, bool)]| {
-            let cells: Vec<Cell> = dts.iter().map(|&(dt, blew)| cell(dt, blew)).collect();
+            let cells: Vec<Cell> = dts.iter().map(|&(dt, failed)| cell(dt, failed)).collect();
             bracket(&cells.iter().collect::<Vec<_>>())
         };
         assert_eq!(
