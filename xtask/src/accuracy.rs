@@ -21,6 +21,7 @@ use crate::pareto_chart::ScatterPanel;
 use crate::stability::ENERGY_GAIN_LIMIT;
 use anyhow::{Context, Result, bail};
 use sph_scenes::LoadedScene;
+use sph_solver::diagnostics::surge_front;
 use sph_solver::{Method, Simulation};
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
@@ -97,9 +98,7 @@ const SPLISHSPLASH_SIMULATED_S: f64 = 0.45;
 /// Which scene a point ran.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum Case {
-    /// The Martin & Moyce dam break.
     DamBreak,
-    /// The resting tank.
     Tank,
 }
 
@@ -334,10 +333,7 @@ fn measure(scene: &LoadedScene, job: Job, data: &[(f64, f64)]) -> Result<Point> 
                 if !step_until(&mut sim, t) {
                     break;
                 }
-                fronts.push(
-                    sph_solver::diagnostics::surge_front(&sim.particles().positions, spacing)
-                        .unwrap_or(0.0),
-                );
+                fronts.push(surge_front(&sim.particles().positions, spacing).unwrap_or(0.0));
             }
             if fronts.len() == data.len() {
                 front_error = Some(column.front_rms(&fronts, data));
@@ -541,10 +537,8 @@ pub fn run(args: Args) -> Result<()> {
         session.wait_quiet(&log);
         let scene = [&dam, &tank][job.case as usize];
         let (point, other_cores) = busy_during(|| pool.install(|| measure(scene, job, &data)));
-        let point = Point {
-            other_cores,
-            ..point?
-        };
+        let mut point = point?;
+        point.other_cores = other_cores;
         eprintln!("[{:>2}/{}] {}", k + 1, jobs.len(), point.progress_line());
         points.push(point);
     }

@@ -823,11 +823,7 @@ pub fn run(args: Args) -> Result<()> {
             cmd.args(&r.salva_args);
             return cmd;
         }
-        let (dt, steps) = if side == Side::Dfsph {
-            r.dfsph
-        } else {
-            r.wcsph
-        };
+        let (dt, steps) = [r.dfsph, r.wcsph][(side == Side::Wcsph) as usize];
         let spec = WorkerSpec {
             scene: scene_path.clone(),
             method: side.method().name().to_owned(),
@@ -1134,8 +1130,8 @@ fn memory_csv() -> Table<'static, MemoryRow> {
 /// The printed table of the medians.
 fn table(rows: &[Row]) -> Table<'_, Row> {
     let ratio = |r: &Row| match r.side() {
-        Side::Dfsph => ratio_of(rows, r.target()).map(|x| format!("{x:.1}x")),
-        _ => None,
+        Side::Dfsph => ratio_of(rows, r.target()).map_or(String::new(), |x| format!("{x:.1}x")),
+        _ => String::new(),
     };
     Table::new()
         .aligned("N", 7, |r: &Row| r.target().to_string())
@@ -1158,7 +1154,7 @@ fn table(rows: &[Row]) -> Table<'_, Row> {
         })
         .aligned("cores", 5, |r| fixed(r.cpu_cores, 2))
         .aligned("busy", 6, |r| opt_fixed(r.other_cores_max, 2))
-        .aligned("ratio", 7, move |r| ratio(r).unwrap_or_default())
+        .aligned("ratio", 7, ratio)
         .aligned("", 0, |r| match r.status.as_str() {
             "ok" => String::new(),
             status => format!(" {status}"),

@@ -139,10 +139,7 @@ pub struct Config {
 
 impl Config {
     fn new(name: ConfigName, all_threads: usize) -> Self {
-        let threads = match name {
-            ConfigName::AllPairs | ConfigName::Grid1 => 1,
-            ConfigName::GridAll => all_threads,
-        };
+        let threads = [1, all_threads][(name == ConfigName::GridAll) as usize];
         Self { name, threads }
     }
     /// Key used in the CSV and JSON (`all_pairs_1t`, `grid_1t`, `grid_2t`).
@@ -236,9 +233,7 @@ pub struct Point {
     pub target: u64,
     /// The count the spacing actually gave.
     pub particles: u64,
-    /// Particle spacing used.
     pub spacing: f32,
-    /// Kernel support radius used.
     pub support: f32,
     /// Mean neighbour count over the timed steps.
     pub mean_neighbors: f64,
@@ -686,9 +681,7 @@ fn summary_json(all: &[Series], session: &Session, plan: &Plan) -> serde_json::V
     use serde_json::{Map, Value, json};
     let mut cases = Map::new();
     for s in all {
-        let entry = cases
-            .entry(s.case.key())
-            .or_insert_with(|| Value::Object(Map::new()));
+        let entry = cases.entry(s.case.key()).or_insert_with(|| json!({}));
         let mut v = RealTimeLimit::of(&s.points, REAL_TIME_FPS).json();
         v["threads"] = json!(s.config.threads);
         v["neighbor_search"] = json!(s.points.first().map(|p| p.neighbor_search));

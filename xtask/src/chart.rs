@@ -31,9 +31,7 @@ pub fn register_fonts() -> Result<()> {
 /// that say what was being drawn (`plot_result!("heat map")`: "drawing the heat map failed: …").
 macro_rules! plot_result {
     ($what:literal) => {
-        /// Turns plotters' errors into anyhow errors.
         trait PlotResult<T> {
-            /// The result, with the error described.
             fn plot(self) -> anyhow::Result<T>;
         }
 
@@ -257,7 +255,6 @@ impl<'a, DB: DrawingBackend> Legend<'a, DB> {
         }
     }
 
-    /// A bold heading.
     pub fn heading(&mut self, title: &str) -> Result<()> {
         let font = (FAMILY, 18).into_font().style(FontStyle::Bold);
         text(self.area, title, (Self::SAMPLE_X, self.y), font)?;
@@ -282,7 +279,6 @@ impl<'a, DB: DrawingBackend> Legend<'a, DB> {
         Ok(())
     }
 
-    /// Empty space.
     pub fn gap(&mut self, pixels: i32) {
         self.y += pixels;
     }

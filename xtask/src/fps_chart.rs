@@ -78,7 +78,6 @@ pub struct FpsChart<'a> {
 }
 
 impl FpsChart<'_> {
-    /// The series drawn.
     fn drawn(&self) -> impl Iterator<Item = &Series> {
         self.series.iter().filter(|s| !s.points.is_empty())
     }

@@ -100,11 +100,9 @@ pub fn load_scene(root: &Path, file: &str) -> Result<LoadedScene> {
 
 /// One experiment as it runs: where it writes, on what, when, and how long it waited.
 pub struct Session {
-    /// The workspace root.
     pub root: PathBuf,
     /// The output folder (created).
     pub out: PathBuf,
-    /// The machine it runs on.
     pub machine: Machine,
     /// The command line, as typed.
     pub command: String,
@@ -309,7 +307,6 @@ struct Column<'a, T> {
 }
 
 impl<'a, T> Table<'a, T> {
-    /// A table without columns.
     pub fn new() -> Self {
         Self {
             columns: Vec::new(),
@@ -573,20 +570,6 @@ mod tests {
     use super::*;
 
     #[test]
-    fn csv_quotes_only_what_needs_it() {
-        assert_eq!(csv_field("plain"), "plain");
-        assert_eq!(csv_field("a,b"), "\"a,b\"");
-        assert_eq!(csv_field("say \"x\""), "\"say \"\"x\"\"\"");
-    }
-
-    #[test]
-    fn medians_of_odd_even_and_empty() {
-        assert_eq!(median(&mut [3.0, 1.0, 2.0]), 2.0);
-        assert_eq!(median(&mut [4.0, 1.0, 3.0, 2.0]), 2.5);
-        assert!(median(&mut []).is_nan());
-    }
-
-    #[test]
     fn tables_write_the_header_and_every_row_in_column_order() {
         let rows = [(1, 0.5), (22, 0.25)];
         let table = Table::<(i32, f64)>::new()
@@ -601,7 +584,13 @@ mod tests {
     }
 
     #[test]
-    fn repeats_dropped_in_order_and_numbers_formatted() {
+    fn csv_quoting_medians_dedup_and_number_formats() {
+        assert_eq!(csv_field("plain"), "plain");
+        assert_eq!(csv_field("a,b"), "\"a,b\"");
+        assert_eq!(csv_field("say \"x\""), "\"say \"\"x\"\"\"");
+        assert_eq!(median(&mut [3.0, 1.0, 2.0]), 2.0);
+        assert_eq!(median(&mut [4.0, 1.0, 3.0, 2.0]), 2.5);
+        assert!(median(&mut []).is_nan());
         assert_eq!(dedup(&[2, 1, 2, 3, 1]), [2, 1, 3]);
         assert_eq!(opt_fixed(Some(1.0 / 3.0), 2), "0.33");
         assert_eq!(opt_fixed(None, 2), "");

@@ -45,7 +45,6 @@ impl Panel<'_> {
     fn height(&self) -> i32 {
         PANEL_TITLE + ROW_HEIGHT * self.spec.rows.len() as i32 + X_LABELS
     }
-    /// Its rows' edges.
     fn edges(&self) -> impl Iterator<Item = &Edge> {
         self.edges.iter().filter(move |e| e.map == self.map)
     }

@@ -2,7 +2,6 @@
 
 use std::time::{Duration, Instant, SystemTime, UNIX_EPOCH};
 
-/// The machine's description.
 #[derive(Clone, Debug)]
 pub struct Machine {
     /// Hardware threads available to this process.
@@ -12,7 +11,6 @@ pub struct Machine {
 }
 
 impl Machine {
-    /// Probes the current machine.
     pub fn probe() -> Self {
         let cores = std::thread::available_parallelism().map_or(1, |n| n.get());
         let cpu = std::fs::read_to_string("/proc/cpuinfo")

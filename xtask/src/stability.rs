@@ -326,9 +326,7 @@ impl Outcome {
 /// One run of the map.
 #[derive(Clone, Debug, Default)]
 pub struct Cell {
-    /// Index of its map.
     pub map: usize,
-    /// Row in its map.
     pub row: usize,
     /// Time step (s).
     pub dt: f32,
@@ -920,20 +918,19 @@ fn summary_json(
             })
         })
         .collect();
-    let count = |name: &str| cells.iter().filter(|c| c.outcome.name() == name).count();
-    session.summary(json!({
+    let mut summary = session.summary(json!({
         "scene": SCENE,
         "duration_s": duration,
         "inaccurate_above_mean_compression": INACCURATE_FACTOR as f64 * 0.001,
         "gains_energy_above": ENERGY_GAIN_LIMIT,
         "wall_seconds": round(wall),
         "runs": cells.len(),
-        "stable": count("stable"),
-        "inaccurate": count("inaccurate"),
-        "gains_energy": count("gains_energy"),
-        "blown_up": count("blown_up"),
         "edges": edges_json,
-    }))
+    }));
+    for name in ["stable", "inaccurate", "gains_energy", "blown_up"] {
+        summary[name] = json!(cells.iter().filter(|c| c.outcome.name() == name).count());
+    }
+    summary
 }
 
 /// The maps as text: one letter per cell and the edges.

@@ -584,9 +584,6 @@ struct ProbeChart<'a> {
     runs: &'a [(String, &'a ProbeSeries)],
 }
 
-/// A run's index (its colour), label and decimated points in one panel.
-type RunPoints<'a> = (usize, &'a String, Vec<(f64, f64)>);
-
 impl Chart for ProbeChart<'_> {
     const WHAT: &'static str = "validation chart";
     fn size(&self) -> (u32, u32) {
@@ -611,7 +608,8 @@ impl Chart for ProbeChart<'_> {
                 .iter()
                 .filter(|p| p.0 <= end)
                 .fold(0.0f64, |m, p| m.max(p.1));
-            let run_points: Vec<RunPoints> = runs
+            // Each run's index (its colour), label and decimated points.
+            let run_points: Vec<_> = runs
                 .iter()
                 .enumerate()
                 .filter_map(|(k, (label, s))| {
