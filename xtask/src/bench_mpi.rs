@@ -66,7 +66,6 @@ fn run_once(mut command: Command, summary: &Path) -> Result<Value> {
     Ok(serde_json::from_str(&text)?)
 }
 
-/// Runs the tool.
 pub fn run(args: Args) -> Result<()> {
     let session = Session::start(args.out.as_deref(), "docs/bench_mpi", args.wait_quiet)?;
     session.warn_if_busy(|line| eprintln!("{line}"));

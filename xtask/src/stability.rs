@@ -566,14 +566,9 @@ fn run_cell(
 fn bracket(cells: &[&Cell]) -> (EdgeKind, Option<f32>, Option<f32>, Option<(f32, f32)>, bool) {
     let mut sorted: Vec<&&Cell> = cells.iter().collect();
     sorted.sort_by(|a, b| a.dt.total_cmp(&b.dt));
+    let (first, last) = (sorted.first().map(|c| c.dt), sorted.last().map(|c| c.dt));
     let Some(first_held) = sorted.iter().position(|c| !c.outcome.failed()) else {
-        return (
-            EdgeKind::BelowLadder,
-            None,
-            sorted.first().map(|c| c.dt),
-            None,
-            false,
-        );
+        return (EdgeKind::BelowLadder, None, first, None, false);
     };
     let lower = (first_held > 0).then(|| (sorted[first_held - 1].dt, sorted[first_held].dt));
     match sorted[first_held..]
@@ -581,13 +576,7 @@ fn bracket(cells: &[&Cell]) -> (EdgeKind, Option<f32>, Option<f32>, Option<(f32,
         .position(|c| c.outcome.failed())
         .map(|k| k + first_held)
     {
-        None => (
-            EdgeKind::AboveLadder,
-            sorted.last().map(|c| c.dt),
-            None,
-            lower,
-            false,
-        ),
+        None => (EdgeKind::AboveLadder, last, None, lower, false),
         Some(i) => (
             EdgeKind::Bracketed,
             Some(sorted[i - 1].dt),
