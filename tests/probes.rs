@@ -36,6 +36,16 @@ struct Readings {
 }
 
 fn rest_in_tank(method: Method, duration: f64, window: f64) -> Readings {
+    rest_in_configured_tank(method, duration, window, |_| {})
+}
+
+/// [`rest_in_tank`] with `configure` applied to the scene's solver configuration.
+fn rest_in_configured_tank(
+    method: Method,
+    duration: f64,
+    window: f64,
+    configure: impl FnOnce(&mut sph::solver::SolverConfig),
+) -> Readings {
     let mut setup = common::scene("validation/hydrostatic_tank")
         .build(&Overrides {
             method: Some(method),
@@ -43,6 +53,7 @@ fn rest_in_tank(method: Method, duration: f64, window: f64) -> Readings {
         })
         .expect("bundled scene is valid");
     setup.config.time_step = hydrostatic::tank_time_step(method, setup.spacing);
+    configure(&mut setup.config);
     let config = setup.config.clone();
     let probes = ProbeSet::new(&config, setup.probes.clone()).expect("the tank's probes");
     let columns = probes.columns();
@@ -172,7 +183,7 @@ fn probes_read_the_particles_they_sample_and_the_floor_carries_the_weight() {
 /// half a spacing). Not met (see docs/validation.md, "Probes"): the mid-depth pressure is 3–7 %
 /// low, and the column stands about a spacing lower, much of it because the bottom layer sinks
 /// into the wall's range (the walls' single `p_i/ρ_i²` term supports it only there; Adami et al.
-/// 2012's extrapolated wall pressure is the fix).
+/// 2012's extrapolated wall pressure is the fix: both are met with it, the test below).
 #[test]
 #[ignore = "issue 14/15 targets, not met yet: run with --ignored to see the table"]
 fn issue_targets_mid_depth_pressure_is_hydrostatic_and_the_surface_is_where_the_mass_puts_it() {
@@ -180,6 +191,52 @@ fn issue_targets_mid_depth_pressure_is_hydrostatic_and_the_surface_is_where_the_
     for method in METHODS {
         let r = rest_in_tank(method, 1.0, 0.3);
         report(method, &r);
+        if (r.probe_mid / r.hydrostatic_mid - 1.0).abs() >= 0.02 {
+            failures.push(format!(
+                "{}: p_mid {:.0} Pa vs {:.0} Pa",
+                method.name(),
+                r.probe_mid,
+                r.hydrostatic_mid
+            ));
+        }
+        if (r.gauge - r.incompressible_height).abs() >= 0.5 * r.spacing as f64 {
+            failures.push(format!(
+                "{}: surface {:.4} m vs {:.4} m",
+                method.name(),
+                r.gauge,
+                r.incompressible_height
+            ));
+        }
+    }
+    assert!(failures.is_empty(), "{failures:#?}");
+}
+
+/// Issue 15's probe targets with Adami et al. 2012's extrapolated wall pressure
+/// (`wall_pressure: Extrapolated`), which keeps the bottom layer on its lattice: after 1 s the
+/// mid-depth probe reads the weight of the water above it within 2 % and the height gauge the
+/// column's height within half a spacing, for every method that applies that wall pressure
+/// (PBF does not). Measured: p_mid / weight above 0.991 / 0.999 / 1.006 and the gauge 4.2 / 3.2 /
+/// 2.0 mm low (WCSPH, PCISPH, DFSPH), where Akinci's default term leaves the column about a
+/// spacing (40 mm) low (the ignored test above). The floor's force probe then reads 0.94-0.95 of
+/// the weight (printed, not asserted): the side walls' extrapolated pressure rises with depth, so
+/// they push the particles within h of them up as well (the vertical force of all walls together
+/// is the weight within 0.2-2 % here, docs/validation.md); that share shrinks with h over the
+/// tank's width.
+#[test]
+fn with_the_extrapolated_wall_pressure_the_probes_read_the_hydrostatic_pressure_and_the_surface() {
+    let mut failures = Vec::new();
+    for method in METHODS {
+        let r = rest_in_configured_tank(method, 1.0, 0.3, |config| {
+            config.wall_pressure = sph::solver::WallPressure::Extrapolated { filter_time: 0.2 };
+        });
+        report(method, &r);
+        eprintln!(
+            "{}: p_mid / weight above {:.4}, gauge - column {:+.4} m, floor force / weight {:.4}",
+            method.name(),
+            r.probe_mid / r.hydrostatic_mid,
+            r.gauge - r.incompressible_height,
+            -r.floor_force[1] / r.weight
+        );
         if (r.probe_mid / r.hydrostatic_mid - 1.0).abs() >= 0.02 {
             failures.push(format!(
                 "{}: p_mid {:.0} Pa vs {:.0} Pa",
