@@ -110,6 +110,32 @@ fn issue_14_targets_floor_force_within_one_percent_and_rest() {
     assert!(failures.is_empty(), "{failures:#?}");
 }
 
+/// Item 1's three targets at the bundled resolution for a tank run 4 s: the slope within 5 %,
+/// the floor force within 1 %, under 2 % of √(gH) for good by 3.7 s; what misses, by how much.
+fn settled_failures(walls: WallModel, m: &Measurement) -> Vec<String> {
+    if let Some(f) = &m.failure {
+        return vec![format!("{walls:?}: {f}")];
+    }
+    let mut failures = Vec::new();
+    if (m.mean_slope() - 1.0).abs() > 0.05 {
+        failures.push(format!("{walls:?}: slope {:.3}", m.mean_slope()));
+    }
+    if (m.mean_floor_force() - 1.0).abs() > 0.01 {
+        failures.push(format!(
+            "{walls:?}: floor force {:.4}",
+            m.mean_floor_force()
+        ));
+    }
+    let rest = m.max_speed as f64 / m.natural_speed;
+    if rest >= 0.02 || m.settled_after.is_none_or(|t| t > 3.7) {
+        failures.push(format!(
+            "{walls:?}: max speed {rest:.4} √(gH), settled after {:?} s",
+            m.settled_after
+        ));
+    }
+    failures
+}
+
 #[test]
 fn wcsph_with_the_extrapolated_wall_pressure_settles_to_rest_and_the_walls_carry_its_weight() {
     // Issue 14's item 1 at the bundled resolution, judged once the tank has settled: 4 s, the
@@ -129,25 +155,7 @@ fn wcsph_with_the_extrapolated_wall_pressure_settles_to_rest_and_the_walls_carry
             m.mean_floor_force(),
             m.settled_after
         );
-        if let Some(f) = &m.failure {
-            failures.push(format!("{walls:?}: {f}"));
-            continue;
-        }
-        if (m.mean_slope() - 1.0).abs() > 0.05 {
-            failures.push(format!("{walls:?}: slope {:.3}", m.mean_slope()));
-        }
-        if (m.mean_floor_force() - 1.0).abs() > 0.01 {
-            failures.push(format!(
-                "{walls:?}: floor force {:.4}",
-                m.mean_floor_force()
-            ));
-        }
-        if rest >= 0.02 || m.settled_after.is_none_or(|t| t > 3.7) {
-            failures.push(format!(
-                "{walls:?}: max speed {rest:.4} √(gH), settled after {:?} s",
-                m.settled_after
-            ));
-        }
+        failures.extend(settled_failures(walls, &m));
     }
     assert!(failures.is_empty(), "{failures:#?}");
 }
@@ -219,25 +227,7 @@ fn pbf_with_sixteen_iterations_settles_to_rest_with_both_wall_models() {
             m.mean_floor_force(),
             m.settled_after
         );
-        if let Some(f) = &m.failure {
-            failures.push(format!("{walls:?}: {f}"));
-            continue;
-        }
-        if (m.mean_slope() - 1.0).abs() > 0.05 {
-            failures.push(format!("{walls:?}: slope {:.3}", m.mean_slope()));
-        }
-        if (m.mean_floor_force() - 1.0).abs() > 0.01 {
-            failures.push(format!(
-                "{walls:?}: floor force {:.4}",
-                m.mean_floor_force()
-            ));
-        }
-        if rest >= 0.02 || m.settled_after.is_none_or(|t| t > 3.7) {
-            failures.push(format!(
-                "{walls:?}: max speed {rest:.4} sqrt(gH), settled after {:?} s",
-                m.settled_after
-            ));
-        }
+        failures.extend(settled_failures(walls, &m));
     }
     assert!(failures.is_empty(), "{failures:#?}");
 }

@@ -178,6 +178,29 @@ fn probes_read_the_particles_they_sample_and_the_floor_carries_the_weight() {
     }
 }
 
+/// Issue 15's targets on the tank: the mid-depth probe within 2 % of the weight of the water
+/// above it, the gauge within half a spacing of the column's height at rest density.
+fn target_failures(method: Method, r: &Readings) -> Vec<String> {
+    let mut failures = Vec::new();
+    if (r.probe_mid / r.hydrostatic_mid - 1.0).abs() >= 0.02 {
+        failures.push(format!(
+            "{}: p_mid {:.0} Pa vs {:.0} Pa",
+            method.name(),
+            r.probe_mid,
+            r.hydrostatic_mid
+        ));
+    }
+    if (r.gauge - r.incompressible_height).abs() >= 0.5 * r.spacing as f64 {
+        failures.push(format!(
+            "{}: surface {:.4} m vs {:.4} m",
+            method.name(),
+            r.gauge,
+            r.incompressible_height
+        ));
+    }
+    failures
+}
+
 /// The physical targets (issues 14 and 15): the mid-depth pressure within 2 % of the weight of the
 /// water above it, and the free surface where the column's mass at rest density puts it (within
 /// half a spacing). Not met (see docs/validation.md, "Probes"): the mid-depth pressure is 3–7 %
@@ -191,22 +214,7 @@ fn issue_targets_mid_depth_pressure_is_hydrostatic_and_the_surface_is_where_the_
     for method in METHODS {
         let r = rest_in_tank(method, 1.0, 0.3);
         report(method, &r);
-        if (r.probe_mid / r.hydrostatic_mid - 1.0).abs() >= 0.02 {
-            failures.push(format!(
-                "{}: p_mid {:.0} Pa vs {:.0} Pa",
-                method.name(),
-                r.probe_mid,
-                r.hydrostatic_mid
-            ));
-        }
-        if (r.gauge - r.incompressible_height).abs() >= 0.5 * r.spacing as f64 {
-            failures.push(format!(
-                "{}: surface {:.4} m vs {:.4} m",
-                method.name(),
-                r.gauge,
-                r.incompressible_height
-            ));
-        }
+        failures.extend(target_failures(method, &r));
     }
     assert!(failures.is_empty(), "{failures:#?}");
 }
@@ -237,22 +245,7 @@ fn with_the_extrapolated_wall_pressure_the_probes_read_the_hydrostatic_pressure_
             r.gauge - r.incompressible_height,
             -r.floor_force[1] / r.weight
         );
-        if (r.probe_mid / r.hydrostatic_mid - 1.0).abs() >= 0.02 {
-            failures.push(format!(
-                "{}: p_mid {:.0} Pa vs {:.0} Pa",
-                method.name(),
-                r.probe_mid,
-                r.hydrostatic_mid
-            ));
-        }
-        if (r.gauge - r.incompressible_height).abs() >= 0.5 * r.spacing as f64 {
-            failures.push(format!(
-                "{}: surface {:.4} m vs {:.4} m",
-                method.name(),
-                r.gauge,
-                r.incompressible_height
-            ));
-        }
+        failures.extend(target_failures(method, &r));
     }
     assert!(failures.is_empty(), "{failures:#?}");
 }
