@@ -447,6 +447,12 @@ fn check(scene: &str, spacing: Option<f32>) -> Result<()> {
             "note             the Müller kernel pair (poly6 density, spiky gradient) is not energy-consistent; `family: Cubic` is"
         );
     }
+    if config.method == sph_solver::Method::Pbf {
+        println!(
+            "note             PBF runs a fixed {} constraint iterations a step (`pbf_iterations`); `tolerance` is not used, and a resting tank needs about 16 to come to rest (docs/validation.md)",
+            config.solver.pbf_iterations
+        );
+    }
     if let sph_solver::WallPressure::Extrapolated { filter_time } = config.wall_pressure {
         if config.wall_model == sph_solver::WallModel::Projection && !has_obstacles(&config) {
             println!(

@@ -112,6 +112,26 @@ fn check_and_scenes_describe_what_will_run() {
 }
 
 #[test]
+fn check_says_what_pbf_does_not_use() {
+    let dir = tempfile::tempdir().unwrap();
+    let source = std::fs::read_to_string(
+        Path::new(env!("CARGO_MANIFEST_DIR")).join("../../scenes/validation/hydrostatic_tank.ron"),
+    )
+    .unwrap();
+    let scene = dir.path().join("pbf_tank.ron");
+    let pbf = source.replace("method: Wcsph", "method: Pbf");
+    assert_ne!(pbf, source, "the tank names its method");
+    std::fs::write(&scene, pbf).unwrap();
+    let o = sph(&["check", scene.to_str().unwrap()]);
+    assert!(o.status.success(), "{}", text(&o.stderr));
+    let s = text(&o.stdout);
+    assert!(
+        s.contains("fixed 4 constraint iterations") && s.contains("`tolerance` is not used"),
+        "{s}"
+    );
+}
+
+#[test]
 fn invalid_scene_exits_non_zero_naming_field_and_position() {
     let dir = tempfile::tempdir().unwrap();
     let source = std::fs::read_to_string(
