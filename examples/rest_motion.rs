@@ -3,7 +3,7 @@
 //! is), then the velocity autocorrelation over the last 0.3 s at lags of 1–50 steps: near 1 a
 //! slow motion that viscosity must damp, near 0 at two steps the solver's step-to-step noise.
 //! Usage: `cargo run --release --example rest_motion -- METHOD DT DURATION`, with the optional
-//! environment settings `EVERY` (s), `XSPH` (PBF's c) and `ITERATIONS` (PBF's count).
+//! environment settings `EVERY` (s), `XSPH` (PBF's c) and `PBF_ITERATIONS` (PBF's count).
 use glam::Vec3;
 use sph::solver::{Method, Simulation};
 
@@ -24,8 +24,8 @@ fn main() {
     if let Ok(v) = std::env::var("XSPH") {
         setup.config.solver.xsph_viscosity = parse(Some(&v), "XSPH, a coefficient");
     }
-    if let Ok(v) = std::env::var("ITERATIONS") {
-        setup.config.solver.pbf_iterations = parse(Some(&v), "ITERATIONS, a count");
+    if let Ok(v) = std::env::var("PBF_ITERATIONS") {
+        setup.config.solver.pbf_iterations = parse(Some(&v), "PBF_ITERATIONS, a count");
     }
     let mut sim = Simulation::new(setup.config, setup.positions, setup.velocities)
         .unwrap_or_else(|e| panic!("{e}"));

@@ -88,7 +88,9 @@ fn every_methods_pressure_is_hydrostatic_in_the_interior() {
 #[ignore = "issue 14 targets not met yet: floor force within 1 %, rest under 2 % of √(gH), DFSPH's slope within 5 %; see docs/validation.md"]
 fn issue_14_targets_floor_force_within_one_percent_and_rest() {
     // Judged once settled: 4 s, the last 0.3 s. Met so far by WCSPH with the extrapolated wall
-    // pressure (the test above) and, with the default Akinci term, by PCISPH on density maps.
+    // pressure (the test above), with the default Akinci term by PCISPH on density maps, by
+    // DFSPH at 0.01 % on density maps and by PBF with 16 iterations (the tests below); not at
+    // the default settings this test runs.
     let mut failures = Vec::new();
     for (method, walls, m) in all_runs(4.0) {
         let name = format!("{method:?} {walls:?}");

@@ -5,8 +5,9 @@
 //! - stability: no blow-up in 2 s (the solver's own detector: non-finite values, speed over the
 //!   limit, escapes);
 //! - rest: at the end the fastest particle is slower than 0.1 √(g H) = 0.24 m/s (0.15 √(g H) for
-//!   PBF, whose surface particles jitter without a cohesion model) — a column that sloshes or
-//!   leaks energy fails this by an order of magnitude;
+//!   PBF, whose 4 fixed iterations a step leave the bulk jittering: 4.6–6.1 % of √(g H) once
+//!   settled, docs/validation.md) — a column that sloshes or leaks energy fails this by an order
+//!   of magnitude;
 //! - density: the mean compression over the run stays below the method's tolerance (PCISPH,
 //!   DFSPH: 0.1 %), below 0.5 % for PBF (4 iterations) and below 1 % for WCSPH (c ≈ 10 × the
 //!   free-fall speed gives ~1 % by the usual Mach² estimate);
@@ -211,7 +212,7 @@ fn every_viscosity_model_runs_in_every_method_and_removes_energy() {
         ViscosityModel::Laminar,
         ViscosityModel::Artificial { alpha: 0.05 },
     ] {
-        for method in [Method::Wcsph, Method::Pcisph, Method::Dfsph] {
+        for method in [Method::Wcsph, Method::Pcisph, Method::Dfsph, Method::Pbf] {
             let mut setup = setup_with("validation/hydrostatic_tank", method);
             setup.config.viscosity_model = model;
             setup.config.viscosity = 1.0e-3;

@@ -228,7 +228,7 @@ fn issue_targets_mid_depth_pressure_is_hydrostatic_and_the_surface_is_where_the_
 /// spacing (40 mm) low (the ignored test above). The floor's force probe then reads 0.94-0.95 of
 /// the weight (printed, not asserted): the side walls' extrapolated pressure rises with depth, so
 /// they push the particles within h of them up as well (the vertical force of all walls together
-/// is the weight within 0.2-2 % here, docs/validation.md); that share shrinks with h over the
+/// is the weight within 0.2-2.1 % here, docs/validation.md); that share shrinks with h over the
 /// tank's width.
 #[test]
 fn with_the_extrapolated_wall_pressure_the_probes_read_the_hydrostatic_pressure_and_the_surface() {

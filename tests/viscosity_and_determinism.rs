@@ -189,3 +189,94 @@ fn the_laminar_term_is_nu_times_the_laplacian_and_the_artificial_one_dissipates(
         );
     }
 }
+
+#[test]
+fn pbf_applies_the_scenes_viscosity_at_full_strength() {
+    use sph::solver::{KernelFamily, Method, Simulation, SolverConfig, ViscosityModel, rest_mass};
+    // A slow shear wave v_x = U cos(2π y / L) on an unbounded lattice at rest density, no
+    // gravity, no XSPH: PBF's projection then has nothing to correct, and one step must change
+    // the velocities by the scene's viscosity alone, as the other methods apply it: Müller's
+    // Laplacian as `non_pressure_accelerations` computes it, Morris's laminar term as ν ∇²v.
+    // PBF's velocity is (x_new − x_old)/Δt: the lattice is centred on the origin and the step is
+    // 2 ms so that the rounding of the positions stays under 1 % of the viscous change.
+    // Measured: within 1.2 % (Müller) and 1.7 % (laminar) over the 288 interior particles.
+    let s = 0.02f32;
+    let n = 24;
+    let (length, nu, speed, dt) = (n as f32 * s, 0.1f32, 0.01f32, 2.0e-3f32);
+    let k = 2.0 * std::f32::consts::PI / length;
+    let mut positions = Vec::new();
+    for i in 0..n {
+        for j in 0..n {
+            for l in 0..n {
+                positions
+                    .push((Vec3::new(i as f32, j as f32, l as f32) + 0.5 - (n / 2) as f32) * s);
+            }
+        }
+    }
+    let velocities: Vec<Vec3> = positions
+        .iter()
+        .map(|p| Vec3::new(speed * (k * p.y).cos(), 0.0, 0.0))
+        .collect();
+    let h = 2.0 * s;
+    let mass = rest_mass(KernelFamily::CubicSpline, 1000.0, s, h);
+    let interior = |x: &Vec3| [x.x, x.z].iter().all(|c| c.abs() < 3.0 * s) && x.y.abs() < 4.0 * s;
+
+    // Müller's Laplacian from the shared pass, on the start state.
+    let mut lists = NeighborLists::new();
+    UniformGrid::new().search(&positions, h, &mut lists);
+    let kernel = sph::kernels::CubicSpline::new(h);
+    let mut densities = vec![0.0; positions.len()];
+    compute_densities(&positions, &lists, &kernel, mass, None, &mut densities);
+    let mut expected = vec![Vec3::ZERO; positions.len()];
+    sph::solver::passes::non_pressure_accelerations(
+        &velocities,
+        &densities,
+        &lists,
+        &MuellerKernels::new(h).viscosity,
+        mass,
+        nu * 1000.0,
+        Vec3::ZERO,
+        &mut expected,
+    );
+
+    for model in [ViscosityModel::MuellerLaplacian, ViscosityModel::Laminar] {
+        let mut config = SolverConfig {
+            method: Method::Pbf,
+            kernel: KernelFamily::CubicSpline,
+            support_radius: h,
+            particle_mass: mass,
+            rest_density: 1000.0,
+            viscosity: nu * 1000.0,
+            viscosity_model: model,
+            gravity: Vec3::ZERO,
+            time_step: dt,
+            ..SolverConfig::paper()
+        };
+        config.solver.xsph_viscosity = 0.0;
+        let mut sim = Simulation::new(config, positions.clone(), velocities.clone())
+            .expect("a valid lattice");
+        sim.step().expect("one step");
+        let p = sim.particles();
+        let mut worst = 0.0f32;
+        let mut checked = 0;
+        for i in 0..p.len() {
+            let start = p.ids[i] as usize;
+            let (x, v0) = (positions[start], velocities[start]);
+            if !interior(&x) || v0.x.abs() < 0.5 * speed {
+                continue;
+            }
+            let change = (p.velocities[i].x - v0.x) / dt;
+            let target = match model {
+                ViscosityModel::MuellerLaplacian => expected[start].x,
+                _ => -nu * k * k * v0.x,
+            };
+            worst = worst.max((change / target - 1.0).abs());
+            checked += 1;
+        }
+        eprintln!(
+            "PBF {model:?}: worst relative error of the step's Δv/Δt = {worst:.4} over {checked} particles"
+        );
+        assert!(checked > 50, "{checked} interior particles");
+        assert!(worst < 0.05, "PBF {model:?}: Δv/Δt off by {worst}");
+    }
+}

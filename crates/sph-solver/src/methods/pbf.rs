@@ -11,7 +11,9 @@
 //! pressure `s_corr = −k (W(r)/W(0.2h))⁴` (eq. 13, off by default: a fixed displacement per
 //! step, it adds energy as 1/Δt², see [`crate::PressureSolverSettings::pbf_artificial_pressure`]),
 //! the walls clamping positions → velocities from the position change → the scene's viscosity
-//! (any [`crate::ViscosityModel`], explicit on those velocities) and XSPH (eq. 17).
+//! (any [`crate::ViscosityModel`], explicit on those velocities; the artificial model takes its
+//! speed of sound from the scene's equation of state, which PBF otherwise ignores) and XSPH
+//! (eq. 17).
 //!
 //! Macklin & Müller apply XSPH alone; we add the scene's viscosity so that PBF dissipates what
 //! the other methods do: without it a resting tank's start-up motion never died (0.02 m/s rms
@@ -92,7 +94,7 @@ impl Pbf {
             None => p,
         };
 
-        // Predict (eqs. 1–2 of Alg. 1); viscosity comes from XSPH at the end.
+        // Predict (eqs. 1–2 of Alg. 1); the viscosity and XSPH act at the end.
         self.start_positions.clear();
         self.start_positions.extend_from_slice(&particles.positions);
         let gravity = config.gravity;
@@ -215,11 +217,11 @@ impl Pbf {
             &mut particles.densities,
         );
         let error = crate::domain::mean_compression(&mut domain, &particles.densities, owned, rest);
-        // XSPH reads neighbours' densities (ghosts' velocities below are already right: their
+        // The viscosity and XSPH read neighbours' densities (ghosts' velocities below are already right: their
         // positions were refreshed, and their start positions are their owners').
         refresh(&mut domain, Field::Scalars(&mut particles.densities));
 
-        // Velocities from positions (Alg. 1, line 21), then XSPH viscosity (eq. 17).
+        // Velocities from positions (Alg. 1, line 21), then the viscosity and XSPH (eq. 17).
         let inv_dt = 1.0 / dt;
         particles
             .velocities
@@ -237,8 +239,8 @@ impl Pbf {
         if c > 0.0 || mueller_mu > 0.0 || other_model {
             self.xsph.resize(n, Vec3::ZERO);
             self.viscous.clear();
-            self.viscous.resize(n, Vec3::ZERO);
             if other_model {
+                self.viscous.resize(n, Vec3::ZERO);
                 passes::add_viscosity(
                     config,
                     &particles.positions,
@@ -274,7 +276,9 @@ impl Pbf {
                         }
                     }
                     let friction = friction * (mueller_mu / densities[i]);
-                    *out = v_i + smoothing * c + (friction + viscous[i]) * dt;
+                    // `viscous` is empty unless a model other than Müller's is on.
+                    let other = viscous.get(i).copied().unwrap_or(Vec3::ZERO);
+                    *out = v_i + smoothing * c + (friction + other) * dt;
                 });
             particles.velocities.copy_from_slice(&self.xsph);
         }
