@@ -5,7 +5,9 @@
 //! (defaults `0.02,0.01,0.005` = a/10, a/20, a/40, i.e. 1k, 8k and 64k particles; models
 //! `laplacian,laminar,artificial:0.02,artificial:0.1`; `wcsph`). `laplacian` keeps the scene's
 //! ν = 1e-4 m²/s, `laminar` uses water's 1e-6 m²/s, `artificial:α` Monaghan's α. One markdown
-//! row per run.
+//! row per run. `FRICTION=f` sets the walls' contact friction (the fraction of tangential speed
+//! a particle touching a wall loses per step; the scene has 0), to test how much bed friction
+//! could slow the front.
 
 #[path = "../tests/common/martin_moyce.rs"]
 mod martin_moyce;
@@ -30,6 +32,10 @@ fn main() {
         .collect();
     let method = args.get(2).map_or(Method::Wcsph, |m| {
         Method::from_name(m).expect("wcsph|pcisph|dfsph|pbf")
+    });
+    let friction: Option<f32> = std::env::var("FRICTION").ok().map(|f| {
+        f.parse()
+            .unwrap_or_else(|_| panic!("FRICTION is a fraction in [0, 1], got {f:?}"))
     });
     let times: Vec<String> = martin_moyce::tabulated()
         .iter()
@@ -57,6 +63,11 @@ fn main() {
                 }
             };
             config.viscosity_model = viscosity_model;
+            if let Some(friction) = friction {
+                if let Some(container) = config.container.as_mut() {
+                    container.friction = friction;
+                }
+            }
             config.viscosity = mu;
             let nu = viscosity_model
                 .equivalent_kinematic_viscosity(config.support_radius, sound)
