@@ -63,10 +63,8 @@ fn main() {
                 }
             };
             config.viscosity_model = viscosity_model;
-            if let Some(friction) = friction {
-                if let Some(container) = config.container.as_mut() {
-                    container.friction = friction;
-                }
+            if let (Some(friction), Some(container)) = (friction, config.container.as_mut()) {
+                container.friction = friction;
             }
             config.viscosity = mu;
             let nu = viscosity_model

@@ -188,23 +188,9 @@ fn dfsph_at_a_tenth_of_the_tolerance_with_the_extrapolated_wall_pressure_settles
         m.settled_after,
         m.iterations
     );
-    assert!(m.failure.is_none(), "{:?}", m.failure);
-    assert!(
-        (m.mean_slope() - 1.0).abs() <= 0.05,
-        "slope {:.3}",
-        m.mean_slope()
-    );
+    let failures = settled_failures(WallModel::DensityMap, &m);
+    assert!(failures.is_empty(), "{failures:#?}");
     assert!(lo > 0.9 && hi < 1.15, "frames {lo:.3}–{hi:.3}");
-    assert!(
-        (m.mean_floor_force() - 1.0).abs() <= 0.01,
-        "floor force {:.4}",
-        m.mean_floor_force()
-    );
-    assert!(
-        rest < 0.02 && m.settled_after.is_some_and(|t| t <= 3.7),
-        "max speed {rest:.4} √(gH), settled after {:?} s",
-        m.settled_after
-    );
 }
 
 #[test]
