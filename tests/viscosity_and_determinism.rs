@@ -128,6 +128,20 @@ fn viscosity_accelerations(
     accelerations
 }
 
+/// `n³` cell-centred lattice points of spacing `s`, the first cell's corner `shift` cells from the
+/// origin on every axis (a whole number keeps the points exact multiples of s/2).
+fn cubic_lattice(n: usize, s: f32, shift: f32) -> Vec<Vec3> {
+    let mut positions = Vec::with_capacity(n * n * n);
+    for i in 0..n {
+        for j in 0..n {
+            for l in 0..n {
+                positions.push((Vec3::new(i as f32, j as f32, l as f32) + 0.5 + shift) * s);
+            }
+        }
+    }
+    positions
+}
+
 #[test]
 fn the_laminar_term_is_nu_times_the_laplacian_and_the_artificial_one_dissipates() {
     use sph::solver::ViscosityModel;
@@ -137,14 +151,7 @@ fn the_laminar_term_is_nu_times_the_laplacian_and_the_artificial_one_dissipates(
     let n = 24;
     let (length, nu) = (n as f32 * s, 1.0e-6f32);
     let k = 2.0 * std::f32::consts::PI / length;
-    let mut positions = Vec::new();
-    for i in 0..n {
-        for j in 0..n {
-            for l in 0..n {
-                positions.push((Vec3::new(i as f32, j as f32, l as f32) + 0.5) * s);
-            }
-        }
-    }
+    let positions = cubic_lattice(n, s, 0.0);
     let velocities: Vec<Vec3> = positions
         .iter()
         .map(|p| Vec3::new((k * p.y).sin(), 0.0, 0.0))
@@ -204,15 +211,7 @@ fn pbf_applies_the_scenes_viscosity_at_full_strength() {
     let n = 24;
     let (length, nu, speed, dt) = (n as f32 * s, 0.1f32, 0.01f32, 2.0e-3f32);
     let k = 2.0 * std::f32::consts::PI / length;
-    let mut positions = Vec::new();
-    for i in 0..n {
-        for j in 0..n {
-            for l in 0..n {
-                positions
-                    .push((Vec3::new(i as f32, j as f32, l as f32) + 0.5 - (n / 2) as f32) * s);
-            }
-        }
-    }
+    let positions = cubic_lattice(n, s, -((n / 2) as f32));
     let velocities: Vec<Vec3> = positions
         .iter()
         .map(|p| Vec3::new(speed * (k * p.y).cos(), 0.0, 0.0))

@@ -426,8 +426,9 @@ pub fn non_pressure_accelerations(
 /// (which the force passes fuse into their own loops): Morris et al. 1997's laminar term or
 /// Monaghan 1992's artificial viscosity (see [`crate::ViscosityModel`]), with `gradient_kernel`
 /// for `∇W_ij` and the pair distances from `positions` (so PBF can call it after its
-/// projection has moved the particles off the positions the lists were built from). Every pair term is antisymmetric in `i, j` and
-/// removes relative velocity along the pair, so momentum is conserved and energy only lost.
+/// projection has moved the particles off the positions the lists were built from). Every pair
+/// term is antisymmetric in `i, j` and removes relative velocity along the pair, so momentum is
+/// conserved and energy only lost.
 /// The scene's μ, particle mass and (for the artificial term) the equation of state's speed of
 /// sound come from `config`.
 pub fn add_viscosity<G: Kernel>(

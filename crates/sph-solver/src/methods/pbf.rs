@@ -217,8 +217,9 @@ impl Pbf {
             &mut particles.densities,
         );
         let error = crate::domain::mean_compression(&mut domain, &particles.densities, owned, rest);
-        // The viscosity and XSPH read neighbours' densities (ghosts' velocities below are already right: their
-        // positions were refreshed, and their start positions are their owners').
+        // The viscosity and XSPH read neighbours' densities (ghosts' velocities below are
+        // already right: their positions were refreshed, and their start positions are their
+        // owners').
         refresh(&mut domain, Field::Scalars(&mut particles.densities));
 
         // Velocities from positions (Alg. 1, line 21), then the viscosity and XSPH (eq. 17).
