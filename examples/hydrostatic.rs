@@ -8,8 +8,11 @@
 //! the iterative solvers' density tolerance, `PBF_ITERATIONS=16` PBF's constraint iterations,
 //! `DT=0.004` the step in s (default: the method's tank step, scaled with the spacing).
 
+mod common;
 #[path = "../tests/common/hydrostatic.rs"]
 mod hydrostatic;
+
+use common::from_env;
 
 use sph::solver::{Method, WallModel, WallPressure};
 
@@ -102,14 +105,4 @@ fn main() {
             );
         }
     }
-}
-
-/// The variable `name` parsed, `None` when unset; panics naming `what` it should be otherwise.
-fn from_env<T: std::str::FromStr>(name: &str, what: &str) -> Option<T> {
-    let value = std::env::var(name).ok()?;
-    Some(
-        value
-            .parse()
-            .unwrap_or_else(|_| panic!("{name} is {what}, got {value:?}")),
-    )
 }

@@ -9,6 +9,7 @@
 //! a particle touching a wall loses per step; the scene has 0), to test how much bed friction
 //! could slow the front.
 
+mod common;
 #[path = "../tests/common/martin_moyce.rs"]
 mod martin_moyce;
 
@@ -33,10 +34,7 @@ fn main() {
     let method = args.get(2).map_or(Method::Wcsph, |m| {
         Method::from_name(m).expect("wcsph|pcisph|dfsph|pbf")
     });
-    let friction: Option<f32> = std::env::var("FRICTION").ok().map(|f| {
-        f.parse()
-            .unwrap_or_else(|_| panic!("FRICTION is a fraction in [0, 1], got {f:?}"))
-    });
+    let friction: Option<f32> = common::from_env("FRICTION", "a fraction in [0, 1]");
     let times: Vec<String> = martin_moyce::tabulated()
         .iter()
         .map(|(t, _)| format!("Z(T={t:.2})"))

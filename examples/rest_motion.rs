@@ -4,6 +4,9 @@
 //! slow motion that viscosity must damp, near 0 at two steps the solver's step-to-step noise.
 //! Usage: `cargo run --release --example rest_motion -- METHOD DT DURATION`, with the optional
 //! environment settings `EVERY` (s), `XSPH` (PBF's c) and `PBF_ITERATIONS` (PBF's count).
+mod common;
+
+use common::from_env;
 use glam::Vec3;
 use sph::solver::{Method, Simulation};
 
@@ -15,17 +18,17 @@ fn main() {
         .expect("METHOD: wcsph, pcisph, dfsph or pbf");
     let dt: f32 = parse(args.get(2), "DT, a step in s");
     let duration: f32 = parse(args.get(3), "DURATION, in s");
-    let every: f32 = std::env::var("EVERY").map_or(0.25, |v| parse(Some(&v), "EVERY, in s"));
+    let every: f32 = from_env("EVERY", "a reporting interval in s").unwrap_or(0.25);
     let mut setup = sph::scenes::load("scenes/validation/hydrostatic_tank.ron")
         .and_then(|s| s.build(&Default::default()))
         .unwrap_or_else(|e| panic!("{e}"));
     setup.config.method = method;
     setup.config.time_step = dt;
-    if let Ok(v) = std::env::var("XSPH") {
-        setup.config.solver.xsph_viscosity = parse(Some(&v), "XSPH, a coefficient");
+    if let Some(c) = from_env("XSPH", "a coefficient") {
+        setup.config.solver.xsph_viscosity = c;
     }
-    if let Ok(v) = std::env::var("PBF_ITERATIONS") {
-        setup.config.solver.pbf_iterations = parse(Some(&v), "PBF_ITERATIONS, a count");
+    if let Some(count) = from_env("PBF_ITERATIONS", "a count") {
+        setup.config.solver.pbf_iterations = count;
     }
     let mut sim = Simulation::new(setup.config, setup.positions, setup.velocities)
         .unwrap_or_else(|e| panic!("{e}"));

@@ -1,5 +1,6 @@
 //! What the scene-running examples share: a scene named on the command line, built with the
-//! overrides from the environment.
+//! overrides from the environment, and settings read from the environment.
+#![allow(dead_code)] // each example reads its own subset
 
 /// Builds `name` (a bundled scene such as `dam_break`, or a `.ron` path) with the overrides
 /// `SPACING` and `METHOD` from the environment; prints the scene error and exits 1 if it fails.
@@ -22,4 +23,14 @@ pub fn setup_from_env(name: &str) -> sph::scenes::Setup {
             std::process::exit(1);
         }
     }
+}
+
+/// The variable `name` parsed, `None` when unset; panics naming `what` it should be otherwise.
+pub fn from_env<T: std::str::FromStr>(name: &str, what: &str) -> Option<T> {
+    let value = std::env::var(name).ok()?;
+    Some(
+        value
+            .parse()
+            .unwrap_or_else(|_| panic!("{name} is {what}, got {value:?}")),
+    )
 }
