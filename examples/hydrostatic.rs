@@ -6,7 +6,9 @@
 //! `DensityMap,Particles`, the scene's wall pressure; `Akinci` or `Extrapolated[:FILTER_S]`);
 //! one markdown row per run. `PCISPH_WARM_START=0.5` sets PCISPH's warm start, `TOLERANCE=0.0001`
 //! the iterative solvers' density tolerance, `PBF_ITERATIONS=16` PBF's constraint iterations,
-//! `DT=0.004` the step in s (default: the method's tank step, scaled with the spacing).
+//! `DT=0.004` the step in s (default: the method's tank step, scaled with the spacing); for
+//! DFSPH `DIVERGENCE_TOLERANCE=0.001`, `WARM_START=false`, `WARM_START_BOUND=4`, and
+//! `MIN_ITERATIONS=3` for the density solves of PCISPH and DFSPH.
 
 mod common;
 #[path = "../tests/common/hydrostatic.rs"]
@@ -57,6 +59,13 @@ fn main() {
     let tolerance: Option<f32> = from_env("TOLERANCE", "a relative compression, e.g. 0.0001");
     let pbf_iterations: Option<u32> = from_env("PBF_ITERATIONS", "a count, e.g. 16");
     let dt: Option<f32> = from_env("DT", "a step in s, e.g. 0.004");
+    let divergence_tolerance: Option<f32> = from_env(
+        "DIVERGENCE_TOLERANCE",
+        "a relative change per step, e.g. 0.001",
+    );
+    let warm_start: Option<bool> = from_env("WARM_START", "true or false");
+    let min_iterations: Option<u32> = from_env("MIN_ITERATIONS", "a count, e.g. 2");
+    let warm_start_bound: Option<f32> = from_env("WARM_START_BOUND", "a count, e.g. 4");
     println!(
         "| spacing | particles | method | walls | dt (ms) | slope / ρ0g mean [min–max] | floor force / weight | max speed / √(gH) | settled after (s) | compression | iterations/step | lowest / s | status |"
     );
@@ -80,6 +89,18 @@ fn main() {
                     }
                     if let Some(dt) = dt {
                         config.time_step = dt;
+                    }
+                    if let Some(tolerance) = divergence_tolerance {
+                        config.solver.divergence_tolerance = tolerance;
+                    }
+                    if let Some(on) = warm_start {
+                        config.solver.warm_start = on;
+                    }
+                    if let Some(count) = min_iterations {
+                        config.solver.min_iterations = count;
+                    }
+                    if warm_start_bound.is_some() {
+                        config.solver.warm_start_bound = warm_start_bound;
                     }
                     if let Some(count) = pbf_iterations {
                         config.solver.pbf_iterations = count;

@@ -9,7 +9,13 @@
 //! predicted density `ρ*_i = ρ_i + Δt Σ_j m (v_i − v_j)·∇W_ij`, only compression counted) →
 //! positions from the corrected velocities. Both solves update velocities by
 //! `v_i −= Δt Σ_j m (κ_i/ρ_i + κ_j/ρ_j) ∇W_ij` (eq. 9). Kernel: the cubic spline for density and
-//! gradient.
+//! gradient. Each iteration predicts, checks the mean error, and applies the increment it
+//! computed whether or not the check passed (2017, Alg. 2 and 3, as SPlisHSPlasH): the
+//! divergence solve corrects at least once a step, the density solve `min_iterations` times.
+//! Until 2026-12-21 the loop stopped before applying the increment of the passing check; at
+//! rest the divergence solve then never acted (its 1 % per step is never reached) and the
+//! resting tank moved at 0.15 √(gH), its pressure pulsing ±40 % from frame to frame
+//! (docs/validation.md, "DFSPH's solve loop").
 //!
 //! Warm start (§4, in SPlisHSPlasH's form): each solve begins by applying half the stiffness
 //! it summed last step, but only where the prediction *before* the warm start is compressed
@@ -161,7 +167,8 @@ struct Solve {
 }
 
 impl Dfsph {
-    /// Iterates one of the two solves on `velocities`; returns (iterations, final mean error).
+    /// Iterates one of the two solves on `velocities`; returns (iterations, the mean error of
+    /// the last check, made before that iteration's increment was applied: an upper bound).
     /// Distributed, ghosts' κ are refreshed before every velocity update and ghosts'
     /// velocities after it, and the error is the mean over the owned particles of every process.
     #[allow(clippy::too_many_arguments)]
@@ -231,9 +238,12 @@ impl Dfsph {
             let source = &self.source;
             let (sum, count) = crate::domain::owned_sum(domain, owned, |i| source[i] as f64);
             error = (sum / (count * rest as f64)) as f32 * if solve.divergence { dt } else { 1.0 };
-            if iterations >= solve.min_iterations && error < solve.tolerance {
-                break;
-            }
+            // The increment just computed is applied even when this check passes (Bender &
+            // Koschier 2017, Alg. 2 and 3; SPlisHSPlasH): a solve whose first check passes
+            // still corrects once. Stopping before it (as this loop did until 2026-12-21)
+            // left the divergence solve idle at rest, where its 1 % per step is never
+            // reached, and the resting tank moving at 0.15 √(gH) instead of 0.03.
+            let converged = iterations >= solve.min_iterations && error < solve.tolerance;
             let sums = if solve.divergence {
                 &mut self.kappa_sum_divergence
             } else {
@@ -245,6 +255,9 @@ impl Dfsph {
             refresh(domain, Field::Scalars(&mut self.kappa));
             fluid.apply_kappa(&self.kappa, &mut self.kappa_over_density, dt, velocities);
             refresh(domain, Field::Vectors(velocities));
+            if converged {
+                break;
+            }
         }
         (iterations, error)
     }
