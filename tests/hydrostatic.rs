@@ -105,9 +105,9 @@ fn issue_14_targets_floor_force_within_one_percent_and_rest() {
     assert!(failures.is_empty(), "{failures:#?}");
 }
 
-/// Item 1's three targets at the bundled resolution for a tank run 4 s: the slope within 5 %,
-/// the floor force within 1 %, under 2 % of √(gH) for good by 3.7 s; what misses, by how much.
-fn settled_failures(walls: WallModel, m: &Measurement) -> Vec<String> {
+/// Item 1's first two targets at the bundled resolution: the slope within 5 %, the floor force
+/// within 1 % (and no failure); what misses, by how much.
+fn slope_and_floor_failures(walls: WallModel, m: &Measurement) -> Vec<String> {
     if let Some(f) = &m.failure {
         return vec![format!("{walls:?}: {f}")];
     }
@@ -120,6 +120,16 @@ fn settled_failures(walls: WallModel, m: &Measurement) -> Vec<String> {
             "{walls:?}: floor force {:.4}",
             m.mean_floor_force()
         ));
+    }
+    failures
+}
+
+/// Item 1's three targets at the bundled resolution for a tank run 4 s: the slope within 5 %,
+/// the floor force within 1 %, under 2 % of √(gH) for good by 3.7 s; what misses, by how much.
+fn settled_failures(walls: WallModel, m: &Measurement) -> Vec<String> {
+    let mut failures = slope_and_floor_failures(walls, m);
+    if m.failure.is_some() {
+        return failures;
     }
     let rest = m.max_speed as f64 / m.natural_speed;
     if rest >= 0.02 || m.settled_after.is_none_or(|t| t > 3.7) {
@@ -178,18 +188,9 @@ fn dfsph_at_its_default_tolerance_holds_the_tank_with_steady_frames_and_the_floo
             m.mean_floor_force(),
             m.iterations
         );
-        if let Some(f) = &m.failure {
-            failures.push(format!("{walls:?}: {f}"));
+        failures.extend(slope_and_floor_failures(walls, &m));
+        if m.failure.is_some() {
             continue;
-        }
-        if (m.mean_slope() - 1.0).abs() > 0.05 {
-            failures.push(format!("{walls:?}: slope {:.3}", m.mean_slope()));
-        }
-        if (m.mean_floor_force() - 1.0).abs() > 0.01 {
-            failures.push(format!(
-                "{walls:?}: floor force {:.4}",
-                m.mean_floor_force()
-            ));
         }
         if rest > 0.05 {
             failures.push(format!("{walls:?}: max speed {rest:.4} √(gH)"));
