@@ -11,7 +11,8 @@
 //! `v_i −= Δt Σ_j m (κ_i/ρ_i + κ_j/ρ_j) ∇W_ij` (eq. 9). Kernel: the cubic spline for density and
 //! gradient. Each iteration predicts, checks the mean error, and applies the increment it
 //! computed whether or not the check passed (2017, Alg. 2 and 3, as SPlisHSPlasH): the
-//! divergence solve corrects at least once a step, the density solve `min_iterations` times.
+//! divergence solve corrects at least once a step, the density solve at least `min_iterations`
+//! times.
 //! Until 2026-12-21 the loop stopped before applying the increment of the passing check; at
 //! rest the divergence solve then never acted (its 1 % per step is never reached) and the
 //! resting tank moved at 0.15 √(gH), its pressure pulsing ±40 % from frame to frame
@@ -26,12 +27,12 @@
 //! energy peaks 0.09 % above the start there (issue 14's bound: 0.5 %).
 //! `solver: (warm_start_bound: B)` also bounds it by `B` first Jacobi increments of the
 //! compression the particle has now (the default from 2026-12-15 to 2026-12-20, with B = 4):
-//! that holds a resting tank between walls at Δt = 4 ms (0.08–0.09 m/s instead of
-//! 0.26–0.27), but it cuts the warm start wherever a particle carries more pressure than its
+//! that held a resting tank between walls at Δt = 4 ms (0.08–0.09 m/s instead of
+//! 0.26–0.27, with the loop before 2026-12-21), but it cuts the warm start wherever a particle carries more pressure than its
 //! present compression would give, the interior of every column, and costs 25–55 % more iterations on the dam breaks of
-//! issue 14 item 7 (9.9 instead of 8.0 a step at 59k, 20.4 instead of 13.1 at 118k;
-//! docs/performance.md). A larger share than ½ cuts iterations further (6.2 at 0.7) but shakes
-//! the resting tank. `κ` here is `p/ρ` (a pressure over density, independent of Δt), so an
+//! issue 14 item 7 (9.9 instead of 8.0 a step at 59k, 20.4 instead of 13.1 at 118k, with the
+//! old loop; docs/performance.md). A larger share than ½ cuts iterations further (6.2 at 0.7,
+//! old loop) but shakes the resting tank. `κ` here is `p/ρ` (a pressure over density, independent of Δt), so an
 //! adaptive step needs no rescaling.
 //!
 //! The `pressures` written are the physical pressure of the step, `p_i = ρ_i (κ_i + κ^v_i)` with
@@ -153,7 +154,8 @@ impl Fluid<'_> {
 }
 
 /// The share of the last step's summed stiffness a solve starts from (SPlisHSPlasH's 0.5; 0.7
-/// leaves the 1500-particle tank at 0.01 % moving at 0.046 √(gH) instead of 0.017).
+/// left the 1500-particle tank at 0.01 % moving at 0.046 √(gH) instead of 0.017 with the loop
+/// before 2026-12-21).
 const WARM_START_SHARE: f32 = 0.5;
 
 /// One solve's parameters.
@@ -168,7 +170,8 @@ struct Solve {
 
 impl Dfsph {
     /// Iterates one of the two solves on `velocities`; returns (iterations, the mean error of
-    /// the last check, made before that iteration's increment was applied: an upper bound).
+    /// the last check, made before that iteration's increment was applied and not re-measured
+    /// after it).
     /// Distributed, ghosts' κ are refreshed before every velocity update and ghosts'
     /// velocities after it, and the error is the mean over the owned particles of every process.
     #[allow(clippy::too_many_arguments)]
