@@ -141,6 +141,28 @@ fn settled_failures(walls: WallModel, m: &Measurement) -> Vec<String> {
     failures
 }
 
+/// Runs the tank 4 s with `method` (and `configure`) on both wall models and asserts item 1's
+/// three settled targets on each ([`settled_failures`]).
+fn assert_settles_with_both_wall_models(
+    method: Method,
+    wall_pressure: Option<WallPressure>,
+    configure: impl Fn(&mut sph::solver::SolverConfig),
+) {
+    let mut failures = Vec::new();
+    for walls in [WallModel::DensityMap, WallModel::Particles] {
+        let m = measure_configured(method, walls, wall_pressure, SPACING, 4.0, 0.3, &configure);
+        let rest = m.max_speed as f64 / m.natural_speed;
+        eprintln!(
+            "{method:?} {walls:?}, 4 s: slope {:.3}, floor force {:.4}, max speed {rest:.4} √(gH), settled after {:?} s",
+            m.mean_slope(),
+            m.mean_floor_force(),
+            m.settled_after
+        );
+        failures.extend(settled_failures(walls, &m));
+    }
+    assert!(failures.is_empty(), "{failures:#?}");
+}
+
 #[test]
 fn wcsph_with_the_extrapolated_wall_pressure_settles_to_rest_and_the_walls_carry_its_weight() {
     // Issue 14's item 1 at the bundled resolution, judged once the tank has settled: 4 s, the
@@ -150,19 +172,7 @@ fn wcsph_with_the_extrapolated_wall_pressure_settles_to_rest_and_the_walls_carry
     // of √(gH), under 2 % for good from 2.55 s and 3.63 s. With Akinci's term alone it is still
     // moving at 4 s (3.1–3.4 %) and the floor force is 0.990–0.992.
     let extrapolated = WallPressure::Extrapolated { filter_time: 0.2 };
-    let mut failures = Vec::new();
-    for walls in [WallModel::DensityMap, WallModel::Particles] {
-        let m = measure(Method::Wcsph, walls, Some(extrapolated), SPACING, 4.0, 0.3);
-        let rest = m.max_speed as f64 / m.natural_speed;
-        eprintln!(
-            "WCSPH {walls:?}, 4 s: slope {:.3}, floor force {:.4}, max speed {rest:.4} √(gH), settled after {:?} s",
-            m.mean_slope(),
-            m.mean_floor_force(),
-            m.settled_after
-        );
-        failures.extend(settled_failures(walls, &m));
-    }
-    assert!(failures.is_empty(), "{failures:#?}");
+    assert_settles_with_both_wall_models(Method::Wcsph, Some(extrapolated), |_| {});
 }
 
 #[test]
@@ -215,21 +225,9 @@ fn pbf_with_sixteen_iterations_settles_to_rest_with_both_wall_models() {
     // (particles) rho0 g, floor force 0.9964 and 0.9956 of the weight, max speed 1.4 % and
     // 1.8 % of sqrt(gH), settled from 1.62 s and 3.18 s (docs/validation.md, "Settled"). With
     // the default 4 iterations it is still moving (4.6 %, 6.1 %).
-    let mut failures = Vec::new();
-    for walls in [WallModel::DensityMap, WallModel::Particles] {
-        let m = measure_configured(Method::Pbf, walls, None, SPACING, 4.0, 0.3, |config| {
-            config.solver.pbf_iterations = 16;
-        });
-        let rest = m.max_speed as f64 / m.natural_speed;
-        eprintln!(
-            "PBF, 16 iterations, {walls:?}, 4 s: slope {:.3}, floor force {:.4}, max speed {rest:.4} sqrt(gH), settled after {:?} s",
-            m.mean_slope(),
-            m.mean_floor_force(),
-            m.settled_after
-        );
-        failures.extend(settled_failures(walls, &m));
-    }
-    assert!(failures.is_empty(), "{failures:#?}");
+    assert_settles_with_both_wall_models(Method::Pbf, None, |config| {
+        config.solver.pbf_iterations = 16;
+    });
 }
 
 #[test]

@@ -27,13 +27,14 @@
 //! energy peaks 0.09 % above the start there (issue 14's bound: 0.5 %).
 //! `solver: (warm_start_bound: B)` also bounds it by `B` first Jacobi increments of the
 //! compression the particle has now (the default from 2026-12-15 to 2026-12-20, with B = 4):
-//! that held a resting tank between walls at Δt = 4 ms (0.08–0.09 m/s instead of
-//! 0.26–0.27, with the loop before 2026-12-21), but it cuts the warm start wherever a particle carries more pressure than its
-//! present compression would give, the interior of every column, and costs 25–55 % more iterations on the dam breaks of
-//! issue 14 item 7 (9.9 instead of 8.0 a step at 59k, 20.4 instead of 13.1 at 118k, with the
-//! old loop; docs/performance.md). A larger share than ½ cuts iterations further (6.2 at 0.7,
-//! old loop) but shakes the resting tank. `κ` here is `p/ρ` (a pressure over density, independent of Δt), so an
-//! adaptive step needs no rescaling.
+//! that held a resting tank between walls at Δt = 4 ms (0.08–0.09 m/s instead of 0.26–0.27,
+//! with the loop before 2026-12-21), but it cuts the warm start wherever a particle carries
+//! more pressure than its present compression would give, the interior of every column, and
+//! costs 25–55 % more iterations on the dam breaks of issue 14 item 7 (9.9 instead of 8.0 a
+//! step at 59k, 20.4 instead of 13.1 at 118k, with the old loop; docs/performance.md). A larger
+//! share than ½ cuts iterations further (6.2 at 0.7, old loop) but shakes the resting tank.
+//! `κ` here is `p/ρ` (a pressure over density, independent of Δt), so an adaptive step needs no
+//! rescaling.
 //!
 //! The `pressures` written are the physical pressure of the step, `p_i = ρ_i (κ_i + κ^v_i)` with
 //! both solves' summed stiffnesses, warm start included (`p/ρ² = κ/ρ`: eq. 9 against the
