@@ -1,5 +1,7 @@
 //! Prints kinetic + potential energy of a bundled scene over time, for one integrator and step.
 //! Usage: `cargo run --release --example energy_trace -- SCENE [forward_euler|symplectic_euler|leap_frog] [dt]`
+//! Environment: `SPACING`, `METHOD`, `DURATION`, `EVERY_S` (print interval), `WALL_PRESSURE`
+//! (`akinci`, or the extrapolated wall pressure's filter time in seconds, e.g. `0.2`).
 mod common;
 
 use sph::solver::{Integrator, Simulation};
@@ -11,6 +13,16 @@ fn main() {
     setup.config.energy_growth_limit = None;
     if let Some(d) = std::env::var("DURATION").ok().and_then(|v| v.parse().ok()) {
         setup.duration = d;
+    }
+    match std::env::var("WALL_PRESSURE").ok().as_deref() {
+        None => {}
+        Some("akinci") => setup.config.wall_pressure = sph::solver::WallPressure::Akinci,
+        Some(seconds) => {
+            let filter_time = seconds
+                .parse()
+                .unwrap_or_else(|_| panic!("WALL_PRESSURE is akinci or seconds, got {seconds:?}"));
+            setup.config.wall_pressure = sph::solver::WallPressure::Extrapolated { filter_time };
+        }
     }
     if let Some(i) = args.get(2).filter(|i| i.as_str() != "-") {
         setup.config.integrator = match i.as_str() {
