@@ -318,31 +318,38 @@ impl Kernel for CubicSpline {
         self.h
     }
 
+    // `value` and `derivative` compute both pieces and select one, instead of branching on
+    // q = ½: which side a neighbour falls on is data the CPU cannot predict (a mispredicted
+    // branch per pair), and without a branch the density sum over a neighbour list
+    // vectorises. The results are bit for bit the branching form's (the same operations in
+    // the same order on each side; `max(1 − q, 0)` is `1 − q` below q = 1 and makes the
+    // outer piece exactly 0 beyond it).
     #[inline]
     fn value(&self, r: f32) -> f32 {
         let q = r * self.inv_h;
-        if q <= 0.5 {
-            self.coeff * (6.0 * q * q * (q - 1.0) + 1.0)
-        } else if q < 1.0 {
-            let d = 1.0 - q;
-            self.coeff * 2.0 * d * d * d
-        } else {
-            0.0
-        }
+        let inner = self.coeff * (6.0 * q * q * (q - 1.0) + 1.0);
+        let d = (1.0 - q).max(0.0);
+        let outer = self.coeff * 2.0 * d * d * d;
+        select(q <= 0.5, inner, outer)
     }
 
     #[inline]
     fn derivative(&self, r: f32) -> f32 {
         let q = r * self.inv_h;
-        if q <= 0.5 {
-            self.coeff * self.inv_h * q * (18.0 * q - 12.0)
-        } else if q < 1.0 {
-            let d = 1.0 - q;
-            -6.0 * self.coeff * self.inv_h * d * d
-        } else {
-            0.0
-        }
+        let inner = self.coeff * self.inv_h * q * (18.0 * q - 12.0);
+        let d = 1.0 - q;
+        let outer = -6.0 * self.coeff * self.inv_h * d * d;
+        let outer = select(q < 1.0, outer, 0.0);
+        select(q <= 0.5, inner, outer)
     }
+}
+
+/// `if condition { a } else { b }` as a bit mask, not a branch: the baseline x86-64 target has
+/// no scalar blend, and LLVM lowers a floating-point `if` there to a jump.
+#[inline]
+fn select(condition: bool, a: f32, b: f32) -> f32 {
+    let mask = (condition as u32).wrapping_neg();
+    f32::from_bits((a.to_bits() & mask) | (b.to_bits() & !mask))
 }
 
 impl KernelLaplacian for CubicSpline {

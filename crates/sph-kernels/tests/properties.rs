@@ -249,4 +249,25 @@ proptest::proptest! {
             proptest::prop_assert!(g.length() <= 1e-5 * Spiky::new(h).gradient(r).length().max(1e-30) + 1e-30);
         }
     }
+
+    #[test]
+    fn cubic_spline_pieces_are_selected_bit_for_bit(r in 0.0f32..1.5, h in 0.01f32..5.0) {
+        // The kernel selects between its two pieces without a branch; the result must be the
+        // piecewise definition's (Monaghan 1992), computed here with branches, to the bit.
+        let kernel = CubicSpline::new(h);
+        let coeff = 8.0 / (std::f32::consts::PI * h.powi(3));
+        let inv_h = 1.0 / h;
+        let r = r * h;
+        let q = r * inv_h;
+        let (value, derivative) = if q <= 0.5 {
+            (coeff * (6.0 * q * q * (q - 1.0) + 1.0), coeff * inv_h * q * (18.0 * q - 12.0))
+        } else if q < 1.0 {
+            let d = 1.0 - q;
+            (coeff * 2.0 * d * d * d, -6.0 * coeff * inv_h * d * d)
+        } else {
+            (0.0, 0.0)
+        };
+        proptest::prop_assert_eq!(kernel.value(r).to_bits(), value.to_bits());
+        proptest::prop_assert_eq!(kernel.derivative(r).to_bits(), derivative.to_bits());
+    }
 }
