@@ -83,7 +83,7 @@ fn issue_14_targets_floor_force_within_one_percent_and_rest() {
     // pressure (the test above), with the default Akinci term by PCISPH on density maps and by
     // PBF with 16 iterations (the tests below); not at the default settings this test runs.
     // DFSPH meets the slope and the floor force since 2026-12-21 and moves at 3.4–3.5 % of
-    // √(gH) (the DFSPH test below).
+    // √(gH) at its 2 ms step; at 1 ms it meets all three (the DFSPH tests below).
     let mut failures = Vec::new();
     for (method, walls, m) in all_runs(4.0) {
         let name = format!("{method:?} {walls:?}");
@@ -213,6 +213,21 @@ fn dfsph_at_its_default_tolerance_holds_the_tank_with_steady_frames_and_the_floo
         }
     }
     assert!(failures.is_empty(), "{failures:#?}");
+}
+
+#[test]
+fn dfsph_at_half_the_step_settles_to_rest_with_both_wall_models() {
+    // DFSPH's rest motion at its default tolerances grows with the step: at the tank's 2 ms the
+    // fastest particles sit deep in the column (10-15 spacings down, density within ±0.4 % of
+    // ρ0 where the mean error is 0.08 %) and move at 3.4-3.5 % of √(gH); at 0.2 ms the fastest
+    // is a surface particle at 0.8 %. At 1 ms it meets item 1 with both wall models: measured
+    // slope 1.032 (maps) and 1.036 (particles) ρ0 g, floor force 0.9981 and 1.0019 of the
+    // weight, max speed 1.89 % and 1.75 % of √(gH), settled from 3.35 s and 3.05 s
+    // (docs/validation.md, "DFSPH's rest motion and the step"). The maps' 1.89 % is 5 % inside
+    // the bound: deterministic, but a change of round-off elsewhere can move it.
+    assert_settles_with_both_wall_models(Method::Dfsph, None, |config| {
+        config.time_step = 0.001;
+    });
 }
 
 #[test]
