@@ -2,9 +2,11 @@
 //! fastest particle's depth below the top particle (a histogram in spacings, the last bin 11 or
 //! more) and every 100th step its speed, place, pressure and density. For docs/validation.md,
 //! "DFSPH's rest motion and the step".
-//! Usage: `METHOD=dfsph DT=0.002 cargo run --release --example fastest_at_rest`; also
-//! `DURATION` (default 4 s), `EXTRAP` (the extrapolated wall pressure's filter time in s),
-//! `PARTICLES` (set: particle walls).
+//! Usage: `METHOD=dfsph DT=0.002 cargo run --release --example fastest_at_rest`; without `DT` it
+//! runs at the scene's step, WCSPH's 0.2 ms (the tests give the other methods larger steps:
+//! `tank_time_step` in tests/common/hydrostatic.rs). Also `SPACING`, `DURATION` (default 4 s),
+//! `EXTRAP` (the extrapolated wall pressure's filter time in s), `PARTICLES` (set: particle
+//! walls).
 mod common;
 use sph::solver::Simulation;
 fn main() {
@@ -19,11 +21,12 @@ fn main() {
         setup.config.wall_model = sph::solver::WallModel::Particles;
     }
     let dt = setup.config.time_step as f64;
+    let spacing = setup.spacing;
     let duration: f64 = common::from_env("DURATION", "s").unwrap_or(4.0);
     let mut sim = Simulation::new(setup.config, setup.positions, setup.velocities)
         .expect("the bundled tank is valid");
     let g: f32 = 9.81;
-    let h_col = 0.6f32;
+    let h_col = 0.6f32; // the bundled column's height
     let ns = (g * h_col).sqrt();
     let steps = (duration / dt).round() as u64;
     let mut hist = vec![0u64; 12];
@@ -45,9 +48,9 @@ fn main() {
             }
             let x = p.positions[bi];
             let ymax = p.positions.iter().map(|x| x.y).fold(f32::MIN, f32::max);
-            let band = (((ymax - x.y) / 0.04) as usize).min(11);
+            let band = (((ymax - x.y) / spacing) as usize).min(11);
             hist[band] += 1;
-            if step % 100 <= 3 {
+            if step % 100 == 0 {
                 println!(
                     "t {:.3} stats {:.4} max {:.4} √gH at y {:.3} (surface {:.3}) x {:.3} z {:.3}, {} particles above 2 %, p {:.1} rho {:.2}",
                     s.time,

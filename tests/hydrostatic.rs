@@ -80,7 +80,7 @@ fn every_methods_pressure_is_hydrostatic_in_the_interior() {
 #[ignore = "issue 14 targets not met yet: floor force within 1 %, rest under 2 % of √(gH); see docs/validation.md"]
 fn issue_14_targets_floor_force_within_one_percent_and_rest() {
     // Judged once settled: 4 s, the last 0.3 s. Met so far by WCSPH with the extrapolated wall
-    // pressure (the test above), with the default Akinci term by PCISPH on density maps and by
+    // pressure (the test below), with the default Akinci term by PCISPH on density maps and by
     // PBF with 16 iterations (the tests below); not at the default settings this test runs.
     // DFSPH meets the slope and the floor force since 2026-12-21 and moves at 3.4–3.5 % of
     // √(gH) at its 2 ms step; at 1 ms it meets all three (the DFSPH tests below).
@@ -184,8 +184,8 @@ fn dfsph_at_its_default_tolerance_holds_the_tank_with_steady_frames_and_the_floo
     // Applying it (Bender & Koschier 2017, Alg. 2 and 3; SPlisHSPlasH) measured, 4 s, the last
     // 0.3 s: slope 1.041 [0.994–1.076] and 1.049 [0.987–1.126] ρ0 g, floor force 0.9995 and
     // 1.0035, max speed 3.4 % and 3.5 % of √(gH), in 3.0 iterations a step instead of 3.8.
-    // Item 1's rest bound (2 % of √(gH)) is still not met, at this tolerance or at 0.01 % (2.2 %):
-    // the ignored test above keeps it; the bounds here are the fix's, with the old loop failing
+    // Item 1's rest bound (2 % of √(gH)) is not met at this 2 ms step, at this tolerance or at
+    // 0.01 % (2.2 %); at 1 ms it is (the test below). The ignored test above keeps it; the bounds here are the fix's, with the old loop failing
     // the speed bound by 3× and the frame bounds by 2–3×. The particle walls' slope (1.049) sits
     // 0.001 inside the 5 % bound: deterministic, but a change of round-off elsewhere can move it;
     // when it alone fails, compare with docs/validation.md ("DFSPH's solve loop") before reading
@@ -218,7 +218,7 @@ fn dfsph_at_its_default_tolerance_holds_the_tank_with_steady_frames_and_the_floo
 #[test]
 fn dfsph_at_half_the_step_settles_to_rest_with_both_wall_models() {
     // DFSPH's rest motion at its default tolerances grows with the step: at the tank's 2 ms the
-    // fastest particles sit deep in the column (10-15 spacings down, density within ±0.4 % of
+    // fastest particles sit deep in the column (10-15 spacings down, density −0.2 to +0.4 % off
     // ρ0 where the mean error is 0.08 %) and move at 3.4-3.5 % of √(gH); at 0.2 ms the fastest
     // is a surface particle at 0.8 %. At 1 ms it meets item 1 with both wall models: measured
     // slope 1.032 (maps) and 1.036 (particles) ρ0 g, floor force 0.9981 and 1.0019 of the
@@ -239,7 +239,8 @@ fn pbf_with_sixteen_iterations_settles_to_rest_with_both_wall_models() {
     // 1 at the bundled resolution with both wall models: measured slope 1.010 (maps) and 1.026
     // (particles) rho0 g, floor force 0.9964 and 0.9956 of the weight, max speed 1.4 % and
     // 1.8 % of sqrt(gH), settled from 1.62 s and 3.18 s (docs/validation.md, "Settled"). With
-    // the default 4 iterations it is still moving (4.6 %, 6.1 %).
+    // the default 4 iterations at its 4 ms step it is still moving (4.6 %, 6.1 %); at 1 ms it
+    // meets item 1 (1.72 %, 1.16 %; docs/validation.md, "Item 1 at a glance").
     assert_settles_with_both_wall_models(Method::Pbf, None, |config| {
         config.solver.pbf_iterations = 16;
     });

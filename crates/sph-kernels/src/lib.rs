@@ -323,7 +323,7 @@ impl Kernel for CubicSpline {
     // branch per pair), and without a branch the density sum over a neighbour list
     // vectorises. The results are bit for bit the branching form's (the same operations in
     // the same order on each side; `max(1 − q, 0)` is `1 − q` below q = 1 and makes the
-    // outer piece exactly 0 beyond it).
+    // outer piece exactly 0 beyond it, for any h whose coefficient 8/(π h³) is finite).
     #[inline]
     fn value(&self, r: f32) -> f32 {
         let q = r * self.inv_h;

@@ -236,6 +236,54 @@ fn spiky_gradient_is_repulsive_at_the_origin() {
     assert!(poly6.gradient(tiny).x.abs() < 1e-2);
 }
 
+#[test]
+fn cubic_spline_pieces_are_selected_bit_for_bit_at_the_knots() {
+    // The property test below samples r uniformly and so never lands on q = ½ or q = 1, where a
+    // `<` for `<=` would show; h a power of two makes q exact. Beyond the support, NaN and
+    // infinity give 0, as the branching form did.
+    for h in [1.0f32, 2.0, 0.25] {
+        let kernel = CubicSpline::new(h);
+        let coeff = 8.0 / (std::f32::consts::PI * h.powi(3));
+        let inv_h = 1.0 / h;
+        for q in [
+            0.0f32,
+            0.5f32.next_down(),
+            0.5,
+            0.5f32.next_up(),
+            1.0f32.next_down(),
+            1.0,
+            1.25,
+            -0.25,
+            f32::INFINITY,
+            f32::NAN,
+        ] {
+            let r = q * h;
+            let q = r * inv_h;
+            let (value, derivative) = if q <= 0.5 {
+                (
+                    coeff * (6.0 * q * q * (q - 1.0) + 1.0),
+                    coeff * inv_h * q * (18.0 * q - 12.0),
+                )
+            } else if q < 1.0 {
+                let d = 1.0 - q;
+                (coeff * 2.0 * d * d * d, -6.0 * coeff * inv_h * d * d)
+            } else {
+                (0.0, 0.0)
+            };
+            assert_eq!(
+                kernel.value(r).to_bits(),
+                value.to_bits(),
+                "W at q = {q}, h = {h}"
+            );
+            assert_eq!(
+                kernel.derivative(r).to_bits(),
+                derivative.to_bits(),
+                "W' at q = {q}, h = {h}"
+            );
+        }
+    }
+}
+
 proptest::proptest! {
     #[test]
     fn gradient_is_odd_for_any_separation(x in -2.0f32..2.0, y in -2.0f32..2.0, z in -2.0f32..2.0, h in 0.01f32..5.0) {
