@@ -14,15 +14,8 @@ fn main() {
     if let Some(d) = std::env::var("DURATION").ok().and_then(|v| v.parse().ok()) {
         setup.duration = d;
     }
-    match std::env::var("WALL_PRESSURE").ok().as_deref() {
-        None => {}
-        Some("akinci") => setup.config.wall_pressure = sph::solver::WallPressure::Akinci,
-        Some(seconds) => {
-            let filter_time = seconds
-                .parse()
-                .unwrap_or_else(|_| panic!("WALL_PRESSURE is akinci or seconds, got {seconds:?}"));
-            setup.config.wall_pressure = sph::solver::WallPressure::Extrapolated { filter_time };
-        }
+    if let Some(wall_pressure) = common::wall_pressure_from_env() {
+        setup.config.wall_pressure = wall_pressure;
     }
     if let Some(i) = args.get(2).filter(|i| i.as_str() != "-") {
         setup.config.integrator = match i.as_str() {

@@ -5,8 +5,8 @@
 //! Usage: `METHOD=dfsph DT=0.002 cargo run --release --example fastest_at_rest`; without `DT` it
 //! runs at the scene's step, WCSPH's 0.2 ms (the tests give the other methods larger steps:
 //! `tank_time_step` in tests/common/hydrostatic.rs). Also `SPACING`, `DURATION` (default 4 s),
-//! `EXTRAP` (the extrapolated wall pressure's filter time in s), `PARTICLES` (set: particle
-//! walls).
+//! `WALL_PRESSURE` (`akinci`, or the extrapolated wall pressure's filter time in s),
+//! `PARTICLES` (set: particle walls).
 mod common;
 use sph::solver::Simulation;
 fn main() {
@@ -14,18 +14,18 @@ fn main() {
     if let Some(dt) = common::from_env::<f32>("DT", "s") {
         setup.config.time_step = dt;
     }
-    if let Some(w) = common::from_env::<f32>("EXTRAP", "s") {
-        setup.config.wall_pressure = sph::solver::WallPressure::Extrapolated { filter_time: w };
+    if let Some(wall_pressure) = common::wall_pressure_from_env() {
+        setup.config.wall_pressure = wall_pressure;
     }
     if std::env::var("PARTICLES").is_ok() {
         setup.config.wall_model = sph::solver::WallModel::Particles;
     }
     let dt = setup.config.time_step as f64;
     let spacing = setup.spacing;
+    let g = setup.config.gravity.length();
     let duration: f64 = common::from_env("DURATION", "s").unwrap_or(4.0);
     let mut sim = Simulation::new(setup.config, setup.positions, setup.velocities)
         .expect("the bundled tank is valid");
-    let g: f32 = 9.81;
     let h_col = 0.6f32; // the bundled column's height
     let ns = (g * h_col).sqrt();
     let steps = (duration / dt).round() as u64;

@@ -185,8 +185,9 @@ fn dfsph_at_its_default_tolerance_holds_the_tank_with_steady_frames_and_the_floo
     // 0.3 s: slope 1.041 [0.994–1.076] and 1.049 [0.987–1.126] ρ0 g, floor force 0.9995 and
     // 1.0035, max speed 3.4 % and 3.5 % of √(gH), in 3.0 iterations a step instead of 3.8.
     // Item 1's rest bound (2 % of √(gH)) is not met at this 2 ms step, at this tolerance or at
-    // 0.01 % (2.2 %); at 1 ms it is (the test below). The ignored test above keeps it; the bounds here are the fix's, with the old loop failing
-    // the speed bound by 3× and the frame bounds by 2–3×. The particle walls' slope (1.049) sits
+    // 0.01 % (2.2 %); at 1 ms it is (the test below). The ignored test above keeps it; the
+    // bounds here are the fix's, with the old loop failing the speed bound by 3× and the frame
+    // bounds by 2–3×. The particle walls' slope (1.049) sits
     // 0.001 inside the 5 % bound: deterministic, but a change of round-off elsewhere can move it;
     // when it alone fails, compare with docs/validation.md ("DFSPH's solve loop") before reading
     // it as a regression.

@@ -25,6 +25,20 @@ pub fn setup_from_env(name: &str) -> sph::scenes::Setup {
     }
 }
 
+/// `WALL_PRESSURE` from the environment: `akinci`, or the extrapolated wall pressure's filter
+/// time in seconds (e.g. `0.2`); `None` when unset (the scene's own).
+pub fn wall_pressure_from_env() -> Option<sph::solver::WallPressure> {
+    let value = std::env::var("WALL_PRESSURE").ok()?;
+    Some(if value == "akinci" {
+        sph::solver::WallPressure::Akinci
+    } else {
+        let filter_time = value
+            .parse()
+            .unwrap_or_else(|_| panic!("WALL_PRESSURE is akinci or seconds, got {value:?}"));
+        sph::solver::WallPressure::Extrapolated { filter_time }
+    })
+}
+
 /// The variable `name` parsed, `None` when unset; panics naming `what` it should be otherwise.
 pub fn from_env<T: std::str::FromStr>(name: &str, what: &str) -> Option<T> {
     let value = std::env::var(name).ok()?;

@@ -236,6 +236,26 @@ fn spiky_gradient_is_repulsive_at_the_origin() {
     assert!(poly6.gradient(tiny).x.abs() < 1e-2);
 }
 
+/// The cubic spline's `(W, dW/dr)` at `r` for support `h` from its piecewise definition
+/// (Monaghan 1992) with branches, in the kernel's order of operations: the reference the
+/// branch-free kernel must match to the bit.
+fn branching_cubic_spline(h: f32, r: f32) -> (f32, f32) {
+    let coeff = 8.0 / (std::f32::consts::PI * h.powi(3));
+    let inv_h = 1.0 / h;
+    let q = r * inv_h;
+    if q <= 0.5 {
+        (
+            coeff * (6.0 * q * q * (q - 1.0) + 1.0),
+            coeff * inv_h * q * (18.0 * q - 12.0),
+        )
+    } else if q < 1.0 {
+        let d = 1.0 - q;
+        (coeff * 2.0 * d * d * d, -6.0 * coeff * inv_h * d * d)
+    } else {
+        (0.0, 0.0)
+    }
+}
+
 #[test]
 fn cubic_spline_pieces_are_selected_bit_for_bit_at_the_knots() {
     // The property test below samples r uniformly and so never lands on q = ½ or q = 1, where a
@@ -243,8 +263,6 @@ fn cubic_spline_pieces_are_selected_bit_for_bit_at_the_knots() {
     // infinity give 0, as the branching form did.
     for h in [1.0f32, 2.0, 0.25] {
         let kernel = CubicSpline::new(h);
-        let coeff = 8.0 / (std::f32::consts::PI * h.powi(3));
-        let inv_h = 1.0 / h;
         for q in [
             0.0f32,
             0.5f32.next_down(),
@@ -258,18 +276,7 @@ fn cubic_spline_pieces_are_selected_bit_for_bit_at_the_knots() {
             f32::NAN,
         ] {
             let r = q * h;
-            let q = r * inv_h;
-            let (value, derivative) = if q <= 0.5 {
-                (
-                    coeff * (6.0 * q * q * (q - 1.0) + 1.0),
-                    coeff * inv_h * q * (18.0 * q - 12.0),
-                )
-            } else if q < 1.0 {
-                let d = 1.0 - q;
-                (coeff * 2.0 * d * d * d, -6.0 * coeff * inv_h * d * d)
-            } else {
-                (0.0, 0.0)
-            };
+            let (value, derivative) = branching_cubic_spline(h, r);
             assert_eq!(
                 kernel.value(r).to_bits(),
                 value.to_bits(),
@@ -301,20 +308,10 @@ proptest::proptest! {
     #[test]
     fn cubic_spline_pieces_are_selected_bit_for_bit(r in 0.0f32..1.5, h in 0.01f32..5.0) {
         // The kernel selects between its two pieces without a branch; the result must be the
-        // piecewise definition's (Monaghan 1992), computed here with branches, to the bit.
+        // piecewise definition's, computed with branches, to the bit.
         let kernel = CubicSpline::new(h);
-        let coeff = 8.0 / (std::f32::consts::PI * h.powi(3));
-        let inv_h = 1.0 / h;
         let r = r * h;
-        let q = r * inv_h;
-        let (value, derivative) = if q <= 0.5 {
-            (coeff * (6.0 * q * q * (q - 1.0) + 1.0), coeff * inv_h * q * (18.0 * q - 12.0))
-        } else if q < 1.0 {
-            let d = 1.0 - q;
-            (coeff * 2.0 * d * d * d, -6.0 * coeff * inv_h * d * d)
-        } else {
-            (0.0, 0.0)
-        };
+        let (value, derivative) = branching_cubic_spline(h, r);
         proptest::prop_assert_eq!(kernel.value(r).to_bits(), value.to_bits());
         proptest::prop_assert_eq!(kernel.derivative(r).to_bits(), derivative.to_bits());
     }
