@@ -8,7 +8,10 @@
 //! the iterative solvers' density tolerance, `PBF_ITERATIONS=16` PBF's constraint iterations,
 //! `DT=0.004` the step in s (default: the method's tank step, scaled with the spacing); for
 //! DFSPH `DIVERGENCE_TOLERANCE=0.001`, `WARM_START=false`, `WARM_START_BOUND=4`, and
-//! `MIN_ITERATIONS=3` for the density solves of PCISPH and DFSPH.
+//! `MIN_ITERATIONS=3` for the density solves of PCISPH and DFSPH. `RUNS=5` runs each case five
+//! times, its step from two units in the last place below the configured one to two above, all
+//! at once on one thread each, and adds a row of medians [ranges] (the rest speed is chaotic at
+//! the 2 % level: docs/validation.md, "Item 1 at a glance").
 
 mod common;
 #[path = "../tests/common/hydrostatic.rs"]
@@ -70,60 +73,131 @@ fn main() {
         "| spacing | particles | method | walls | dt (ms) | slope / ρ0g mean [min–max] | floor force / weight | max speed / √(gH) | settled after (s) | compression | iterations/step | lowest / s | status |"
     );
     println!("|---|---|---|---|---|---|---|---|---|---|---|---|---|");
+    let runs: usize = from_env("RUNS", "an odd count, e.g. 5").unwrap_or(1);
+    assert!(
+        runs % 2 == 1,
+        "RUNS must be odd (the median is one of the runs)"
+    );
+    let configure = |config: &mut sph::solver::SolverConfig| {
+        if let Some(share) = pcisph_warm_start {
+            config.solver.pcisph_warm_start = share;
+        }
+        if let Some(tolerance) = tolerance {
+            config.solver.tolerance = tolerance;
+        }
+        if let Some(dt) = dt {
+            config.time_step = dt;
+        }
+        if let Some(tolerance) = divergence_tolerance {
+            config.solver.divergence_tolerance = tolerance;
+        }
+        if let Some(on) = warm_start {
+            config.solver.warm_start = on;
+        }
+        if let Some(count) = min_iterations {
+            config.solver.min_iterations = count;
+        }
+        if warm_start_bound.is_some() {
+            config.solver.warm_start_bound = warm_start_bound;
+        }
+        if let Some(count) = pbf_iterations {
+            config.solver.pbf_iterations = count;
+        }
+    };
     for &method in &methods {
         for &wall in &walls {
             let start = std::time::Instant::now();
-            let m = hydrostatic::measure_configured(
-                method,
-                wall,
-                wall_pressure,
-                spacing,
-                duration,
-                window,
-                |config| {
-                    if let Some(share) = pcisph_warm_start {
-                        config.solver.pcisph_warm_start = share;
-                    }
-                    if let Some(tolerance) = tolerance {
-                        config.solver.tolerance = tolerance;
-                    }
-                    if let Some(dt) = dt {
-                        config.time_step = dt;
-                    }
-                    if let Some(tolerance) = divergence_tolerance {
-                        config.solver.divergence_tolerance = tolerance;
-                    }
-                    if let Some(on) = warm_start {
-                        config.solver.warm_start = on;
-                    }
-                    if let Some(count) = min_iterations {
-                        config.solver.min_iterations = count;
-                    }
-                    if warm_start_bound.is_some() {
-                        config.solver.warm_start_bound = warm_start_bound;
-                    }
-                    if let Some(count) = pbf_iterations {
-                        config.solver.pbf_iterations = count;
-                    }
-                },
-            );
-            let (lo, hi) = m.slope_range();
-            println!(
-                "| {spacing} | {} | {} | {wall:?} | {:.3} | {:.3} [{lo:.3}–{hi:.3}] | {:.4} | {:.4} | {} | {:.3} % | {:.1} | {:.2} | {} ({:.0} s) |",
-                m.particles,
-                method.name(),
-                m.dt * 1e3,
-                m.mean_slope(),
-                m.mean_floor_force(),
-                m.max_speed as f64 / m.natural_speed,
-                m.settled_after
-                    .map_or("never".to_owned(), |t| format!("{t:.2}")),
-                m.density_error * 100.0,
-                m.iterations,
-                m.lowest,
-                m.failure.as_deref().unwrap_or("ok"),
-                start.elapsed().as_secs_f64(),
-            );
+            // With RUNS > 1, the step runs from (RUNS − 1)/2 units in the last place below the
+            // configured one to as many above: the same physics, but the resting tank is
+            // chaotic at the level of its fastest particle, so its rest speed is a distribution
+            // (docs/validation.md, "Item 1 at a glance"). The runs go at once, one thread each.
+            let half = (runs / 2) as i32;
+            let measured: Vec<hydrostatic::Measurement> = std::thread::scope(|scope| {
+                let handles: Vec<_> = (-half..=half)
+                    .map(|ulps| {
+                        let configure = &configure;
+                        scope.spawn(move || {
+                            let run = || {
+                                hydrostatic::measure_configured(
+                                    method,
+                                    wall,
+                                    wall_pressure,
+                                    spacing,
+                                    duration,
+                                    window,
+                                    |config| {
+                                        configure(config);
+                                        let bits = config.time_step.to_bits() as i32 + ulps;
+                                        config.time_step = f32::from_bits(bits as u32);
+                                    },
+                                )
+                            };
+                            if runs == 1 {
+                                run()
+                            } else {
+                                rayon::ThreadPoolBuilder::new()
+                                    .num_threads(1)
+                                    .build()
+                                    .expect("a one-thread pool")
+                                    .install(run)
+                            }
+                        })
+                    })
+                    .collect();
+                handles
+                    .into_iter()
+                    .map(|h| h.join().expect("a tank run"))
+                    .collect()
+            });
+            for m in &measured {
+                let (lo, hi) = m.slope_range();
+                let dt_ms = if runs == 1 {
+                    format!("{:.3}", m.dt * 1e3)
+                } else {
+                    format!("{:?}", m.dt * 1e3)
+                };
+                println!(
+                    "| {spacing} | {} | {} | {wall:?} | {dt_ms} | {:.3} [{lo:.3}–{hi:.3}] | {:.4} | {:.4} | {} | {:.3} % | {:.1} | {:.2} | {} ({:.0} s) |",
+                    m.particles,
+                    method.name(),
+                    m.mean_slope(),
+                    m.mean_floor_force(),
+                    m.max_speed as f64 / m.natural_speed,
+                    m.settled_after
+                        .map_or("never".to_owned(), |t| format!("{t:.2}")),
+                    m.density_error * 100.0,
+                    m.iterations,
+                    m.lowest,
+                    m.failure.as_deref().unwrap_or("ok"),
+                    start.elapsed().as_secs_f64(),
+                );
+            }
+            if runs > 1 {
+                let median = |f: &dyn Fn(&hydrostatic::Measurement) -> f64| {
+                    let mut v: Vec<f64> = measured.iter().map(f).collect();
+                    v.sort_by(f64::total_cmp);
+                    (v[v.len() / 2], v[0], v[v.len() - 1])
+                };
+                let (slope, slope_lo, slope_hi) = median(&|m| m.mean_slope());
+                let (force, force_lo, force_hi) = median(&|m| m.mean_floor_force());
+                let (rest, rest_lo, rest_hi) = median(&|m| m.max_speed as f64 / m.natural_speed);
+                let (settled, _, _) = median(&|m| m.settled_after.unwrap_or(f64::INFINITY));
+                println!(
+                    "| {spacing} | {} | {} | {wall:?} | median of {runs} | {slope:.3} [{slope_lo:.3}–{slope_hi:.3}] | {force:.4} [{force_lo:.4}–{force_hi:.4}] | {rest:.4} [{rest_lo:.4}–{rest_hi:.4}] | {} | – | – | – | {} of {runs} miss the rest bound |",
+                    measured[0].particles,
+                    method.name(),
+                    if settled.is_finite() {
+                        format!("{settled:.2}")
+                    } else {
+                        "never".to_owned()
+                    },
+                    measured
+                        .iter()
+                        .filter(|m| m.max_speed as f64 >= 0.02 * m.natural_speed
+                            || m.settled_after.is_none_or(|t| t > duration - 0.3))
+                        .count(),
+                );
+            }
         }
     }
 }
