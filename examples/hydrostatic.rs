@@ -112,43 +112,31 @@ fn main() {
             // chaotic at the level of its fastest particle, so its rest speed is a distribution
             // (docs/validation.md, "Item 1 at a glance"). The runs go at once, one thread each.
             let half = (runs / 2) as i32;
-            let measured: Vec<hydrostatic::Measurement> = std::thread::scope(|scope| {
-                let handles: Vec<_> = (-half..=half)
-                    .map(|ulps| {
-                        let configure = &configure;
-                        scope.spawn(move || {
-                            let run = || {
-                                hydrostatic::measure_configured(
-                                    method,
-                                    wall,
-                                    wall_pressure,
-                                    spacing,
-                                    duration,
-                                    window,
-                                    |config| {
-                                        configure(config);
-                                        let bits = config.time_step.to_bits() as i32 + ulps;
-                                        config.time_step = f32::from_bits(bits as u32);
-                                    },
-                                )
-                            };
-                            if runs == 1 {
-                                run()
-                            } else {
-                                rayon::ThreadPoolBuilder::new()
-                                    .num_threads(1)
-                                    .build()
-                                    .expect("a one-thread pool")
-                                    .install(run)
-                            }
-                        })
+            let jobs: Vec<hydrostatic::Job<'_, hydrostatic::Measurement>> = (-half..=half)
+                .map(|ulps| -> hydrostatic::Job<'_, hydrostatic::Measurement> {
+                    let configure = &configure;
+                    Box::new(move || {
+                        hydrostatic::measure_configured(
+                            method,
+                            wall,
+                            wall_pressure,
+                            spacing,
+                            duration,
+                            window,
+                            |config| {
+                                configure(config);
+                                let bits = config.time_step.to_bits() as i32 + ulps;
+                                config.time_step = f32::from_bits(bits as u32);
+                            },
+                        )
                     })
-                    .collect();
-                handles
-                    .into_iter()
-                    .map(|h| h.join().expect("a tank run"))
-                    .collect()
-            });
+                })
+                .collect();
+            let measured: Vec<hydrostatic::Measurement> = if runs == 1 {
+                jobs.into_iter().map(|job| job()).collect()
+            } else {
+                hydrostatic::on_own_threads(jobs)
+            };
             for m in &measured {
                 let (lo, hi) = m.slope_range();
                 let dt_ms = if runs == 1 {

@@ -16,38 +16,10 @@
 #[path = "common/hydrostatic.rs"]
 mod hydrostatic;
 
-use hydrostatic::{Measurement, measure, measure_configured};
+use hydrostatic::{Job, Measurement, measure, measure_configured, on_own_threads};
 use sph::solver::{Method, WallModel, WallPressure};
 
 const SPACING: f32 = 0.04;
-
-/// A tank run to make: everything it reads is borrowed.
-type Job<'a, T> = Box<dyn FnOnce() -> T + Send + 'a>;
-
-/// Runs `jobs` at once, each on one thread of its own, and returns their results in order.
-/// Results do not depend on the thread count, and 1500 particles are too few to gain from
-/// sharing one pool: the runs of a test that shared the global pool spent a third of their
-/// time in the kernel, waking and parking its threads.
-fn on_own_threads<'a, T: Send>(jobs: Vec<Job<'a, T>>) -> Vec<T> {
-    std::thread::scope(|scope| {
-        let handles: Vec<_> = jobs
-            .into_iter()
-            .map(|job| {
-                scope.spawn(move || {
-                    rayon::ThreadPoolBuilder::new()
-                        .num_threads(1)
-                        .build()
-                        .expect("a one-thread pool")
-                        .install(job)
-                })
-            })
-            .collect();
-        handles
-            .into_iter()
-            .map(|h| h.join().expect("a tank run"))
-            .collect()
-    })
-}
 
 /// Every method with both wall models, `duration` seconds, measured over the last 0.3 s.
 fn all_runs(duration: f64) -> Vec<(Method, WallModel, Measurement)> {

@@ -204,3 +204,31 @@ pub fn measure_configured(
     m.iterations = iteration_sum / window_steps.max(1) as f64;
     m
 }
+
+/// A run for [`on_own_threads`] (it may borrow what outlives the call).
+pub type Job<'a, T> = Box<dyn FnOnce() -> T + Send + 'a>;
+
+/// Runs `jobs` at once, each on one thread of its own, and returns their results in order.
+/// Results do not depend on the thread count, and 1500 particles are too few to gain from
+/// sharing one pool: the runs of a test that shared the global pool spent a third of their
+/// time in the kernel, waking and parking its threads.
+pub fn on_own_threads<'a, T: Send>(jobs: Vec<Job<'a, T>>) -> Vec<T> {
+    std::thread::scope(|scope| {
+        let handles: Vec<_> = jobs
+            .into_iter()
+            .map(|job| {
+                scope.spawn(move || {
+                    rayon::ThreadPoolBuilder::new()
+                        .num_threads(1)
+                        .build()
+                        .expect("a one-thread pool")
+                        .install(job)
+                })
+            })
+            .collect();
+        handles
+            .into_iter()
+            .map(|h| h.join().expect("a tank run"))
+            .collect()
+    })
+}
