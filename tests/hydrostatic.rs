@@ -35,18 +35,16 @@ fn all_runs(duration: f64) -> Vec<(Method, WallModel, Measurement)> {
         .collect();
     let mut runs = Vec::new();
     for ((method, walls), m) in cases.into_iter().zip(on_own_threads(jobs)) {
-        {
-            let (lo, hi) = m.slope_range();
-            eprintln!(
-                "{method:?} {walls:?}: slope {:.3} [{lo:.3}–{hi:.3}], floor force {:.4} × weight, max speed {:.3} √(gH), compression {:.3} %, {:?}",
-                m.mean_slope(),
-                m.mean_floor_force(),
-                m.max_speed as f64 / m.natural_speed,
-                m.density_error * 100.0,
-                m.failure
-            );
-            runs.push((method, walls, m));
-        }
+        let (lo, hi) = m.slope_range();
+        eprintln!(
+            "{method:?} {walls:?}: slope {:.3} [{lo:.3}–{hi:.3}], floor force {:.4} × weight, max speed {:.3} √(gH), compression {:.3} %, {:?}",
+            m.mean_slope(),
+            m.mean_floor_force(),
+            m.max_speed as f64 / m.natural_speed,
+            m.density_error * 100.0,
+            m.failure
+        );
+        runs.push((method, walls, m));
     }
     runs
 }
@@ -157,27 +155,37 @@ fn median(mut values: Vec<f64>) -> f64 {
     values[values.len() / 2]
 }
 
-/// Runs the tank 4 s with `method` (and `configure`) on both wall models, each three times, at
-/// the step one unit in the last place below, at and above the configured one, and asserts item
-/// 1's three settled targets on each wall model's median run ([`settled_failures`] on the
-/// medians of the slope, the floor force, the max speed and the settling time).
+/// Runs the tank 4 s with `method` (and `configure`) on both wall models, those in
+/// `near_the_bound` three times, at the step one unit in the last place below, at and above the
+/// configured one (the others once, at the configured step), and asserts item 1's three settled
+/// targets on each wall model's median run ([`settled_failures`] on the medians of the slope,
+/// the floor force, the max speed and the settling time).
 ///
 /// Why three runs: the rest figure is the single fastest particle over 0.3 s, and the tank at
 /// rest is chaotic at that level. Runs whose steps differ by one unit in the last place (the
 /// same physics) end with max speeds 0.99–3.89 % of √(gH) (WCSPH with the extrapolated wall
 /// pressure between particle walls, five such runs; docs/validation.md, "Item 1 at a glance"),
 /// so one run's figure near the 2 % bound says little and any change of round-off elsewhere
-/// would flip it. The slope and the floor force move by a few thousandths only.
+/// would flip it. The slope and the floor force move by a few thousandths only. Where five
+/// such runs all stay well under the bound one run is enough (CI's time is limited).
 fn assert_settles_with_both_wall_models(
     method: Method,
     wall_pressure: Option<WallPressure>,
+    near_the_bound: &[WallModel],
     configure: impl Fn(&mut sph::solver::SolverConfig) + Sync,
 ) {
     let walls_models = [WallModel::DensityMap, WallModel::Particles];
+    let steps = |walls: WallModel| -> &'static [i32] {
+        if near_the_bound.contains(&walls) {
+            &[-1, 0, 1]
+        } else {
+            &[0]
+        }
+    };
     let configure = &configure;
     let jobs = walls_models
         .into_iter()
-        .flat_map(|walls| [-1, 0, 1].map(|ulps: i32| (walls, ulps)))
+        .flat_map(|walls| steps(walls).iter().map(move |&ulps| (walls, ulps)))
         .map(|(walls, ulps)| -> Job<'_, Measurement> {
             Box::new(move || {
                 measure_configured(method, walls, wall_pressure, SPACING, 4.0, 0.3, |config| {
@@ -191,7 +199,7 @@ fn assert_settles_with_both_wall_models(
     let mut all_runs = on_own_threads(jobs).into_iter();
     let mut failures = Vec::new();
     for walls in walls_models {
-        let runs: Vec<Measurement> = all_runs.by_ref().take(3).collect();
+        let runs: Vec<Measurement> = all_runs.by_ref().take(steps(walls).len()).collect();
         for m in &runs {
             eprintln!(
                 "{method:?} {walls:?}, dt {:e} s, 4 s: slope {:.3}, floor force {:.4}, max speed {:.4} √(gH), settled after {:?} s",
@@ -213,12 +221,12 @@ fn assert_settles_with_both_wall_models(
             floor_forces: vec![pick(&|m| m.mean_floor_force())],
             max_speed: pick(&|m| m.max_speed as f64) as f32,
             settled_after: settled.is_finite().then_some(settled),
-            ..runs[1].clone()
+            ..runs[runs.len() / 2].clone()
         };
         failures.extend(
             settled_failures(walls, &median_run)
                 .into_iter()
-                .map(|f| format!("{f} (median of three runs)")),
+                .map(|f| format!("{f} (the median of {} runs)", runs.len())),
         );
     }
     assert!(failures.is_empty(), "{failures:#?}");
@@ -236,7 +244,13 @@ fn wcsph_with_the_extrapolated_wall_pressure_settles_to_rest_and_the_walls_carry
     // settled from 3.63 s). With Akinci's term alone it is still moving at 4 s (2.35–3.42 %)
     // and the floor force is 0.987–0.993.
     let extrapolated = WallPressure::Extrapolated { filter_time: 0.2 };
-    assert_settles_with_both_wall_models(Method::Wcsph, Some(extrapolated), |_| {});
+    // Maps: one run (five runs 1.27–1.46 %); particles: the median of three.
+    assert_settles_with_both_wall_models(
+        Method::Wcsph,
+        Some(extrapolated),
+        &[WallModel::Particles],
+        |_| {},
+    );
 }
 
 #[test]
@@ -297,7 +311,8 @@ fn dfsph_at_half_the_step_settles_to_rest_with_both_wall_models() {
     // (docs/validation.md, "Item 1 at a glance"). The three runs here: maps 1.88 / 1.89 /
     // 2.02 %, particles 2.07 / 1.75 / 1.79 % (medians 1.89 % and 1.79 %). Halving the step
     // again does not help (0.5 ms: medians 2.19 % and 1.62 %).
-    assert_settles_with_both_wall_models(Method::Dfsph, None, |config| {
+    let both = [WallModel::DensityMap, WallModel::Particles];
+    assert_settles_with_both_wall_models(Method::Dfsph, None, &both, |config| {
         config.time_step = 0.001;
     });
 }
@@ -311,11 +326,12 @@ fn pbf_with_sixteen_iterations_settles_to_rest_with_both_wall_models() {
     // 1 at the bundled resolution with both wall models: over five runs a unit in the last place
     // of Δt apart, slope 1.009–1.019 (maps) and 1.023–1.029 (particles) rho0 g, floor force
     // 0.996 and 0.995 of the weight, max speed 0.92–1.60 % (median 1.20 %) and 1.35–2.05 %
-    // (median 1.47 %) of sqrt(gH) (docs/validation.md, "Item 1 at a glance"); the three runs
-    // here: particles 1.44 / 1.78 / 2.05 %. With the default 4 iterations at its 4 ms step it
+    // (median 1.47 %) of sqrt(gH) (docs/validation.md, "Item 1 at a glance"); here maps one
+    // run (1.38 %), particles three (1.44 / 1.78 / 2.05 %). With the default 4 iterations at its 4 ms step it
     // is still moving (4.6 %, 6.1 %); at 1 ms it meets item 1 (medians 1.66 %, 1.53 %, every
     // one of ten runs under 1.75 %).
-    assert_settles_with_both_wall_models(Method::Pbf, None, |config| {
+    // Maps: one run (five runs 0.92–1.60 %); particles: the median of three.
+    assert_settles_with_both_wall_models(Method::Pbf, None, &[WallModel::Particles], |config| {
         config.solver.pbf_iterations = 16;
     });
 }
