@@ -125,8 +125,7 @@ fn main() {
                             window,
                             |config| {
                                 configure(config);
-                                let bits = config.time_step.to_bits() as i32 + ulps;
-                                config.time_step = f32::from_bits(bits as u32);
+                                hydrostatic::offset_step(config, ulps);
                             },
                         )
                     })
@@ -162,9 +161,7 @@ fn main() {
             }
             if runs > 1 {
                 let median = |f: &dyn Fn(&hydrostatic::Measurement) -> f64| {
-                    let mut v: Vec<f64> = measured.iter().map(f).collect();
-                    v.sort_by(f64::total_cmp);
-                    (v[v.len() / 2], v[0], v[v.len() - 1])
+                    hydrostatic::median_and_range(measured.iter().map(f))
                 };
                 let (slope, slope_lo, slope_hi) = median(&|m| m.mean_slope());
                 let (force, force_lo, force_hi) = median(&|m| m.mean_floor_force());

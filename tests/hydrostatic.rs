@@ -16,7 +16,9 @@
 #[path = "common/hydrostatic.rs"]
 mod hydrostatic;
 
-use hydrostatic::{Job, Measurement, measure, measure_configured, on_own_threads};
+use hydrostatic::{
+    Job, Measurement, measure, measure_configured, median_and_range, offset_step, on_own_threads,
+};
 use sph::solver::{Method, WallModel, WallPressure};
 
 const SPACING: f32 = 0.04;
@@ -149,12 +151,6 @@ fn settled_failures(walls: WallModel, m: &Measurement) -> Vec<String> {
     failures
 }
 
-/// The median of `values` (an odd count).
-fn median(mut values: Vec<f64>) -> f64 {
-    values.sort_by(f64::total_cmp);
-    values[values.len() / 2]
-}
-
 /// Runs the tank 4 s with `method` (and `configure`) on both wall models, those in
 /// `near_the_bound` three times, at the step one unit in the last place below, at and above the
 /// configured one (the others once, at the configured step), and asserts item 1's three settled
@@ -190,8 +186,7 @@ fn assert_settles_with_both_wall_models(
             Box::new(move || {
                 measure_configured(method, walls, wall_pressure, SPACING, 4.0, 0.3, |config| {
                     configure(config);
-                    let bits = config.time_step.to_bits() as i32 + ulps;
-                    config.time_step = f32::from_bits(bits as u32);
+                    offset_step(config, ulps);
                 })
             })
         })
@@ -214,7 +209,7 @@ fn assert_settles_with_both_wall_models(
             failures.push(format!("{walls:?}: {f}"));
             continue;
         }
-        let pick = |f: &dyn Fn(&Measurement) -> f64| median(runs.iter().map(f).collect());
+        let pick = |f: &dyn Fn(&Measurement) -> f64| median_and_range(runs.iter().map(f)).0;
         let settled = pick(&|m| m.settled_after.unwrap_or(f64::INFINITY));
         let median_run = Measurement {
             slopes: vec![pick(&|m| m.mean_slope())],
@@ -240,11 +235,10 @@ fn wcsph_with_the_extrapolated_wall_pressure_settles_to_rest_and_the_walls_carry
     // place of Δt apart: slope 1.021–1.026 (maps) and 1.012–1.022 (particles) ρ0 g, floor force
     // 1.0000 and 0.9999–1.0000 of the weight, max speed 1.27–1.46 % (median 1.32 %) and
     // 0.99–3.89 % (median 1.40 %; one run in five has a particle over 2 % at 3.9 s) of √(gH).
-    // The three runs here: maps 1.27–1.32 %, particles 1.40 / 1.85 / 3.89 % (median 1.85 %,
-    // settled from 3.63 s). With Akinci's term alone it is still moving at 4 s (2.35–3.42 %)
-    // and the floor force is 0.987–0.993.
+    // Here maps one run (1.32 %; all five under 1.5 %), particles the median of three (1.40 /
+    // 1.85 / 3.89 %, median 1.85 %, settled from 3.63 s). With Akinci's term alone it is still
+    // moving at 4 s (2.35–3.42 %) and the floor force is 0.987–0.993.
     let extrapolated = WallPressure::Extrapolated { filter_time: 0.2 };
-    // Maps: one run (five runs 1.27–1.46 %); particles: the median of three.
     assert_settles_with_both_wall_models(
         Method::Wcsph,
         Some(extrapolated),
@@ -327,10 +321,9 @@ fn pbf_with_sixteen_iterations_settles_to_rest_with_both_wall_models() {
     // of Δt apart, slope 1.009–1.019 (maps) and 1.023–1.029 (particles) rho0 g, floor force
     // 0.996 and 0.995 of the weight, max speed 0.92–1.60 % (median 1.20 %) and 1.35–2.05 %
     // (median 1.47 %) of sqrt(gH) (docs/validation.md, "Item 1 at a glance"); here maps one
-    // run (1.38 %), particles three (1.44 / 1.78 / 2.05 %). With the default 4 iterations at its 4 ms step it
-    // is still moving (4.6 %, 6.1 %); at 1 ms it meets item 1 (medians 1.66 %, 1.53 %, every
-    // one of ten runs under 1.75 %).
-    // Maps: one run (five runs 0.92–1.60 %); particles: the median of three.
+    // run (1.38 %; all five under 1.6 %), particles the median of three (1.44 / 1.78 / 2.05 %).
+    // With the default 4 iterations at its 4 ms step it is still moving (4.6 %, 6.1 %); at 1 ms
+    // it meets item 1 (medians 1.66 %, 1.53 %, every one of ten runs under 1.75 %).
     assert_settles_with_both_wall_models(Method::Pbf, None, &[WallModel::Particles], |config| {
         config.solver.pbf_iterations = 16;
     });

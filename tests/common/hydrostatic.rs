@@ -232,3 +232,21 @@ pub fn on_own_threads<'a, T: Send>(jobs: Vec<Job<'a, T>>) -> Vec<T> {
             .collect()
     })
 }
+
+/// Moves `config`'s step by `ulps` units in the last place of its f32: the same physics, a
+/// different trajectory (the resting tank is chaotic at the level of its fastest particle).
+pub fn offset_step(config: &mut sph::solver::SolverConfig, ulps: i32) {
+    let bits = config.time_step.to_bits() as i32 + ulps;
+    config.time_step = f32::from_bits(bits as u32);
+}
+
+/// The median, the least and the greatest of `values` (an odd count, at least one).
+pub fn median_and_range(values: impl IntoIterator<Item = f64>) -> (f64, f64, f64) {
+    let mut values: Vec<f64> = values.into_iter().collect();
+    values.sort_by(f64::total_cmp);
+    (
+        values[values.len() / 2],
+        values[0],
+        values[values.len() - 1],
+    )
+}
