@@ -70,7 +70,7 @@ fn main() {
     let min_iterations: Option<u32> = from_env("MIN_ITERATIONS", "a count, e.g. 2");
     let warm_start_bound: Option<f32> = from_env("WARM_START_BOUND", "a count, e.g. 4");
     println!(
-        "| spacing | particles | method | walls | dt (ms) | slope / ρ0g mean [min–max] | floor force / weight | max speed / √(gH) | settled after (s) | compression | iterations/step | lowest / s | status |"
+        "| spacing | particles | method | walls | dt (ms) | slope / ρ0g mean [min–max] | floor force / weight (Newton's residual) | max speed / √(gH) | settled after (s) | compression | iterations/step | lowest / s | status |"
     );
     println!("|---|---|---|---|---|---|---|---|---|---|---|---|---|");
     let runs: usize = from_env("RUNS", "an odd count, e.g. 5").unwrap_or(1);
@@ -144,11 +144,12 @@ fn main() {
                     format!("{:?}", m.dt * 1e3)
                 };
                 println!(
-                    "| {spacing} | {} | {} | {wall:?} | {dt_ms} | {:.3} [{lo:.3}–{hi:.3}] | {:.4} | {:.4} | {} | {:.3} % | {:.1} | {:.2} | {} ({:.0} s) |",
+                    "| {spacing} | {} | {} | {wall:?} | {dt_ms} | {:.3} [{lo:.3}–{hi:.3}] | {:.4} ({:+.4}) | {:.4} | {} | {:.3} % | {:.1} | {:.2} | {} ({:.0} s) |",
                     m.particles,
                     method.name(),
                     m.mean_slope(),
                     m.mean_floor_force(),
+                    m.newton_residual,
                     m.max_speed as f64 / m.natural_speed,
                     m.settled_after
                         .map_or("never".to_owned(), |t| format!("{t:.2}")),

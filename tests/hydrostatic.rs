@@ -39,9 +39,10 @@ fn all_runs(duration: f64) -> Vec<(Method, WallModel, Measurement)> {
     for ((method, walls), m) in cases.into_iter().zip(on_own_threads(jobs)) {
         let (lo, hi) = m.slope_range();
         eprintln!(
-            "{method:?} {walls:?}: slope {:.3} [{lo:.3}–{hi:.3}], floor force {:.4} × weight, max speed {:.3} √(gH), compression {:.3} %, {:?}",
+            "{method:?} {walls:?}: slope {:.3} [{lo:.3}–{hi:.3}], floor force {:.4} × weight (Newton's residual {:+.4}), max speed {:.3} √(gH), compression {:.3} %, {:?}",
             m.mean_slope(),
             m.mean_floor_force(),
+            m.newton_residual,
             m.max_speed as f64 / m.natural_speed,
             m.density_error * 100.0,
             m.failure
@@ -77,6 +78,17 @@ fn every_methods_pressure_is_hydrostatic_in_the_interior() {
         let force = m.mean_floor_force();
         if (force - 1.0).abs() > 0.05 {
             failures.push(format!("{name}: floor force {force:.4} × the weight"));
+        }
+        // The floor force read is the force the method applied: whatever the tank does, the
+        // wall force minus the weight is the fluid's change of momentum. Measured |residual|
+        // ≤ 0.001 for every method and wall; PCISPH's and PBF's forces read with the particles'
+        // own densities in p/ρ² (their force divides by ρ0²) missed it by 0.006 and 0.013
+        // (docs/validation.md, "The floor force of PCISPH and PBF").
+        if m.newton_residual.abs() > 0.003 {
+            failures.push(format!(
+                "{name}: the wall force read is not the force applied: (F − W)/W − ΔP/(W T) = {:+.4}",
+                m.newton_residual
+            ));
         }
         if m.max_speed as f64 > 0.2 * m.natural_speed {
             failures.push(format!("{name}: moving at {} m/s", m.max_speed));

@@ -4,7 +4,9 @@
 #![allow(dead_code)] // each includer reads its own subset
 
 use sph::scenes::Overrides;
-use sph::solver::diagnostics::{column_height, hydrostatic_fit, wall_pressure_force};
+use sph::solver::diagnostics::{
+    column_height, hydrostatic_fit, pressure_force_densities, wall_pressure_force,
+};
 use sph::solver::{Method, Simulation, WallBoundary, WallModel, WallPressure};
 use std::path::PathBuf;
 
@@ -30,6 +32,12 @@ pub struct Measurement {
     /// The lowest particle's height above the floor at the end, over the spacing (0.5 on the
     /// rest lattice).
     pub lowest: f64,
+    /// Newton's second law on the read wall force, over the window: the mean of the vertical
+    /// wall force read after every step, over the weight, minus one, minus the change of the
+    /// fluid's vertical momentum over the weight × the window. Zero (to the step's offset at
+    /// the window's ends) when the force read is the force the method applied, at rest or not;
+    /// a wall term the method applies in another form than the reading shows here.
+    pub newton_residual: f64,
     /// The run's blow-up, if any.
     pub failure: Option<String>,
 }
@@ -142,10 +150,38 @@ pub fn measure_configured(
         density_error: 0.0,
         iterations: 0.0,
         lowest: 0.0,
+        newton_residual: 0.0,
         failure: None,
     };
     let (mut error_sum, mut iteration_sum, mut window_steps) = (0.0f64, 0.0f64, 0u64);
+    let momentum = |sim: &Simulation| -> f64 {
+        let mass = config.particle_mass as f64;
+        sim.particles()
+            .velocities
+            .iter()
+            .map(|v| v.y as f64 * mass)
+            .sum()
+    };
+    let wall_force = |sim: &Simulation| -> f64 {
+        let p = sim.particles();
+        let densities = pressure_force_densities(config.method, config.rest_density, &p.densities);
+        let force = wall_pressure_force(
+            &p.positions,
+            &p.pressures,
+            sim.filtered_wall_pressures(),
+            &densities,
+            config.particle_mass,
+            &boundary,
+        );
+        -force.y
+    };
+    let (mut momentum_at_start, mut wall_force_sum) = (None, 0.0f64);
     for step in 1..=steps {
+        let previous_momentum = if momentum_at_start.is_none() {
+            momentum(&sim)
+        } else {
+            0.0
+        };
         let stats = match sim.step() {
             Ok(stats) => stats,
             Err(e) => {
@@ -156,6 +192,11 @@ pub fn measure_configured(
         };
         let in_window = stats.time > window_start + 1e-9;
         if in_window {
+            // The window's momentum starts from the state before its first step.
+            if momentum_at_start.is_none() {
+                momentum_at_start = Some(previous_momentum);
+            }
+            wall_force_sum += wall_force(&sim);
             m.max_speed = m.max_speed.max(stats.max_speed);
             error_sum += stats.density_error_mean as f64;
             iteration_sum += stats.solver_iterations as f64;
@@ -180,11 +221,13 @@ pub fn measure_configured(
                 ) {
                     m.slopes.push(fit.slope_ratio);
                 }
+                let densities =
+                    pressure_force_densities(config.method, config.rest_density, &p.densities);
                 let force = wall_pressure_force(
                     &p.positions,
                     &p.pressures,
                     sim.filtered_wall_pressures(),
-                    &p.densities,
+                    &densities,
                     config.particle_mass,
                     &boundary,
                 );
@@ -200,6 +243,12 @@ pub fn measure_configured(
         .map(|x| x.y - floor)
         .fold(f32::INFINITY, f32::min);
     m.lowest = lowest as f64 / spacing as f64;
+    if let Some(start) = momentum_at_start {
+        let window_time = window_steps as f64 * dt as f64;
+        m.newton_residual = wall_force_sum / window_steps.max(1) as f64 / weight
+            - 1.0
+            - (momentum(&sim) - start) / (weight * window_time);
+    }
     m.density_error = (error_sum / window_steps.max(1) as f64) as f32;
     m.iterations = iteration_sum / window_steps.max(1) as f64;
     m

@@ -47,6 +47,15 @@ impl Method {
     /// Every method, in the order of the literature.
     pub const ALL: [Method; 4] = [Method::Wcsph, Method::Pcisph, Method::Dfsph, Method::Pbf];
 
+    /// Whether the method's pressure force divides the pressure by the rest density, `p/ρ0²`
+    /// (PCISPH, Solenthaler & Pajarola 2009, §3; PBF, whose displacements are those of `p/ρ0²`
+    /// with its pressure `−ρ0 Σλ/Δt²`), rather than by each particle's own density, `p/ρ²`
+    /// (WCSPH; DFSPH's `κ/ρ` with `p = ρκ`). The force on a wall is read with the same
+    /// denominators ([`crate::diagnostics::pressure_force_densities`]).
+    pub fn pressure_force_divides_by_rest_density(self) -> bool {
+        matches!(self, Method::Pcisph | Method::Pbf)
+    }
+
     /// The name used in scene files, the CLI and reports.
     pub fn name(self) -> &'static str {
         match self {

@@ -83,12 +83,32 @@ pub fn hydrostatic_fit(
     })
 }
 
+/// The densities that `method`'s pressure force divides by, for [`wall_pressure_force`]: the
+/// particles' own `densities`, or `rest_density` for every particle where the method's force
+/// has ρ0 in its denominators ([`crate::Method::pressure_force_divides_by_rest_density`]).
+/// Read with the particles' own densities, PCISPH's and PBF's wall force came out short by
+/// about twice the compression of the layers next to the walls: on the resting tank 1.2–1.6 %
+/// of the weight with PBF's default 4 iterations (docs/validation.md, "The floor force of
+/// PCISPH and PBF").
+pub fn pressure_force_densities(
+    method: crate::Method,
+    rest_density: f32,
+    densities: &[f32],
+) -> std::borrow::Cow<'_, [f32]> {
+    if method.pressure_force_divides_by_rest_density() {
+        std::borrow::Cow::Owned(vec![rest_density; densities.len()])
+    } else {
+        std::borrow::Cow::Borrowed(densities)
+    }
+}
+
 /// The force the fluid's pressure exerts on the solids: the reaction `−Σ_i m a_i` of the wall
 /// pressure acceleration every method applies ([`crate::WallBoundary::pressure_acceleration`],
 /// `−(p_i/ρ_i²) ∇ρ_b` per unit mass, plus [`crate::WallBoundary::load_acceleration`] when the
 /// walls extrapolate their pressure) (N), read from the pressures and densities a method
-/// reports. On a fluid at rest it must balance the weight: a missing or doubled boundary term
-/// shows here. The wall load reads `filtered` (the method's [`crate::Simulation::filtered_wall_pressures`],
+/// reports, with `densities` those the method's pressure force divides by
+/// ([`pressure_force_densities`]). On a fluid at rest it must balance the weight: a missing or
+/// doubled boundary term shows here. The wall load reads `filtered` (the method's [`crate::Simulation::filtered_wall_pressures`],
 /// in the same order), or the reported pressure in its place when `None`. Summed in order in `f64`.
 pub fn wall_pressure_force(
     positions: &[Vec3],

@@ -245,10 +245,16 @@ impl ProbeSet {
     /// the order of every sum, so that the reading does not depend on how the particles were
     /// stored or split), simulated with `config`.
     pub fn read_snapshot(&self, config: &SolverConfig, snapshot: &Snapshot) -> Vec<f64> {
+        let force_densities = crate::diagnostics::pressure_force_densities(
+            config.method,
+            config.rest_density,
+            &snapshot.densities,
+        );
         let state = State {
             positions: &snapshot.positions,
             velocities: &snapshot.velocities,
             densities: &snapshot.densities,
+            force_densities: &force_densities,
             pressures: &snapshot.pressures,
             filtered: snapshot.wall_pressures.as_deref(),
             mass: config.particle_mass,
@@ -300,6 +306,9 @@ struct State<'a> {
     positions: &'a [Vec3],
     velocities: &'a [Vec3],
     densities: &'a [f32],
+    /// The densities the method's pressure force divides by
+    /// ([`crate::diagnostics::pressure_force_densities`]): `densities`, or ρ0 for every particle.
+    force_densities: &'a [f32],
     pressures: &'a [f32],
     /// The walls' filtered pressure ([`Simulation::filtered_wall_pressures`]), if any.
     filtered: Option<&'a [f32]>,
@@ -406,13 +415,14 @@ fn height<K: Kernel>(
     }
 }
 
-/// `Σ_i m (p_i/ρ_i²) ∇ρ_S(x_i)`: the pressure force of the fluid on the solid `S`.
+/// `Σ_i m (p_i/ρ_i²) ∇ρ_S(x_i)`: the pressure force of the fluid on the solid `S` (ρ0 for ρ_i
+/// where the method's force divides by it).
 fn force_on(state: &State, solid: &WallBoundary) -> DVec3 {
     crate::diagnostics::wall_pressure_force(
         state.positions,
         state.pressures,
         state.filtered,
-        state.densities,
+        state.force_densities,
         state.mass,
         solid,
     )
@@ -561,6 +571,7 @@ mod tests {
             positions: &positions,
             velocities: &vec![Vec3::ZERO; n],
             densities: &vec![1000.0; n],
+            force_densities: &vec![1000.0; n],
             pressures: &positions.iter().map(|p| 100.0 * p.y).collect::<Vec<_>>(),
             filtered: None,
             mass: config.particle_mass,
