@@ -191,12 +191,14 @@ pub fn measure_configured(
             }
         };
         let in_window = stats.time > window_start + 1e-9;
-        if in_window {
+        // The vertical wall force after every step of the window (N).
+        let window_force = in_window.then(|| wall_force(&sim));
+        if let Some(force) = window_force {
             // The window's momentum starts from the state before its first step.
             if momentum_at_start.is_none() {
                 momentum_at_start = Some(previous_momentum);
             }
-            wall_force_sum += wall_force(&sim);
+            wall_force_sum += force;
             m.max_speed = m.max_speed.max(stats.max_speed);
             error_sum += stats.density_error_mean as f64;
             iteration_sum += stats.solver_iterations as f64;
@@ -208,7 +210,7 @@ pub fn measure_configured(
             } else if m.settled_after.is_none() {
                 m.settled_after = Some(stats.time);
             }
-            if in_window {
+            if let Some(force) = window_force {
                 let p = sim.particles();
                 if let Some(fit) = hydrostatic_fit(
                     &p.positions,
@@ -221,17 +223,7 @@ pub fn measure_configured(
                 ) {
                     m.slopes.push(fit.slope_ratio);
                 }
-                let densities =
-                    pressure_force_densities(config.method, config.rest_density, &p.densities);
-                let force = wall_pressure_force(
-                    &p.positions,
-                    &p.pressures,
-                    sim.filtered_wall_pressures(),
-                    &densities,
-                    config.particle_mass,
-                    &boundary,
-                );
-                m.floor_forces.push(-force.y / weight);
+                m.floor_forces.push(force / weight);
             }
         }
     }
