@@ -105,7 +105,10 @@ fn issue_14_targets_floor_force_within_one_percent_and_rest() {
     // PBF with 16 iterations (the tests below); not at the default settings this test runs.
     // DFSPH meets the slope and the floor force since 2026-12-21 and moves at 3.4–3.5 % of
     // √(gH) at its 2 ms step; at 1 ms it meets all three in the median of three runs (the
-    // DFSPH tests below).
+    // DFSPH tests below). PBF at its defaults meets the slope and the floor force (medians of
+    // five runs 0.9997 / 0.9999 since its force is read with ρ0, as it applies it; 0.984–0.988
+    // before) and moves at 4.6–5.8 %; WCSPH with Akinci's term misses the floor force (0.988)
+    // because its column still rings as a whole at 4 s (12 Hz, 2 cm/s; docs/validation.md).
     let mut failures = Vec::new();
     for (method, walls, m) in all_runs(4.0) {
         let name = format!("{method:?} {walls:?}");
@@ -331,7 +334,7 @@ fn pbf_with_sixteen_iterations_settles_to_rest_with_both_wall_models() {
     // and 16 iterations (0.06 % compression instead of 0.3 % with the default 4) it meets item
     // 1 at the bundled resolution with both wall models: over five runs a unit in the last place
     // of Δt apart, slope 1.009–1.019 (maps) and 1.023–1.029 (particles) rho0 g, floor force
-    // 0.996 and 0.995 of the weight, max speed 0.92–1.60 % (median 1.20 %) and 1.35–2.05 %
+    // 0.9991–0.9997 and 0.9979–0.9990 of the weight (read with ρ0, as PBF applies it), max speed 0.92–1.60 % (median 1.20 %) and 1.35–2.05 %
     // (median 1.47 %) of sqrt(gH) (docs/validation.md, "Item 1 at a glance"); here maps one
     // run (1.38 %; all five under 1.6 %), particles the median of three (1.44 / 1.78 / 2.05 %).
     // With the default 4 iterations at its 4 ms step it is still moving (4.6 %, 6.1 %); at 1 ms
