@@ -212,10 +212,11 @@ fn assert_settles_with_both_wall_models(
         let runs: Vec<Measurement> = all_runs.by_ref().take(steps(walls).len()).collect();
         for m in &runs {
             eprintln!(
-                "{method:?} {walls:?}, dt {:e} s, 4 s: slope {:.3}, floor force {:.4}, max speed {:.4} √(gH), settled after {:?} s",
+                "{method:?} {walls:?}, dt {:e} s, 4 s: slope {:.3}, floor force {:.4} (Newton's residual {:+.4}), max speed {:.4} √(gH), settled after {:?} s",
                 m.dt,
                 m.mean_slope(),
                 m.mean_floor_force(),
+                m.newton_residual,
                 m.max_speed as f64 / m.natural_speed,
                 m.settled_after
             );
@@ -224,6 +225,18 @@ fn assert_settles_with_both_wall_models(
             failures.push(format!("{walls:?}: {f}"));
             continue;
         }
+        // Every run's floor force is the force its method applied (as in
+        // `every_methods_pressure_is_hydrostatic_in_the_interior`).
+        failures.extend(
+            runs.iter()
+                .filter(|m| m.newton_residual.abs() > 0.003)
+                .map(|m| {
+                    format!(
+                        "{walls:?}, dt {:e} s: (F − W)/W − ΔP/(W T) = {:+.4}",
+                        m.dt, m.newton_residual
+                    )
+                }),
+        );
         let pick = |f: &dyn Fn(&Measurement) -> f64| median_and_range(runs.iter().map(f)).0;
         let settled = pick(&|m| m.settled_after.unwrap_or(f64::INFINITY));
         let median_run = Measurement {
