@@ -347,8 +347,8 @@ fn pbf_with_sixteen_iterations_settles_to_rest_with_both_wall_models() {
     // and 16 iterations (0.06 % compression instead of 0.3 % with the default 4) it meets item
     // 1 at the bundled resolution with both wall models: over five runs a unit in the last place
     // of Δt apart, slope 1.009–1.019 (maps) and 1.023–1.029 (particles) rho0 g, floor force
-    // 0.9991–0.9997 and 0.9979–0.9990 of the weight (read with ρ0, as PBF applies it), max speed 0.92–1.60 % (median 1.20 %) and 1.35–2.05 %
-    // (median 1.47 %) of sqrt(gH) (docs/validation.md, "Item 1 at a glance"); here maps one
+    // 0.9991–0.9997 and 0.9979–0.9990 of the weight (read with ρ0, as PBF applies it), max
+    // speed 0.92–1.60 % (median 1.20 %) and 1.35–2.05 % (median 1.47 %) of sqrt(gH) (docs/validation.md, "Item 1 at a glance"); here maps one
     // run (1.38 %; all five under 1.6 %), particles the median of three (1.44 / 1.78 / 2.05 %).
     // With the default 4 iterations at its 4 ms step it is still moving (4.6 %, 6.1 %); at 1 ms
     // it meets item 1 (medians 1.66 %, 1.53 %, every one of ten runs under 1.75 %).

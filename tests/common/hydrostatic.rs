@@ -175,13 +175,9 @@ pub fn measure_configured(
         );
         -force.y
     };
-    let (mut momentum_at_start, mut wall_force_sum) = (None, 0.0f64);
+    // The fluid's vertical momentum before the window's first step, and the window's force sum.
+    let (mut momentum_before_window, mut wall_force_sum) = (momentum(&sim), 0.0f64);
     for step in 1..=steps {
-        let previous_momentum = if momentum_at_start.is_none() {
-            momentum(&sim)
-        } else {
-            0.0
-        };
         let stats = match sim.step() {
             Ok(stats) => stats,
             Err(e) => {
@@ -194,15 +190,13 @@ pub fn measure_configured(
         // The vertical wall force after every step of the window (N).
         let window_force = in_window.then(|| wall_force(&sim));
         if let Some(force) = window_force {
-            // The window's momentum starts from the state before its first step.
-            if momentum_at_start.is_none() {
-                momentum_at_start = Some(previous_momentum);
-            }
             wall_force_sum += force;
             m.max_speed = m.max_speed.max(stats.max_speed);
             error_sum += stats.density_error_mean as f64;
             iteration_sum += stats.solver_iterations as f64;
             window_steps += 1;
+        } else {
+            momentum_before_window = momentum(&sim);
         }
         if step % sample_every == 0 {
             if stats.max_speed as f64 >= 0.02 * natural_speed {
@@ -235,11 +229,11 @@ pub fn measure_configured(
         .map(|x| x.y - floor)
         .fold(f32::INFINITY, f32::min);
     m.lowest = lowest as f64 / spacing as f64;
-    if let Some(start) = momentum_at_start {
+    if window_steps > 0 {
         let window_time = window_steps as f64 * dt as f64;
-        m.newton_residual = wall_force_sum / window_steps.max(1) as f64 / weight
+        m.newton_residual = wall_force_sum / window_steps as f64 / weight
             - 1.0
-            - (momentum(&sim) - start) / (weight * window_time);
+            - (momentum(&sim) - momentum_before_window) / (weight * window_time);
     }
     m.density_error = (error_sum / window_steps.max(1) as f64) as f32;
     m.iterations = iteration_sum / window_steps.max(1) as f64;
