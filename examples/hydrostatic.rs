@@ -8,7 +8,8 @@
 //! the iterative solvers' density tolerance, `PBF_ITERATIONS=16` PBF's constraint iterations,
 //! `DT=0.004` the step in s (default: the method's tank step, scaled with the spacing); for
 //! DFSPH `DIVERGENCE_TOLERANCE=0.001`, `WARM_START=false`, `WARM_START_BOUND=4`, and
-//! `MIN_ITERATIONS=3` for the density solves of PCISPH and DFSPH. `RUNS=5` runs each case five
+//! `MIN_ITERATIONS=3` for the density solves of PCISPH and DFSPH; `SETTLING=1.0,0.1` a damped
+//! start (`time: (settling: (duration: 1.0, time_constant: 0.1))`). `RUNS=5` runs each case five
 //! times, its step from two units in the last place below the configured one to two above, all
 //! at once on one thread each, and adds a row of medians [ranges] (the rest speed is chaotic at
 //! the 2 % level: docs/validation.md, "Item 1 at a glance").
@@ -69,6 +70,15 @@ fn main() {
     let warm_start: Option<bool> = from_env("WARM_START", "true or false");
     let min_iterations: Option<u32> = from_env("MIN_ITERATIONS", "a count, e.g. 2");
     let warm_start_bound: Option<f32> = from_env("WARM_START_BOUND", "a count, e.g. 4");
+    let settling: Option<sph::solver::Settling> = std::env::var("SETTLING").ok().map(|s| {
+        let (duration, tau) = s
+            .split_once(',')
+            .expect("SETTLING=DURATION,TIME_CONSTANT in s, e.g. 1.0,0.1");
+        sph::solver::Settling {
+            duration: duration.parse().expect("SETTLING's duration in s"),
+            time_constant: tau.parse().expect("SETTLING's time constant in s"),
+        }
+    });
     println!(
         "| spacing | particles | method | walls | dt (ms) | slope / ρ0g mean [min–max] | floor force / weight (Newton's residual) | max speed / √(gH) | settled after (s) | compression | iterations/step | lowest / s | status |"
     );
@@ -102,6 +112,9 @@ fn main() {
         }
         if let Some(count) = pbf_iterations {
             config.solver.pbf_iterations = count;
+        }
+        if settling.is_some() {
+            config.settling = settling;
         }
     };
     for &method in &methods {

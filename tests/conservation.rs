@@ -6,15 +6,24 @@ mod common;
 
 use common::*;
 use glam::Vec3;
-use sph::solver::Integrator;
+use sph::solver::{Integrator, Settling};
 
 fn free_collision(integrator: Integrator, dt: f32) -> sph::solver::Simulation {
+    free_collision_settling(integrator, dt, None)
+}
+
+fn free_collision_settling(
+    integrator: Integrator,
+    dt: f32,
+    settling: Option<Settling>,
+) -> sph::solver::Simulation {
     let mut loaded = scene("paper/case2_front_collision");
     loaded.scene.domain = None;
     loaded.scene.gravity = [0.0; 3];
     let mut setup = loaded.build(&Default::default()).unwrap();
     setup.config.integrator = integrator;
     setup.config.time_step = dt;
+    setup.config.settling = settling;
     // Give the blocks different speeds and a sideways drift, so the total momentum is not zero
     // by symmetry and its conservation is a real test.
     let n = setup.velocities.len();
@@ -26,6 +35,43 @@ fn free_collision(integrator: Integrator, dt: f32) -> sph::solver::Simulation {
         };
     }
     simulation(setup)
+}
+
+#[test]
+fn a_damped_start_scales_the_momentum_by_one_minus_dt_over_tau_each_step_then_stops() {
+    // The internal forces conserve momentum, so the settling drag −v/τ, applied to every
+    // particle alike, must scale the total momentum by exactly 1 − Δt/τ per step while it acts
+    // (t < 0.1 s: steps 1–25 at 4 ms) and leave it constant after. A drag applied to some
+    // particles only, or one step too many or too few, breaks one of the two.
+    let (dt, tau) = (0.004f32, 0.04f32);
+    let keep = 1.0 - (dt / tau) as f64;
+    let settling = Settling {
+        duration: 0.1,
+        time_constant: tau,
+    };
+    let mut sim = free_collision_settling(Integrator::SymplecticEuler, dt, Some(settling));
+    let p0 = sim.last_stats().momentum;
+    let stats = run(&mut sim, 60).expect("stable");
+    for s in &stats[..24] {
+        let expected = p0 * keep.powi(s.step as i32);
+        let error = (s.momentum - expected).length();
+        assert!(
+            error < 1e-5 * p0.length(),
+            "step {}: momentum {} where the drag alone gives {expected}",
+            s.step,
+            s.momentum
+        );
+    }
+    let settled = stats[25].momentum;
+    assert!(settled.length() < keep.powi(24) * p0.length());
+    for s in &stats[26..] {
+        assert!(
+            (s.momentum - settled).length() < 1e-5 * p0.length(),
+            "step {}: momentum {} changed after the damping stopped ({settled})",
+            s.step,
+            s.momentum
+        );
+    }
 }
 
 #[test]

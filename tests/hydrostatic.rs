@@ -276,6 +276,30 @@ fn wcsph_with_the_extrapolated_wall_pressure_settles_to_rest_and_the_walls_carry
 }
 
 #[test]
+fn a_damped_start_brings_wcsph_with_akincis_term_to_rest_and_the_walls_carry_its_weight() {
+    // Started undamped, WCSPH with Akinci's wall term rings in the column's first mode (12 Hz,
+    // 2 cm/s mean vertical speed, undamped at 4 s: the scene's ν damps a mode that long over
+    // tens of seconds), so the floor force over the last 0.3 s is 0.987–0.990 of the weight (the
+    // momentum changing, not a missing term) and the fastest particle 2.35–3.42 % of √(gH).
+    // The start lattice is not the discrete equilibrium of the method and its walls (Akinci's
+    // bottom layer carries extra compression). One second of drag −v/τ, τ = 0.1 s
+    // (`SolverConfig::settling`), lets it relax there first; measured, three runs a unit of Δt
+    // apart per wall model: floor force 1.0000 in all six, slope 1.017–1.036 ρ0 g, max speed
+    // 1.24 / 1.66 / 2.05 % (maps) and 1.30 / 1.57 / 1.83 % (particles) of √(gH), so item 1's
+    // three targets in the median of three (docs/validation.md, "A damped start").
+    let settling = sph::solver::Settling {
+        duration: 1.0,
+        time_constant: 0.1,
+    };
+    assert_settles_with_both_wall_models(
+        Method::Wcsph,
+        None,
+        &[WallModel::DensityMap, WallModel::Particles],
+        |config| config.settling = Some(settling),
+    );
+}
+
+#[test]
 fn dfsph_at_its_default_tolerance_holds_the_tank_with_steady_frames_and_the_floor_its_weight() {
     // Until 2026-12-21 DFSPH's solves stopped at the check that passed without applying the
     // increment it had just computed, so at rest its divergence solve (1 % per step, never

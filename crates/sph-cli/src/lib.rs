@@ -488,6 +488,12 @@ fn check(scene: &str, spacing: Option<f32>) -> Result<()> {
             simulation.initial_energy()
         );
     }
+    if let Some(settling) = config.settling {
+        println!(
+            "settling         damped start: velocities × (1 − Δt/τ) each step until t = {} s, τ = {} s (not a physical transient; undamped after)",
+            settling.duration, settling.time_constant
+        );
+    }
     println!(
         "speed limit      {:.3e} m/s (a faster particle stops the run as blown up)",
         simulation.speed_limit()

@@ -479,6 +479,23 @@ pub struct TimeSettings {
     /// Smallest adaptive step (s); default `dt / 1000`.
     #[serde(default)]
     pub min_dt: Option<f32>,
+    /// A damped start for water that begins at rest (`settling: (duration: 1.0,
+    /// time_constant: 0.1)`): for the first `duration` seconds every velocity is multiplied by
+    /// `1 − Δt/τ` after each step (`sph_solver::Settling`); default none. Not scaled by
+    /// `--spacing` (physical times).
+    #[serde(default)]
+    pub settling: Option<SettlingSettings>,
+}
+
+/// The damped start of [`TimeSettings::settling`].
+#[derive(Clone, Copy, Debug, Deserialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct SettlingSettings {
+    /// How long the damping acts, from the start (s); zero or more.
+    pub duration: f64,
+    /// The drag's time constant τ (s), positive: about the period of the column's first
+    /// acoustic mode (4H/c) or longer.
+    pub time_constant: f32,
 }
 
 /// Output cadence.

@@ -729,6 +729,28 @@ impl LoadedScene {
                 Some(limit)
             }
         };
+        let settling = match s.time.settling {
+            None => None,
+            Some(settling) => {
+                if !(settling.duration.is_finite() && settling.duration >= 0.0) {
+                    return Err(self.invalid(
+                        &[Field("time"), Field("settling"), Field("duration")],
+                        format!(
+                            "must be zero or positive and finite (s), got {}",
+                            settling.duration
+                        ),
+                    ));
+                }
+                self.positive_f32(
+                    &[Field("time"), Field("settling"), Field("time_constant")],
+                    settling.time_constant,
+                )?;
+                Some(sph_solver::Settling {
+                    duration: settling.duration,
+                    time_constant: settling.time_constant,
+                })
+            }
+        };
         let config = SolverConfig {
             support_radius: s.kernel.support * scale,
             particle_mass,
@@ -748,6 +770,7 @@ impl LoadedScene {
             method,
             kernel,
             energy_growth_limit,
+            settling,
             time_stepping,
             solver,
             wall_model: match s.domain.as_ref().map(|d| d.walls) {

@@ -137,6 +137,9 @@ fn scene() -> impl Strategy<Value = String> {
         num(0.01..1.0),
         optional("cfl", num(0.1..1.0), float),
         optional("min_dt", num(1e-6..1e-4), float),
+        optional("settling", (num(-0.1..1.0), num(-0.01..0.2)), |(d, tau)| {
+            format!("(duration: {}, time_constant: {})", float(d), float(tau))
+        }),
     );
     let iterations = || prop_oneof![10 => 1u32..6, 1 => Just(0u32), 1 => Just(u32::MAX)];
     let solver = (
@@ -167,7 +170,7 @@ fn scene() -> impl Strategy<Value = String> {
             fluid,
             (spacing, mass),
             (density, (mu, nu), eos, clamp),
-            (dt, duration, cfl, min_dt),
+            (dt, duration, cfl, min_dt, settling),
             s,
             (support, gravity, method, integrator, every),
         )| {
@@ -184,7 +187,7 @@ fn scene() -> impl Strategy<Value = String> {
                  material: (rest_density: {}, {mu}{nu}eos: {eos}, clamp_negative_pressure: {clamp}), \
                  kernel: (support: {}), gravity: {gravity}, method: {method}, \
                  solver: ({}{}{}{}{}{}{}), integrator: {integrator}, \
-                 time: (dt: {}, duration: {}, {cfl}{min_dt}), output: ({every}))",
+                 time: (dt: {}, duration: {}, {cfl}{min_dt}{settling}), output: ({every}))",
                 fluid.join(", "),
                 float(spacing),
                 float(density),

@@ -194,6 +194,23 @@ pub enum TimeStepping {
     },
 }
 
+/// A damped start for water that begins at rest (a resting tank, a sloshing tank before it is
+/// moved): for the first `duration` seconds every velocity is multiplied by `1 − Δt/τ` after
+/// each step (a drag `−v/τ`, the dynamic relaxation of structural codes), so that the start
+/// lattice relaxes into the discrete equilibrium of the method and wall model instead of
+/// ringing in the column's first acoustic mode, which the viscosity of a shear-sized `ν` damps
+/// over tens of seconds (ν k² ≈ 0.07 /s for the bundled tank's 12 Hz mode). After `duration` the
+/// run is undamped. It removes energy only; what happens during it is not a physical transient.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Settling {
+    /// How long the damping acts, from the start (s).
+    pub duration: f64,
+    /// The drag's time constant τ (s): about the period of the column's first mode or longer
+    /// (0.1 s on the bundled tank, whose mode has 0.08 s); a τ of a few steps freezes the
+    /// particles in place instead of letting them relax.
+    pub time_constant: f32,
+}
+
 /// How the container's walls act on the fluid.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Default)]
 pub enum WallModel {
@@ -336,6 +353,8 @@ pub struct SolverConfig {
     /// energy (gravity, static walls and viscosity only exchange or remove it), so growth beyond
     /// this is a runaway of the scheme (forward Euler's above its step limit, for example).
     pub energy_growth_limit: Option<f64>,
+    /// A damped start ([`Settling`]); `None` (the default) never damps.
+    pub settling: Option<Settling>,
     /// Neighbour search.
     pub neighbor_search: NeighborAlgorithm,
     /// Reorder particles along a Z-order curve every this many steps (0 = never). Reordering
@@ -370,6 +389,7 @@ impl SolverConfig {
             method: Method::Wcsph,
             kernel: KernelFamily::Mueller,
             energy_growth_limit: None,
+            settling: None,
             neighbor_search: NeighborAlgorithm::Grid,
             reorder_every: 0,
             speed_limit: None,

@@ -65,8 +65,8 @@ pub use boundary::{Face, Solid, WallBoundary, WallPressureFilter, WallSample, bo
 pub use boundary_particles::BoundaryParticles;
 pub use checkpoint::{CHECKPOINT_VERSION, Checkpoint, CheckpointError};
 pub use config::{
-    Integrator, KernelFamily, Method, NeighborAlgorithm, PressureSolverSettings, SolverConfig,
-    TimeStepping, ViscosityModel, WallModel, WallPressure,
+    Integrator, KernelFamily, Method, NeighborAlgorithm, PressureSolverSettings, Settling,
+    SolverConfig, TimeStepping, ViscosityModel, WallModel, WallPressure,
 };
 pub use container::{BoxContainer, Contacts, Obstacle};
 pub use domain::{Communication, Domain, Field};

@@ -181,6 +181,17 @@ pub fn validate_config(config: &SolverConfig) -> Result<(), ConfigError> {
     if let Some(limit) = config.speed_limit {
         positive("speed_limit", limit)?;
     }
+    if let Some(settling) = config.settling {
+        if !(settling.duration.is_finite() && settling.duration >= 0.0) {
+            return Err(ConfigError::OutOfRange {
+                field: "settling.duration",
+                value: settling.duration,
+                min: 0.0,
+                max: f64::INFINITY,
+            });
+        }
+        positive("settling.time_constant", settling.time_constant)?;
+    }
     if let Some(c) = &config.container {
         if !(c.min.is_finite() && c.max.is_finite() && c.min.cmplt(c.max).all()) {
             return Err(ConfigError::InvalidContainer {
@@ -414,6 +425,17 @@ impl Simulation {
             domain: self.domain.as_mut().map(|d| &mut **d as &mut dyn Domain),
             owned: self.owned,
         });
+        if let Some(settling) = self.config.settling
+            && self.time < settling.duration
+        {
+            // The damped start (`Settling`): a drag −v/τ on every particle, ghosts included,
+            // so that a process's copy of a neighbour moves as its owner's does.
+            let keep = (1.0 - dt / settling.time_constant).max(0.0);
+            self.particles
+                .velocities
+                .par_iter_mut()
+                .for_each(|v| *v *= keep);
+        }
         let solved = Instant::now();
         self.timings.solver += solved - searched;
 
