@@ -9,7 +9,8 @@
 //! `DT=0.004` the step in s (default: the method's tank step, scaled with the spacing); for
 //! DFSPH `DIVERGENCE_TOLERANCE=0.001`, `WARM_START=false`, `WARM_START_BOUND=4`, and
 //! `MIN_ITERATIONS=3` for the density solves of PCISPH and DFSPH; `SETTLING=1.0,0.1` a damped
-//! start (`time: (settling: (duration: 1.0, time_constant: 0.1))`). `RUNS=5` runs each case five
+//! start (`time: (settling: (duration: 1.0, time_constant: 0.1))`); `DFSPH_SIGNED_SWEEP=0` DFSPH's
+//! closing signed sweep's ω. `RUNS=5` runs each case five
 //! times, its step from two units in the last place below the configured one to two above, all
 //! at once on one thread each, and adds a row of medians [ranges] (the rest speed is chaotic at
 //! the 2 % level: docs/validation.md, "Item 1 at a glance").
@@ -70,6 +71,7 @@ fn main() {
     let warm_start: Option<bool> = from_env("WARM_START", "true or false");
     let min_iterations: Option<u32> = from_env("MIN_ITERATIONS", "a count, e.g. 2");
     let warm_start_bound: Option<f32> = from_env("WARM_START_BOUND", "a count, e.g. 4");
+    let signed_sweep: Option<f32> = from_env("DFSPH_SIGNED_SWEEP", "a relaxation in [0, 1]");
     let settling: Option<sph::solver::Settling> = std::env::var("SETTLING").ok().map(|s| {
         let (duration, tau) = s
             .split_once(',')
@@ -112,6 +114,9 @@ fn main() {
         }
         if let Some(count) = pbf_iterations {
             config.solver.pbf_iterations = count;
+        }
+        if let Some(omega) = signed_sweep {
+            config.solver.dfsph_signed_sweep = omega;
         }
         if settling.is_some() {
             config.settling = settling;

@@ -103,9 +103,9 @@ fn issue_14_targets_floor_force_within_one_percent_and_rest() {
     // Judged once settled: 4 s, the last 0.3 s. Met so far by WCSPH with the extrapolated wall
     // pressure (the test below), with the default Akinci term by PCISPH on density maps and by
     // PBF with 16 iterations (the tests below); not at the default settings this test runs.
-    // DFSPH meets the slope and the floor force since 2026-12-21 and moves at 3.4–3.5 % of
-    // √(gH) at its 2 ms step; at 1 ms it meets all three in the median of three runs (the
-    // DFSPH tests below). PBF at its defaults meets the slope and the floor force (medians of
+    // DFSPH meets all three at its 2 ms step in the median of three runs since its closing
+    // signed sweep (session 10; single runs reach 2.2 % and, once, 8.6 %: the DFSPH test
+    // below). PBF at its defaults meets the slope and the floor force (medians of
     // five runs 0.9997 / 0.9999 since its force is read with ρ0, as it applies it; 0.984–0.988
     // before) and moves at 4.6–5.8 %; WCSPH with Akinci's term misses the floor force (0.988)
     // because its column still rings as a whole at 4 s (12 Hz, 2 cm/s; docs/validation.md).
@@ -305,16 +305,13 @@ fn dfsph_at_its_default_tolerance_holds_the_tank_with_steady_frames_and_the_floo
     // increment it had just computed, so at rest its divergence solve (1 % per step, never
     // reached) never acted and the density solve applied one increment a step: the tank moved
     // at 0.15 √(gH), its frames pulsed between 0.60 and 1.42 ρ0 g, floor force 1.025 (maps).
-    // Applying it (Bender & Koschier 2017, Alg. 2 and 3; SPlisHSPlasH) measured, 4 s, the last
-    // 0.3 s: slope 1.041 [0.994–1.076] and 1.049 [0.987–1.126] ρ0 g, floor force 0.9995 and
-    // 1.0035, max speed 3.4 % and 3.5 % of √(gH), in 3.0 iterations a step instead of 3.8.
-    // Item 1's rest bound (2 % of √(gH)) is not met at this 2 ms step, at this tolerance or at
-    // 0.01 % (2.2 %); at 1 ms it is (the test below). The ignored test above keeps it; the
-    // bounds here are the fix's, with the old loop failing the speed bound by 3× and the frame
-    // bounds by 2–3×. The particle walls' slope (1.049) sits
-    // 0.001 inside the 5 % bound: deterministic, but a change of round-off elsewhere can move it;
-    // when it alone fails, compare with docs/validation.md ("DFSPH's solve loop") before reading
-    // it as a regression.
+    // Applying it (Bender & Koschier 2017, Alg. 2 and 3; SPlisHSPlasH): slope 1.041
+    // [0.994–1.076] and 1.049 [0.987–1.126] ρ0 g, 3.4 % and 3.5 % of √(gH). With the closing
+    // signed sweep (session 10) the frames hold within ±1 %: this run, 4 s, the last 0.3 s,
+    // slope 1.036 [1.036–1.037] (maps) and 1.034 [1.033–1.035] (particles) ρ0 g, floor force
+    // 1.0000, in 4.0 iterations a step. The frame bounds are 3× tighter than before the sweep
+    // (which fails them by 0.05 with particle walls); the rest bound of item 1 is the test
+    // above's, on the median of three runs.
     let walls_models = [WallModel::DensityMap, WallModel::Particles];
     let jobs = walls_models
         .map(|walls| -> Job<'_, Measurement> {
@@ -338,7 +335,7 @@ fn dfsph_at_its_default_tolerance_holds_the_tank_with_steady_frames_and_the_floo
         if rest > 0.05 {
             failures.push(format!("{walls:?}: max speed {rest:.4} √(gH)"));
         }
-        if lo < 0.85 || hi > 1.2 {
+        if lo < 0.95 || hi > 1.08 {
             failures.push(format!("{walls:?}: frames {lo:.3}–{hi:.3} ρ0 g"));
         }
     }
@@ -346,21 +343,18 @@ fn dfsph_at_its_default_tolerance_holds_the_tank_with_steady_frames_and_the_floo
 }
 
 #[test]
-fn dfsph_at_half_the_step_settles_to_rest_with_both_wall_models() {
-    // DFSPH's rest motion at its default tolerances grows with the step: at the tank's 2 ms the
-    // fastest particles sit deep in the column (10-15 spacings down, density −0.2 to +0.4 % off
-    // ρ0 where the mean error is 0.08 %) and move at 3.4-3.5 % of √(gH); at 0.2 ms the fastest
-    // is a surface particle at 0.8 %. At 1 ms it meets item 1 with both wall models, at the
-    // bound: over five runs a unit in the last place of Δt apart, slope 1.023–1.032 (maps) and
-    // 1.008–1.036 (particles) ρ0 g, floor force 0.998–1.004, max speed 1.88–2.02 % (median
-    // 1.96 %) and 1.75–2.25 % (median 1.94 %) of √(gH): three of the ten runs are over 2 %
-    // (docs/validation.md, "Item 1 at a glance"). The three runs here: maps 1.88 / 1.89 /
-    // 2.02 %, particles 2.07 / 1.75 / 1.79 % (medians 1.89 % and 1.79 %). Halving the step
-    // again does not help (0.5 ms: medians 2.19 % and 1.62 %).
+fn dfsph_at_its_default_step_settles_to_rest_with_both_wall_models() {
+    // DFSPH's density solve corrects compression only, so an over-correction stays until the
+    // next step: at the tank's 2 ms step that one-sided correction kept the tank at 3.4–3.5 %
+    // of √(gH) (at 1 ms, half the step, 1.94–1.96 % in the median of five runs), whatever the
+    // tolerance or the iteration count. The closing signed sweep (`dfsph_signed_sweep`, ω =
+    // 0.3) takes part of it back; over five runs a unit in the last place of Δt apart: slope
+    // 1.030–1.038 (maps) and 1.016–1.037 (particles) ρ0 g, floor force 1.0000, max speed median
+    // 1.71 % [1.01–2.21] and 1.41 % [1.22–8.64] of √(gH) (3 of 10 runs over 2 %, each a single
+    // particle kicked beside a wall; docs/validation.md, "DFSPH's signed sweep"). Here the
+    // median of three per wall model. Without the sweep this fails the rest bound by 1.7×.
     let both = [WallModel::DensityMap, WallModel::Particles];
-    assert_settles_with_both_wall_models(Method::Dfsph, None, &both, |config| {
-        config.time_step = 0.001;
-    });
+    assert_settles_with_both_wall_models(Method::Dfsph, None, &both, |_| {});
 }
 
 #[test]

@@ -450,6 +450,10 @@ pub struct SolverSettings {
     /// (default 0, the paper's restart at zero; see `sph_solver::PressureSolverSettings`).
     #[serde(default)]
     pub pcisph_warm_start: Option<f32>,
+    /// DFSPH: ω of the density solve's closing signed sweep, in [0, 1] (default 0.5; 0 turns
+    /// it off; see `sph_solver::PressureSolverSettings`).
+    #[serde(default)]
+    pub dfsph_signed_sweep: Option<f32>,
 }
 
 /// Integrator names as written in scene files.

@@ -667,6 +667,9 @@ impl LoadedScene {
             pcisph_warm_start: given
                 .pcisph_warm_start
                 .unwrap_or(defaults.pcisph_warm_start),
+            dfsph_signed_sweep: given
+                .dfsph_signed_sweep
+                .unwrap_or(defaults.dfsph_signed_sweep),
         };
         for (field, value) in [
             ("tolerance", solver.tolerance),
@@ -703,6 +706,15 @@ impl LoadedScene {
         }
         if let Some(bound) = solver.warm_start_bound {
             self.positive_f32(&[Field("solver"), Field("warm_start_bound")], bound)?;
+        }
+        if !(0.0..=1.0).contains(&solver.dfsph_signed_sweep) {
+            return Err(self.invalid(
+                &[Field("solver"), Field("dfsph_signed_sweep")],
+                format!(
+                    "must be at least 0 and at most 1 (a relaxation factor; 0.5 is the default, 0 turns it off), got {}",
+                    solver.dfsph_signed_sweep
+                ),
+            ));
         }
         if !(0.0..1.0).contains(&solver.pcisph_warm_start) {
             return Err(self.invalid(

@@ -113,6 +113,18 @@ pub struct PressureSolverSettings {
     /// ρ0 g in 3.0 iterations instead of 5.5, but the 96k tank then shakes (1.14 √(gH) instead
     /// of 0.03), so it is off by default (docs/validation.md, "PCISPH's warm start").
     pub pcisph_warm_start: f32,
+    /// DFSPH: after the density solve has converged, one more Jacobi sweep on the signed
+    /// predicted density error, relaxed by this ω and with each particle's summed stiffness kept
+    /// at or above zero (IISPH's relaxed Jacobi and clamp, Ihmsen et al. 2014); 0 turns it off.
+    /// The compression-only solve never takes back an increment that over-corrected a
+    /// particle; at rest that one-sided correction is the step-to-step noise that kept the
+    /// resting tank at 3.4–5.5 % of √(gH) at DFSPH's step (2 ms at 1500 particles, 1 ms at
+    /// 12k). With ω = 0.3, the default: 1.4–1.7 % (medians of five runs at 1500; 12k single
+    /// runs, the frames steady within 0.1 %). It costs one iteration a step. ω = 0.5 is calmer
+    /// at 1500 but makes the 12k tank's frames swing ±22 %, 0.7 shakes the 1500 tank, 1 blows it
+    /// up (Jacobi on the signed error diverges). See `methods/dfsph.rs` and docs/validation.md,
+    /// "DFSPH's signed sweep".
+    pub dfsph_signed_sweep: f32,
 }
 
 impl Default for PressureSolverSettings {
@@ -129,6 +141,7 @@ impl Default for PressureSolverSettings {
             warm_start: true,
             warm_start_bound: None,
             pcisph_warm_start: 0.0,
+            dfsph_signed_sweep: 0.3,
         }
     }
 }

@@ -168,6 +168,7 @@ pub fn validate_config(config: &SolverConfig) -> Result<(), ConfigError> {
         ("pbf_relaxation", s.pbf_relaxation),
         ("pbf_artificial_pressure", s.pbf_artificial_pressure),
         ("xsph_viscosity", s.xsph_viscosity),
+        ("dfsph_signed_sweep", s.dfsph_signed_sweep),
     ] {
         if !(value.is_finite() && value >= 0.0) {
             return Err(ConfigError::OutOfRange {

@@ -36,6 +36,13 @@
 //! `κ` here is `p/ρ` (a pressure over density, independent of Δt), so an adaptive step needs no
 //! rescaling.
 //!
+//! Closing signed sweep (`solver: (dfsph_signed_sweep: ω)`, 0.3 by default, ours, not Bender &
+//! Koschier's): once the density solve has converged, one more Jacobi increment on the signed
+//! predicted error `ρ*_i − ρ0`, relaxed by ω, with each particle's summed κ kept ≥ 0 (IISPH's
+//! relaxed Jacobi and clamp, Ihmsen et al. 2014). The compression-only loop never takes back
+//! an over-correction; at rest that was the step-to-step noise that kept the resting tank at
+//! 3.4–5.5 % of √(gH) at DFSPH's step, 1.4–1.7 % with the sweep (docs/validation.md).
+//!
 //! The `pressures` written are the physical pressure of the step, `p_i = ρ_i (κ_i + κ^v_i)` with
 //! both solves' summed stiffnesses, warm start included (`p/ρ² = κ/ρ`: eq. 9 against the
 //! symmetric pressure force). Kernels: the scene's [`crate::KernelFamily`] (the cubic spline by
@@ -119,6 +126,25 @@ impl Fluid<'_> {
         }
     }
 
+    /// [`Fluid::source`] without the clamp at zero: the signed rate of density change, or the
+    /// signed predicted density error `ρ_i + Δt Dρ_i/Dt − ρ0`.
+    #[inline]
+    fn signed_error(
+        &self,
+        i: usize,
+        velocities: &[Vec3],
+        divergence: bool,
+        rest: f32,
+        dt: f32,
+    ) -> f32 {
+        let rate = self.density_rate(i, velocities);
+        if divergence {
+            rate
+        } else {
+            self.densities[i] + dt * rate - rest
+        }
+    }
+
     /// The gradients `∇W_ij` of particle `i`'s neighbours.
     #[inline]
     fn gradients_of(&self, i: usize) -> &[Vec3] {
@@ -162,6 +188,8 @@ const WARM_START_SHARE: f32 = 0.5;
 /// One solve's parameters.
 struct Solve {
     divergence: bool,
+    /// ω of the closing signed sweep (0: none; the density solve only).
+    signed_sweep: f32,
     warm_start: bool,
     warm_start_bound: Option<f32>,
     tolerance: f32,
@@ -262,6 +290,40 @@ impl Dfsph {
             if converged {
                 break;
             }
+        }
+        if solve.signed_sweep > 0.0 {
+            // The closing signed sweep (`PressureSolverSettings::dfsph_signed_sweep`): the
+            // loop corrects compression only, so where its last increment over-corrected a
+            // particle (now predicted under-dense) the excess stiffness stays until the next
+            // step; at rest that one-sided correction is a step-to-step noise (the velocity
+            // autocorrelation at one step was −0.19). One Jacobi increment on the signed
+            // error, relaxed by ω (0.3 by default; IISPH relaxes by 0.5, which swings the 12k
+            // tank here, and 1 diverges), takes part of it back wherever the particle still
+            // carries stiffness: the summed κ stays ≥ 0, so no particle is pulled (no
+            // tension, as in the loop). Counted as an iteration (a prediction and a velocity
+            // update).
+            iterations += 1;
+            let alpha = &self.alpha;
+            let velocities_now = &*velocities;
+            let omega = solve.signed_sweep;
+            let sums = if solve.divergence {
+                &mut self.kappa_sum_divergence
+            } else {
+                &mut self.kappa_sum_density
+            };
+            self.kappa
+                .par_iter_mut()
+                .zip(sums.par_iter_mut())
+                .enumerate()
+                .with_min_len(MIN_PARTICLES_PER_TASK)
+                .for_each(|(i, (kappa, sum))| {
+                    let error = fluid.signed_error(i, velocities_now, solve.divergence, rest, dt);
+                    *kappa = (omega * error * scale * alpha[i]).max(-*sum);
+                    *sum += *kappa;
+                });
+            refresh(domain, Field::Scalars(&mut self.kappa));
+            fluid.apply_kappa(&self.kappa, &mut self.kappa_over_density, dt, velocities);
+            refresh(domain, Field::Vectors(velocities));
         }
         (iterations, error)
     }
@@ -440,6 +502,7 @@ impl Dfsph {
             };
             let divergence = Solve {
                 divergence: true,
+                signed_sweep: 0.0,
                 warm_start: settings.warm_start,
                 warm_start_bound: settings.warm_start_bound,
                 tolerance: settings.divergence_tolerance,
@@ -496,6 +559,7 @@ impl Dfsph {
 
             let density = Solve {
                 divergence: false,
+                signed_sweep: settings.dfsph_signed_sweep,
                 warm_start: settings.warm_start,
                 warm_start_bound: settings.warm_start_bound,
                 tolerance: settings.tolerance,
