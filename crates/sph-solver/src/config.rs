@@ -122,8 +122,10 @@ pub struct PressureSolverSettings {
     /// 12k). With ω = 0.3, the default: 1.4–1.7 % (medians of five runs at 1500; 12k single
     /// runs, the frames steady within 0.1 %). It costs one iteration a step. ω = 0.5 is calmer
     /// at 1500 but makes the 12k tank's frames swing ±22 %, 0.7 shakes the 1500 tank, 1 blows it
-    /// up (Jacobi on the signed error diverges). See `methods/dfsph.rs` and docs/validation.md,
-    /// "DFSPH's signed sweep".
+    /// up (Jacobi on the signed error diverges). The price besides the iteration: DFSPH's
+    /// largest stable step at h = 2 spacings falls from 24 to 14 ms (4096 particles; the
+    /// bundled scenes run at 2–4 ms), so 0 is the setting for a scene that needs big steps. See
+    /// `methods/dfsph.rs` and docs/validation.md, "DFSPH's signed sweep".
     pub dfsph_signed_sweep: f32,
 }
 
