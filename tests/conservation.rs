@@ -43,34 +43,38 @@ fn a_damped_start_scales_the_momentum_by_one_minus_dt_over_tau_each_step_then_st
     // particle alike, must scale the total momentum by exactly 1 − Δt/τ per step while it acts
     // (t < 0.1 s: steps 1–25 at 4 ms) and leave it constant after. A drag applied to some
     // particles only, or one step too many or too few, breaks one of the two.
+    // Leap-frog too: it overwrites the particles' velocities every step from its own half-step
+    // ones, so a drag that missed those would leave its momentum at p0.
     let (dt, tau) = (0.004f32, 0.04f32);
     let keep = 1.0 - (dt / tau) as f64;
     let settling = Settling {
         duration: 0.1,
         time_constant: tau,
     };
-    let mut sim = free_collision_settling(Integrator::SymplecticEuler, dt, Some(settling));
-    let p0 = sim.last_stats().momentum;
-    let stats = run(&mut sim, 60).expect("stable");
-    for s in &stats[..24] {
-        let expected = p0 * keep.powi(s.step as i32);
-        let error = (s.momentum - expected).length();
-        assert!(
-            error < 1e-5 * p0.length(),
-            "step {}: momentum {} where the drag alone gives {expected}",
-            s.step,
-            s.momentum
-        );
-    }
-    let settled = stats[25].momentum;
-    assert!(settled.length() < keep.powi(24) * p0.length());
-    for s in &stats[26..] {
-        assert!(
-            (s.momentum - settled).length() < 1e-5 * p0.length(),
-            "step {}: momentum {} changed after the damping stopped ({settled})",
-            s.step,
-            s.momentum
-        );
+    for integrator in [Integrator::SymplecticEuler, Integrator::LeapFrog] {
+        let mut sim = free_collision_settling(integrator, dt, Some(settling));
+        let p0 = sim.last_stats().momentum;
+        let stats = run(&mut sim, 60).expect("stable");
+        for s in &stats[..25] {
+            let expected = p0 * keep.powi(s.step as i32);
+            let error = (s.momentum - expected).length();
+            assert!(
+                error < 1e-5 * p0.length(),
+                "{integrator:?}, step {}: momentum {} where the drag alone gives {expected}",
+                s.step,
+                s.momentum
+            );
+        }
+        // Step 25 is the last damped one: from step 26 on the momentum stays where it was.
+        let settled = stats[24].momentum;
+        for s in &stats[25..] {
+            assert!(
+                (s.momentum - settled).length() < 1e-5 * p0.length(),
+                "{integrator:?}, step {}: momentum {} changed after the damping stopped ({settled})",
+                s.step,
+                s.momentum
+            );
+        }
     }
 }
 

@@ -450,7 +450,7 @@ pub struct SolverSettings {
     /// (default 0, the paper's restart at zero; see `sph_solver::PressureSolverSettings`).
     #[serde(default)]
     pub pcisph_warm_start: Option<f32>,
-    /// DFSPH: ω of the density solve's closing signed sweep, in [0, 1] (default 0.5; 0 turns
+    /// DFSPH: ω of the density solve's closing signed sweep, in [0, 1] (default 0.3; 0 turns
     /// it off; see `sph_solver::PressureSolverSettings`).
     #[serde(default)]
     pub dfsph_signed_sweep: Option<f32>,
@@ -497,8 +497,8 @@ pub struct TimeSettings {
 pub struct SettlingSettings {
     /// How long the damping acts, from the start (s); zero or more.
     pub duration: f64,
-    /// The drag's time constant τ (s), positive: about the period of the column's first
-    /// acoustic mode (4H/c) or longer.
+    /// The drag's time constant τ (s), longer than the step: about the period of the column's
+    /// first acoustic mode (4H/c) or longer.
     pub time_constant: f32,
 }
 

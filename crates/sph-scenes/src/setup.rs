@@ -711,7 +711,7 @@ impl LoadedScene {
             return Err(self.invalid(
                 &[Field("solver"), Field("dfsph_signed_sweep")],
                 format!(
-                    "must be at least 0 and at most 1 (a relaxation factor; 0.5 is the default, 0 turns it off), got {}",
+                    "must be at least 0 and at most 1 (a relaxation factor; 0.3 is the default, 0 turns it off), got {}",
                     solver.dfsph_signed_sweep
                 ),
             ));
@@ -757,6 +757,15 @@ impl LoadedScene {
                     &[Field("time"), Field("settling"), Field("time_constant")],
                     settling.time_constant,
                 )?;
+                if settling.time_constant <= dt {
+                    return Err(self.invalid(
+                        &[Field("time"), Field("settling"), Field("time_constant")],
+                        format!(
+                            "must be longer than the step ({dt} s): a drag that stops every particle each step freezes the fluid instead of letting it settle, got {}",
+                            settling.time_constant
+                        ),
+                    ));
+                }
                 Some(sph_solver::Settling {
                     duration: settling.duration,
                     time_constant: settling.time_constant,

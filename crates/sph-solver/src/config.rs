@@ -113,7 +113,7 @@ pub struct PressureSolverSettings {
     /// ρ0 g in 3.0 iterations instead of 5.5, but the 96k tank then shakes (1.14 √(gH) instead
     /// of 0.03), so it is off by default (docs/validation.md, "PCISPH's warm start").
     pub pcisph_warm_start: f32,
-    /// DFSPH: after the density solve has converged, one more Jacobi sweep on the signed
+    /// DFSPH: after the density solve's loop ends, one more Jacobi sweep on the signed
     /// predicted density error, relaxed by this ω and with each particle's summed stiffness kept
     /// at or above zero (IISPH's relaxed Jacobi and clamp, Ihmsen et al. 2014); 0 turns it off.
     /// The compression-only solve never takes back an increment that over-corrected a

@@ -19,6 +19,11 @@ impl IntegratorState {
         }
     }
 
+    /// Multiplies the remembered velocities (leap-frog's `v_{n−½}`) by `keep`.
+    pub fn scale_velocities(&mut self, keep: f32) {
+        self.half_velocities.par_iter_mut().for_each(|v| *v *= keep);
+    }
+
     /// The remembered per-particle state as flat `f32`s (`v_{n−½}` as x, y, z per particle;
     /// empty when there is none), for a checkpoint.
     pub fn save(&self) -> Vec<f32> {

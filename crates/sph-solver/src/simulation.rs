@@ -168,7 +168,6 @@ pub fn validate_config(config: &SolverConfig) -> Result<(), ConfigError> {
         ("pbf_relaxation", s.pbf_relaxation),
         ("pbf_artificial_pressure", s.pbf_artificial_pressure),
         ("xsph_viscosity", s.xsph_viscosity),
-        ("dfsph_signed_sweep", s.dfsph_signed_sweep),
     ] {
         if !(value.is_finite() && value >= 0.0) {
             return Err(ConfigError::OutOfRange {
@@ -179,6 +178,7 @@ pub fn validate_config(config: &SolverConfig) -> Result<(), ConfigError> {
             });
         }
     }
+    unit_interval("dfsph_signed_sweep", s.dfsph_signed_sweep)?;
     if let Some(limit) = config.speed_limit {
         positive("speed_limit", limit)?;
     }
@@ -192,6 +192,15 @@ pub fn validate_config(config: &SolverConfig) -> Result<(), ConfigError> {
             });
         }
         positive("settling.time_constant", settling.time_constant)?;
+        // τ ≤ Δt would zero every velocity each step: the particles would freeze, not relax.
+        if settling.time_constant <= config.time_step {
+            return Err(ConfigError::OutOfRange {
+                field: "settling.time_constant",
+                value: settling.time_constant as f64,
+                min: config.time_step as f64,
+                max: f64::INFINITY,
+            });
+        }
     }
     if let Some(c) = &config.container {
         if !(c.min.is_finite() && c.max.is_finite() && c.min.cmplt(c.max).all()) {
@@ -426,16 +435,20 @@ impl Simulation {
             domain: self.domain.as_mut().map(|d| &mut **d as &mut dyn Domain),
             owned: self.owned,
         });
+        // The step's midpoint, so that a time summed from decimal steps (0.9999999999999454
+        // after 2000 steps of 0.5 ms) does not damp one step past the duration.
         if let Some(settling) = self.config.settling
-            && self.time < settling.duration
+            && self.time + 0.5 * f32_as_decimal_f64(dt) < settling.duration
         {
             // The damped start (`Settling`): a drag −v/τ on every particle, ghosts included,
-            // so that a process's copy of a neighbour moves as its owner's does.
-            let keep = (1.0 - dt / settling.time_constant).max(0.0);
+            // so that a process's copy of a neighbour moves as its owner's does, and on any
+            // velocity the method keeps (leap-frog's half-step velocities).
+            let keep = 1.0 - dt / settling.time_constant;
             self.particles
                 .velocities
                 .par_iter_mut()
                 .for_each(|v| *v *= keep);
+            self.solver.scale_kept_velocities(keep);
         }
         let solved = Instant::now();
         self.timings.solver += solved - searched;

@@ -37,11 +37,14 @@
 //! rescaling.
 //!
 //! Closing signed sweep (`solver: (dfsph_signed_sweep: ω)`, 0.3 by default, ours, not Bender &
-//! Koschier's): once the density solve has converged, one more Jacobi increment on the signed
+//! Koschier's): once the density solve's loop ends (converged, or at `max_iterations`, so the
+//! count reported can be `max_iterations + 1`), one more Jacobi increment on the signed
 //! predicted error `ρ*_i − ρ0`, relaxed by ω, with each particle's summed κ kept ≥ 0 (IISPH's
 //! relaxed Jacobi and clamp, Ihmsen et al. 2014). The compression-only loop never takes back
 //! an over-correction; at rest that was the step-to-step noise that kept the resting tank at
-//! 3.4–5.5 % of √(gH) at DFSPH's step, 1.4–1.7 % with the sweep (docs/validation.md).
+//! 3.4–5.5 % of √(gH) at DFSPH's step, 1.4–1.75 % with the sweep (docs/validation.md). The error
+//! the solve reports is its last check's, before the sweep (which can only lower stiffness
+//! where a particle is predicted under-dense and raise it where it is compressed).
 //!
 //! The `pressures` written are the physical pressure of the step, `p_i = ρ_i (κ_i + κ^v_i)` with
 //! both solves' summed stiffnesses, warm start included (`p/ρ² = κ/ρ`: eq. 9 against the

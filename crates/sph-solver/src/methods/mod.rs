@@ -67,6 +67,14 @@ pub trait PressureSolver: Send {
     /// Reorders any per-particle state the method keeps, as [`Particles::permute`] does.
     fn permute(&mut self, order: &[u32]);
 
+    /// Multiplies any velocity the method keeps between steps by `keep` (the damped start,
+    /// [`crate::Settling`], scales the particles' velocities and then this): WCSPH's leap-frog
+    /// moves positions with its own `v_{n−½}`, which the particles' velocities do not reach.
+    /// Default: nothing kept.
+    fn scale_kept_velocities(&mut self, keep: f32) {
+        let _ = keep;
+    }
+
     /// The time-filtered pressure the walls carry with [`crate::WallPressure::Extrapolated`]
     /// ([`crate::WallPressureFilter`]), per particle in storage order; `None` when the method
     /// keeps none. Default: none.

@@ -163,6 +163,10 @@ impl PressureSolver for Wcsph {
         (!values.is_empty()).then_some(values)
     }
 
+    fn scale_kept_velocities(&mut self, keep: f32) {
+        self.integrator.scale_velocities(keep);
+    }
+
     fn permute(&mut self, order: &[u32]) {
         // pressure_terms is recomputed every step; the integrator and the wall filter remember.
         self.integrator.permute(order);
