@@ -117,16 +117,11 @@ impl Fluid<'_> {
     /// the density solve its predicted compression `max(ρ_i + Δt Dρ_i/Dt − ρ0, 0)`.
     #[inline]
     fn source(&self, i: usize, velocities: &[Vec3], divergence: bool, rest: f32, dt: f32) -> f32 {
-        let rate = self.density_rate(i, velocities);
-        if divergence {
-            if self.neighbors.neighbors(i).len() < 12 {
-                0.0
-            } else {
-                rate.max(0.0)
-            }
-        } else {
-            (self.densities[i] + dt * rate - rest).max(0.0)
+        if divergence && self.neighbors.neighbors(i).len() < 12 {
+            return 0.0;
         }
+        self.signed_error(i, velocities, divergence, rest, dt)
+            .max(0.0)
     }
 
     /// [`Fluid::source`] without the clamp at zero: the signed rate of density change, or the
@@ -153,6 +148,21 @@ impl Fluid<'_> {
     fn gradients_of(&self, i: usize) -> &[Vec3] {
         let offsets = self.neighbors.offsets();
         &self.gradients[offsets[i] as usize..offsets[i + 1] as usize]
+    }
+
+    /// [`Fluid::apply_kappa`] in a distributed run: ghosts get their owners' κ first and their
+    /// owners' velocities after (a no-op on one process).
+    fn apply_kappa_everywhere(
+        &self,
+        kappa: &mut [f32],
+        scaled: &mut Vec<f32>,
+        dt: f32,
+        velocities: &mut [Vec3],
+        domain: &mut Option<&mut dyn crate::Domain>,
+    ) {
+        refresh(domain, Field::Scalars(kappa));
+        self.apply_kappa(kappa, scaled, dt, velocities);
+        refresh(domain, Field::Vectors(velocities));
     }
 
     /// `v_i −= Δt (Σ_j m (κ_i/ρ_i + κ_j/ρ_j) ∇W_ij + (κ_i/ρ_i) ∇ρ_b)` for every particle (Jacobi).
@@ -248,9 +258,13 @@ impl Dfsph {
                     };
                     *sum = *kappa;
                 });
-            refresh(domain, Field::Scalars(&mut self.kappa));
-            fluid.apply_kappa(&self.kappa, &mut self.kappa_over_density, dt, velocities);
-            refresh(domain, Field::Vectors(velocities));
+            fluid.apply_kappa_everywhere(
+                &mut self.kappa,
+                &mut self.kappa_over_density,
+                dt,
+                velocities,
+                domain,
+            );
         } else {
             sums.clear();
             sums.resize(n, 0.0);
@@ -287,9 +301,13 @@ impl Dfsph {
             sums.par_iter_mut()
                 .zip(self.kappa.par_iter())
                 .for_each(|(s, k)| *s += *k);
-            refresh(domain, Field::Scalars(&mut self.kappa));
-            fluid.apply_kappa(&self.kappa, &mut self.kappa_over_density, dt, velocities);
-            refresh(domain, Field::Vectors(velocities));
+            fluid.apply_kappa_everywhere(
+                &mut self.kappa,
+                &mut self.kappa_over_density,
+                dt,
+                velocities,
+                domain,
+            );
             if converged {
                 break;
             }
@@ -324,9 +342,13 @@ impl Dfsph {
                     *kappa = (omega * error * scale * alpha[i]).max(-*sum);
                     *sum += *kappa;
                 });
-            refresh(domain, Field::Scalars(&mut self.kappa));
-            fluid.apply_kappa(&self.kappa, &mut self.kappa_over_density, dt, velocities);
-            refresh(domain, Field::Vectors(velocities));
+            fluid.apply_kappa_everywhere(
+                &mut self.kappa,
+                &mut self.kappa_over_density,
+                dt,
+                velocities,
+                domain,
+            );
         }
         (iterations, error)
     }
