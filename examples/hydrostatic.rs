@@ -72,6 +72,7 @@ fn main() {
     let min_iterations: Option<u32> = from_env("MIN_ITERATIONS", "a count, e.g. 2");
     let warm_start_bound: Option<f32> = from_env("WARM_START_BOUND", "a count, e.g. 4");
     let signed_sweep: Option<f32> = from_env("DFSPH_SIGNED_SWEEP", "a relaxation in [0, 1]");
+    let pbf_sweep: Option<f32> = from_env("PBF_SIGNED_SWEEP", "a relaxation in [0, 1]");
     let settling: Option<sph::solver::Settling> = std::env::var("SETTLING").ok().map(|s| {
         let (duration, tau) = s
             .split_once(',')
@@ -117,6 +118,9 @@ fn main() {
         }
         if let Some(omega) = signed_sweep {
             config.solver.dfsph_signed_sweep = omega;
+        }
+        if let Some(omega) = pbf_sweep {
+            config.solver.pbf_signed_sweep = omega;
         }
         if settling.is_some() {
             config.settling = settling;

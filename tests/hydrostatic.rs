@@ -101,13 +101,12 @@ fn every_methods_pressure_is_hydrostatic_in_the_interior() {
 #[ignore = "issue 14 targets not met yet: floor force within 1 %, rest under 2 % of √(gH); see docs/validation.md"]
 fn issue_14_targets_floor_force_within_one_percent_and_rest() {
     // Judged once settled: 4 s, the last 0.3 s. Met so far by WCSPH with the extrapolated wall
-    // pressure (the test below), with the default Akinci term by PCISPH on density maps and by
-    // PBF with 16 iterations (the tests below); not at the default settings this test runs.
-    // DFSPH meets all three at its 2 ms step in the median of three runs since its closing
-    // signed sweep (session 10; single runs reach 2.2 % and, once, 8.6 %: the DFSPH test
-    // below). PBF at its defaults meets the slope and the floor force (medians of
-    // five runs 0.9997 / 0.9999 since its force is read with ρ0, as it applies it; 0.984–0.988
-    // before) and moves at 4.6–5.8 %; WCSPH with Akinci's term misses the floor force (0.988)
+    // pressure (the test below), with the default Akinci term by PCISPH on density maps; not
+    // at the default settings this test runs. DFSPH meets all three at its 2 ms step in the
+    // median of three runs since its closing signed sweep (session 10; single runs reach 2.2 %
+    // and, once, 8.6 %: the DFSPH test below), PBF at its defaults since its closing signed
+    // pass (session 11; every one of ten runs under 2 %: the PBF test below; 4.6–5.8 %
+    // before). WCSPH with Akinci's term misses the floor force (0.988)
     // because its column still rings as a whole at 4 s (12 Hz, 2 cm/s; docs/validation.md).
     let mut failures = Vec::new();
     for (method, walls, m) in all_runs(4.0) {
@@ -358,21 +357,19 @@ fn dfsph_at_its_default_step_settles_to_rest_with_both_wall_models() {
 }
 
 #[test]
-fn pbf_with_sixteen_iterations_settles_to_rest_with_both_wall_models() {
-    // PBF applied only XSPH until 2026-12-21 and ignored the scene's viscosity: the tank's
-    // start-up motion then rang for seconds (0.02 m/s rms at 4 s) and 16 or 64 iterations still
-    // left it at 4.7-4.8 % of sqrt(gH). With the scene's viscosity on the projected velocities
-    // and 16 iterations (0.06 % compression instead of 0.3 % with the default 4) it meets item
-    // 1 at the bundled resolution with both wall models: over five runs a unit in the last place
-    // of Δt apart, slope 1.009–1.019 (maps) and 1.023–1.029 (particles) rho0 g, floor force
-    // 0.9991–0.9997 and 0.9979–0.9990 of the weight (read with ρ0, as PBF applies it), max
-    // speed 0.92–1.60 % (median 1.20 %) and 1.35–2.05 % (median 1.47 %) of sqrt(gH) (docs/validation.md, "Item 1 at a glance"); here maps one
-    // run (1.38 %; all five under 1.6 %), particles the median of three (1.44 / 1.78 / 2.05 %).
-    // With the default 4 iterations at its 4 ms step it is still moving (4.6 %, 6.1 %); at 1 ms
-    // it meets item 1 (medians 1.66 %, 1.53 %, every one of ten runs under 1.75 %).
-    assert_settles_with_both_wall_models(Method::Pbf, None, &[WallModel::Particles], |config| {
-        config.solver.pbf_iterations = 16;
-    });
+fn pbf_at_its_defaults_settles_to_rest_with_both_wall_models() {
+    // PBF's constraint counts only compression, so an iteration that over-corrects a particle
+    // is never taken back: at its 4 ms step with the default 4 iterations the tank stayed at
+    // 4.6 % (maps) and 5.8 % (particles) of √(gH) (medians of five; 5 iterations: 5.2 %, 5.0 %),
+    // while 16 iterations or a quarter of the step met item 1. The closing signed pass
+    // (`pbf_signed_sweep`, ω = 0.3, session 11) takes part of it back: over five runs a unit
+    // in the last place of Δt apart, slope 1.000–1.017 (maps) and 0.995–1.010 (particles) ρ0 g,
+    // floor force 0.9980–1.0003 and 0.9974–0.9989 of the weight, max speed median 1.14 %
+    // [0.82–1.61] and 1.39 % [1.01–1.85] of √(gH), every one of ten runs under 2 %
+    // (docs/validation.md, "PBF's signed pass"). Here the median of three per wall model;
+    // without the pass this fails the rest bound by 2.3×.
+    let both = [WallModel::DensityMap, WallModel::Particles];
+    assert_settles_with_both_wall_models(Method::Pbf, None, &both, |_| {});
 }
 
 #[test]

@@ -454,6 +454,10 @@ pub struct SolverSettings {
     /// it off; see `sph_solver::PressureSolverSettings`).
     #[serde(default)]
     pub dfsph_signed_sweep: Option<f32>,
+    /// PBF: ω of a closing signed constraint pass, in [0, 1] (default 0, off; see
+    /// `sph_solver::PressureSolverSettings`).
+    #[serde(default)]
+    pub pbf_signed_sweep: Option<f32>,
 }
 
 /// Integrator names as written in scene files.

@@ -670,6 +670,7 @@ impl LoadedScene {
             dfsph_signed_sweep: given
                 .dfsph_signed_sweep
                 .unwrap_or(defaults.dfsph_signed_sweep),
+            pbf_signed_sweep: given.pbf_signed_sweep.unwrap_or(defaults.pbf_signed_sweep),
         };
         for (field, value) in [
             ("tolerance", solver.tolerance),
@@ -707,14 +708,26 @@ impl LoadedScene {
         if let Some(bound) = solver.warm_start_bound {
             self.positive_f32(&[Field("solver"), Field("warm_start_bound")], bound)?;
         }
-        if !(0.0..=1.0).contains(&solver.dfsph_signed_sweep) {
-            return Err(self.invalid(
-                &[Field("solver"), Field("dfsph_signed_sweep")],
-                format!(
-                    "must be at least 0 and at most 1 (a relaxation factor; 0.3 is the default, 0 turns it off), got {}",
-                    solver.dfsph_signed_sweep
-                ),
-            ));
+        for (field, value, default) in [
+            (
+                "dfsph_signed_sweep",
+                solver.dfsph_signed_sweep,
+                defaults.dfsph_signed_sweep,
+            ),
+            (
+                "pbf_signed_sweep",
+                solver.pbf_signed_sweep,
+                defaults.pbf_signed_sweep,
+            ),
+        ] {
+            if !(0.0..=1.0).contains(&value) {
+                return Err(self.invalid(
+                    &[Field("solver"), Field(field)],
+                    format!(
+                        "must be at least 0 and at most 1 (a relaxation factor; {default} is the default, 0 turns it off), got {value}"
+                    ),
+                ));
+            }
         }
         if !(0.0..1.0).contains(&solver.pcisph_warm_start) {
             return Err(self.invalid(

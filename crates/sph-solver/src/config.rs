@@ -127,6 +127,16 @@ pub struct PressureSolverSettings {
     /// bundled scenes run at 2–4 ms), so 0 is the setting for a scene that needs big steps. See
     /// `methods/dfsph.rs` and docs/validation.md, "DFSPH's signed sweep".
     pub dfsph_signed_sweep: f32,
+    /// PBF: after the constraint iterations, one more on the signed density constraint,
+    /// relaxed by this ω and with each particle's summed λ kept at or below zero (the step's
+    /// corrections may be taken back, never turned into a pull); 0 turns it off. PBF's
+    /// constraint counts only compression, so an over-correction was never taken back: at its
+    /// 4 ms step with 4 iterations the resting tank stayed at 4.6–5.8 % of √(gH) (5 iterations:
+    /// 5.0–5.2 %); with ω = 0.3, the default, 1.1–1.4 % (medians of five runs at 1500, every run
+    /// under 2 %), for one iteration a step. Both sweeps' ω is the relaxation at a support of
+    /// two spacings and is scaled down for larger supports (see `methods/mod.rs`,
+    /// `signed_sweep_relaxation`). See docs/validation.md, "PBF's signed pass".
+    pub pbf_signed_sweep: f32,
 }
 
 impl Default for PressureSolverSettings {
@@ -144,6 +154,7 @@ impl Default for PressureSolverSettings {
             warm_start_bound: None,
             pcisph_warm_start: 0.0,
             dfsph_signed_sweep: 0.3,
+            pbf_signed_sweep: 0.3,
         }
     }
 }

@@ -179,6 +179,7 @@ pub fn validate_config(config: &SolverConfig) -> Result<(), ConfigError> {
         }
     }
     unit_interval("dfsph_signed_sweep", s.dfsph_signed_sweep)?;
+    unit_interval("pbf_signed_sweep", s.pbf_signed_sweep)?;
     if let Some(limit) = config.speed_limit {
         positive("speed_limit", limit)?;
     }

@@ -42,7 +42,9 @@
 //! predicted error `ρ*_i − ρ0`, relaxed by ω, with each particle's summed κ kept ≥ 0 (IISPH's
 //! relaxed Jacobi and clamp, Ihmsen et al. 2014). The compression-only loop never takes back
 //! an over-correction; at rest that was the step-to-step noise that kept the resting tank at
-//! 3.4–5.5 % of √(gH) at DFSPH's step, 1.4–1.75 % with the sweep (docs/validation.md). The error
+//! 3.4–5.5 % of √(gH) at DFSPH's step, 1.4–1.75 % with the sweep (docs/validation.md). ω is the
+//! relaxation at a support of two spacings; wider supports scale it down so that the sweep's
+//! worst lattice mode is damped alike (`super::signed_sweep_relaxation`, session 11). The error
 //! the solve reports is its last check's, before the sweep (which can only lower stiffness
 //! where a particle is predicted under-dense and raise it where it is compressed).
 //!
@@ -82,6 +84,8 @@ pub struct Dfsph {
     /// change during the solves, and every iteration needs each gradient twice.
     gradients: Vec<Vec3>,
     walls: Option<Option<WallBoundary>>,
+    /// ω of the closing signed sweep, scaled to the lattice (built on the first step).
+    sweep_relaxation: Option<f32>,
 }
 
 /// What the solves read and never change within a step.
@@ -582,9 +586,18 @@ impl Dfsph {
             // Ghosts' accelerations came from incomplete neighbourhoods.
             refresh(&mut domain, Field::Vectors(&mut particles.velocities));
 
+            let signed_sweep = *self.sweep_relaxation.get_or_insert_with(|| {
+                super::signed_sweep_relaxation(
+                    kernel,
+                    gradient_kernel,
+                    mass,
+                    rest,
+                    settings.dfsph_signed_sweep,
+                )
+            });
             let density = Solve {
                 divergence: false,
-                signed_sweep: settings.dfsph_signed_sweep,
+                signed_sweep,
                 warm_start: settings.warm_start,
                 warm_start_bound: settings.warm_start_bound,
                 tolerance: settings.tolerance,

@@ -241,3 +241,147 @@ pub(crate) fn lattice_sums<K: sph_kernels::Kernel>(kernel: &K, spacing: f32) -> 
     }
     sums
 }
+
+/// The relaxation a closing signed sweep (DFSPH's and PBF's) applies with `gradient_kernel`,
+/// given the scene's `omega`: ω scaled so that the sweep's worst mode is damped as at a support
+/// of two spacings, where ω was measured. The spacing is the lattice's whose kernel sum gives
+/// `mass` its `rest` density (the inverse of [`rest_mass`]).
+///
+/// One Jacobi sweep on the *signed* density error multiplies a Bloch mode `e^{ik·x}` of the
+/// error on a filled lattice by `1 − ω μ(k)`, with `μ(k) = |Σ_r ∇W(r) sin(k·r)|² / Σ_r |∇W(r)|²`
+/// (the system `J Jᵀ` of the density constraints over its diagonal; ours, derived for the
+/// lattice). It diverges where `ω μ > 2`. At h = 2 spacings `μ_max` is 2.8 for the cubic
+/// spline's gradient (the default family) and 3.8 for poly6's (PBF under `Mueller`): with the
+/// cubic spline ω = 0.3 damps every mode (gain 0.85), 0.7 is at 2.0 (the tank shook) and 1 at
+/// 2.8 (it blew up), as measured for DFSPH (docs/validation.md); 0.5 (gain 1.4) already swung
+/// the 12k tank's frames, the sweep being repeated step after step through the warm start. At
+/// the paper's h = 3.9 spacings `μ_max` is 24.5 for poly6's gradient (250 neighbours): PBF's
+/// unscaled ω = 0.3 (gain 7.4) gained energy at every step above 1 ms on the paper's case 1
+/// (its edge 16.6 → 1.4 ms); scaled, the gain is the same at every h and the edge 16.1 ms.
+pub(crate) fn signed_sweep_relaxation<K: sph_kernels::Kernel, G: sph_kernels::Kernel>(
+    density_kernel: &K,
+    gradient_kernel: &G,
+    mass: f32,
+    rest: f32,
+    omega: f32,
+) -> f32 {
+    if omega <= 0.0 {
+        return 0.0;
+    }
+    // m = ρ0 / Σ W(s): a fixed point of s ← s (m Σ W(s) / ρ0)^⅓, which moves slowly (Σ W s³ is
+    // nearly constant).
+    let mut spacing = (mass / rest).cbrt();
+    for _ in 0..20 {
+        let sum = lattice_sums(density_kernel, spacing).value;
+        spacing *= ((mass as f64 * sum / rest as f64) as f32).cbrt();
+    }
+    let reference = worst_jacobi_mode(gradient_kernel, 0.5 * gradient_kernel.support());
+    let here = worst_jacobi_mode(gradient_kernel, spacing);
+    if !(reference > 0.0 && here > 0.0) {
+        return omega;
+    }
+    let scale = reference / here;
+    // A support of two spacings recovered through f32 round-off keeps ω exactly.
+    if (scale - 1.0).abs() < 1e-3 {
+        return omega;
+    }
+    (omega as f64 * scale) as f32
+}
+
+/// `max_k μ(k)` of [`signed_sweep_relaxation`] over a grid of wave vectors in `[0, π/s]³`
+/// (the cubic lattice's symmetry: `k_x ≥ k_y ≥ k_z` suffices).
+fn worst_jacobi_mode<K: sph_kernels::Kernel>(kernel: &K, spacing: f32) -> f64 {
+    let n = (kernel.support() / spacing).ceil() as i32 + 1;
+    let mut stencil: Vec<([f64; 3], [f64; 3])> = Vec::new();
+    let mut diagonal = 0.0;
+    for i in -n..=n {
+        for j in -n..=n {
+            for k in -n..=n {
+                let r = glam::Vec3::new(i as f32, j as f32, k as f32) * spacing;
+                let g = kernel.gradient(r);
+                if g != glam::Vec3::ZERO {
+                    stencil.push(([i as f64, j as f64, k as f64], g.as_dvec3().to_array()));
+                    diagonal += g.as_dvec3().length_squared();
+                }
+            }
+        }
+    }
+    if diagonal == 0.0 {
+        return 0.0;
+    }
+    const STEPS: usize = 24;
+    let wave = |a: usize| std::f64::consts::PI * a as f64 / STEPS as f64;
+    let mut worst: f64 = 0.0;
+    for a in 0..=STEPS {
+        for b in 0..=a {
+            for c in 0..=b {
+                let k = [wave(a), wave(b), wave(c)];
+                let mut sum = [0.0; 3];
+                for (r, g) in &stencil {
+                    let s = (k[0] * r[0] + k[1] * r[1] + k[2] * r[2]).sin();
+                    sum[0] += g[0] * s;
+                    sum[1] += g[1] * s;
+                    sum[2] += g[2] * s;
+                }
+                worst = worst.max(sum[0] * sum[0] + sum[1] * sum[1] + sum[2] * sum[2]);
+            }
+        }
+    }
+    worst / diagonal
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use sph_kernels::Kernel;
+
+    #[test]
+    fn the_sweeps_worst_mode_matches_the_measured_stability_of_the_signed_sweep() {
+        // μ_max of poly6's gradient at h = 2 spacings: 3.76 (an independent scan in Python
+        // over 25³ wave vectors gave 3.76 at k = (0, 0, π/2s)); at 3.9 spacings 24.5.
+        let spacing = 0.05;
+        let two = sph_kernels::Poly6::new(2.0 * spacing);
+        let paper = sph_kernels::Poly6::new(3.9 * spacing);
+        let at_two = worst_jacobi_mode(&two, spacing);
+        let at_paper = worst_jacobi_mode(&paper, spacing);
+        assert!((at_two - 3.76).abs() < 0.05, "{at_two}");
+        assert!((at_paper - 24.5).abs() < 0.3, "{at_paper}");
+        // At two spacings ω passes unchanged; at the paper's h it is scaled to the same gain.
+        // The spacing is recovered from the mass `rest_mass` gives (1 % off ρ0 s³ for poly6).
+        let relaxation = |kernel: &sph_kernels::Poly6, omega| {
+            let mass = rest_mass(KernelFamily::Mueller, 1000.0, spacing, kernel.support());
+            // Mueller's density kernel is poly6: the same kernel for the mass and the sweep.
+            signed_sweep_relaxation(kernel, kernel, mass, 1000.0, omega)
+        };
+        assert_eq!(relaxation(&two, 0.3), 0.3);
+        let scaled = relaxation(&paper, 0.3);
+        assert!(
+            (scaled as f64 * at_paper - 0.3 * at_two).abs() < 2e-3,
+            "{scaled}"
+        );
+        assert_eq!(relaxation(&paper, 0.0), 0.0);
+    }
+
+    #[test]
+    fn every_kernel_family_at_two_spacings_keeps_the_scenes_omega_exactly() {
+        // The bundled scenes (h = 2 spacings) and every measurement of the sweeps were made
+        // with ω itself: the scaling must not move them by a unit in the last place.
+        for spacing in [0.01, 0.02, 0.04, 0.05] {
+            let h = 2.0 * spacing;
+            for family in [
+                KernelFamily::Mueller,
+                KernelFamily::CubicSpline,
+                KernelFamily::WendlandC2,
+            ] {
+                let mass = rest_mass(family, 1000.0, spacing, h);
+                let dfsph = with_kernels!(family, h, |density, gradient| {
+                    signed_sweep_relaxation(&density, &gradient, mass, 1000.0, 0.3)
+                });
+                let pbf = with_consistent_kernels!(family, h, |density, gradient| {
+                    signed_sweep_relaxation(&density, &gradient, mass, 1000.0, 0.3)
+                });
+                assert_eq!((dfsph, pbf), (0.3, 0.3), "{family:?} at {spacing}");
+            }
+        }
+    }
+}

@@ -15,6 +15,16 @@
 //! speed of sound from the scene's equation of state, which PBF otherwise ignores) and XSPH
 //! (eq. 17).
 //!
+//! Closing signed pass (`solver: (pbf_signed_sweep: ω)`, 0.3 by default, ours, not Macklin &
+//! Müller's): after the `pbf_iterations`, one more iteration on the signed constraint
+//! `ω (ρ_i/ρ0 − 1)`, with each particle's summed λ kept at or below zero, so it takes back part
+//! of an over-correction of this step and never pulls a particle beyond where the step's
+//! corrections found it (no tension at the surface). It is counted as an iteration. The
+//! compression-only iterations never took an over-correction back, and at rest that one-sided
+//! correction was a step-to-step noise: the tank at 4.6–5.8 % of √(gH) at 4 iterations, 1.1–1.4 %
+//! with the pass (docs/validation.md, "PBF's signed pass"). DFSPH's closing sweep is the same
+//! idea; ω is scaled for supports wider than two spacings (`super::signed_sweep_relaxation`).
+//!
 //! Macklin & Müller apply XSPH alone; we add the scene's viscosity so that PBF dissipates what
 //! the other methods do: without it a resting tank's start-up motion never died (0.02 m/s rms
 //! after 4 s; docs/validation.md, "Settled").
@@ -46,6 +56,8 @@ pub struct Pbf {
     viscous: Vec<Vec3>,
     /// The walls (density and gradient from the density kernel), built on the first step.
     walls: Option<Option<WallBoundary>>,
+    /// ω of the closing signed pass, scaled to the lattice (built on the first step).
+    sweep_relaxation: Option<f32>,
 }
 
 impl PressureSolver for Pbf {
@@ -131,7 +143,18 @@ impl Pbf {
             .get_or_insert_with(|| WallBoundary::for_config(config, density_kernel, density_kernel))
             .as_ref();
         let iterations = settings.pbf_iterations.max(1);
-        for iteration in 0..iterations {
+        let sweep = *self.sweep_relaxation.get_or_insert_with(|| {
+            super::signed_sweep_relaxation(
+                density_kernel,
+                gradient_kernel,
+                mass,
+                rest,
+                settings.pbf_signed_sweep,
+            )
+        });
+        let passes = iterations + u32::from(sweep > 0.0);
+        for iteration in 0..passes {
+            let signed = iteration == iterations;
             if iteration > 0 {
                 // Ghosts' corrections came from incomplete neighbourhoods.
                 refresh(&mut domain, Field::Vectors(&mut particles.positions));
@@ -147,13 +170,19 @@ impl Pbf {
             {
                 let positions = &particles.positions;
                 let densities = &particles.densities;
+                let lambda_sum = &self.lambda_sum;
                 self.lambda
                     .par_iter_mut()
                     .enumerate()
                     .with_min_len(MIN_PARTICLES_PER_TASK)
                     .for_each(|(i, lambda)| {
-                        let constraint = (densities[i] / rest - 1.0).max(0.0);
-                        if constraint == 0.0 {
+                        let error = densities[i] / rest - 1.0;
+                        let constraint = if signed {
+                            sweep * error
+                        } else {
+                            error.max(0.0)
+                        };
+                        if constraint == 0.0 || (signed && lambda_sum[i] == 0.0 && error < 0.0) {
                             *lambda = 0.0;
                             return;
                         }
@@ -167,6 +196,10 @@ impl Pbf {
                             sum_sq += g.length_squared();
                         }
                         *lambda = -constraint / (grad_i.length_squared() + sum_sq + epsilon);
+                        if signed {
+                            // Σλ ≤ 0: take back this step's push, never pull.
+                            *lambda = lambda.min(-lambda_sum[i]);
+                        }
                     });
             }
             refresh(&mut domain, Field::Scalars(&mut self.lambda));
@@ -306,7 +339,7 @@ impl Pbf {
             .iter_mut()
             .for_each(|a| *a = gravity);
         SolveReport {
-            iterations,
+            iterations: passes,
             density_error: Some(error),
         }
     }
