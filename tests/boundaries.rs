@@ -24,7 +24,7 @@ fn particle_walls_hold_a_resting_column_for_every_method() {
         (Method::Pcisph, 0.002, None, rest_speed, 0.0011),
         (Method::Dfsph, 0.002, None, rest_speed, 0.0011),
         (Method::Dfsph, 0.004, Some(4.0), rest_speed, 0.0011),
-        (Method::Pbf, 0.004, None, 1.5 * rest_speed, 0.005),
+        (Method::Pbf, 0.004, None, rest_speed, 0.005),
     ] {
         let mut setup = setup_with(TANK, method);
         setup.config.wall_model = WallModel::Particles;

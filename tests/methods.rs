@@ -4,10 +4,11 @@
 //! Bounds, and why:
 //! - stability: no blow-up in 2 s (the solver's own detector: non-finite values, speed over the
 //!   limit, escapes);
-//! - rest: at the end the fastest particle is slower than 0.1 √(g H) = 0.24 m/s (0.15 √(g H) for
-//!   PBF, whose 4 fixed iterations a step leave the bulk jittering: 4.6–6.1 % of √(g H) once
-//!   settled, docs/validation.md) — a column that sloshes or leaks energy fails this by an order
-//!   of magnitude;
+//! - rest: at the end the fastest particle is slower than 0.1 √(g H) = 0.24 m/s, every method
+//!   (PBF had 0.15 √(g H) until its closing signed pass, session 11: its 4 compression-only
+//!   iterations left the bulk jittering at 4.6–6.1 % of √(g H) once settled, 1.1–1.4 % with the
+//!   pass, docs/validation.md) — a column that sloshes or leaks energy fails this by an order of
+//!   magnitude;
 //! - density: the mean compression over the run stays below the method's tolerance (PCISPH,
 //!   DFSPH: 0.1 %), below 0.5 % for PBF (4 iterations) and below 1 % for WCSPH (c ≈ 10 × the
 //!   free-fall speed gives ~1 % by the usual Mach² estimate);
@@ -50,7 +51,7 @@ fn every_method_holds_a_resting_column() {
         (Method::Pcisph, 0.004, None, rest_speed, 0.001),
         (Method::Dfsph, 0.002, None, rest_speed, 0.001),
         (Method::Dfsph, 0.004, Some(4.0), rest_speed, 0.001),
-        (Method::Pbf, 0.004, None, 1.5 * rest_speed, 0.005),
+        (Method::Pbf, 0.004, None, rest_speed, 0.005),
     ] {
         let mut sim = tank_with(method, dt, |config| config.solver.warm_start_bound = bound);
         let stats = run_for(&mut sim, 2.0).unwrap_or_else(|e| panic!("{method:?} at {dt} s: {e}"));

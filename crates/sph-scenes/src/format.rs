@@ -454,7 +454,7 @@ pub struct SolverSettings {
     /// it off; see `sph_solver::PressureSolverSettings`).
     #[serde(default)]
     pub dfsph_signed_sweep: Option<f32>,
-    /// PBF: ω of a closing signed constraint pass, in [0, 1] (default 0, off; see
+    /// PBF: ω of a closing signed constraint pass, in [0, 1] (default 0.3; 0 turns it off; see
     /// `sph_solver::PressureSolverSettings`).
     #[serde(default)]
     pub pbf_signed_sweep: Option<f32>,

@@ -129,7 +129,7 @@ pub struct PressureSolverSettings {
     pub dfsph_signed_sweep: f32,
     /// PBF: after the constraint iterations, one more on the signed density constraint,
     /// relaxed by this ω and with each particle's summed λ kept at or below zero (the step's
-    /// corrections may be taken back, never turned into a pull); 0 turns it off. PBF's
+    /// corrections may be taken back, its summed pressure stays ≥ 0); 0 turns it off. PBF's
     /// constraint counts only compression, so an over-correction was never taken back: at its
     /// 4 ms step with 4 iterations the resting tank stayed at 4.6–5.8 % of √(gH) (5 iterations:
     /// 5.0–5.2 %); with ω = 0.3, the default, 1.1–1.4 % (medians of five runs at 1500, every run

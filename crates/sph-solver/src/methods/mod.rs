@@ -252,12 +252,14 @@ pub(crate) fn lattice_sums<K: sph_kernels::Kernel>(kernel: &K, spacing: f32) -> 
 /// (the system `J Jᵀ` of the density constraints over its diagonal; ours, derived for the
 /// lattice). It diverges where `ω μ > 2`. At h = 2 spacings `μ_max` is 2.8 for the cubic
 /// spline's gradient (the default family) and 3.8 for poly6's (PBF under `Mueller`): with the
-/// cubic spline ω = 0.3 damps every mode (gain 0.85), 0.7 is at 2.0 (the tank shook) and 1 at
-/// 2.8 (it blew up), as measured for DFSPH (docs/validation.md); 0.5 (gain 1.4) already swung
-/// the 12k tank's frames, the sweep being repeated step after step through the warm start. At
-/// the paper's h = 3.9 spacings `μ_max` is 24.5 for poly6's gradient (250 neighbours): PBF's
-/// unscaled ω = 0.3 (gain 7.4) gained energy at every step above 1 ms on the paper's case 1
-/// (its edge 16.6 → 1.4 ms); scaled, the gain is the same at every h and the edge 16.1 ms.
+/// cubic spline ω = 0.3 damps every mode (`ω μ_max` = 0.85, the worst mode's factor 0.15), 0.7
+/// puts `ω μ_max` at 2.0 (the tank shook) and 1 at 2.8 (it blew up), as measured for DFSPH
+/// (docs/validation.md); 0.5 (1.4) already swung the 12k tank's frames, the sweep being repeated
+/// step after step through the warm start. At the paper's h = 3.9 spacings `μ_max` is 24.5 for
+/// poly6's gradient (250 neighbours): PBF's unscaled ω = 0.3 (`ω μ_max` = 7.4) gained energy on
+/// the paper's case 1 at every step from 2 ms (its edge 16.6 → 1.4 ms); scaled, `ω μ_max` is the
+/// same at every wider support and the edge 16.1 ms. Narrower supports keep ω (the scale is
+/// capped at 1: ω stays within the range the scene validated).
 pub(crate) fn signed_sweep_relaxation<K: sph_kernels::Kernel, G: sph_kernels::Kernel>(
     density_kernel: &K,
     gradient_kernel: &G,
@@ -273,14 +275,18 @@ pub(crate) fn signed_sweep_relaxation<K: sph_kernels::Kernel, G: sph_kernels::Ke
     let mut spacing = (mass / rest).cbrt();
     for _ in 0..20 {
         let sum = lattice_sums(density_kernel, spacing).value;
-        spacing *= ((mass as f64 * sum / rest as f64) as f32).cbrt();
+        let factor = ((mass as f64 * sum / rest as f64) as f32).cbrt();
+        spacing *= factor;
+        if (factor - 1.0).abs() < 1e-7 {
+            break;
+        }
     }
     let reference = worst_jacobi_mode(gradient_kernel, 0.5 * gradient_kernel.support());
     let here = worst_jacobi_mode(gradient_kernel, spacing);
     if !(reference > 0.0 && here > 0.0) {
         return omega;
     }
-    let scale = reference / here;
+    let scale = (reference / here).min(1.0);
     // A support of two spacings recovered through f32 round-off keeps ω exactly.
     if (scale - 1.0).abs() < 1e-3 {
         return omega;

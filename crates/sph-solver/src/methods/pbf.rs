@@ -18,8 +18,8 @@
 //! Closing signed pass (`solver: (pbf_signed_sweep: ω)`, 0.3 by default, ours, not Macklin &
 //! Müller's): after the `pbf_iterations`, one more iteration on the signed constraint
 //! `ω (ρ_i/ρ0 − 1)`, with each particle's summed λ kept at or below zero, so it takes back part
-//! of an over-correction of this step and never pulls a particle beyond where the step's
-//! corrections found it (no tension at the surface). It is counted as an iteration. The
+//! of an over-correction of this step while each particle's summed pressure stays ≥ 0 (no
+//! tension at the surface). It is counted as an iteration. The
 //! compression-only iterations never took an over-correction back, and at rest that one-sided
 //! correction was a step-to-step noise: the tank at 4.6–5.8 % of √(gH) at 4 iterations, 1.1–1.4 %
 //! with the pass (docs/validation.md, "PBF's signed pass"). DFSPH's closing sweep is the same
