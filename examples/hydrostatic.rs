@@ -166,12 +166,13 @@ fn main() {
                     format!("{:?}", m.dt * 1e3)
                 };
                 println!(
-                    "| {spacing} | {} | {} | {wall:?} | {dt_ms} | {:.3} [{lo:.3}–{hi:.3}] | {:.4} ({:+.4}) | {:.4} | {} | {:.3} % | {:.1} | {:.2} | {} ({:.0} s) |",
+                    "| {spacing} | {} | {} | {wall:?} | {dt_ms} | {:.3} [{lo:.3}–{hi:.3}] | {:.4} ({:+.4}; every step {:.4}) | {:.4} | {} | {:.3} % | {:.1} | {:.2} | {} ({:.0} s) |",
                     m.particles,
                     method.name(),
                     m.mean_slope(),
                     m.mean_floor_force(),
                     m.newton_residual,
+                    m.step_floor_force,
                     m.max_speed as f64 / m.natural_speed,
                     m.settled_after
                         .map_or("never".to_owned(), |t| format!("{t:.2}")),

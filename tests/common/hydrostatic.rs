@@ -38,6 +38,9 @@ pub struct Measurement {
     /// the window's ends) when the force read is the force the method applied, at rest or not;
     /// a wall term the method applies in another form than the reading shows here.
     pub newton_residual: f64,
+    /// The vertical wall force read after every step of the window, averaged, over the weight
+    /// (what a load cell would read; `floor_forces` samples the same force at the frames).
+    pub step_floor_force: f64,
     /// The run's blow-up, if any.
     pub failure: Option<String>,
 }
@@ -151,6 +154,7 @@ pub fn measure_configured(
         iterations: 0.0,
         lowest: 0.0,
         newton_residual: 0.0,
+        step_floor_force: 0.0,
         failure: None,
     };
     let (mut error_sum, mut iteration_sum, mut window_steps) = (0.0f64, 0.0f64, 0u64);
@@ -231,6 +235,7 @@ pub fn measure_configured(
     m.lowest = lowest as f64 / spacing as f64;
     if window_steps > 0 {
         let window_time = window_steps as f64 * dt as f64;
+        m.step_floor_force = wall_force_sum / window_steps as f64 / weight;
         m.newton_residual = wall_force_sum / window_steps as f64 / weight
             - 1.0
             - (momentum(&sim) - momentum_before_window) / (weight * window_time);
