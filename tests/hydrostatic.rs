@@ -373,6 +373,51 @@ fn pbf_at_its_defaults_settles_to_rest_with_both_wall_models() {
 }
 
 #[test]
+fn pcisph_with_a_fixed_iteration_count_writes_a_steady_pressure() {
+    // PCISPH restarts its solve from zero every step and stops at the tolerance, so the count
+    // alternates (7.6 a step on average at the tank's 2 ms) and the pressure it reaches, far
+    // from converged in the column's long modes, pulses with it: at its defaults the frames'
+    // slopes over the last 0.3 s of 4 s are 0.93–1.23 (maps) and 0.80–1.22 (particles) ρ0 g,
+    // while the force on the floor averaged over every step is the weight within 0.05 %
+    // (docs/validation.md, "PCISPH's floor force is a sampling of a pulsing pressure"). With at
+    // least 8 iterations every step (`min_iterations: 8`, one more than the tolerance needs
+    // here) the count is the same every step and the frames hold within ±0.1 %: measured
+    // 1.037–1.039 and 1.026–1.027 ρ0 g, floor force 1.0000 in every frame, max speed medians
+    // 0.97 % and 1.37 % of √(gH) over five runs each (every run under 2 %). Not the default:
+    // on dynamic scenes at small steps PCISPH needs 2 iterations, and 8 would cost 4×.
+    let walls_models = [WallModel::DensityMap, WallModel::Particles];
+    let jobs = walls_models
+        .map(|walls| -> Job<'_, Measurement> {
+            Box::new(move || {
+                measure_configured(Method::Pcisph, walls, None, SPACING, 4.0, 0.3, |config| {
+                    config.solver.min_iterations = 8;
+                })
+            })
+        })
+        .into();
+    let mut failures = Vec::new();
+    for (walls, m) in walls_models.into_iter().zip(on_own_threads(jobs)) {
+        let (lo, hi) = m.slope_range();
+        eprintln!(
+            "PCISPH {walls:?}, min 8 iterations, 4 s: slope {:.3} [{lo:.3}–{hi:.3}], floor force {:.4} (every step {:.4}), max speed {:.4} √(gH), {:.1} iterations",
+            m.mean_slope(),
+            m.mean_floor_force(),
+            m.step_floor_force,
+            m.max_speed as f64 / m.natural_speed,
+            m.iterations
+        );
+        failures.extend(settled_failures(walls, &m));
+        if m.failure.is_some() {
+            continue;
+        }
+        if hi - lo > 0.01 {
+            failures.push(format!("{walls:?}: frames {lo:.3}–{hi:.3} ρ0 g"));
+        }
+    }
+    assert!(failures.is_empty(), "{failures:#?}");
+}
+
+#[test]
 fn the_extrapolated_wall_pressure_holds_the_bottom_layer_and_steadies_wcsph() {
     // Adami et al. 2012's wall pressure from the filtered pressure (docs/validation.md,
     // "Extrapolated wall pressure"): on the 1500-particle tank WCSPH's bottom layer stays near
