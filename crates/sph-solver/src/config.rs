@@ -81,7 +81,12 @@ pub struct PressureSolverSettings {
     /// DFSPH's divergence solve stops when the mean relative density change rate times Δt is
     /// below this.
     pub divergence_tolerance: f32,
-    /// Fewest iterations per solve.
+    /// Fewest iterations per solve. For PCISPH, which restarts from zero each step, a floor at
+    /// or above the count the tolerance needs fixes the count, and with it the pressure it
+    /// reaches: on the resting tank at 2 ms, 8 holds the frames' pressure within ±0.1 % where the
+    /// default's alternating 7–8 iterations make it pulse ±20 % (docs/validation.md, "PCISPH's
+    /// floor force is a sampling of a pulsing pressure"); at small steps on dynamic scenes it
+    /// costs up to 4×, hence not the default.
     pub min_iterations: u32,
     /// Most iterations per solve (the solve stops there even if not converged).
     pub max_iterations: u32,
