@@ -70,8 +70,7 @@ use sph_neighbors::NeighborLists;
 pub struct Dfsph {
     alpha: Vec<f32>,
     kappa: Vec<f32>,
-    kappa_sum_density: Vec<f32>,
-    kappa_sum_divergence: Vec<f32>,
+    kappa_sums: StiffnessSums,
     source: Vec<f32>,
     /// `κ_j/ρ_j` of the stiffnesses being applied (one division per particle, not per pair).
     kappa_over_density: Vec<f32>,
@@ -86,6 +85,25 @@ pub struct Dfsph {
     walls: Option<Option<WallBoundary>>,
     /// ω of the closing signed sweep, scaled to the lattice (built on the first step).
     sweep_relaxation: Option<f32>,
+}
+
+/// Each solve's stiffness summed over its iterations this step (the warm start of the next
+/// step and the reported pressure).
+#[derive(Debug, Default)]
+struct StiffnessSums {
+    density: Vec<f32>,
+    divergence: Vec<f32>,
+}
+
+impl StiffnessSums {
+    /// The divergence solve's sums or the density solve's.
+    fn of(&mut self, divergence: bool) -> &mut Vec<f32> {
+        if divergence {
+            &mut self.divergence
+        } else {
+            &mut self.density
+        }
+    }
 }
 
 /// What the solves read and never change within a step.
@@ -215,6 +233,23 @@ struct Solve {
 }
 
 impl Dfsph {
+    /// Applies `self.kappa` to `velocities` ([`Fluid::apply_kappa_everywhere`]).
+    fn apply_kappa_everywhere(
+        &mut self,
+        fluid: &Fluid<'_>,
+        dt: f32,
+        velocities: &mut [Vec3],
+        domain: &mut Option<&mut dyn crate::Domain>,
+    ) {
+        fluid.apply_kappa_everywhere(
+            &mut self.kappa,
+            &mut self.kappa_over_density,
+            dt,
+            velocities,
+            domain,
+        );
+    }
+
     /// Iterates one of the two solves on `velocities`; returns (iterations, the mean error of
     /// the last check, made before that iteration's increment was applied and not re-measured
     /// after it).
@@ -239,11 +274,7 @@ impl Dfsph {
         } else {
             1.0 / (dt * dt)
         };
-        let sums = if solve.divergence {
-            &mut self.kappa_sum_divergence
-        } else {
-            &mut self.kappa_sum_density
-        };
+        let sums = self.kappa_sums.of(solve.divergence);
         if solve.warm_start && sums.len() == n {
             // Warm start: half of last step's summed κ, where the prediction is compressed.
             let velocities_now = &*velocities;
@@ -262,13 +293,7 @@ impl Dfsph {
                     };
                     *sum = *kappa;
                 });
-            fluid.apply_kappa_everywhere(
-                &mut self.kappa,
-                &mut self.kappa_over_density,
-                dt,
-                velocities,
-                domain,
-            );
+            self.apply_kappa_everywhere(fluid, dt, velocities, domain);
         } else {
             sums.clear();
             sums.resize(n, 0.0);
@@ -297,21 +322,11 @@ impl Dfsph {
             // left the divergence solve idle at rest, where its 1 % per step is never
             // reached, and the resting tank moving at 0.15 √(gH) instead of 0.03.
             let converged = iterations >= solve.min_iterations && error < solve.tolerance;
-            let sums = if solve.divergence {
-                &mut self.kappa_sum_divergence
-            } else {
-                &mut self.kappa_sum_density
-            };
+            let sums = self.kappa_sums.of(solve.divergence);
             sums.par_iter_mut()
                 .zip(self.kappa.par_iter())
                 .for_each(|(s, k)| *s += *k);
-            fluid.apply_kappa_everywhere(
-                &mut self.kappa,
-                &mut self.kappa_over_density,
-                dt,
-                velocities,
-                domain,
-            );
+            self.apply_kappa_everywhere(fluid, dt, velocities, domain);
             if converged {
                 break;
             }
@@ -331,11 +346,7 @@ impl Dfsph {
             let alpha = &self.alpha;
             let velocities_now = &*velocities;
             let omega = solve.signed_sweep;
-            let sums = if solve.divergence {
-                &mut self.kappa_sum_divergence
-            } else {
-                &mut self.kappa_sum_density
-            };
+            let sums = self.kappa_sums.of(solve.divergence);
             self.kappa
                 .par_iter_mut()
                 .zip(sums.par_iter_mut())
@@ -346,13 +357,7 @@ impl Dfsph {
                     *kappa = (omega * error * scale * alpha[i]).max(-*sum);
                     *sum += *kappa;
                 });
-            fluid.apply_kappa_everywhere(
-                &mut self.kappa,
-                &mut self.kappa_over_density,
-                dt,
-                velocities,
-                domain,
-            );
+            self.apply_kappa_everywhere(fluid, dt, velocities, domain);
         }
         (iterations, error)
     }
@@ -408,7 +413,10 @@ impl PressureSolver for Dfsph {
     }
 
     fn permute(&mut self, order: &[u32]) {
-        for sums in [&mut self.kappa_sum_density, &mut self.kappa_sum_divergence] {
+        for sums in [
+            &mut self.kappa_sums.density,
+            &mut self.kappa_sums.divergence,
+        ] {
             if sums.len() == order.len() {
                 permute_vec(sums, order);
             }
@@ -420,8 +428,8 @@ impl PressureSolver for Dfsph {
         // The summed stiffnesses of the last step's two solves: the warm start of the next.
         // And the extrapolated wall pressure's filtered pressure.
         vec![
-            self.kappa_sum_density.clone(),
-            self.kappa_sum_divergence.clone(),
+            self.kappa_sums.density.clone(),
+            self.kappa_sums.divergence.clone(),
             self.wall_filter.save(),
         ]
     }
@@ -433,8 +441,8 @@ impl PressureSolver for Dfsph {
         }
         super::check_state(self.name(), &state, 3, n, 1)?;
         let mut state = state.into_iter();
-        self.kappa_sum_density = state.next().unwrap_or_default();
-        self.kappa_sum_divergence = state.next().unwrap_or_default();
+        self.kappa_sums.density = state.next().unwrap_or_default();
+        self.kappa_sums.divergence = state.next().unwrap_or_default();
         self.wall_filter.restore(state.next().unwrap_or_default());
         Ok(())
     }
@@ -636,8 +644,8 @@ impl Dfsph {
         particles
             .pressures
             .par_iter_mut()
-            .zip(self.kappa_sum_density.par_iter())
-            .zip(self.kappa_sum_divergence.par_iter())
+            .zip(self.kappa_sums.density.par_iter())
+            .zip(self.kappa_sums.divergence.par_iter())
             .zip(particles.densities.par_iter())
             .for_each(|(((p, k), k_v), rho)| *p = (k + k_v) * rho);
         if let Some(filter_time) = walls_kept.as_ref().and_then(WallBoundary::filter_time) {
