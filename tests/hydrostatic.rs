@@ -373,25 +373,25 @@ fn pbf_at_its_defaults_settles_to_rest_with_both_wall_models() {
 }
 
 #[test]
-fn pcisph_with_a_fixed_iteration_count_writes_a_steady_pressure() {
-    // PCISPH restarts its solve from zero every step and stops at the tolerance, so the count
-    // alternates (7.6 a step on average at the tank's 2 ms) and the pressure it reaches, far
-    // from converged in the column's long modes, pulses with it: at its defaults the frames'
-    // slopes over the last 0.3 s of 4 s are 0.93–1.23 (maps) and 0.80–1.22 (particles) ρ0 g,
-    // while the force on the floor averaged over every step is the weight within 0.05 %
-    // (docs/validation.md, "PCISPH's floor force is a sampling of a pulsing pressure"). With at
-    // least 8 iterations every step (`min_iterations: 8`, one more than the tolerance needs
-    // here) the count is the same every step and the frames hold within ±0.1 %: measured
-    // 1.037–1.039 and 1.026–1.027 ρ0 g, floor force 1.0000 in every frame, max speed medians
-    // 0.97 % and 1.37 % of √(gH) over five runs each (every run under 2 %). Not the default:
-    // on dynamic scenes at small steps PCISPH needs 2 iterations, and 8 would cost 4×.
+fn pcisph_at_its_defaults_writes_a_steady_pressure() {
+    // PCISPH restarts its solve from zero every step, and in a deep column its pressure after
+    // k iterations grows roughly in proportion to k (the long modes converge slowly). With the
+    // paper's stop (the first passing check keeps its full update) the count alternated (7.6 a
+    // step on average at the tank's 2 ms) and the pressure pulsed with it: the frames' slopes
+    // over the last 0.3 s of 4 s were 0.93–1.23 (maps) and 0.80–1.22 (particles) ρ0 g while the
+    // floor force averaged over every step was the weight within 0.05 % (docs/validation.md,
+    // "PCISPH's floor force is a sampling of a pulsing pressure"). The interpolated stop
+    // (`pcisph_interpolated_stop`, the default since session 12) keeps the share of the last
+    // update that meets the tolerance, so the pressure no longer jumps with the count: over
+    // five runs a unit of Δt apart, frames within ±0.5 % in every run (1.023–1.035 maps,
+    // 1.017–1.029 particles ρ0 g), floor force 1.0000, max speed medians 1.09 % and 1.24 % of
+    // √(gH) (one run of five over 2 % with each wall model; docs/validation.md, "PCISPH's
+    // interpolated stop"). Here the tests' step, one run per wall model.
     let walls_models = [WallModel::DensityMap, WallModel::Particles];
     let jobs = walls_models
         .map(|walls| -> Job<'_, Measurement> {
             Box::new(move || {
-                measure_configured(Method::Pcisph, walls, None, SPACING, 4.0, 0.3, |config| {
-                    config.solver.min_iterations = 8;
-                })
+                measure_configured(Method::Pcisph, walls, None, SPACING, 4.0, 0.3, |_| {})
             })
         })
         .into();
@@ -399,7 +399,7 @@ fn pcisph_with_a_fixed_iteration_count_writes_a_steady_pressure() {
     for (walls, m) in walls_models.into_iter().zip(on_own_threads(jobs)) {
         let (lo, hi) = m.slope_range();
         eprintln!(
-            "PCISPH {walls:?}, min 8 iterations, 4 s: slope {:.3} [{lo:.3}–{hi:.3}], floor force {:.4} (every step {:.4}), max speed {:.4} √(gH), {:.1} iterations",
+            "PCISPH {walls:?}, defaults, 4 s: slope {:.3} [{lo:.3}–{hi:.3}], floor force {:.4} (every step {:.4}), max speed {:.4} √(gH), {:.1} iterations",
             m.mean_slope(),
             m.mean_floor_force(),
             m.step_floor_force,

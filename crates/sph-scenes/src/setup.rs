@@ -671,6 +671,9 @@ impl LoadedScene {
                 .dfsph_signed_sweep
                 .unwrap_or(defaults.dfsph_signed_sweep),
             pbf_signed_sweep: given.pbf_signed_sweep.unwrap_or(defaults.pbf_signed_sweep),
+            pcisph_interpolated_stop: given
+                .pcisph_interpolated_stop
+                .unwrap_or(defaults.pcisph_interpolated_stop),
         };
         for (field, value) in [
             ("tolerance", solver.tolerance),

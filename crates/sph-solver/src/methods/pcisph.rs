@@ -7,7 +7,11 @@
 //! pressure force (§3, Alg. 2), predict densities there, raise each pressure by δ times its
 //! density error (eq. 8; clamped at zero so that the solve never pulls particles together),
 //! recompute the pressure force } until the mean compression is below the tolerance → integrate
-//! with symplectic Euler. δ (eq. 8) is precomputed on a filled prototype neighbourhood and
+//! with symplectic Euler. Ours, not the paper's: where the tolerance is crossed between two
+//! checks, only the share of the last update that brings the linearly interpolated error to
+//! the tolerance is kept ([`crate::PressureSolverSettings::pcisph_interpolated_stop`], on by
+//! default), so that the pressure does not jump with the integer iteration count (the resting
+//! tank's frames pulsed ±20 % with a count alternating 7, 8, 7, …). δ (eq. 8) is precomputed on a filled prototype neighbourhood and
 //! recomputed when Δt changes. Kernels: the scene's [`crate::KernelFamily`] (by default the cubic
 //! spline for density and gradient, a consistent pair as in SPlisHSPlasH; under `Mueller` poly6
 //! and its own gradient, see `with_consistent_kernels`), so the predicted density change matches
@@ -30,6 +34,10 @@ pub struct Pcisph {
     predicted_positions: Vec<Vec3>,
     predicted_densities: Vec<f32>,
     pressure_terms: Vec<f32>,
+    /// The pressures and their force before the last iteration's update (the interpolated
+    /// stop's other end; empty unless `pcisph_interpolated_stop`).
+    previous_pressures: Vec<f32>,
+    previous_acceleration: Vec<Vec3>,
     /// (Δt, h, m, ρ0) → δ, cached.
     delta: Option<((f32, f32, f32, f32), f32)>,
     /// Density-map walls (cubic spline), built on the first step if asked for.
@@ -230,10 +238,22 @@ impl Pcisph {
         }
         let container = config.container.as_ref();
 
+        let interpolated_stop = settings.pcisph_interpolated_stop;
+        if interpolated_stop {
+            self.previous_pressures.resize(n, 0.0);
+            self.previous_acceleration.resize(n, Vec3::ZERO);
+        }
         let mut iterations = 0;
         let mut error = 0.0;
+        // The error of the check before this one (of the pressures before the last update).
+        let mut previous_error = f32::NAN;
+        // The share of the last update kept (1 unless the stop is interpolated).
+        let mut share_of_last_update = 1.0f32;
         while iterations < settings.max_iterations.max(1) {
             iterations += 1;
+            if iterations > 1 {
+                previous_error = error;
+            }
             // Predict positions with the current pressure force; the walls clamp them.
             self.predicted_positions
                 .par_iter_mut()
@@ -263,6 +283,19 @@ impl Pcisph {
                 owned,
                 rest,
             );
+            if interpolated_stop {
+                particles
+                    .pressures
+                    .par_iter_mut()
+                    .zip(self.previous_pressures.par_iter_mut())
+                    .with_min_len(MIN_PARTICLES_PER_TASK)
+                    .for_each(|(p, previous)| *previous = *p);
+                // The force pass below overwrites its output: the last force is kept by a swap.
+                std::mem::swap(
+                    &mut self.pressure_acceleration,
+                    &mut self.previous_acceleration,
+                );
+            }
             particles
                 .pressures
                 .par_iter_mut()
@@ -294,8 +327,33 @@ impl Pcisph {
                 &mut self.pressure_acceleration,
             );
             if iterations >= settings.min_iterations && error < settings.tolerance {
+                if interpolated_stop && previous_error > settings.tolerance {
+                    // The check before this one failed and this one passes: the tolerance is
+                    // crossed between the pressures before and after the last update. Keep
+                    // the share of that update at which the linearly interpolated error meets
+                    // the tolerance.
+                    share_of_last_update = ((previous_error - settings.tolerance)
+                        / (previous_error - error))
+                        .clamp(0.0, 1.0);
+                }
                 break;
             }
+        }
+        if share_of_last_update < 1.0 {
+            // The interpolated stop (`PressureSolverSettings::pcisph_interpolated_stop`): the
+            // pressure force is linear in the pressures, so both interpolate alike.
+            let t = share_of_last_update;
+            particles
+                .pressures
+                .par_iter_mut()
+                .zip(self.previous_pressures.par_iter())
+                .with_min_len(MIN_PARTICLES_PER_TASK)
+                .for_each(|(p, &before)| *p = before + t * (*p - before));
+            self.pressure_acceleration
+                .par_iter_mut()
+                .zip(self.previous_acceleration.par_iter())
+                .with_min_len(MIN_PARTICLES_PER_TASK)
+                .for_each(|(a, &before)| *a = before + (*a - before) * t);
         }
 
         // Symplectic Euler with the final pressure force.
