@@ -143,7 +143,8 @@ pub struct PressureSolverSettings {
     /// `signed_sweep_relaxation`). See docs/validation.md, "PBF's signed pass".
     pub pbf_signed_sweep: f32,
     /// PCISPH: end the solve exactly at the tolerance (ours): when the check that passes
-    /// follows one that failed, keep only the share `t` of the last update at which the error,
+    /// follows one that failed, above `min_iterations` (whose updates are all kept), keep only
+    /// the share `t` of the last update at which the error,
     /// interpolated linearly between the two checks, meets the tolerance (pressures and their
     /// force are linear in the update, so both are interpolated). From zero, PCISPH's pressure
     /// after k iterations grows roughly in proportion to k in a deep column (the smooth modes

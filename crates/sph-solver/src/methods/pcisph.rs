@@ -327,11 +327,16 @@ impl Pcisph {
                 &mut self.pressure_acceleration,
             );
             if iterations >= settings.min_iterations && error < settings.tolerance {
-                if interpolated_stop && previous_error > settings.tolerance {
+                if interpolated_stop
+                    && iterations > settings.min_iterations
+                    && previous_error > settings.tolerance
+                {
                     // The check before this one failed and this one passes: the tolerance is
                     // crossed between the pressures before and after the last update. Keep
                     // the share of that update at which the linearly interpolated error meets
-                    // the tolerance.
+                    // the tolerance. Not at the minimum count, whose updates are all kept (at
+                    // small steps, where the count is the minimum of 2, interpolating there
+                    // made the paper's case 1 at h = 2 spacings blow up at 1 ms).
                     share_of_last_update = ((previous_error - settings.tolerance)
                         / (previous_error - error))
                         .clamp(0.0, 1.0);
