@@ -458,8 +458,9 @@ pub struct SolverSettings {
     /// `sph_solver::PressureSolverSettings`).
     #[serde(default)]
     pub pbf_signed_sweep: Option<f32>,
-    /// PCISPH: end the solve exactly at the tolerance by keeping a share of the last update
-    /// (default true; false is the paper's stop; see `sph_solver::PressureSolverSettings`).
+    /// PCISPH: keep the share of the last update that matches where the tolerance was crossed
+    /// between the last two checks (default true; false is the paper's stop; see
+    /// `sph_solver::PressureSolverSettings`).
     #[serde(default)]
     pub pcisph_interpolated_stop: Option<bool>,
 }

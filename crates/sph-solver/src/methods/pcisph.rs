@@ -8,8 +8,8 @@
 //! density error (eq. 8; clamped at zero so that the solve never pulls particles together),
 //! recompute the pressure force } until the mean compression is below the tolerance → integrate
 //! with symplectic Euler. Ours, not the paper's: where the tolerance is crossed between two
-//! checks, only the share of the last update that brings the linearly interpolated error to
-//! the tolerance is kept ([`crate::PressureSolverSettings::pcisph_interpolated_stop`], on by
+//! checks, only the share of the last update that matches where the linearly interpolated
+//! error meets the tolerance is kept ([`crate::PressureSolverSettings::pcisph_interpolated_stop`], on by
 //! default), so that the pressure does not jump with the integer iteration count (the resting
 //! tank's frames pulsed ±20 % with a count alternating 7, 8, 7, …). δ (eq. 8) is precomputed on a filled prototype neighbourhood and
 //! recomputed when Δt changes. Kernels: the scene's [`crate::KernelFamily`] (by default the cubic
@@ -331,12 +331,17 @@ impl Pcisph {
                     && iterations > settings.min_iterations
                     && previous_error > settings.tolerance
                 {
-                    // The check before this one failed and this one passes: the tolerance is
-                    // crossed between the pressures before and after the last update. Keep
-                    // the share of that update at which the linearly interpolated error meets
-                    // the tolerance. Not at the minimum count, whose updates are all kept (at
-                    // small steps, where the count is the minimum of 2, interpolating there
-                    // made the paper's case 1 at h = 2 spacings blow up at 1 ms).
+                    // The check before this one failed and this one passes. Each check
+                    // measures the pressures of the iteration before it, and the paper's stop
+                    // applies one update beyond the passing check: stopped here it applies
+                    // p_k, stopped one check earlier it would have applied p_{k−1}. t is where
+                    // between the two checks the linearly interpolated error meets the
+                    // tolerance, and p_{k−1} + t (p_k − p_{k−1}) is applied: t = 1 is the paper's
+                    // stop at this count, t = 0 its stop one iteration earlier, so the applied
+                    // pressure no longer jumps when the count changes. Not at the minimum
+                    // count, whose updates are all kept (at small steps, where the count is
+                    // the minimum of 2, interpolating there made the paper's case 1 at h = 2
+                    // spacings blow up at 1 ms).
                     share_of_last_update = ((previous_error - settings.tolerance)
                         / (previous_error - error))
                         .clamp(0.0, 1.0);
