@@ -382,7 +382,8 @@ fn pcisph_at_its_defaults_writes_a_steady_pressure() {
     // floor force averaged over every step was the weight within 0.05 % (docs/validation.md,
     // "PCISPH's floor force is a sampling of a pulsing pressure"). The interpolated stop
     // (`pcisph_interpolated_stop`, the default since session 12) keeps the share of the last
-    // update that meets the tolerance, so the pressure no longer jumps with the count: over
+    // update that matches where the tolerance was crossed between the last two checks, so the
+    // pressure no longer jumps with the count: over
     // five runs a unit of Δt apart, frames within ±0.5 % in every run (1.023–1.035 maps,
     // 1.017–1.029 particles ρ0 g), floor force 1.0000, max speed medians 1.09 % and 1.24 % of
     // √(gH) (one run of five over 2 % with each wall model; docs/validation.md, "PCISPH's

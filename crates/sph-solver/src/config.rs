@@ -147,16 +147,16 @@ pub struct PressureSolverSettings {
     /// the share `t` of the last update, `t` being where between the two checks the error,
     /// interpolated linearly, meets the tolerance (`t = 1` is the paper's stop at this count,
     /// `t = 0` its stop one iteration earlier; pressures and their force are linear in the
-    /// update, so both are interpolated). From zero, PCISPH's pressure
-    /// after k iterations grows roughly in proportion to k in a deep column (the smooth modes
-    /// converge slowly), so a count that alternates between steps (7, 8, 7, …) made a resting
-    /// tank's pressure pulse by ±20 % from step to step; with the interpolated stop the
-    /// pressure is a continuous function of the state and the frames hold within ±0.5 %.
-    /// Costs nothing where the count is the minimum (every dynamic bundled scene at its own
-    /// step: bit for bit the paper's stop there); on the dam break at 2–4 ms the count rises by
-    /// 3–12 % through the changed trajectory (the rule itself never adds an iteration). `false` is Solenthaler
-    /// & Pajarola's stop (the first passing check ends the solve with its full update). See
-    /// docs/validation.md, "PCISPH's interpolated stop".
+    /// update, so both are interpolated). From zero, PCISPH's pressure after k iterations
+    /// grows roughly in proportion to k in a deep column (the smooth modes converge slowly),
+    /// so a count that alternates between steps (7, 8, 7, …) made a resting tank's pressure
+    /// pulse by ±20 % from step to step; with the interpolated stop the pressure is a
+    /// continuous function of the state and the frames hold within ±0.5 %. Costs nothing
+    /// where the count is the minimum (every dynamic bundled scene at its own step: bit for
+    /// bit the paper's stop there); on the dam break at 2–4 ms the count rises by 3–12 %
+    /// through the changed trajectory (the rule itself never adds an iteration). `false` is
+    /// Solenthaler & Pajarola's stop (the first passing check ends the solve with its full
+    /// update). See docs/validation.md, "PCISPH's interpolated stop".
     pub pcisph_interpolated_stop: bool,
 }
 

@@ -9,10 +9,11 @@
 //! recompute the pressure force } until the mean compression is below the tolerance → integrate
 //! with symplectic Euler. Ours, not the paper's: where the tolerance is crossed between two
 //! checks, only the share of the last update that matches where the linearly interpolated
-//! error meets the tolerance is kept ([`crate::PressureSolverSettings::pcisph_interpolated_stop`], on by
-//! default), so that the pressure does not jump with the integer iteration count (the resting
-//! tank's frames pulsed ±20 % with a count alternating 7, 8, 7, …). δ (eq. 8) is precomputed on a filled prototype neighbourhood and
-//! recomputed when Δt changes. Kernels: the scene's [`crate::KernelFamily`] (by default the cubic
+//! error meets the tolerance is kept
+//! ([`crate::PressureSolverSettings::pcisph_interpolated_stop`], on by default), so that the
+//! pressure does not jump with the integer iteration count (the resting tank's frames pulsed
+//! ±20 % with a count alternating 7, 8, 7, …). δ (eq. 8) is precomputed on a filled prototype
+//! neighbourhood and recomputed when Δt changes. Kernels: the scene's [`crate::KernelFamily`] (by default the cubic
 //! spline for density and gradient, a consistent pair as in SPlisHSPlasH; under `Mueller` poly6
 //! and its own gradient, see `with_consistent_kernels`), so the predicted density change matches
 //! the real one.
@@ -245,7 +246,7 @@ impl Pcisph {
         }
         let mut iterations = 0;
         let mut error = 0.0;
-        // The error of the check before this one (of the pressures before the last update).
+        // The error measured by the previous iteration's check (NaN before the second).
         let mut previous_error = f32::NAN;
         // The share of the last update kept (1 unless the stop is interpolated).
         let mut share_of_last_update = 1.0f32;
@@ -284,12 +285,8 @@ impl Pcisph {
                 rest,
             );
             if interpolated_stop {
-                particles
-                    .pressures
-                    .par_iter_mut()
-                    .zip(self.previous_pressures.par_iter_mut())
-                    .with_min_len(MIN_PARTICLES_PER_TASK)
-                    .for_each(|(p, previous)| *previous = *p);
+                self.previous_pressures
+                    .copy_from_slice(&particles.pressures);
                 // The force pass below overwrites its output: the last force is kept by a swap.
                 std::mem::swap(
                     &mut self.pressure_acceleration,
