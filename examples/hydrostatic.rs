@@ -11,7 +11,8 @@
 //! `MIN_ITERATIONS=3` for the density solves of PCISPH and DFSPH; `SETTLING=1.0,0.1` a damped
 //! start (`time: (settling: (duration: 1.0, time_constant: 0.1))`); `DFSPH_SIGNED_SWEEP=0` DFSPH's
 //! closing signed sweep's ω, `PBF_SIGNED_SWEEP=0` PBF's; `PCISPH_INTERPOLATED_STOP=false` PCISPH's
-//! first-passing-check stop. `RUNS=5` runs each case five
+//! first-passing-check stop; `DFSPH_DIVERGENCE_WARM_START=0.5` the share of the divergence
+//! solve's warm start. `RUNS=5` runs each case five
 //! times, its step from two units in the last place below the configured one to two above, all
 //! at once on one thread each, and adds a row of medians [ranges] (the rest speed is chaotic at
 //! the 2 % level: docs/validation.md, "Item 1 at a glance").
@@ -75,6 +76,8 @@ fn main() {
     let signed_sweep: Option<f32> = from_env("DFSPH_SIGNED_SWEEP", "a relaxation in [0, 1]");
     let pbf_sweep: Option<f32> = from_env("PBF_SIGNED_SWEEP", "a relaxation in [0, 1]");
     let interpolated_stop: Option<bool> = from_env("PCISPH_INTERPOLATED_STOP", "true or false");
+    let divergence_warm_start: Option<f32> =
+        from_env("DFSPH_DIVERGENCE_WARM_START", "a share in [0, 1]");
     let settling: Option<sph::solver::Settling> = std::env::var("SETTLING").ok().map(|s| {
         let (duration, tau) = s
             .split_once(',')
@@ -126,6 +129,9 @@ fn main() {
         }
         if let Some(on) = interpolated_stop {
             config.solver.pcisph_interpolated_stop = on;
+        }
+        if let Some(share) = divergence_warm_start {
+            config.solver.dfsph_divergence_warm_start = share;
         }
         if settling.is_some() {
             config.settling = settling;

@@ -229,3 +229,54 @@ fn every_viscosity_model_runs_in_every_method_and_removes_energy() {
         }
     }
 }
+
+/// DFSPH's divergence solve warm-started from 0.9 of its last stiffness (the default since
+/// session 13) against SPlisHSPlasH's ½, on SPlisHSPlasH's DamBreakModel
+/// (`benches/scenes/splishsplash_dam_break.ron`) coarsened to 2744 particles, at its tolerances
+/// (0.05 % / 0.1 %) for 0.3 s: measured 4.76 against 5.67 iterations a step (59k: 5.87
+/// against 9.28), and neither gains energy where the cube lands, which a share of 1 did (+4.4 %
+/// at 118k; docs/performance.md, "DFSPH's divergence warm start").
+#[test]
+fn dfsph_divergence_warm_start_cuts_iterations_without_gaining_energy() {
+    let run_with = |share: Option<f32>| {
+        let loaded = sph::scenes::load(repo_path("benches/scenes/splishsplash_dam_break.ron"))
+            .expect("bench scene parses");
+        let mut setup = loaded
+            .build(&sph::scenes::Overrides {
+                spacing: Some(0.07),
+                method: Some(Method::Dfsph),
+            })
+            .expect("bench scene is valid");
+        setup.config.time_step = 0.0056;
+        if let Some(share) = share {
+            setup.config.solver.dfsph_divergence_warm_start = share;
+        }
+        let mut sim = simulation(setup);
+        let e0 = sim.last_stats().kinetic_energy + sim.last_stats().potential_energy;
+        let stats = run(&mut sim, 54).expect("stable");
+        let iterations = stats
+            .iter()
+            .map(|s| s.solver_iterations as f64)
+            .sum::<f64>()
+            / 54.0;
+        let gain = stats
+            .iter()
+            .map(|s| s.kinetic_energy + s.potential_energy - e0)
+            .fold(f64::MIN, f64::max)
+            / e0;
+        (iterations, gain)
+    };
+    let (default_iterations, default_gain) = run_with(None);
+    let (half_iterations, half_gain) = run_with(Some(0.5));
+    eprintln!(
+        "iterations a step: default {default_iterations:.2}, ½ {half_iterations:.2}; \
+         peak energy gain {default_gain:.5} / {half_gain:.5}"
+    );
+    assert!(
+        default_iterations < 0.9 * half_iterations,
+        "{default_iterations} against {half_iterations}"
+    );
+    for gain in [default_gain, half_gain] {
+        assert!(gain < 0.005, "energy grew by {:.2} %", 100.0 * gain);
+    }
+}

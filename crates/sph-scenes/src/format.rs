@@ -463,6 +463,11 @@ pub struct SolverSettings {
     /// `sph_solver::PressureSolverSettings`).
     #[serde(default)]
     pub pcisph_interpolated_stop: Option<bool>,
+    /// DFSPH: the share of the last step's divergence stiffness the divergence solve starts
+    /// from, in [0, 1] (default 0.9; SPlisHSPlasH's 0.5; see
+    /// `sph_solver::PressureSolverSettings`).
+    #[serde(default)]
+    pub dfsph_divergence_warm_start: Option<f32>,
 }
 
 /// Integrator names as written in scene files.

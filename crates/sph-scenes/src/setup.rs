@@ -674,6 +674,9 @@ impl LoadedScene {
             pcisph_interpolated_stop: given
                 .pcisph_interpolated_stop
                 .unwrap_or(defaults.pcisph_interpolated_stop),
+            dfsph_divergence_warm_start: given
+                .dfsph_divergence_warm_start
+                .unwrap_or(defaults.dfsph_divergence_warm_start),
         };
         for (field, value) in [
             ("tolerance", solver.tolerance),
@@ -738,6 +741,15 @@ impl LoadedScene {
                 format!(
                     "must be at least 0 and below 1 (a share of the last step's pressure), got {}",
                     solver.pcisph_warm_start
+                ),
+            ));
+        }
+        if !(0.0..=1.0).contains(&solver.dfsph_divergence_warm_start) {
+            return Err(self.invalid(
+                &[Field("solver"), Field("dfsph_divergence_warm_start")],
+                format!(
+                    "must be at least 0 and at most 1 (a share of the last step's divergence stiffness), got {}",
+                    solver.dfsph_divergence_warm_start
                 ),
             ));
         }

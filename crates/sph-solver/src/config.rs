@@ -102,8 +102,9 @@ pub struct PressureSolverSettings {
     pub pbf_artificial_pressure: f32,
     /// PBF: XSPH viscosity coefficient c (eq. 17).
     pub xsph_viscosity: f32,
-    /// DFSPH: start each solve from half the last step's stiffness where the prediction is
-    /// compressed (see `methods/dfsph.rs`); `false` starts every solve from zero.
+    /// DFSPH: start each solve from a share of the last step's stiffness where the prediction
+    /// is compressed (half for the density solve, `dfsph_divergence_warm_start` for the
+    /// divergence solve; see `methods/dfsph.rs`); `false` starts every solve from zero.
     pub warm_start: bool,
     /// DFSPH: bound each particle's warm start by this many first Jacobi increments of the
     /// compression it has now (`κ ≤ bound · s α / Δt^k`); `None`, the default, is SPlisHSPlasH's
@@ -158,6 +159,17 @@ pub struct PressureSolverSettings {
     /// Solenthaler & Pajarola's stop (the first passing check ends the solve with its full
     /// update). See docs/validation.md, "PCISPH's interpolated stop".
     pub pcisph_interpolated_stop: bool,
+    /// DFSPH: the share of the last step's summed divergence stiffness the divergence solve
+    /// starts from (where the velocity field compresses before it; the density solve keeps
+    /// SPlisHSPlasH's ½). 0.9 by default (ours; SPlisHSPlasH uses 0.5 for both solves): on
+    /// SPlisHSPlasH's DamBreakModel at its step and tolerances, 5.9 / 8.7 iterations a step at
+    /// 59k / 118k instead of 9.3 / 10.6 (SPlisHSPlasH: 7.0 / 7.4), no energy gained, and the
+    /// resting tank calmer (1.05–1.16 % of √(gH) in the medians at 1500 instead of 1.41–1.71).
+    /// At 1 the divergence stiffness becomes a running sum, and where the falling cube lands
+    /// it gains 4.4 % energy; a share above ½ for the density solve shakes the resting tank
+    /// (0.6: 4 % of √(gH), 0.7: 20 %). See docs/performance.md, "DFSPH's divergence warm
+    /// start".
+    pub dfsph_divergence_warm_start: f32,
 }
 
 impl Default for PressureSolverSettings {
@@ -177,6 +189,7 @@ impl Default for PressureSolverSettings {
             dfsph_signed_sweep: 0.3,
             pbf_signed_sweep: 0.3,
             pcisph_interpolated_stop: true,
+            dfsph_divergence_warm_start: 0.9,
         }
     }
 }

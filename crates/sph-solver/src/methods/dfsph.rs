@@ -18,9 +18,11 @@
 //! resting tank moved at 0.15 √(gH), its pressure pulsing ±40 % from frame to frame
 //! (docs/validation.md, "DFSPH's solve loop").
 //!
-//! Warm start (§4, in SPlisHSPlasH's form): each solve begins by applying half the stiffness
-//! it summed last step, but only where the prediction *before* the warm start is compressed
-//! (density solve: `ρ*_i > ρ0`; divergence solve: `Dρ_i/Dt > 0`). The solve corrects only
+//! Warm start (§4, in SPlisHSPlasH's form): each solve begins by applying a share of the
+//! stiffness it summed last step (half for the density solve, as SPlisHSPlasH; 0.9 for the
+//! divergence solve by default, ours, `solver: (dfsph_divergence_warm_start)`, below), but only
+//! where the prediction *before* the warm start is compressed (density solve: `ρ*_i > ρ0`;
+//! divergence solve: `Dρ_i/Dt > 0`). The solve corrects only
 //! compression, so a push applied to a particle that is separating could never be taken back:
 //! the first warm start here applied half the last κ to every particle and gained 48 % energy
 //! in 0.3 s on the 27,000-particle dam break at Δt = 0.67 ms; with the compression test its
@@ -35,6 +37,14 @@
 //! share than ½ cuts iterations further (6.2 at 0.7, old loop) but shakes the resting tank.
 //! `κ` here is `p/ρ` (a pressure over density, independent of Δt), so an adaptive step needs no
 //! rescaling.
+//! The divergence solve's share (session 13): with SPlisHSPlasH's ½ its stiffness is mostly
+//! rebuilt every step, and the density solve then carries most of a column's weight in
+//! iterations; carried at 0.9 it holds a steady share of the pressure from step to step (a
+//! leaky running sum), which cut the iterations on SPlisHSPlasH's DamBreakModel from 9.3 /
+//! 10.6 to 5.9 / 8.7 a step at 59k / 118k and calmed the resting tank, without energy gain.
+//! At 1 (a running sum, never leaked) the stiffness carried into the falling cube's impact
+//! gained 4.4 % energy; the density solve's share above ½ shakes the resting tank
+//! (docs/performance.md, "DFSPH's divergence warm start").
 //!
 //! Closing signed sweep (`solver: (dfsph_signed_sweep: ω)`, 0.3 by default, ours, not Bender &
 //! Koschier's): once the density solve's loop ends (converged, or at `max_iterations`, so the
@@ -215,10 +225,12 @@ impl Fluid<'_> {
     }
 }
 
-/// The share of the last step's summed stiffness a solve starts from (SPlisHSPlasH's 0.5; 0.7
-/// left the 1500-particle tank at 0.01 % moving at 0.046 √(gH) instead of 0.017 with the loop
-/// before 2026-12-21).
-const WARM_START_SHARE: f32 = 0.5;
+/// The share of the last step's summed stiffness the density solve starts from (SPlisHSPlasH's
+/// 0.5; 0.7 left the 1500-particle tank at 0.01 % moving at 0.046 √(gH) instead of 0.017 with
+/// the loop before 2026-12-21; with the loop and the sweep of session 10, 0.55 / 0.6 / 0.7 at
+/// the defaults: 1.4 / 4 / 20 % of √(gH) in the medians at 1500). The divergence solve's share
+/// is `PressureSolverSettings::dfsph_divergence_warm_start`.
+const DENSITY_WARM_START_SHARE: f32 = 0.5;
 
 /// One solve's parameters.
 struct Solve {
@@ -226,6 +238,8 @@ struct Solve {
     /// ω of the closing signed sweep (0: none; the density solve only).
     signed_sweep: f32,
     warm_start: bool,
+    /// The share of the last step's summed stiffness the warm start applies.
+    warm_start_share: f32,
     warm_start_bound: Option<f32>,
     tolerance: f32,
     min_iterations: u32,
@@ -276,7 +290,7 @@ impl Dfsph {
         };
         let sums = self.kappa_sums.of(solve.divergence);
         if solve.warm_start && sums.len() == n {
-            // Warm start: half of last step's summed κ, where the prediction is compressed.
+            // Warm start: a share of last step's summed κ, where the prediction is compressed.
             let velocities_now = &*velocities;
             let alpha = &self.alpha;
             sums.par_iter_mut()
@@ -285,7 +299,7 @@ impl Dfsph {
                 .with_min_len(MIN_PARTICLES_PER_TASK)
                 .for_each(|(i, (sum, kappa))| {
                     let source = fluid.source(i, velocities_now, solve.divergence, rest, dt);
-                    let warm = WARM_START_SHARE * *sum;
+                    let warm = solve.warm_start_share * *sum;
                     *kappa = match solve.warm_start_bound {
                         _ if source <= 0.0 => 0.0,
                         None => warm,
@@ -541,6 +555,7 @@ impl Dfsph {
                 divergence: true,
                 signed_sweep: 0.0,
                 warm_start: settings.warm_start,
+                warm_start_share: settings.dfsph_divergence_warm_start,
                 warm_start_bound: settings.warm_start_bound,
                 tolerance: settings.divergence_tolerance,
                 min_iterations: 1,
@@ -607,6 +622,7 @@ impl Dfsph {
                 divergence: false,
                 signed_sweep,
                 warm_start: settings.warm_start,
+                warm_start_share: DENSITY_WARM_START_SHARE,
                 warm_start_bound: settings.warm_start_bound,
                 tolerance: settings.tolerance,
                 min_iterations: settings.min_iterations,
