@@ -11,7 +11,7 @@
 //! `MIN_ITERATIONS=3` for the density solves of PCISPH and DFSPH; `SETTLING=1.0,0.1` a damped
 //! start (`time: (settling: (duration: 1.0, time_constant: 0.1))`); `DFSPH_SIGNED_SWEEP=0` DFSPH's
 //! closing signed sweep's ω, `PBF_SIGNED_SWEEP=0` PBF's; `PCISPH_INTERPOLATED_STOP=false` PCISPH's
-//! first-passing-check stop; `DFSPH_DIVERGENCE_WARM_START=0.5` the share of the divergence
+//! first-passing-check stop; `DFSPH_DIVERGENCE_WARM_START=0.9` the share of the divergence
 //! solve's warm start. `RUNS=5` runs each case five
 //! times, its step from two units in the last place below the configured one to two above, all
 //! at once on one thread each, and adds a row of medians [ranges] (the rest speed is chaotic at

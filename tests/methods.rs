@@ -230,14 +230,14 @@ fn every_viscosity_model_runs_in_every_method_and_removes_energy() {
     }
 }
 
-/// DFSPH's divergence solve warm-started from 0.9 of its last stiffness (the default since
-/// session 13) against SPlisHSPlasH's ½, on SPlisHSPlasH's DamBreakModel
+/// DFSPH's divergence solve warm-started from 0.9 of its last stiffness (an option since
+/// session 13) against SPlisHSPlasH's ½ (the default), on SPlisHSPlasH's DamBreakModel
 /// (`benches/scenes/splishsplash_dam_break.ron`) coarsened to 2744 particles, at its tolerances
 /// (0.05 % / 0.1 %) for 0.3 s: measured 4.76 against 5.67 iterations a step (59k: 5.87
 /// against 9.28), and neither gains energy where the cube lands, which a share of 1 did (+4.4 %
 /// at 118k; docs/performance.md, "DFSPH's divergence warm start").
 #[test]
-fn dfsph_divergence_warm_start_cuts_iterations_without_gaining_energy() {
+fn dfsph_divergence_warm_start_at_0_9_cuts_iterations_without_gaining_energy() {
     let run_with = |share: Option<f32>| {
         let loaded = sph::scenes::load(repo_path("benches/scenes/splishsplash_dam_break.ron"))
             .expect("bench scene parses");
@@ -266,17 +266,17 @@ fn dfsph_divergence_warm_start_cuts_iterations_without_gaining_energy() {
             / e0;
         (iterations, gain)
     };
-    let (default_iterations, default_gain) = run_with(None);
-    let (half_iterations, half_gain) = run_with(Some(0.5));
+    let (carried_iterations, carried_gain) = run_with(Some(0.9));
+    let (half_iterations, half_gain) = run_with(None);
     eprintln!(
-        "iterations a step: default {default_iterations:.2}, ½ {half_iterations:.2}; \
-         peak energy gain {default_gain:.5} / {half_gain:.5}"
+        "iterations a step: 0.9 {carried_iterations:.2}, ½ (default) {half_iterations:.2}; \
+         peak energy gain {carried_gain:.5} / {half_gain:.5}"
     );
     assert!(
-        default_iterations < 0.9 * half_iterations,
-        "{default_iterations} against {half_iterations}"
+        carried_iterations < 0.9 * half_iterations,
+        "{carried_iterations} against {half_iterations}"
     );
-    for gain in [default_gain, half_gain] {
+    for gain in [carried_gain, half_gain] {
         assert!(gain < 0.005, "energy grew by {:.2} %", 100.0 * gain);
     }
 }

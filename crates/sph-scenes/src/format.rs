@@ -464,7 +464,7 @@ pub struct SolverSettings {
     #[serde(default)]
     pub pcisph_interpolated_stop: Option<bool>,
     /// DFSPH: the share of the last step's divergence stiffness the divergence solve starts
-    /// from, in [0, 1] (default 0.9; SPlisHSPlasH's 0.5; see
+    /// from, in [0, 1] (default 0.5, SPlisHSPlasH's; 0.9 needs fewer iterations; see
     /// `sph_solver::PressureSolverSettings`).
     #[serde(default)]
     pub dfsph_divergence_warm_start: Option<f32>,

@@ -160,15 +160,15 @@ pub struct PressureSolverSettings {
     /// update). See docs/validation.md, "PCISPH's interpolated stop".
     pub pcisph_interpolated_stop: bool,
     /// DFSPH: the share of the last step's summed divergence stiffness the divergence solve
-    /// starts from (where the velocity field compresses before it; the density solve keeps
-    /// SPlisHSPlasH's ½). 0.9 by default (ours; SPlisHSPlasH uses 0.5 for both solves): on
-    /// SPlisHSPlasH's DamBreakModel at its step and tolerances, 5.9 / 8.7 iterations a step at
-    /// 59k / 118k instead of 9.3 / 10.6 (SPlisHSPlasH: 7.0 / 7.4), no energy gained, and the
-    /// resting tank calmer (1.05–1.16 % of √(gH) in the medians at 1500 instead of 1.41–1.71).
-    /// At 1 the divergence stiffness becomes a running sum, and where the falling cube lands
-    /// it gains 4.4 % energy; a share above ½ for the density solve shakes the resting tank
-    /// (0.6: 4 % of √(gH), 0.7: 20 %). See docs/performance.md, "DFSPH's divergence warm
-    /// start".
+    /// starts from (where the velocity field compresses before it; the density solve always
+    /// uses SPlisHSPlasH's ½). 0.5 by default (SPlisHSPlasH's, for both solves). 0.9 (ours, an
+    /// option) cuts the iterations on SPlisHSPlasH's DamBreakModel at its step and tolerances
+    /// to 4.8 / 5.9 / 8.7 a step at 8k / 59k / 118k instead of 5.9 / 9.3 / 10.6 (SPlisHSPlasH:
+    /// 5.8 / 7.0 / 7.4) without energy gain and calms the 1500 resting tank, but the stiffness
+    /// it carries across steps moves the flow: on SPHERIC Test 2 the water heights' mean RMS
+    /// grows from 0.031 to 0.042 m at 0.02 m (0.034 → 0.044 at 0.04 m) and the 12k tank's rest
+    /// is no better, so it is not the default. At 1 (a running sum) it gains 4.4 % energy where
+    /// a falling block lands. See docs/performance.md, "DFSPH's divergence warm start".
     pub dfsph_divergence_warm_start: f32,
 }
 
@@ -189,7 +189,7 @@ impl Default for PressureSolverSettings {
             dfsph_signed_sweep: 0.3,
             pbf_signed_sweep: 0.3,
             pcisph_interpolated_stop: true,
-            dfsph_divergence_warm_start: 0.9,
+            dfsph_divergence_warm_start: 0.5,
         }
     }
 }

@@ -19,8 +19,8 @@
 //! (docs/validation.md, "DFSPH's solve loop").
 //!
 //! Warm start (§4, in SPlisHSPlasH's form): each solve begins by applying a share of the
-//! stiffness it summed last step (half for the density solve, as SPlisHSPlasH; 0.9 for the
-//! divergence solve by default, ours, `solver: (dfsph_divergence_warm_start)`, below), but only
+//! stiffness it summed last step (half, as SPlisHSPlasH; for the divergence solve the share is
+//! `solver: (dfsph_divergence_warm_start)`, ½ by default, below), but only
 //! where the prediction *before* the warm start is compressed (density solve: `ρ*_i > ρ0`;
 //! divergence solve: `Dρ_i/Dt > 0`). The solve corrects only
 //! compression, so a push applied to a particle that is separating could never be taken back:
@@ -37,13 +37,14 @@
 //! share than ½ cuts iterations further (6.2 at 0.7, old loop) but shakes the resting tank.
 //! `κ` here is `p/ρ` (a pressure over density, independent of Δt), so an adaptive step needs no
 //! rescaling.
-//! The divergence solve's share (session 13): with SPlisHSPlasH's ½ its stiffness is mostly
-//! rebuilt every step, and the density solve then carries most of a column's weight in
-//! iterations; carried at 0.9 it holds a steady share of the pressure from step to step (a
+//! The divergence solve's share (session 13, an option): with SPlisHSPlasH's ½ its stiffness
+//! is mostly rebuilt every step, and the density solve then carries most of a column's weight
+//! in iterations; carried at 0.9 it holds a steady share of the pressure from step to step (a
 //! leaky running sum), which cut the iterations on SPlisHSPlasH's DamBreakModel from 9.3 /
-//! 10.6 to 5.9 / 8.7 a step at 59k / 118k and calmed the resting tank, without energy gain.
-//! At 1 (a running sum, never leaked) the stiffness carried into the falling cube's impact
-//! gained 4.4 % energy; the density solve's share above ½ shakes the resting tank
+//! 10.6 to 5.9 / 8.7 a step at 59k / 118k without energy gain, but the carried stiffness moves
+//! the flow (SPHERIC Test 2's heights 35 % further from the experiment), so ½ stays the
+//! default. At 1 (a running sum, never leaked) the stiffness carried into the falling cube's
+//! impact gained 4.4 % energy; the density solve's share above ½ shakes the resting tank
 //! (docs/performance.md, "DFSPH's divergence warm start").
 //!
 //! Closing signed sweep (`solver: (dfsph_signed_sweep: ω)`, 0.3 by default, ours, not Bender &
