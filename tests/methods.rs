@@ -253,12 +253,13 @@ fn dfsph_divergence_warm_start_at_0_9_cuts_iterations_without_gaining_energy() {
         }
         let mut sim = simulation(setup);
         let e0 = sim.last_stats().kinetic_energy + sim.last_stats().potential_energy;
+        // 0.3 s at the scene's step scaled to this spacing.
         let stats = run(&mut sim, 54).expect("stable");
         let iterations = stats
             .iter()
             .map(|s| s.solver_iterations as f64)
             .sum::<f64>()
-            / 54.0;
+            / stats.len() as f64;
         let gain = stats
             .iter()
             .map(|s| s.kinetic_energy + s.potential_energy - e0)
