@@ -9,7 +9,8 @@
 //! `DT=0.004` the step in s (default: the method's tank step, scaled with the spacing); for
 //! DFSPH `DIVERGENCE_TOLERANCE=0.001`, `WARM_START=false`, `WARM_START_BOUND=4`, and
 //! `MIN_ITERATIONS=3` for the density solves of PCISPH and DFSPH; `SETTLING=1.0,0.1` a damped
-//! start (`time: (settling: (duration: 1.0, time_constant: 0.1))`); `DFSPH_SIGNED_SWEEP=0` DFSPH's
+//! start (`time: (settling: (duration: 1.0, time_constant: 0.1))`), `SETTLING=1.0,0.1,before`
+//! the same settling before `t = 0` (`before_start: true`); `DFSPH_SIGNED_SWEEP=0` DFSPH's
 //! closing signed sweep's ω, `PBF_SIGNED_SWEEP=0` PBF's; `PCISPH_INTERPOLATED_STOP=false` PCISPH's
 //! first-passing-check stop; `DFSPH_DIVERGENCE_WARM_START=0.9` the share of the divergence
 //! solve's warm start. `RUNS=5` runs each case five
@@ -79,12 +80,18 @@ fn main() {
     let divergence_warm_start: Option<f32> =
         from_env("DFSPH_DIVERGENCE_WARM_START", "a share in [0, 1]");
     let settling: Option<sph::solver::Settling> = std::env::var("SETTLING").ok().map(|s| {
-        let (duration, tau) = s
-            .split_once(',')
-            .expect("SETTLING=DURATION,TIME_CONSTANT in s, e.g. 1.0,0.1");
+        let mut fields = s.split(',');
+        let mut next = || {
+            fields
+                .next()
+                .expect("SETTLING=DURATION,TIME_CONSTANT[,before] in s, e.g. 1.0,0.1,before")
+        };
+        let duration = next().parse().expect("SETTLING's duration in s");
+        let time_constant = next().parse().expect("SETTLING's time constant in s");
         sph::solver::Settling {
-            duration: duration.parse().expect("SETTLING's duration in s"),
-            time_constant: tau.parse().expect("SETTLING's time constant in s"),
+            duration,
+            time_constant,
+            before_start: fields.next() == Some("before"),
         }
     });
     println!(

@@ -50,6 +50,7 @@ fn a_damped_start_scales_the_momentum_by_one_minus_dt_over_tau_each_step_then_st
     let settling = Settling {
         duration: 0.1,
         time_constant: tau,
+        before_start: false,
     };
     for integrator in [Integrator::SymplecticEuler, Integrator::LeapFrog] {
         let mut sim = free_collision_settling(integrator, dt, Some(settling));
@@ -75,6 +76,81 @@ fn a_damped_start_scales_the_momentum_by_one_minus_dt_over_tau_each_step_then_st
                 s.momentum
             );
         }
+    }
+}
+
+#[test]
+fn a_settling_before_the_start_restarts_the_clock_at_rest_and_runs_once() {
+    // `before_start`: the drag acts for `duration` before t = 0, then the velocities are set to
+    // zero and the clock, the step count and the energy reference restart. The first `step`
+    // runs it when the caller did not; a resumed checkpoint (taken after it) does not again.
+    let (dt, tau) = (0.004f32, 0.04f32);
+    let settling = Settling {
+        duration: 0.1,
+        time_constant: tau,
+        before_start: true,
+    };
+    for integrator in [Integrator::SymplecticEuler, Integrator::LeapFrog] {
+        let mut explicit = free_collision_settling(integrator, dt, Some(settling));
+        let start = explicit.particles().positions.clone();
+        let report = explicit
+            .settle_before_start()
+            .expect("stable")
+            .expect("a settling to run");
+        assert_eq!(report.steps, 25, "{integrator:?}: 0.1 s at 4 ms");
+        assert!((report.duration - 0.1).abs() < 1e-9, "{report:?}");
+        assert!(report.max_speed > 0.0);
+        assert_ne!(explicit.particles().positions, start, "it moved nothing");
+        assert_eq!((explicit.steps(), explicit.time()), (0, 0.0));
+        let at_rest = explicit.last_stats();
+        assert_eq!(at_rest.kinetic_energy, 0.0, "{integrator:?}: not at rest");
+        assert_eq!(at_rest.momentum, glam::DVec3::ZERO);
+        assert!(
+            (explicit.initial_energy() - (at_rest.kinetic_energy + at_rest.potential_energy)).abs()
+                <= 1e-9 * explicit.initial_energy().abs().max(1.0),
+            "{integrator:?}: the energy reference is not the settled state's"
+        );
+        assert!(
+            explicit.settle_before_start().expect("stable").is_none(),
+            "ran twice"
+        );
+
+        // The lazy path gives the same run, bit for bit, and counts from step 1.
+        let mut lazy = free_collision_settling(integrator, dt, Some(settling));
+        let explicit_steps = run(&mut explicit, 10).expect("stable");
+        let lazy_steps = run(&mut lazy, 10).expect("stable");
+        assert_eq!(lazy_steps[0].step, 1);
+        assert!((lazy_steps[0].time - dt as f64).abs() < 1e-9);
+        assert_eq!(explicit_steps, lazy_steps, "{integrator:?}");
+        assert_eq!(explicit.particles().positions, lazy.particles().positions);
+        // Undamped from t = 0: at rest and free of external forces, the momentum stays zero.
+        let drift = lazy_steps
+            .iter()
+            .map(|s| s.momentum.length())
+            .fold(0.0, f64::max);
+        let scale: f64 = lazy
+            .particles()
+            .velocities
+            .iter()
+            .map(|v| v.length() as f64)
+            .sum::<f64>()
+            * lazy.config().particle_mass as f64;
+        assert!(
+            drift <= 1e-5 * scale,
+            "{integrator:?}: momentum {drift} after a start at rest (scale {scale})"
+        );
+
+        // A checkpoint taken now resumes without settling again.
+        let checkpoint =
+            sph::solver::Checkpoint::from_bytes(&lazy.checkpoint().to_bytes()).expect("round trip");
+        let mut resumed =
+            sph::solver::Simulation::resume(lazy.config().clone(), checkpoint).expect("resumes");
+        let next = run(&mut lazy, 3).expect("stable");
+        let resumed_next = run(&mut resumed, 3).expect("stable");
+        assert_eq!(
+            next, resumed_next,
+            "{integrator:?}: the resumed run settled again"
+        );
     }
 }
 

@@ -106,8 +106,10 @@ fn issue_14_targets_floor_force_within_one_percent_and_rest() {
     // median of three runs since its closing signed sweep (session 10; single runs reach 2.2 %
     // and, once, 8.6 %: the DFSPH test below), PBF at its defaults since its closing signed
     // pass (session 11; every one of ten runs under 2 %: the PBF test below; 4.6–5.8 %
-    // before). WCSPH with Akinci's term misses the floor force (0.988)
-    // because its column still rings as a whole at 4 s (12 Hz, 2 cm/s; docs/validation.md).
+    // before). WCSPH with Akinci's term missed the floor force (0.988) because its column
+    // still rang as a whole at 4 s (12 Hz, 2 cm/s; docs/validation.md) until a tank began to
+    // settle before its start by default (session 14: the WCSPH test below). Single runs here,
+    // and the rest is chaotic at the 2 % level, so this stays a survey, not an assertion.
     let mut failures = Vec::new();
     for (method, walls, m) in all_runs(4.0) {
         let name = format!("{method:?} {walls:?}");
@@ -275,26 +277,31 @@ fn wcsph_with_the_extrapolated_wall_pressure_settles_to_rest_and_the_walls_carry
 }
 
 #[test]
-fn a_damped_start_brings_wcsph_with_akincis_term_to_rest_and_the_walls_carry_its_weight() {
-    // Started undamped, WCSPH with Akinci's wall term rings in the column's first mode (12 Hz,
-    // 2 cm/s mean vertical speed, undamped at 4 s: the scene's ν damps a mode that long over
-    // tens of seconds), so the floor force over the last 0.3 s is 0.987–0.990 of the weight (the
-    // momentum changing, not a missing term) and the fastest particle 2.35–3.42 % of √(gH).
-    // The start lattice is not the discrete equilibrium of the method and its walls (Akinci's
-    // bottom layer carries extra compression). One second of drag −v/τ, τ = 0.1 s
-    // (`SolverConfig::settling`), lets it relax there first; measured, three runs a unit of Δt
-    // apart per wall model: floor force 1.0000 in all six, slope 1.017–1.036 ρ0 g, max speed
-    // 1.24 / 1.66 / 2.05 % (maps) and 1.30 / 1.57 / 1.83 % (particles) of √(gH), so item 1's
-    // three targets in the median of three (docs/validation.md, "A damped start").
-    let settling = sph::solver::Settling {
-        duration: 1.0,
-        time_constant: 0.1,
-    };
+fn wcsph_at_the_tanks_defaults_settles_before_its_start_to_rest_and_the_walls_carry_its_weight() {
+    // Started undamped from the continuum's hydrostatic profile, WCSPH with Akinci's wall term
+    // rings in the column's first mode (12 Hz, 2 cm/s mean vertical speed, undamped at 4 s: the
+    // scene's ν damps a mode that long over tens of seconds), so the floor force over the last
+    // 0.3 s of 4 s is 0.987–0.990 of the weight (the momentum changing, not a missing term) and
+    // the fastest particle 2.35–3.42 % of √(gH): the start lattice is not the discrete
+    // equilibrium of the method and its walls (Akinci's bottom layer sinks from half a spacing
+    // to a tenth above the floor). The tank's default (`sph_scenes::EQUILIBRIUM_START`) settles
+    // it first: one second of drag −v/τ, τ = 0.1 s, before t = 0, then at rest and undamped.
+    // Measured here (4 s after it, three runs a unit of Δt apart per wall model): floor force
+    // 1.0000 in all six, slope 1.018–1.033 ρ0 g, max speed 0.81 / 0.97 / 1.52 % (maps) and
+    // 0.80 / 1.33 / 2.53 % (particles) of √(gH), settled from 1.67–3.73 s (docs/validation.md,
+    // "An equilibrium start"). The same drag during the run's first second instead (the damped
+    // start, `before_start: false`) gave medians of 1.66 / 1.57 % over the last 0.3 s of 4 s.
     assert_settles_with_both_wall_models(
         Method::Wcsph,
         None,
         &[WallModel::DensityMap, WallModel::Particles],
-        |config| config.settling = Some(settling),
+        |config| {
+            assert_eq!(
+                config.settling,
+                Some(sph::scenes::EQUILIBRIUM_START),
+                "the tank's default"
+            )
+        },
     );
 }
 
@@ -514,4 +521,82 @@ fn warm_started_pcisph_meets_the_two_percent_slope_at_12k_particles_with_the_ext
     assert!((m.mean_floor_force() - 1.0).abs() < 0.01);
     assert!((m.max_speed as f64) < 0.05 * m.natural_speed);
     assert!(m.iterations < 4.5, "{} iterations a step", m.iterations);
+}
+
+#[test]
+fn a_wcsph_tank_settles_before_its_start_by_default_and_nothing_else_does() {
+    // The scene rule of `sph_scenes::EQUILIBRIUM_START`: WCSPH water that all starts at rest at
+    // the hydrostatic profile, between walls with Akinci's term, filling the container across
+    // gravity. A dam break's column, the iterative methods (whose solves make their own start),
+    // the extrapolated wall pressure (balanced from the hydrostatic start) and a scene that sets
+    // `settling` itself keep what they had.
+    use sph::scenes::format::{WallPressureName, WallsName};
+    let load = |name: &str| {
+        sph::scenes::load(
+            std::path::PathBuf::from(env!("CARGO_MANIFEST_DIR")).join(format!("scenes/{name}.ron")),
+        )
+        .expect("bundled scene parses")
+    };
+    let settling = |loaded: &sph::scenes::LoadedScene, method: Option<Method>| {
+        loaded
+            .build(&sph::scenes::Overrides {
+                spacing: None,
+                method,
+            })
+            .expect("bundled scene is valid")
+            .config
+            .settling
+    };
+    let tank = load("validation/hydrostatic_tank");
+    assert_eq!(
+        settling(&tank, None),
+        Some(sph::scenes::EQUILIBRIUM_START),
+        "the bundled WCSPH tank"
+    );
+    for method in [Method::Pcisph, Method::Dfsph, Method::Pbf] {
+        assert_eq!(settling(&tank, Some(method)), None, "{method:?}");
+    }
+    let mut particles = tank.clone();
+    particles.scene.domain.as_mut().expect("walls").walls = WallsName::Particles;
+    assert!(settling(&particles, None).is_some(), "particle walls");
+    let mut extrapolated = tank.clone();
+    extrapolated
+        .scene
+        .domain
+        .as_mut()
+        .expect("walls")
+        .wall_pressure = WallPressureName::Extrapolated { filter_s: 0.2 };
+    assert_eq!(
+        settling(&extrapolated, None),
+        None,
+        "extrapolated wall pressure"
+    );
+    let mut projection = tank.clone();
+    projection.scene.domain.as_mut().expect("walls").walls = WallsName::Projection;
+    projection.scene.probes = None; // its floor-force probe needs walls that push
+    assert_eq!(settling(&projection, None), None, "projection walls");
+    let mut narrower = tank.clone();
+    narrower.scene.fluid[0].max = Some([0.3, 0.6, 0.4]);
+    assert_eq!(
+        settling(&narrower, None),
+        None,
+        "a column that does not fill the tank"
+    );
+    let mut moving = tank.clone();
+    moving.scene.fluid[0].velocity = [0.1, 0.0, 0.0];
+    assert_eq!(settling(&moving, None), None, "water that starts moving");
+    let mut explicit = tank.clone();
+    explicit.scene.time.settling = Some(sph::scenes::format::SettlingSettings {
+        duration: 0.0,
+        time_constant: 0.1,
+        before_start: false,
+    });
+    let off = settling(&explicit, None).expect("as written");
+    assert_eq!((off.duration, off.before_start), (0.0, false), "turned off");
+    let dam_break = load("dam_break");
+    assert_eq!(
+        settling(&dam_break, Some(Method::Wcsph)),
+        None,
+        "a dam break"
+    );
 }

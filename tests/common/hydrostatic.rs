@@ -122,6 +122,13 @@ pub fn measure_configured(
     setup.config.wall_model = walls;
     if let Some(wall_pressure) = wall_pressure {
         setup.config.wall_pressure = wall_pressure;
+        // The scene rule as if the file said so: the extrapolated wall pressure is balanced
+        // from the hydrostatic start and gets no settling before it.
+        if matches!(wall_pressure, WallPressure::Extrapolated { .. })
+            && setup.config.settling == Some(sph::scenes::EQUILIBRIUM_START)
+        {
+            setup.config.settling = None;
+        }
     }
     setup.config.time_step = tank_time_step(method, spacing);
     configure(&mut setup.config);

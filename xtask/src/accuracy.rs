@@ -310,10 +310,15 @@ fn measure(scene: &LoadedScene, job: Job, data: &[(f64, f64)]) -> Result<Point> 
     let mut config = setup.config;
     config.energy_growth_limit = None;
     let mut sim = Simulation::new(config, setup.positions, setup.velocities)?;
+    // A WCSPH tank settles before its start by default (`sph_scenes::EQUILIBRIUM_START`): not
+    // part of the run the point measures, neither its cost nor its errors.
+    let mut blow_up = sim.settle_before_start().err().map(|e| e.to_string());
     let mut tally = Tally::new(&sim);
-    let mut blow_up = None;
     let started = Instant::now();
     let mut step_until = |sim: &mut Simulation, t: f64| -> bool {
+        if blow_up.is_some() {
+            return false;
+        }
         while sim.time() < t - 1e-12 {
             match sim.step() {
                 Ok(s) => tally.add(&s),

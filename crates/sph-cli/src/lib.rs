@@ -489,10 +489,17 @@ fn check(scene: &str, spacing: Option<f32>) -> Result<()> {
         );
     }
     if let Some(settling) = config.settling {
-        println!(
-            "settling         damped start: velocities × (1 − Δt/τ) each step until t = {} s, τ = {} s (not a physical transient; undamped after)",
-            settling.duration, settling.time_constant
-        );
+        if settling.before_start {
+            println!(
+                "settling         before t = 0: {} s with velocities × (1 − Δt/τ) each step, τ = {} s, then at rest from the settled positions (undamped from t = 0)",
+                settling.duration, settling.time_constant
+            );
+        } else {
+            println!(
+                "settling         damped start: velocities × (1 − Δt/τ) each step until t = {} s, τ = {} s (not a physical transient; undamped after)",
+                settling.duration, settling.time_constant
+            );
+        }
     }
     println!(
         "speed limit      {:.3e} m/s (a faster particle stops the run as blown up)",

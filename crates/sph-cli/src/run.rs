@@ -1097,6 +1097,29 @@ fn execute(
     };
     // The steps whose state is on disk as a frame and as a checkpoint (a resumed run's
     // starting state is its checkpoint).
+    if first == 0 {
+        // A settling before the start runs before frame 0, so the frames and probes begin at
+        // the settled state (the first step would run it otherwise).
+        match simulation.settle_before_start() {
+            Ok(None) => {}
+            Ok(Some(report)) => {
+                if !plan.quiet && plan.rank == 0 {
+                    println!(
+                        "settled          {} steps ({:.3} s) before t = 0 in {:.1} s of wall time; fastest particle {:.2e} m/s then, set to rest; energy limit now from {:.4e} J",
+                        report.steps,
+                        report.duration,
+                        report.wall.as_secs_f64(),
+                        report.max_speed,
+                        simulation.initial_energy()
+                    );
+                }
+            }
+            Err(e) => {
+                eprintln!("error: while settling before t = 0: {e}\n       no frame was written.");
+                return Ok(ExitCode::from(3));
+            }
+        }
+    }
     let mut framed = Some(first);
     let mut checkpointed = (first > 0).then_some(first);
     if first == 0 {

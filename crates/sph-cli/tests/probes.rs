@@ -44,10 +44,14 @@ fn a_run_without_frames_writes_its_probes() {
     for (k, t) in times.iter().enumerate().skip(1) {
         assert!((t - 0.01 * k as f64).abs() < 1e-9, "sample {k} at {t}");
     }
-    // After one step the column is at rest: pressure at mid-depth, the surface at 0.6 m.
+    // After one step the column is at rest (a WCSPH tank settles before t = 0 by default):
+    // pressure at mid-depth, the surface near the 0.6 m of water the lattice starts as. Settled
+    // with Akinci's wall term the bottom layer sits a tenth of a spacing above the floor, where
+    // the wall's density overlaps it, so the gauge reads 0.575 m: 0.6 spacings lower, the
+    // boundary's resolution error (docs/validation.md, "An equilibrium start").
     let first: Vec<f64> = lines[1].split(',').map(|v| v.parse().unwrap()).collect();
     assert!(first[1] > 1000.0 && first[1] < 5000.0, "{}", lines[1]);
-    assert!((first[3] - 0.6).abs() < 0.02, "{}", lines[1]);
+    assert!((first[3] - 0.6).abs() < 0.04, "{}", lines[1]);
     assert!(
         std::fs::read_dir(&out).unwrap().count() == 1,
         "no frames besides probes.csv"

@@ -499,8 +499,10 @@ pub struct TimeSettings {
     pub min_dt: Option<f32>,
     /// A damped start for water that begins at rest (`settling: (duration: 1.0,
     /// time_constant: 0.1)`): for the first `duration` seconds every velocity is multiplied by
-    /// `1 − Δt/τ` after each step (`sph_solver::Settling`); default none. Not scaled by
-    /// `--spacing` (physical times).
+    /// `1 − Δt/τ` after each step (`sph_solver::Settling`), or with `before_start: true` for
+    /// `duration` seconds before `t = 0`. Default: [`crate::EQUILIBRIUM_START`] for a WCSPH
+    /// tank, none otherwise; `duration: 0.0` turns it off. Not scaled by `--spacing` (physical
+    /// times).
     #[serde(default)]
     pub settling: Option<SettlingSettings>,
 }
@@ -514,6 +516,11 @@ pub struct SettlingSettings {
     /// The drag's time constant τ (s), longer than the step: about the period of the column's
     /// first acoustic mode (4H/c) or longer.
     pub time_constant: f32,
+    /// Settle before `t = 0` instead of during the run (`sph_solver::Settling::before_start`):
+    /// the run then starts at rest from the settled positions, undamped, and its frames,
+    /// probes and energy reference begin there. Default false.
+    #[serde(default)]
+    pub before_start: bool,
 }
 
 /// Output cadence.

@@ -45,6 +45,6 @@ pub use error::{Location, SceneError};
 pub use format::Scene;
 pub use locate::{Position, Segment, locate};
 pub use setup::{
-    DEFAULT_PROBE_INTERVAL, LoadedScene, MAX_PARTICLES, MAX_SUPPORT_OVER_SPACING, Overrides, Setup,
-    load, parse,
+    DEFAULT_PROBE_INTERVAL, EQUILIBRIUM_START, LoadedScene, MAX_PARTICLES,
+    MAX_SUPPORT_OVER_SPACING, Overrides, Setup, load, parse,
 };

@@ -598,6 +598,7 @@ impl LoadedScene {
 
         let mut positions = Vec::with_capacity(total as usize);
         let mut velocities = Vec::with_capacity(total as usize);
+        let mut every_block_hydrostatic = true;
         for (block, c) in self.scene.fluid.iter().zip(&counts) {
             let first = positions.len();
             sample_block(block, *c, spacing, container.as_ref(), &mut positions);
@@ -615,6 +616,8 @@ impl LoadedScene {
                     &eos,
                     s.material.rest_density,
                 );
+            } else {
+                every_block_hydrostatic = false;
             }
         }
 
@@ -770,6 +773,18 @@ impl LoadedScene {
             }
         };
         let settling = match s.time.settling {
+            None if every_block_hydrostatic
+                && s.domain.as_ref().is_some_and(|d| {
+                    d.walls != WallsName::Projection
+                        && d.wall_pressure == WallPressureName::Akinci
+                        && d.obstacles.is_empty()
+                })
+                && container
+                    .as_ref()
+                    .is_some_and(|c| fills_across(&volumes, c, gravity, spacing)) =>
+            {
+                Some(EQUILIBRIUM_START)
+            }
             None => None,
             Some(settling) => {
                 if !(settling.duration.is_finite() && settling.duration >= 0.0) {
@@ -797,6 +812,7 @@ impl LoadedScene {
                 Some(sph_solver::Settling {
                     duration: settling.duration,
                     time_constant: settling.time_constant,
+                    before_start: settling.before_start,
                 })
             }
         };
@@ -1039,6 +1055,51 @@ impl LoadedScene {
 /// The default [`sph_solver::SolverConfig::energy_growth_limit`] of a scene: 10 % above the
 /// initial kinetic + potential energy.
 pub const DEFAULT_ENERGY_GROWTH: f64 = 0.1;
+
+/// The settling a WCSPH tank gets by default (`time: (settling)` absent): one second of drag
+/// `−v/τ`, τ = 0.1 s, before `t = 0` (`before_start`), so that the run starts at rest from the
+/// discrete equilibrium of the method and Akinci's wall term rather than from the continuum's
+/// hydrostatic profile, from which that column rings in its first acoustic mode for tens of
+/// seconds (its bottom layer sinks from half a spacing to a tenth above the floor; issue 14,
+/// docs/validation.md "An equilibrium start"). A tank is water that all starts at rest at the
+/// hydrostatic profile (WCSPH under gravity), between density-map or particle walls with
+/// Akinci's term and no obstacle, every block spanning the container across gravity. The
+/// times are physical (not scaled by `--spacing`) and were chosen on the bundled tank (0.6 m
+/// deep: its first mode has a period of 0.065 s, its sloshing modes about 0.7 s); `settling:
+/// (duration: 0.0, time_constant: 0.1)` turns it off. The extrapolated wall pressure balances
+/// the hydrostatic start itself and gets none.
+pub const EQUILIBRIUM_START: sph_solver::Settling = sph_solver::Settling {
+    duration: 1.0,
+    time_constant: 0.1,
+    before_start: true,
+};
+
+/// Whether every block spans the container in each direction across `gravity` (to half a
+/// spacing): water held by walls on every side, which is at rest in equilibrium, unlike a dam
+/// break's column. False for a gravity that is not along an axis.
+fn fills_across(
+    volumes: &[(Vec3, Vec3)],
+    container: &BoxContainer,
+    gravity: Vec3,
+    spacing: f32,
+) -> bool {
+    let along = gravity.abs();
+    let axis = if along.x > 0.0 && along.y == 0.0 && along.z == 0.0 {
+        0
+    } else if along.y > 0.0 && along.x == 0.0 && along.z == 0.0 {
+        1
+    } else if along.z > 0.0 && along.x == 0.0 && along.y == 0.0 {
+        2
+    } else {
+        return false;
+    };
+    let slack = 0.5 * spacing;
+    volumes.iter().all(|(lo, hi)| {
+        (0..3).filter(|&a| a != axis).all(|a| {
+            (lo[a] - container.min[a]).abs() <= slack && (hi[a] - container.max[a]).abs() <= slack
+        })
+    })
+}
 
 /// Moves a block's particles (a lattice of `spacing`, at rest density) closer together along
 /// `gravity` so that its density follows the hydrostatic profile `ρ(d) = EOS⁻¹(ρ0 |g| d)` at depth

@@ -610,6 +610,9 @@ impl Simulation {
             domain: None,
             owned: n,
             global_count: n as u64,
+            // A checkpoint is taken between steps, so after any settling before the start.
+            settle_pending: false,
+            settling_now: false,
             config,
         }
     }

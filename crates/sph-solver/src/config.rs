@@ -270,6 +270,12 @@ pub struct Settling {
     /// (0.1 s on the bundled tank, whose mode has 0.08 s); a τ of a few steps freezes the
     /// particles in place instead of letting them relax.
     pub time_constant: f32,
+    /// Settle before the run instead of during it: [`crate::Simulation::settle_before_start`]
+    /// (which the first [`crate::Simulation::step`] calls when it has not run) steps `duration`
+    /// seconds with the drag, then sets every velocity to zero and the clock, the step count
+    /// and the energy reference back to the start, so that the run begins, undamped, from the
+    /// method's own discrete equilibrium.
+    pub before_start: bool,
 }
 
 /// How the container's walls act on the fluid.

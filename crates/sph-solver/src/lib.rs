@@ -74,5 +74,5 @@ pub use eos::EquationOfState;
 pub use error::{BlowUp, BlowUpCause, ConfigError};
 pub use methods::{PressureSolver, SolveReport, StepContext, rest_mass};
 pub use particles::{ParticleRecord, Particles, decode_f32s, encode_state};
-pub use simulation::{Simulation, Snapshot, StageTimings, validate_config};
+pub use simulation::{SettleReport, Simulation, Snapshot, StageTimings, validate_config};
 pub use stats::StepStats;

@@ -79,6 +79,24 @@ pub struct Simulation {
     pub(crate) owned: usize,
     /// Particles in the whole fluid (over every process).
     pub(crate) global_count: u64,
+    /// A [`crate::Settling`] with `before_start` that has not run yet ([`Simulation::settle_before_start`]).
+    pub(crate) settle_pending: bool,
+    /// Inside [`Simulation::settle_before_start`]: [`Simulation::step`] applies the drag.
+    pub(crate) settling_now: bool,
+}
+
+/// What [`Simulation::settle_before_start`] did.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct SettleReport {
+    /// Steps taken before the start (not counted in [`Simulation::steps`]).
+    pub steps: u64,
+    /// Simulated time they covered (s).
+    pub duration: f64,
+    /// The fastest particle's speed at the end of the settling, before the velocities are set
+    /// to zero (m/s): how far from rest the drag left the fluid.
+    pub max_speed: f32,
+    /// Wall-clock time it took.
+    pub wall: std::time::Duration,
 }
 
 impl std::fmt::Debug for Simulation {
@@ -315,6 +333,10 @@ impl Simulation {
             order: Vec::new(),
             domain,
             global_count,
+            settle_pending: config
+                .settling
+                .is_some_and(|s| s.before_start && s.duration > 0.0),
+            settling_now: false,
             config,
         };
         if simulation.domain.is_some() {
@@ -411,6 +433,9 @@ impl Simulation {
     /// outside the container) the step is still taken and counted, and the error names the step,
     /// the time and the cause; the caller decides whether to stop (the CLI does).
     pub fn step(&mut self) -> Result<StepStats, BlowUp> {
+        if self.settle_pending {
+            self.settle_before_start()?;
+        }
         let dt = self.next_time_step();
         let reorder_every = self.config.reorder_every as u64;
         let reorder = reorder_every > 0 && self.steps.is_multiple_of(reorder_every);
@@ -439,7 +464,9 @@ impl Simulation {
         // The step's midpoint, so that a time summed from decimal steps (0.9999999999999454
         // after 2000 steps of 0.5 ms) does not damp one step past the duration.
         if let Some(settling) = self.config.settling
-            && self.time + 0.5 * f32_as_decimal_f64(dt) < settling.duration
+            && (self.settling_now
+                || (!settling.before_start
+                    && self.time + 0.5 * f32_as_decimal_f64(dt) < settling.duration))
         {
             // The damped start (`Settling`): a drag −v/τ on every particle, ghosts included,
             // so that a process's copy of a neighbour moves as its owner's does, and on any
@@ -475,6 +502,58 @@ impl Simulation {
             }),
             None => Ok(stats),
         }
+    }
+
+    /// Runs the [`crate::Settling`] of a configuration with `before_start` (once; the first
+    /// [`Simulation::step`] calls it when it has not been called): steps `duration` seconds
+    /// with the drag `−v/τ`, then sets every velocity (and any the method keeps) to zero and
+    /// the time, the step count, the stage timings and the energy reference back to the start.
+    /// The run that follows is undamped and starts from the positions the drag relaxed the
+    /// fluid into: the discrete equilibrium of the method and its walls, which the continuum's
+    /// hydrostatic start only approaches (WCSPH with Akinci's wall term, whose bottom layer
+    /// sinks to a tenth of a spacing above the floor, rings in the column's first acoustic
+    /// mode from the hydrostatic start; docs/validation.md, "A damped start").
+    ///
+    /// `Ok(None)` when there is nothing to settle (no such settling, or it already ran); on a
+    /// blow-up during the settling the error names its step and time within the settling.
+    pub fn settle_before_start(&mut self) -> Result<Option<SettleReport>, BlowUp> {
+        if !self.settle_pending {
+            return Ok(None);
+        }
+        self.settle_pending = false;
+        let Some(settling) = self.config.settling else {
+            return Ok(None);
+        };
+        let started = Instant::now();
+        self.settling_now = true;
+        let mut outcome = Ok(());
+        // The step's midpoint against the duration, as the damped start during a run does.
+        while self.time + 0.5 * f32_as_decimal_f64(self.next_time_step()) < settling.duration {
+            if let Err(error) = self.step() {
+                outcome = Err(error);
+                break;
+            }
+        }
+        self.settling_now = false;
+        outcome?;
+        let report = SettleReport {
+            steps: self.steps,
+            duration: self.time,
+            max_speed: self.last.max_speed,
+            wall: started.elapsed(),
+        };
+        self.particles
+            .velocities
+            .par_iter_mut()
+            .for_each(|v| *v = Vec3::ZERO);
+        self.solver.scale_kept_velocities(0.0);
+        self.steps = 0;
+        self.time = 0.0;
+        self.timings = StageTimings::default();
+        let dt = self.config.time_step;
+        self.last = self.statistics(0, dt);
+        self.initial_energy = self.energy_above_datum(&self.last);
+        Ok(Some(report))
     }
 
     /// The step to take next: fixed, or from the Courant condition on the last step's speeds.
