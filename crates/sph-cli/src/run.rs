@@ -92,6 +92,11 @@ pub struct RunSummary {
     pub communication_s: f64,
     /// Bytes sent per step and rank, averaged over the ranks and the steps of this run.
     pub bytes_sent_per_step_per_rank: f64,
+    /// Steps of the settling before `t = 0` (`time: (settling: (…, before_start: true))`, the
+    /// default for a WCSPH tank), not counted in `steps`; 0 without one or on a resume.
+    pub settling_steps: u64,
+    /// Wall time of that settling (s), not in `wall_time_s`.
+    pub settling_wall_s: f64,
 }
 
 enum Output {
@@ -1061,6 +1066,32 @@ fn execute(
     let first = simulation.steps();
     let steps = plan.target_steps;
     let every = plan.every;
+    // A settling before the start runs before frame 0, so the frames and probes begin at the
+    // settled state (the first step would run it otherwise), and outside the step loop's wall
+    // time (the summary's `settling_wall_s`).
+    let mut settled = None;
+    if first == 0 {
+        match simulation.settle_before_start() {
+            Ok(None) => {}
+            Ok(Some(report)) => {
+                settled = Some(report);
+                if !plan.quiet && plan.rank == 0 {
+                    println!(
+                        "settled          {} steps ({:.3} s) before t = 0 in {:.1} s of wall time; fastest particle {:.2e} m/s then, set to rest; energy limit now from {:.4e} J",
+                        report.steps,
+                        report.duration,
+                        report.wall.as_secs_f64(),
+                        report.max_speed,
+                        simulation.initial_energy()
+                    );
+                }
+            }
+            Err(e) => {
+                eprintln!("error: while settling before t = 0: {e}\n       no frame was written.");
+                return Ok(ExitCode::from(3));
+            }
+        }
+    }
     let progress = if plan.quiet || !std::io::stderr().is_terminal() || steps < 200 {
         ProgressBar::hidden()
     } else {
@@ -1097,29 +1128,6 @@ fn execute(
     };
     // The steps whose state is on disk as a frame and as a checkpoint (a resumed run's
     // starting state is its checkpoint).
-    if first == 0 {
-        // A settling before the start runs before frame 0, so the frames and probes begin at
-        // the settled state (the first step would run it otherwise).
-        match simulation.settle_before_start() {
-            Ok(None) => {}
-            Ok(Some(report)) => {
-                if !plan.quiet && plan.rank == 0 {
-                    println!(
-                        "settled          {} steps ({:.3} s) before t = 0 in {:.1} s of wall time; fastest particle {:.2e} m/s then, set to rest; energy limit now from {:.4e} J",
-                        report.steps,
-                        report.duration,
-                        report.wall.as_secs_f64(),
-                        report.max_speed,
-                        simulation.initial_energy()
-                    );
-                }
-            }
-            Err(e) => {
-                eprintln!("error: while settling before t = 0: {e}\n       no frame was written.");
-                return Ok(ExitCode::from(3));
-            }
-        }
-    }
     let mut framed = Some(first);
     let mut checkpointed = (first > 0).then_some(first);
     if first == 0 {
@@ -1269,6 +1277,8 @@ fn execute(
         communication_s: communication.seconds,
         bytes_sent_per_step_per_rank: communication.bytes_sent as f64
             / (run_steps.max(1) as f64 * communication.ranks as f64),
+        settling_steps: settled.map_or(0, |r| r.steps),
+        settling_wall_s: settled.map_or(0.0, |r| r.wall.as_secs_f64()),
     };
     if let Some(path) = &plan.summary {
         let json = serde_json::to_string_pretty(&summary)?;
@@ -1411,6 +1421,12 @@ fn print_summary(s: &RunSummary) {
         "wall time            {:.3} s on {} threads",
         s.wall_time_s, s.threads
     );
+    if s.settling_steps > 0 {
+        println!(
+            "settling             {} steps before t = 0 in {:.3} s (not in the wall time)",
+            s.settling_steps, s.settling_wall_s
+        );
+    }
     println!("steps per second     {:.1}", s.steps_per_s);
     println!("particle-steps/s     {:.3e}", s.particle_steps_per_s);
     println!(

@@ -58,6 +58,9 @@ fn a_run_without_frames_writes_its_probes() {
     );
     let json = std::fs::read_to_string(summary).unwrap();
     assert!(json.contains("\"probe_samples\": 11"), "{json}");
+    // The tank's default settling: 1 s at 0.2 ms before t = 0, outside `steps`.
+    assert!(json.contains("\"settling_steps\": 5000"), "{json}");
+    assert!(json.contains("\"steps\": 500,"), "{json}");
 }
 
 #[test]
