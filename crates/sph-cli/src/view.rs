@@ -379,14 +379,21 @@ fn live(args: &ViewArgs, controls: std::sync::mpsc::Sender<Control>) -> Result<(
 }
 
 impl Live {
-    /// A new simulation from the set-up, built on the solver's pool.
+    /// A new simulation from the set-up, built on the solver's pool, and settled when the scene
+    /// settles before its start (a WCSPH tank by default), so that the first picture is the
+    /// state the run starts from.
     fn start(&self) -> Result<Simulation> {
         let s = &self.setup;
-        self.pool
+        let mut simulation = self
+            .pool
             .install(|| {
                 Simulation::new(s.config.clone(), s.positions.clone(), s.velocities.clone())
             })
-            .with_context(|| format!("scene `{}` cannot be simulated", s.name))
+            .with_context(|| format!("scene `{}` cannot be simulated", s.name))?;
+        self.pool
+            .install(|| simulation.settle_before_start())
+            .with_context(|| format!("scene `{}` blew up while settling before t = 0", s.name))?;
+        Ok(simulation)
     }
 
     fn finished(&self, simulation: &Simulation) -> bool {
