@@ -109,7 +109,10 @@ fn issue_14_targets_floor_force_within_one_percent_and_rest() {
     // before). WCSPH with Akinci's term missed the floor force (0.988) because its column
     // still rang as a whole at 4 s (12 Hz, 2 cm/s; docs/validation.md) until a tank began to
     // settle before its start by default (session 14: the WCSPH test below). Single runs here,
-    // and the rest is chaotic at the 2 % level, so this stays a survey, not an assertion.
+    // and the rest is chaotic at the 2 % level, so this stays a survey, not an assertion: run
+    // in session 14, seven of the eight cases met all three targets (floor force 0.9974–1.0000,
+    // slope 1.008–1.036, max speed 0.8–1.9 % of √(gH)) and DFSPH between particle walls missed
+    // the rest bound by a hair (2.0 %; its median of three, the DFSPH test below, meets it).
     let mut failures = Vec::new();
     for (method, walls, m) in all_runs(4.0) {
         let name = format!("{method:?} {walls:?}");
