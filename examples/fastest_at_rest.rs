@@ -1,6 +1,7 @@
 //! Where the fastest particles of the resting tank are: over the last 0.3 s, every step, the
 //! fastest particle's depth below the top particle (a histogram in spacings, the last bin 11 or
-//! more) and every 100th step its speed, place, pressure and density. For docs/validation.md,
+//! more), every 100th step its speed, place, pressure and density, and the fastest particle
+//! of any step of the window (speed, place, id). For docs/validation.md,
 //! "DFSPH's rest motion and the step".
 //! Usage: `METHOD=dfsph DT=0.002 cargo run --release --example fastest_at_rest`; without `DT` it
 //! runs at the scene's step, WCSPH's 0.2 ms (the tests give the other methods larger steps:
@@ -30,6 +31,8 @@ fn main() {
     let ns = (g * h_col).sqrt();
     let steps = (duration / dt).round() as u64;
     let mut hist = vec![0u64; 12];
+    // The fastest particle of any step of the window (a kick between the 100-step samples).
+    let mut peak: Option<(f64, f32, glam::Vec3, f32, f32, u32)> = None;
     for step in 1..=steps {
         let s = sim.step().expect("the tank runs");
         if s.time > duration - 0.3 {
@@ -48,6 +51,9 @@ fn main() {
             }
             let x = p.positions[bi];
             let ymax = p.positions.iter().map(|x| x.y).fold(f32::MIN, f32::max);
+            if peak.is_none_or(|(_, fastest, ..)| best > fastest) {
+                peak = Some((s.time, best, x, ymax, p.pressures[bi], p.ids[bi]));
+            }
             let band = (((ymax - x.y) / spacing) as usize).min(11);
             hist[band] += 1;
             if step % 100 == 0 {
@@ -68,4 +74,14 @@ fn main() {
         }
     }
     println!("fastest particle's depth below the top particle, in spacings: {hist:?}");
+    if let Some((t, speed, x, ymax, pressure, id)) = peak {
+        println!(
+            "fastest of the window: t {t:.4} s, {:.4} √gH, particle {id} at ({:.3}, {:.3}, {:.3}), {:.1} spacings below the top particle, p {pressure:.1} Pa",
+            speed / ns,
+            x.x,
+            x.y,
+            x.z,
+            (ymax - x.y) / spacing
+        );
+    }
 }
