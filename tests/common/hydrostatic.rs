@@ -4,6 +4,7 @@
 #![allow(dead_code)] // each includer reads its own subset
 
 use sph::scenes::Overrides;
+use sph::scenes::format::{WallPressureName, WallsName};
 use sph::solver::diagnostics::{
     column_height, hydrostatic_fit, pressure_force_densities, wall_pressure_force,
 };
@@ -112,24 +113,30 @@ pub fn measure_configured(
 ) -> Measurement {
     let path =
         PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("scenes/validation/hydrostatic_tank.ron");
-    let scene = sph::scenes::load(path).expect("bundled scene parses");
+    let mut scene = sph::scenes::load(path).expect("bundled scene parses");
+    // The walls as the scene file would say them, so that the scene's own rules (the WCSPH
+    // tank's settling before its start: none with the extrapolated wall pressure) apply.
+    let domain = scene.scene.domain.as_mut().expect("the tank has walls");
+    domain.walls = match walls {
+        WallModel::Projection => WallsName::Projection,
+        WallModel::DensityMap => WallsName::DensityMap,
+        WallModel::Particles => WallsName::Particles,
+    };
+    if let Some(wall_pressure) = wall_pressure {
+        domain.wall_pressure = match wall_pressure {
+            WallPressure::Akinci => WallPressureName::Akinci,
+            WallPressure::Extrapolated { filter_time } => WallPressureName::Extrapolated {
+                filter_s: filter_time,
+            },
+        };
+    }
     let mut setup = scene
         .build(&Overrides {
             spacing: Some(spacing),
             method: Some(method),
         })
         .expect("bundled scene is valid");
-    setup.config.wall_model = walls;
-    if let Some(wall_pressure) = wall_pressure {
-        setup.config.wall_pressure = wall_pressure;
-        // The scene rule as if the file said so: the extrapolated wall pressure is balanced
-        // from the hydrostatic start and gets no settling before it.
-        if matches!(wall_pressure, WallPressure::Extrapolated { .. })
-            && setup.config.settling == Some(sph::scenes::EQUILIBRIUM_START)
-        {
-            setup.config.settling = None;
-        }
-    }
+    assert_eq!(setup.config.wall_model, walls);
     setup.config.time_step = tank_time_step(method, spacing);
     configure(&mut setup.config);
     let dt = setup.config.time_step;

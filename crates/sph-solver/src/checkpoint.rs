@@ -612,7 +612,6 @@ impl Simulation {
             global_count: n as u64,
             // A checkpoint is taken between steps, so after any settling before the start.
             settle_pending: false,
-            settling_now: false,
             config,
         }
     }

@@ -81,8 +81,6 @@ pub struct Simulation {
     pub(crate) global_count: u64,
     /// A [`crate::Settling`] with `before_start` that has not run yet ([`Simulation::settle_before_start`]).
     pub(crate) settle_pending: bool,
-    /// Inside [`Simulation::settle_before_start`]: [`Simulation::step`] applies the drag.
-    pub(crate) settling_now: bool,
 }
 
 /// What [`Simulation::settle_before_start`] did.
@@ -336,7 +334,6 @@ impl Simulation {
             settle_pending: config
                 .settling
                 .is_some_and(|s| s.before_start && s.duration > 0.0),
-            settling_now: false,
             config,
         };
         if simulation.domain.is_some() {
@@ -437,6 +434,17 @@ impl Simulation {
             self.settle_before_start()?;
         }
         let dt = self.next_time_step();
+        // The damped start during the run; the step's midpoint, so that a time summed from
+        // decimal steps (0.9999999999999454 after 2000 steps of 0.5 ms) does not damp one step
+        // past the duration.
+        let damped = self.config.settling.is_some_and(|settling| {
+            !settling.before_start && self.time + 0.5 * f32_as_decimal_f64(dt) < settling.duration
+        });
+        self.advance(dt, damped)
+    }
+
+    /// One step of `dt`, with the settling drag when `damped`.
+    fn advance(&mut self, dt: f32, damped: bool) -> Result<StepStats, BlowUp> {
         let reorder_every = self.config.reorder_every as u64;
         let reorder = reorder_every > 0 && self.steps.is_multiple_of(reorder_every);
         if self.domain.is_some() {
@@ -461,12 +469,8 @@ impl Simulation {
             domain: self.domain.as_mut().map(|d| &mut **d as &mut dyn Domain),
             owned: self.owned,
         });
-        // The step's midpoint, so that a time summed from decimal steps (0.9999999999999454
-        // after 2000 steps of 0.5 ms) does not damp one step past the duration.
         if let Some(settling) = self.config.settling
-            && (self.settling_now
-                || (!settling.before_start
-                    && self.time + 0.5 * f32_as_decimal_f64(dt) < settling.duration))
+            && damped
         {
             // The damped start (`Settling`): a drag −v/τ on every particle, ghosts included,
             // so that a process's copy of a neighbour moves as its owner's does, and on any
@@ -525,17 +529,14 @@ impl Simulation {
             return Ok(None);
         };
         let started = Instant::now();
-        self.settling_now = true;
-        let mut outcome = Ok(());
         // The step's midpoint against the duration, as the damped start during a run does.
-        while self.time + 0.5 * f32_as_decimal_f64(self.next_time_step()) < settling.duration {
-            if let Err(error) = self.step() {
-                outcome = Err(error);
+        loop {
+            let dt = self.next_time_step();
+            if self.time + 0.5 * f32_as_decimal_f64(dt) >= settling.duration {
                 break;
             }
+            self.advance(dt, true)?;
         }
-        self.settling_now = false;
-        outcome?;
         let report = SettleReport {
             steps: self.steps,
             duration: self.time,
