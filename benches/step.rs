@@ -2,10 +2,12 @@
 //! (`cargo bench --bench step`): the full WCSPH step, the neighbour build, the density pass, the
 //! force pass, the integration, and a full DFSPH step at 0.05 % density tolerance (its pressure
 //! solve is most of it). Throughput is reported in particles, so criterion's "elements/s" is
-//! particle-steps per second for the step rows.
+//! particle-steps per second for the step rows. The density and force rows use the scene's own
+//! kernel pair (the cubic spline for density and pressure gradient, Müller's viscosity
+//! Laplacian), as the full step does.
 use criterion::{BenchmarkId, Criterion, Throughput, criterion_group, criterion_main};
 use glam::Vec3;
-use sph::kernels::MuellerKernels;
+use sph::kernels::{CubicSpline, Kernel, MuellerKernels};
 use sph::neighbors::{NeighborLists, NeighborSearch, UniformGrid};
 use sph::scenes::Overrides;
 use sph::solver::Simulation;
@@ -82,14 +84,20 @@ fn step(c: &mut Criterion) {
         group.bench_function(BenchmarkId::new("neighbor_search", n), |b| {
             b.iter(|| grid.search(&positions, config.support_radius, &mut lists))
         });
+        assert_eq!(
+            config.kernel,
+            sph::solver::KernelFamily::CubicSpline,
+            "the dam break's kernel family"
+        );
         let kernels = MuellerKernels::new(config.support_radius);
+        let cubic = CubicSpline::new(config.support_radius);
         let mut densities = vec![0.0; n];
         group.bench_function(BenchmarkId::new("density", n), |b| {
             b.iter(|| {
                 compute_densities(
                     &positions,
                     &lists,
-                    &kernels.density,
+                    &cubic,
                     config.particle_mass,
                     None,
                     &mut densities,
@@ -110,7 +118,7 @@ fn step(c: &mut Criterion) {
                         densities: &densities,
                         pressure_terms: &terms,
                         neighbors: &lists,
-                        gradient_kernel: kernels.pressure,
+                        gradient_kernel: cubic,
                         viscosity_kernel: kernels.viscosity,
                         mass: config.particle_mass,
                         viscosity: config.viscosity,

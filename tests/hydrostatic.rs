@@ -604,3 +604,142 @@ fn a_wcsph_tank_settles_before_its_start_by_default_and_nothing_else_does() {
         "a dam break"
     );
 }
+
+#[test]
+fn a_wcsph_block_at_rest_starts_at_the_hydrostatic_density_and_rest_starts_it_at_rho0() {
+    // Item 1: a WCSPH block at rest under gravity starts at the hydrostatic profile (ρ from the
+    // EOS inverted at the weight of the water above, DualSPHysics' and TrixiParticles' start);
+    // `initial_density: Rest` starts it at ρ0, and the incompressible methods always start at ρ0
+    // (their solves make their own pressure). Read at t = 0, before any step (so before any
+    // settling), at 12k particles.
+    use sph::scenes::format::InitialDensity;
+    let spacing = 0.02;
+    let tank = sph::scenes::load(
+        std::path::PathBuf::from(env!("CARGO_MANIFEST_DIR"))
+            .join("scenes/validation/hydrostatic_tank.ron"),
+    )
+    .expect("bundled scene parses");
+    // The particles at t = 0 ordered by id, with the EOS pressure of their summed densities
+    // (unclamped, so that a stretched start would show).
+    let start = |loaded: &sph::scenes::LoadedScene, method: Option<Method>| {
+        let setup = loaded
+            .build(&sph::scenes::Overrides {
+                spacing: Some(spacing),
+                method,
+            })
+            .expect("bundled scene is valid");
+        let simulation =
+            sph::solver::Simulation::new(setup.config, setup.positions, setup.velocities)
+                .expect("a valid start");
+        let config = simulation.config();
+        let p = simulation.particles();
+        let mut by_id: Vec<(u32, glam::Vec3, f64)> = (0..p.len())
+            .map(|i| {
+                let pressure = config
+                    .eos
+                    .pressure(p.densities[i], config.rest_density, false);
+                (p.ids[i], p.positions[i], pressure as f64)
+            })
+            .collect();
+        by_id.sort_by_key(|e| e.0);
+        by_id
+    };
+    let (height, rho0, g) = (0.6_f64, 1000.0_f64, 9.81_f64);
+    let support = 2.0 * spacing as f64;
+    let mut at_rest = tank.clone();
+    at_rest.scene.fluid[0].initial_density = InitialDensity::Rest;
+    let uniform = start(&at_rest, None);
+    let hydrostatic = start(&tank, None);
+    assert_eq!(uniform.len(), hydrostatic.len());
+    // Particles more than h from every wall and the surface in the uncompressed lattice; a
+    // particle's hydrostatic pressure is the weight of the water above it, ρ0 g (H − y0) with y0
+    // its uncompressed height (the compression moves it lower but keeps the mass above it).
+    let interior = |x: glam::Vec3| {
+        let (x, y, z) = (x.x as f64, x.y as f64, x.z as f64);
+        [x, z].iter().all(|&c| c > support && c < 0.4 - support)
+            && y > support
+            && y < height - support
+    };
+    let samples: Vec<(f64, f64)> = uniform
+        .iter()
+        .zip(&hydrostatic)
+        .filter(|(u, _)| interior(u.1))
+        .map(|(u, h)| (height - u.1.y as f64, h.2))
+        .collect();
+    assert!(samples.len() > 2000, "{} interior particles", samples.len());
+    // The layers are spaced for the EOS-inverted density (the number density); the density
+    // summation reads a compression along y as κ times it, κ = −Σ_j V_j y_j² W'(r_j)/r_j over
+    // the filled lattice (the moment that also scales the SPH gradient of a linear field):
+    // 1.020 for the cubic spline at h = 2 spacings, so the written pressure at t = 0 is
+    // κ ρ0 g (H − y0), 2 % steeper than the continuum's (docs/validation.md, "The hydrostatic
+    // start read at t = 0").
+    let kernel = <sph::kernels::CubicSpline as sph::kernels::Kernel>::new(support as f32);
+    let reach = 3;
+    let mut kappa = 0.0_f64;
+    for i in -reach..=reach {
+        for j in -reach..=reach {
+            for k in -reach..=reach {
+                let x = glam::Vec3::new(i as f32, j as f32, k as f32) * spacing;
+                let r = x.length();
+                if r > 0.0 && r < support as f32 {
+                    let dw = sph::kernels::Kernel::derivative(&kernel, r) as f64;
+                    kappa -= (spacing as f64).powi(3) * (x.y as f64).powi(2) * dw / r as f64;
+                }
+            }
+        }
+    }
+    // Least-squares slope of p against the depth, in units of ρ0 g.
+    let n = samples.len() as f64;
+    let (mean_d, mean_p) = samples
+        .iter()
+        .fold((0.0, 0.0), |(d, p), s| (d + s.0 / n, p + s.1 / n));
+    let (sdp, sdd) = samples.iter().fold((0.0, 0.0), |(dp, dd), s| {
+        (
+            dp + (s.0 - mean_d) * (s.1 - mean_p),
+            dd + (s.0 - mean_d).powi(2),
+        )
+    });
+    let slope = sdp / sdd / (rho0 * g);
+    let worst = samples
+        .iter()
+        .map(|&(d, p)| (p - kappa * rho0 * g * d).abs() / (rho0 * g * height))
+        .fold(0.0, f64::max);
+    eprintln!(
+        "hydrostatic start at t = 0: slope {slope:.4} ρ0 g (κ = {kappa:.4}), worst {worst:.2e} ρ0 g H off κ ρ0 g (H − y0)"
+    );
+    assert!(
+        (kappa - 1.02).abs() < 0.005,
+        "the cubic spline's moment {kappa}"
+    );
+    // The uniform lattice itself reads up to 4e-4 ρ0 g H at rest (f32 positions and sums, below),
+    // and the EOS's curvature adds 3 (κ − 1) of the compression (< 1e-3 of the slope): the
+    // bounds are 2e-3, five times that floor.
+    assert!(
+        (slope - kappa).abs() < 0.002,
+        "slope {slope} ρ0 g at t = 0, κ = {kappa}"
+    );
+    assert!(worst < 0.002, "an interior particle {worst} ρ0 g H off");
+
+    let largest = uniform
+        .iter()
+        .filter(|u| interior(u.1))
+        .map(|u| u.2.abs() / (rho0 * g * height))
+        .fold(0.0, f64::max);
+    eprintln!("`Rest` at t = 0: largest interior pressure {largest:.2e} ρ0 g H");
+    assert!(largest < 0.002, "`Rest` starts at ρ0: {largest} ρ0 g H");
+    let positions = |start: &[(u32, glam::Vec3, f64)]| -> Vec<[f32; 3]> {
+        start.iter().map(|e| e.1.to_array()).collect()
+    };
+    assert_ne!(
+        positions(&hydrostatic),
+        positions(&uniform),
+        "the hydrostatic start moves the layers"
+    );
+    for method in [Method::Pcisph, Method::Dfsph, Method::Pbf] {
+        assert_eq!(
+            positions(&start(&tank, Some(method))),
+            positions(&uniform),
+            "{method:?} starts at ρ0"
+        );
+    }
+}

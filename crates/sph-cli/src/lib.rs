@@ -444,7 +444,7 @@ fn check(scene: &str, spacing: Option<f32>) -> Result<()> {
     }
     if !config.kernel.is_consistent() {
         println!(
-            "note             the Müller kernel pair (poly6 density, spiky gradient) is not energy-consistent; `family: Cubic` is"
+            "note             the Müller kernel pair (poly6 density, spiky gradient) is not energy-consistent: WCSPH can gain energy with it; `family: Cubic` (the default) and `WendlandC2` are consistent pairs"
         );
     }
     if config.method == sph_solver::Method::Pbf {

@@ -112,6 +112,61 @@ fn check_and_scenes_describe_what_will_run() {
 }
 
 #[test]
+fn check_prints_the_step_limits_and_warns_above_them() {
+    // Case 1 runs the paper's 8 ms with c = 44.72 m/s and h = 1 m: above the acoustic limit
+    // 0.4 (h/2)/c = 4.47 ms (issue 14's "Also": Mach number, acoustic and advective limits).
+    let o = sph(&["check", "paper/case1_block"]);
+    assert!(o.status.success(), "{}", text(&o.stderr));
+    let s = text(&o.stdout);
+    assert!(s.contains("Mach number      0.243"), "{s}");
+    assert!(s.contains("acoustic 0.4(h/2)/c = 4.472e-3 s"), "{s}");
+    assert!(s.contains("advective 0.4(h/2)/v = 1.843e-2 s"), "{s}");
+    assert!(
+        s.contains("warning          the time step 0.008 s is above the acoustic limit 4.472e-3 s"),
+        "{s}"
+    );
+    assert!(s.contains("is not energy-consistent"), "{s}");
+    // The default dam break keeps 0.25 ms under its 0.53 ms: no warning.
+    let o = sph(&["check", "dam_break"]);
+    let s = text(&o.stdout);
+    assert!(s.contains("acoustic 0.4(h/2)/c = 5.345e-4 s"), "{s}");
+    assert!(!s.contains("warning"), "{s}");
+    // Monaghan's α prints its equivalent shear viscosity α (h/2) c / 10 (3D), h the support.
+    let dir = tempfile::tempdir().unwrap();
+    let source = std::fs::read_to_string(
+        Path::new(env!("CARGO_MANIFEST_DIR")).join("../../scenes/dam_break.ron"),
+    )
+    .unwrap();
+    let artificial = source.replace(
+        "kinematic_viscosity: 0.01,",
+        "viscosity_model: Artificial(alpha: 0.1),",
+    );
+    assert_ne!(artificial, source, "the dam break names its viscosity");
+    let scene = dir.path().join("artificial.ron");
+    std::fs::write(&scene, artificial).unwrap();
+    let o = sph(&["check", scene.to_str().unwrap()]);
+    assert!(o.status.success(), "{}", text(&o.stderr));
+    let s = text(&o.stdout);
+    let line = s
+        .lines()
+        .find(|l| l.starts_with("viscosity"))
+        .unwrap_or_else(|| panic!("a viscosity line: {s}"));
+    let printed: f64 = line
+        .rsplit("= ")
+        .next()
+        .and_then(|v| v.split_whitespace().next())
+        .and_then(|v| v.parse().ok())
+        .unwrap_or_else(|| panic!("a number in {line}"));
+    let sound = (2.0e5_f64 * 7.0 / 1000.0).sqrt(); // Tait: c = √(B γ / ρ0)
+    let expected = 0.1 * (0.1 / 2.0) * sound / 10.0;
+    assert!(line.contains("artificial (Monaghan 1992)"), "{line}");
+    assert!(
+        (printed - expected).abs() < 1e-3 * expected,
+        "{line}: expected {expected:.4e}"
+    );
+}
+
+#[test]
 fn check_says_what_pbf_does_not_use() {
     let dir = tempfile::tempdir().unwrap();
     let source = std::fs::read_to_string(
@@ -213,6 +268,41 @@ fn a_blow_up_exits_3_and_keeps_the_frames_written_before_it() {
         .filter(|e| e.file_name().to_string_lossy().ends_with(".tmp"))
         .collect();
     assert!(leftovers.is_empty());
+}
+
+#[test]
+fn an_energy_runaway_exits_3_with_the_energy_cause() {
+    // Issue 14, item 4: forward Euler on case 1 at 16 ms stays under the speed limit until late
+    // but gains energy; the default check (10 % above the start) stops it (measured: step 51,
+    // t = 0.816 s, +22 %; tests/stability.rs has the library's side).
+    let dir = tempfile::tempdir().unwrap();
+    let summary = dir.path().join("s.json");
+    let o = sph(&[
+        "run",
+        "paper/case1_block",
+        "--dt",
+        "0.016",
+        "--format",
+        "none",
+        "--summary",
+        summary.to_str().unwrap(),
+        "--quiet",
+    ]);
+    assert_eq!(o.status.code(), Some(3), "stderr: {}", text(&o.stderr));
+    let err = text(&o.stderr);
+    assert!(
+        err.contains("blew up at step") && err.contains("energy grew by"),
+        "{err}"
+    );
+    assert!(!err.contains("panicked"), "{err}");
+    let json: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(&summary).unwrap()).unwrap();
+    assert_eq!(json["status"], "blew_up");
+    let error = json["error"].as_str().unwrap_or_default();
+    assert!(
+        error.contains("energy grew by") && error.contains("over the limit 10.0 %"),
+        "{error}"
+    );
 }
 
 #[test]
