@@ -30,6 +30,11 @@ fn main() {
     let dt = setup.config.time_step;
     let mut sim =
         Simulation::new(setup.config, setup.positions, setup.velocities).expect("valid scene");
+    // A WCSPH tank settles before its start by default; the energy reference is the state
+    // after it (where the run's clock starts), as the solver's own energy check takes it.
+    if let Some(settled) = sim.settle_before_start().expect("the settling holds") {
+        println!("settled before the start in {} steps", settled.steps);
+    }
     let e0 = sim.last_stats().kinetic_energy + sim.last_stats().potential_energy;
     println!(
         "{:>8} {:>12} {:>12} {:>12} {:>9}",

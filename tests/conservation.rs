@@ -239,3 +239,46 @@ fn dam_break_total_energy_never_grows() {
         );
     }
 }
+
+/// Issue 14, item 3: no method gains energy at the largest step its CFL rule allows
+/// (`SolverConfig::step_limits`, what `sph check` prints: WCSPH the acoustic 0.4 (h/2)/c, the
+/// others the advective 0.4 (h/2)/v), on the bundled resting tank (1 s) and Martin & Moyce at
+/// a/10 (0.35 s). The gain is the peak of kinetic + potential energy above its start (after a
+/// WCSPH tank's settling), against the issue's 0.5 % of the start.
+#[test]
+fn no_method_gains_energy_at_the_largest_step_its_cfl_rule_allows() {
+    for name in ["validation/hydrostatic_tank", "validation/martin_moyce"] {
+        for method in sph::solver::Method::ALL {
+            let overrides = sph::scenes::Overrides {
+                spacing: None,
+                method: Some(method),
+            };
+            let mut setup = scene(name).build(&overrides).unwrap();
+            let limits = setup
+                .config
+                .step_limits(setup.config.expected_flow_speed(0.0));
+            let (dt, binding) = limits.binding(method);
+            setup.config.time_step = dt;
+            setup.config.energy_growth_limit = None;
+            let duration = setup.duration;
+            let mut sim = simulation(setup);
+            sim.settle_before_start().expect("the settling holds");
+            let e0 = sim.last_stats().kinetic_energy + sim.last_stats().potential_energy;
+            let steps = (duration / dt as f64).round() as usize;
+            let stats = run(&mut sim, steps)
+                .unwrap_or_else(|e| panic!("{name}, {method:?} at {dt} s: {e}"));
+            let gain = stats
+                .iter()
+                .map(|s| s.kinetic_energy + s.potential_energy - e0)
+                .fold(0.0, f64::max);
+            eprintln!(
+                "{name}, {method:?} at the {binding} limit {dt:.3e} s: gain {:.4} % of {e0:.2} J",
+                100.0 * gain / e0
+            );
+            assert!(
+                gain <= 0.005 * e0,
+                "{name}, {method:?} at {dt} s gained {gain} J of {e0} J"
+            );
+        }
+    }
+}

@@ -380,66 +380,50 @@ fn check(scene: &str, spacing: Option<f32>) -> Result<()> {
     println!(
         "CFL estimate     acoustic Δt·c/h = {:.3} (c = {sound:.2} m/s; WCSPH wants ≲ 0.4), flow Δt·v/h = {:.3} (v = max(initial, √(2gH)) = {:.2} m/s)",
         config.time_step * sound / config.support_radius,
-        config.time_step * flow_speed(&config, stats.max_speed) / config.support_radius,
-        flow_speed(&config, stats.max_speed)
+        config.time_step * config.expected_flow_speed(stats.max_speed) / config.support_radius,
+        config.expected_flow_speed(stats.max_speed)
     );
-    // The step limits that keep WCSPH energy-consistent: the acoustic one (Monaghan 1992's
-    // 0.4 h/c with h the smoothing length, here half the support: 0.4 (h/2)/c), the advective
-    // 0.4 (h/2)/v and the viscous 0.125 (h/2)²/ν (Morris et al. 1997, eq. 34).
-    let flow = flow_speed(&config, stats.max_speed);
-    let smoothing = 0.5 * config.support_radius;
-    let acoustic = 0.4 * smoothing / sound;
-    let advective = 0.4 * smoothing / flow.max(f32::MIN_POSITIVE);
-    let nu = match config
+    // The step limits that keep WCSPH energy-consistent (`SolverConfig::step_limits`): the
+    // acoustic one (Monaghan 1992's 0.4 h/c with h the smoothing length, here half the support:
+    // 0.4 (h/2)/c), the advective 0.4 (h/2)/v and the viscous 0.125 (h/2)²/ν (Morris et al.
+    // 1997, eq. 34).
+    let flow = config.expected_flow_speed(stats.max_speed);
+    match config
         .viscosity_model
         .equivalent_kinematic_viscosity(config.support_radius, sound)
     {
-        Some(equivalent) => {
-            println!(
-                "viscosity        artificial (Monaghan 1992), equivalent ν = α (h/2) c / 10 = {equivalent:.3e} m²/s"
-            );
-            equivalent
-        }
+        Some(equivalent) => println!(
+            "viscosity        artificial (Monaghan 1992), equivalent ν = α (h/2) c / 10 = {equivalent:.3e} m²/s"
+        ),
         None => {
-            let nu = config.viscosity / config.rest_density;
             let name = match config.viscosity_model {
                 sph_solver::ViscosityModel::Laminar => "laminar (Morris et al. 1997)",
                 _ => "Müller et al. 2003's Laplacian",
             };
-            println!("viscosity        {name}, ν = {nu:.3e} m²/s");
-            nu
+            println!(
+                "viscosity        {name}, ν = {:.3e} m²/s",
+                config.kinematic_viscosity()
+            );
         }
     };
-    let viscous = if nu > 0.0 {
-        0.125 * smoothing * smoothing / nu
-    } else {
-        f32::INFINITY
-    };
+    let limits = config.step_limits(flow);
     println!(
         "Mach number      {:.3} (v/c; WCSPH's density error grows as Mach², ≲ 0.1 keeps it near 1 %)",
         flow / sound
     );
     println!(
-        "step limits      acoustic 0.4(h/2)/c = {acoustic:.3e} s, advective 0.4(h/2)/v = {advective:.3e} s, viscous 0.125(h/2)²/ν = {viscous:.3e} s; kernels {}",
+        "step limits      acoustic 0.4(h/2)/c = {:.3e} s, advective 0.4(h/2)/v = {:.3e} s, viscous 0.125(h/2)²/ν = {:.3e} s; kernels {}",
+        limits.acoustic,
+        limits.advective,
+        limits.viscous,
         config.kernel.name()
     );
-    let limit = if config.method == sph_solver::Method::Wcsph {
-        acoustic.min(advective).min(viscous)
-    } else {
-        advective.min(viscous)
-    };
+    let (limit, name) = limits.binding(config.method);
     // An adaptive step includes c for WCSPH (and v_max for every method) as it goes.
     if config.time_step > limit && adaptive.is_none() {
         println!(
-            "warning          the time step {} s is above the {} limit {limit:.3e} s: expect energy gain or a blow-up",
-            config.time_step,
-            if limit == acoustic {
-                "acoustic"
-            } else if limit == advective {
-                "advective"
-            } else {
-                "viscous"
-            }
+            "warning          the time step {} s is above the {name} limit {limit:.3e} s: expect energy gain or a blow-up",
+            config.time_step
         );
     }
     if !config.kernel.is_consistent() {
@@ -531,13 +515,4 @@ fn has_obstacles(config: &sph_solver::SolverConfig) -> bool {
         .container
         .as_ref()
         .is_some_and(|c| !c.obstacles.is_empty())
-}
-
-fn flow_speed(config: &sph_solver::SolverConfig, initial: f32) -> f32 {
-    let height = config
-        .container
-        .as_ref()
-        .map(|c| c.max.y - c.min.y)
-        .unwrap_or(0.0);
-    initial.max((2.0 * config.gravity.length() * height).sqrt())
 }

@@ -433,7 +433,72 @@ pub struct SolverConfig {
     pub speed_limit: Option<f32>,
 }
 
+/// The step limits of explicit SPH for one configuration and flow speed (what `sph check`
+/// prints and warns about), each with h/2 (half the support, the smoothing length) as the
+/// length: Monaghan 1992's acoustic 0.4 (h/2)/c, the advective 0.4 (h/2)/v and Morris et al.
+/// 1997's viscous 0.125 (h/2)²/ν (eq. 34).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct StepLimits {
+    /// `0.4 (h/2) / c`, c the equation of state's sound speed at rest density.
+    pub acoustic: f32,
+    /// `0.4 (h/2) / v`.
+    pub advective: f32,
+    /// `0.125 (h/2)² / ν` (infinite without viscosity).
+    pub viscous: f32,
+}
+
+impl StepLimits {
+    /// The binding limit for `method` and its name: WCSPH is bound by all three; PCISPH, DFSPH
+    /// and PBF solve for incompressibility and are bound by the flow and the viscosity only.
+    pub fn binding(&self, method: Method) -> (f32, &'static str) {
+        let mut limits = vec![(self.advective, "advective"), (self.viscous, "viscous")];
+        if method == Method::Wcsph {
+            limits.insert(0, (self.acoustic, "acoustic"));
+        }
+        limits.into_iter().fold(
+            (f32::INFINITY, "none"),
+            |best, l| if l.0 < best.0 { l } else { best },
+        )
+    }
+}
+
 impl SolverConfig {
+    /// The fastest flow a scene is expected to reach, for its step limits: the larger of
+    /// `initial` (the fastest particle at the start) and the free-fall speed √(2 g H) over the
+    /// container's height along y (zero without a container).
+    pub fn expected_flow_speed(&self, initial: f32) -> f32 {
+        let height = self
+            .container
+            .as_ref()
+            .map(|c| c.max.y - c.min.y)
+            .unwrap_or(0.0);
+        initial.max((2.0 * self.gravity.length() * height).sqrt())
+    }
+
+    /// The kinematic viscosity the scene's viscosity term acts with: Monaghan's α as its
+    /// equivalent shear viscosity, the others `viscosity / rest_density`.
+    pub fn kinematic_viscosity(&self) -> f32 {
+        let sound = self.eos.sound_speed(self.rest_density);
+        self.viscosity_model
+            .equivalent_kinematic_viscosity(self.support_radius, sound)
+            .unwrap_or(self.viscosity / self.rest_density)
+    }
+
+    /// The step limits at `flow_speed` ([`StepLimits`]).
+    pub fn step_limits(&self, flow_speed: f32) -> StepLimits {
+        let smoothing = 0.5 * self.support_radius;
+        let nu = self.kinematic_viscosity();
+        StepLimits {
+            acoustic: 0.4 * smoothing / self.eos.sound_speed(self.rest_density),
+            advective: 0.4 * smoothing / flow_speed.max(f32::MIN_POSITIVE),
+            viscous: if nu > 0.0 {
+                0.125 * smoothing * smoothing / nu
+            } else {
+                f32::INFINITY
+            },
+        }
+    }
+
     /// The paper's parameters (Schüler 2022 §3.3): h = 1, ρ0 = 15, μ = 1, k = 2000, m = 0.25,
     /// Δt = 8 ms, forward Euler, gravity −9.81 along y, no container.
     pub fn paper() -> Self {

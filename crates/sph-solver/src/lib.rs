@@ -66,7 +66,7 @@ pub use boundary_particles::BoundaryParticles;
 pub use checkpoint::{CHECKPOINT_VERSION, Checkpoint, CheckpointError};
 pub use config::{
     Integrator, KernelFamily, Method, NeighborAlgorithm, PressureSolverSettings, Settling,
-    SolverConfig, TimeStepping, ViscosityModel, WallModel, WallPressure,
+    SolverConfig, StepLimits, TimeStepping, ViscosityModel, WallModel, WallPressure,
 };
 pub use container::{BoxContainer, Contacts, Obstacle};
 pub use domain::{Communication, Domain, Field};
