@@ -254,9 +254,15 @@ fn no_method_gains_energy_at_the_largest_step_its_cfl_rule_allows() {
                 method: Some(method),
             };
             let mut setup = scene(name).build(&overrides).unwrap();
+            // As `sph check` takes it: the fastest initial particle or √(2 g H).
+            let initial = setup
+                .velocities
+                .iter()
+                .map(|v| v.length())
+                .fold(0.0, f32::max);
             let limits = setup
                 .config
-                .step_limits(setup.config.expected_flow_speed(0.0));
+                .step_limits(setup.config.expected_flow_speed(initial));
             let (dt, binding) = limits.binding(method);
             setup.config.time_step = dt;
             setup.config.energy_growth_limit = None;

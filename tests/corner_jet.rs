@@ -100,11 +100,14 @@ fn the_dam_break_throws_its_fastest_particle_up_the_far_wall_and_not_from_the_co
     assert!(shipped.peak < 9.0, "{shipped:?}");
     assert!(shipped.peak / shipped.front_speed < 2.6, "{shipped:?}");
     assert!(shipped.most_over <= 15, "{shipped:?}");
-    // No runner ahead of the front: the issue saw one particle run ahead of the front along the
-    // z = 1.5 m wall at a constant 7.6 m/s to t = 0.6 s. From 0.53 s nothing beyond the front
-    // (its 99.8th percentile of x) moves faster than the fastest front a 1 m column can have,
-    // 2 √(g H) = 6.26 m/s. (The fastest particle then is a detached one behind the front,
-    // measured 6.35–6.40 m/s: docs/validation.md, "The corner jet".)
+    // The runner: the issue saw one particle run ahead of the front along the z = 1.5 m wall at
+    // a constant 7.6 m/s to t = 0.6 s. Today, from 0.53 s, the fastest particle is a detached
+    // one flying ballistically along that wall at 6.35–6.40 m/s, 1–2 % over 2 √(g H) = 6.26 m/s
+    // (the fastest front a 1 m column can have), behind the front (docs/validation.md, "The
+    // corner jet"). Two checks, the second written after seeing that particle: nothing is over
+    // 6.9 m/s (the issue's own threshold for a fast particle, which its runner exceeded), and
+    // nothing ahead of the front (its 99.8th percentile of x) is over 2 √(g H).
+    assert!(shipped.late_peak < 6.9, "{shipped:?}");
     let fastest_front = 2.0 * (9.81_f32 * 1.0).sqrt();
     assert!(
         shipped.late_peak_ahead_of_front < fastest_front,

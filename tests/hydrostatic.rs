@@ -606,7 +606,7 @@ fn a_wcsph_tank_settles_before_its_start_by_default_and_nothing_else_does() {
 }
 
 #[test]
-fn a_wcsph_block_at_rest_starts_at_the_hydrostatic_density_and_rest_starts_it_at_rho0() {
+fn a_wcsph_block_at_rest_starts_at_the_hydrostatic_number_density_and_rest_at_rho0() {
     // Item 1: a WCSPH block at rest under gravity starts at the hydrostatic profile (ρ from the
     // EOS inverted at the weight of the water above, DualSPHysics' and TrixiParticles' start);
     // `initial_density: Rest` starts it at ρ0, and the incompressible methods always start at ρ0
@@ -669,7 +669,8 @@ fn a_wcsph_block_at_rest_starts_at_the_hydrostatic_density_and_rest_starts_it_at
     assert!(samples.len() > 2000, "{} interior particles", samples.len());
     // The layers are spaced for the EOS-inverted density (the number density); the density
     // summation reads a compression along y as κ times it, κ = −Σ_j V_j y_j² W'(r_j)/r_j over
-    // the filled lattice (the moment that also scales the SPH gradient of a linear field):
+    // the filled lattice with V_j = s³ (the particle mass ρ0/Σ_j W_j makes V_j 3e-5 larger, which
+    // is negligible here; the moment also scales the SPH gradient of a linear field):
     // 1.020 for the cubic spline at h = 2 spacings, so the written pressure at t = 0 is
     // κ ρ0 g (H − y0), 2 % steeper than the continuum's (docs/validation.md, "The hydrostatic
     // start read at t = 0").

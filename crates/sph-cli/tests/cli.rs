@@ -128,6 +128,7 @@ fn check_prints_the_step_limits_and_warns_above_them() {
     assert!(s.contains("is not energy-consistent"), "{s}");
     // The default dam break keeps 0.25 ms under its 0.53 ms: no warning.
     let o = sph(&["check", "dam_break"]);
+    assert!(o.status.success(), "{}", text(&o.stderr));
     let s = text(&o.stdout);
     assert!(s.contains("acoustic 0.4(h/2)/c = 5.345e-4 s"), "{s}");
     assert!(!s.contains("warning"), "{s}");
@@ -164,6 +165,21 @@ fn check_prints_the_step_limits_and_warns_above_them() {
         (printed - expected).abs() < 1e-3 * expected,
         "{line}: expected {expected:.4e}"
     );
+    // Its viscous limit 0.125 (h/2)² / ν uses that equivalent ν: 1.670e-2 s.
+    let viscous = 0.125 * 0.05 * 0.05 / expected;
+    assert!(
+        s.contains(&format!("viscous 0.125(h/2)²/ν = {viscous:.3e} s")),
+        "{s}: expected {viscous:.3e}"
+    );
+    // Without viscosity there is no viscous limit.
+    let inviscid = source.replace("kinematic_viscosity: 0.01,", "kinematic_viscosity: 0.0,");
+    let scene = dir.path().join("inviscid.ron");
+    std::fs::write(&scene, inviscid).unwrap();
+    let o = sph(&["check", scene.to_str().unwrap()]);
+    assert!(o.status.success(), "{}", text(&o.stderr));
+    let s = text(&o.stdout);
+    assert!(s.contains("viscous 0.125(h/2)²/ν = inf s"), "{s}");
+    assert!(!s.contains("warning"), "{s}");
 }
 
 #[test]

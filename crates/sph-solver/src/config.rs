@@ -451,14 +451,21 @@ impl StepLimits {
     /// The binding limit for `method` and its name: WCSPH is bound by all three; PCISPH, DFSPH
     /// and PBF solve for incompressibility and are bound by the flow and the viscosity only.
     pub fn binding(&self, method: Method) -> (f32, &'static str) {
-        let mut limits = vec![(self.advective, "advective"), (self.viscous, "viscous")];
-        if method == Method::Wcsph {
-            limits.insert(0, (self.acoustic, "acoustic"));
-        }
-        limits.into_iter().fold(
-            (f32::INFINITY, "none"),
-            |best, l| if l.0 < best.0 { l } else { best },
-        )
+        let acoustic = if method == Method::Wcsph {
+            self.acoustic
+        } else {
+            f32::INFINITY
+        };
+        // The advective limit is finite for any finite flow speed, so one of the three binds.
+        [
+            (acoustic, "acoustic"),
+            (self.advective, "advective"),
+            (self.viscous, "viscous"),
+        ]
+        .into_iter()
+        .fold((f32::INFINITY, "advective"), |best, l| {
+            if l.0 < best.0 { l } else { best }
+        })
     }
 }
 
