@@ -40,8 +40,7 @@ fn run_writes_a_pvd_series_and_a_json_summary() {
     // The block falls: frame 4 is lower than frame 0.
     let mean_y = |f: &sph_io::OwnedFrame| f.positions.iter().map(|p| p.y).sum::<f32>() / 1000.0;
     assert!(mean_y(&frames[4]) < mean_y(&frames[0]));
-    let json: serde_json::Value =
-        serde_json::from_str(&std::fs::read_to_string(&summary).unwrap()).unwrap();
+    let json = common::summary(&summary);
     for key in [
         "particles",
         "steps",
@@ -275,8 +274,7 @@ fn a_blow_up_exits_3_and_keeps_the_frames_written_before_it() {
             "frames before the blow-up are sound"
         );
     }
-    let json: serde_json::Value =
-        serde_json::from_str(&std::fs::read_to_string(&summary).unwrap()).unwrap();
+    let json = common::summary(&summary);
     assert_eq!(json["status"], "blew_up");
     let leftovers: Vec<_> = std::fs::read_dir(dir.path().join("series"))
         .unwrap()
@@ -311,8 +309,7 @@ fn an_energy_runaway_exits_3_with_the_energy_cause() {
         "{err}"
     );
     assert!(!err.contains("panicked"), "{err}");
-    let json: serde_json::Value =
-        serde_json::from_str(&std::fs::read_to_string(&summary).unwrap()).unwrap();
+    let json = common::summary(&summary);
     assert_eq!(json["status"], "blew_up");
     let error = json["error"].as_str().unwrap_or_default();
     assert!(

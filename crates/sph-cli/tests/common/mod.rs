@@ -12,6 +12,12 @@ pub fn sph(args: &[&str]) -> Output {
         .expect("sph runs")
 }
 
+/// The JSON summary a run wrote with `--summary`.
+pub fn summary(path: &std::path::Path) -> serde_json::Value {
+    serde_json::from_str(&std::fs::read_to_string(path).expect("the summary was written"))
+        .expect("the summary is JSON")
+}
+
 /// Process output as text.
 pub fn text(bytes: &[u8]) -> String {
     String::from_utf8_lossy(bytes).into_owned()
