@@ -642,14 +642,14 @@ fn a_wcsph_block_at_rest_starts_at_the_hydrostatic_number_density_and_rest_at_rh
             })
             .collect();
         by_id.sort_by_key(|e| e.0);
-        by_id
+        (by_id, config.container.clone().expect("the tank has walls"))
     };
     let (height, rho0, g) = (0.6_f64, 1000.0_f64, 9.81_f64);
     let support = 2.0 * spacing as f64;
     let mut at_rest = tank.clone();
     at_rest.scene.fluid[0].initial_density = InitialDensity::Rest;
-    let uniform = start(&at_rest, None);
-    let hydrostatic = start(&tank, None);
+    let (uniform, container) = start(&at_rest, None);
+    let (hydrostatic, _) = start(&tank, None);
     assert_eq!(uniform.len(), hydrostatic.len());
     // Particles more than h from every wall and the surface in the uncompressed lattice; a
     // particle's hydrostatic pressure is the weight of the water above it, ρ0 g (H − y0) with y0
@@ -689,18 +689,21 @@ fn a_wcsph_block_at_rest_starts_at_the_hydrostatic_number_density_and_rest_at_rh
             }
         }
     }
-    // Least-squares slope of p against the depth, in units of ρ0 g.
-    let n = samples.len() as f64;
-    let (mean_d, mean_p) = samples
-        .iter()
-        .fold((0.0, 0.0), |(d, p), s| (d + s.0 / n, p + s.1 / n));
-    let (sdp, sdd) = samples.iter().fold((0.0, 0.0), |(dp, dd), s| {
-        (
-            dp + (s.0 - mean_d) * (s.1 - mean_p),
-            dd + (s.0 - mean_d).powi(2),
-        )
-    });
-    let slope = sdp / sdd / (rho0 * g);
+    // The slope of p against the uncompressed height over the same interior, in units of ρ0 g:
+    // the fit the measurements use, given each particle at y0 with its pressure at t = 0.
+    let heights: Vec<glam::Vec3> = uniform.iter().map(|u| u.1).collect();
+    let pressures: Vec<f32> = hydrostatic.iter().map(|h| h.2 as f32).collect();
+    let slope = sph::solver::diagnostics::hydrostatic_fit(
+        &heights,
+        &pressures,
+        &container,
+        height,
+        support as f32,
+        rho0 as f32,
+        g as f32,
+    )
+    .expect("an interior to fit")
+    .slope_ratio;
     let worst = samples
         .iter()
         .map(|&(d, p)| (p - kappa * rho0 * g * d).abs() / (rho0 * g * height))
@@ -738,7 +741,7 @@ fn a_wcsph_block_at_rest_starts_at_the_hydrostatic_number_density_and_rest_at_rh
     );
     for method in [Method::Pcisph, Method::Dfsph, Method::Pbf] {
         assert_eq!(
-            positions(&start(&tank, Some(method))),
+            positions(&start(&tank, Some(method)).0),
             positions(&uniform),
             "{method:?} starts at ρ0"
         );

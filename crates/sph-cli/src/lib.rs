@@ -377,35 +377,28 @@ fn check(scene: &str, spacing: Option<f32>) -> Result<()> {
             config.time_step, setup.duration
         ),
     }
+    let flow = config.expected_flow_speed(stats.max_speed);
     println!(
-        "CFL estimate     acoustic Δt·c/h = {:.3} (c = {sound:.2} m/s; WCSPH wants ≲ 0.4), flow Δt·v/h = {:.3} (v = max(initial, √(2gH)) = {:.2} m/s)",
+        "CFL estimate     acoustic Δt·c/h = {:.3} (c = {sound:.2} m/s; WCSPH wants ≲ 0.4), flow Δt·v/h = {:.3} (v = max(initial, √(2gH)) = {flow:.2} m/s)",
         config.time_step * sound / config.support_radius,
-        config.time_step * config.expected_flow_speed(stats.max_speed) / config.support_radius,
-        config.expected_flow_speed(stats.max_speed)
+        config.time_step * flow / config.support_radius,
     );
     // The step limits that keep WCSPH energy-consistent (`SolverConfig::step_limits`): the
     // acoustic one (Monaghan 1992's 0.4 h/c with h the smoothing length, here half the support:
     // 0.4 (h/2)/c), the advective 0.4 (h/2)/v and the viscous 0.125 (h/2)²/ν (Morris et al.
     // 1997, eq. 34).
-    let flow = config.expected_flow_speed(stats.max_speed);
-    match config
-        .viscosity_model
-        .equivalent_kinematic_viscosity(config.support_radius, sound)
-    {
-        Some(equivalent) => println!(
-            "viscosity        artificial (Monaghan 1992), equivalent ν = α (h/2) c / 10 = {equivalent:.3e} m²/s"
+    let nu = config.kinematic_viscosity();
+    match config.viscosity_model {
+        sph_solver::ViscosityModel::Artificial { .. } => println!(
+            "viscosity        artificial (Monaghan 1992), equivalent ν = α (h/2) c / 10 = {nu:.3e} m²/s"
         ),
-        None => {
-            let name = match config.viscosity_model {
-                sph_solver::ViscosityModel::Laminar => "laminar (Morris et al. 1997)",
-                _ => "Müller et al. 2003's Laplacian",
-            };
-            println!(
-                "viscosity        {name}, ν = {:.3e} m²/s",
-                config.kinematic_viscosity()
-            );
+        sph_solver::ViscosityModel::Laminar => {
+            println!("viscosity        laminar (Morris et al. 1997), ν = {nu:.3e} m²/s")
         }
-    };
+        sph_solver::ViscosityModel::MuellerLaplacian => {
+            println!("viscosity        Müller et al. 2003's Laplacian, ν = {nu:.3e} m²/s")
+        }
+    }
     let limits = config.step_limits(flow);
     println!(
         "Mach number      {:.3} (v/c; WCSPH's density error grows as Mach², ≲ 0.1 keeps it near 1 %)",
